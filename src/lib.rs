@@ -1,0 +1,20 @@
+#![cfg_attr(not(test), no_std)]
+#![cfg_attr(
+    test,
+    allow(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::indexing_slicing
+    )
+)]
+#![doc = include_str!("../README.md")]
+
+pub use nalgebra;
+
+mod num;
+pub mod ptm;
+pub mod time;
+
+pub use num::Real;
+pub use time::{Duration, Instant};

@@ -1,0 +1,226 @@
+//! PTM differential kinematics: the analytic Jacobian of the six string lengths and its
+//! conditioning.
+//!
+//! For string i with string vector v_i = R a_i + t − b_i, length l_i = ‖v_i‖ and unit vector
+//! u_i = v_i / l_i, a translation increment δt and a rotation increment ω applied on the left
+//! (R ← exp([ω]×) R, i.e. about the origin of {A}, axes of {B}) change the length by
+//!
+//! δl_i = u_iᵀ δt + ((R a_i) × u_i)ᵀ ω.
+//!
+//! The Jacobian's rows are strings; its columns are (δt_x, δt_y, δt_z) in mm/mm and
+//! (ω_x, ω_y, ω_z) in mm/rad.
+//!
+//! # Conditioning and the mm/rad scaling
+//! cond(J_l) mixes mm and rad columns, so its value depends on the unit of rotation. endoctl
+//! expresses a rotation as the arc length it sweeps at the anchor's lever arm L
+//! ([`Geometry::lever`], the RMS anchor radius, 19 mm for Table I): the rotation columns are divided
+//! by L, which makes every column mm per mm. [`condition_number`] is the 2-norm condition of that
+//! scaled matrix (by SVD, for analysis); the tracker uses the cheaper 1-norm condition
+//! ‖J_s‖₁‖J_s⁻¹‖₁ of the same matrix ([`condition_number_1`]), which lies between 1/6 and 6 times the
+//! 2-norm value for a 6 × 6 matrix.
+
+use nalgebra::{Isometry3, Matrix6};
+
+use super::{Geometry, STRINGS};
+use crate::Real;
+
+/// The analytic Jacobian ∂l/∂(t, ω) at `pose` (see the module docs for the column convention).
+///
+/// ```
+/// use endoctl::nalgebra::{Isometry3, Vector3};
+/// use endoctl::ptm::{Geometry, kinematics};
+/// let g = Geometry::<f64>::posterior();
+/// let pose = Isometry3::translation(1.0, -2.0, 3.0);
+/// let j = kinematics::jacobian(&g, &pose);
+/// // Moving {A} by 1 µm along x changes each length by about J[(i, 0)] µm.
+/// let l0 = g.string_lengths(&pose);
+/// let l1 = g.string_lengths(&Isometry3::translation(1.001, -2.0, 3.0));
+/// assert!((l1[0] - l0[0] - 0.001 * j[(0, 0)]).abs() < 1e-7);
+/// ```
+pub fn jacobian<T: Real>(geometry: &Geometry<T>, pose: &Isometry3<T>) -> Matrix6<T> {
+    lengths_and_jacobian(geometry, pose).1
+}
+
+/// String lengths (mm) and the analytic Jacobian at `pose`, sharing the string vectors.
+pub fn lengths_and_jacobian<T: Real>(
+    geometry: &Geometry<T>,
+    pose: &Isometry3<T>,
+) -> ([T; STRINGS], Matrix6<T>) {
+    let r = pose.rotation.to_rotation_matrix();
+    let t = pose.translation.vector;
+    let mut lengths = [T::zero(); STRINGS];
+    let mut j = Matrix6::zeros();
+    for (i, ((a, b), l)) in geometry
+        .anchors()
+        .iter()
+        .zip(geometry.bases())
+        .zip(lengths.iter_mut())
+        .enumerate()
+    {
+        let ra = r * a;
+        let v = ra + t - b;
+        *l = v.norm();
+        // A zero-length string (anchor on its exit point) has no direction: leave its row zero so
+        // the matrix is reported singular instead of dividing by zero.
+        if *l > T::zero() {
+            let u = v / *l;
+            let w = ra.cross(&u);
+            j.fixed_view_mut::<1, 3>(i, 0).copy_from(&u.transpose());
+            j.fixed_view_mut::<1, 3>(i, 3).copy_from(&w.transpose());
+        }
+    }
+    (lengths, j)
+}
+
+/// The 2-norm condition number of the Jacobian with its rotation columns divided by the geometry's
+/// lever (module docs), by singular value decomposition. Infinite when the matrix is singular.
+///
+/// ```
+/// use endoctl::nalgebra::Isometry3;
+/// use endoctl::ptm::{Geometry, kinematics};
+/// let g = Geometry::<f64>::posterior();
+/// let j = kinematics::jacobian(&g, &Isometry3::identity());
+/// let c = kinematics::condition_number(&g, &j);
+/// assert!(c >= 1.0 && c < 1000.0);
+/// ```
+pub fn condition_number<T: Real>(geometry: &Geometry<T>, jacobian: &Matrix6<T>) -> T {
+    let s = scaled(geometry, jacobian).singular_values();
+    let max = s.max();
+    let min = s.min();
+    if min > T::zero() && max.is_finite() {
+        max / min
+    } else {
+        // The only path to a non-finite value: a singular or non-finite matrix.
+        nalgebra::convert(f64::INFINITY)
+    }
+}
+
+/// The 1-norm condition number ‖J_s‖₁‖J_s⁻¹‖₁ of the scaled Jacobian (module docs), given the
+/// inverse of the *unscaled* Jacobian. Between 1/6 and 6 times [`condition_number`].
+pub fn condition_number_1<T: Real>(
+    geometry: &Geometry<T>,
+    jacobian: &Matrix6<T>,
+    inverse: &Matrix6<T>,
+) -> T {
+    let lever = geometry.lever();
+    let j_s = scaled(geometry, jacobian);
+    // J_s = J · diag(1, 1, 1, 1/L, 1/L, 1/L)  ⇒  J_s⁻¹ = diag(1, 1, 1, L, L, L) · J⁻¹.
+    let mut inv_s = *inverse;
+    for mut row in inv_s.fixed_rows_mut::<3>(3).row_iter_mut() {
+        row *= lever;
+    }
+    one_norm(&j_s) * one_norm(&inv_s)
+}
+
+fn scaled<T: Real>(geometry: &Geometry<T>, jacobian: &Matrix6<T>) -> Matrix6<T> {
+    let mut j = *jacobian;
+    let inv_lever = T::one() / geometry.lever();
+    for mut col in j.fixed_columns_mut::<3>(3).column_iter_mut() {
+        col *= inv_lever;
+    }
+    j
+}
+
+/// Largest absolute column sum. NaN-safe: a NaN entry makes the result NaN, never a silent max.
+fn one_norm<T: Real>(m: &Matrix6<T>) -> T {
+    let mut best = T::zero();
+    for col in m.column_iter() {
+        let s = col.iter().fold(T::zero(), |acc, x| acc + x.abs());
+        if !(s <= best) {
+            best = s;
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Translation3, UnitQuaternion, Vector3};
+
+    fn check_against_finite_differences<T: Real>(tol: f64) {
+        let g = Geometry::<T>::posterior();
+        let pose = Isometry3::from_parts(
+            Translation3::new(
+                crate::num::lit(1.5),
+                crate::num::lit(-3.0),
+                crate::num::lit(2.0),
+            ),
+            UnitQuaternion::from_euler_angles(
+                crate::num::lit(0.1),
+                crate::num::lit(-0.05),
+                crate::num::lit(0.3),
+            ),
+        );
+        let j = jacobian(&g, &pose);
+        let h: T = crate::num::lit(1e-3);
+        for c in 0..6 {
+            let mut d = Vector3::zeros();
+            d[c % 3] = h;
+            let step = |s: T| {
+                if c < 3 {
+                    Isometry3::from_parts(
+                        Translation3::from(pose.translation.vector + d * s),
+                        pose.rotation,
+                    )
+                } else {
+                    Isometry3::from_parts(
+                        pose.translation,
+                        UnitQuaternion::from_scaled_axis(d * s) * pose.rotation,
+                    )
+                }
+            };
+            let lp = g.string_lengths(&step(T::one()));
+            let lm = g.string_lengths(&step(-T::one()));
+            for i in 0..6 {
+                let fd = (lp[i] - lm[i]) / (h + h);
+                let err = crate::num::to_f32(fd - j[(i, c)]).abs();
+                assert!(
+                    f64::from(err) < tol,
+                    "row {i} col {c}: fd {fd:?} vs {:?}",
+                    j[(i, c)]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn analytic_jacobian_matches_central_differences_f64() {
+        check_against_finite_differences::<f64>(1e-6);
+    }
+
+    #[test]
+    fn analytic_jacobian_matches_central_differences_f32() {
+        check_against_finite_differences::<f32>(2e-2);
+    }
+
+    #[test]
+    fn one_norm_condition_brackets_two_norm() {
+        let g = Geometry::<f64>::posterior();
+        for k in 0..20 {
+            let x = f64::from(k) - 10.0;
+            let pose = Isometry3::from_parts(
+                Translation3::new(x, 0.5 * x, -0.3 * x),
+                UnitQuaternion::from_euler_angles(0.01 * x, -0.012 * x, 0.05 * x),
+            );
+            let j = jacobian(&g, &pose);
+            let inv = j.try_inverse().unwrap();
+            let c2 = condition_number(&g, &j);
+            let c1 = condition_number_1(&g, &j, &inv);
+            assert!(
+                c1 >= c2 / 6.0 - 1e-9 && c1 <= 6.0 * c2 + 1e-9,
+                "{c1} vs {c2}"
+            );
+        }
+    }
+
+    #[test]
+    fn singular_jacobian_has_infinite_condition() {
+        let g = Geometry::<f64>::posterior();
+        let mut j = jacobian(&g, &Isometry3::identity());
+        let row0 = j.row(0).into_owned();
+        j.row_mut(1).copy_from(&row0);
+        assert!(condition_number(&g, &j) > 1e12);
+        assert_eq!(condition_number(&g, &Matrix6::zeros()), f64::INFINITY);
+    }
+}

@@ -1,0 +1,40 @@
+//! The Patient Tracking Module (PTM): six string potentiometers between the robot's PTM base {B}
+//! and a bite-block anchor {A} on the patient's teeth measure the pose of {A} in {B}.
+//!
+//! - [`Geometry`]: the anchor and base points (Table I presets) and the string lengths of a pose
+//!   (inverse kinematics, Eq. 5).
+//! - [`kinematics`]: the analytic Jacobian of the lengths and its conditioning.
+//! - [`Solver`]: Newton–Raphson forward kinematics on the rotation group.
+//! - [`Tracker`]: the per-tick block: validation, warm start, fault detection (F2–F5).
+//! - [`algorithm1`]: the paper's Algorithm 1 as published (finite differences over Euler angles),
+//!   kept as a baseline and cross-check.
+//!
+//! ```
+//! use endoctl::nalgebra::{Isometry3, Vector3, UnitQuaternion};
+//! use endoctl::ptm::{Geometry, Tracker, TrackerConfig};
+//!
+//! let g = Geometry::<f64>::posterior();
+//! let mut tracker = Tracker::new(g, TrackerConfig::default(), Isometry3::identity());
+//! tracker.register(&g.string_lengths(&Isometry3::identity())).unwrap();
+//! let moved = Isometry3::from_parts(
+//!     Vector3::new(0.02, -0.01, 0.015).into(),
+//!     UnitQuaternion::from_euler_angles(0.001, 0.0, -0.002),
+//! );
+//! let est = tracker.update(&g.string_lengths(&moved)).unwrap();
+//! assert!((est.pose.translation.vector - moved.translation.vector).norm() < 1e-9);
+//! ```
+
+pub mod algorithm1;
+mod error;
+mod geometry;
+pub mod kinematics;
+mod solver;
+mod tracker;
+
+pub use error::{PointSet, PtmError};
+pub use geometry::{Geometry, MIN_POINT_SEPARATION_MM, STRINGS};
+pub use solver::{
+    CONTRACTION, DIVERGENCE_FACTOR, MAX_STEP_MM, MAX_STEP_RAD, REUSE_RADIUS_MM, STALL_LIMIT,
+    Solution, Solver,
+};
+pub use tracker::{Estimate, Tracker, TrackerConfig};

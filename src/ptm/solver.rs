@@ -1,0 +1,272 @@
+//! Newton–Raphson forward kinematics of the PTM: string lengths → pose of {A} in {B}.
+//!
+//! Algorithm 1 of the paper iterates p ← p + J_l(p)⁻¹ (l − IK(p)) with a finite-difference Jacobian
+//! over Euler angles. This solver keeps the iteration and changes three things:
+//!
+//! 1. **Analytic Jacobian on the group.** Rotations are updated by a left increment
+//!    R ← exp([ω]×) R ([`kinematics`](super::kinematics)), never through Euler angles, so there is no
+//!    gimbal singularity anywhere in the workspace.
+//! 2. **A reused linearization (chord steps with automatic refresh).** The inverse Jacobian is
+//!    computed at some pose and kept; while the iterate stays within [`REUSE_RADIUS_MM`] of it, each
+//!    iteration costs one evaluation of the six lengths and a 6 × 6 matrix–vector product. When an
+//!    iteration contracts the residual by less than [`CONTRACTION`], the Jacobian is recomputed at the
+//!    current iterate (a true Newton step), so convergence is never slower than Newton's. The
+//!    linearization survives between calls, which is what makes a warm-started tracker cheap: the
+//!    pose moves ~25 µm per 10 ms tick at 2.5 mm/s, far inside the reuse radius.
+//! 3. **Bounded, guarded work.** At most `max_iterations` iterations; a step is scaled down to
+//!    [`MAX_STEP_MM`] / [`MAX_STEP_RAD`] (cold starts far from the solution); a non-finite iterate,
+//!    a residual that grows past [`DIVERGENCE_FACTOR`] times its start or stops decreasing for
+//!    [`STALL_LIMIT`] fresh Newton steps is reported as divergence.
+//!
+//! The convergence test is Algorithm 1's: the Euclidean norm of the length residual
+//! ‖IK(p) − l‖₂ (mm) below the tolerance.
+
+use nalgebra::{Isometry3, Matrix6, Translation3, UnitQuaternion, Vector3, Vector6};
+
+use super::{Geometry, PtmError, STRINGS, kinematics};
+use crate::Real;
+use crate::num::{lit, to_f32};
+
+/// A linearization is reused while the iterate is within this distance of the pose it was
+/// computed at, measured as ‖δt‖ + L·angle (mm, L the geometry's lever).
+pub const REUSE_RADIUS_MM: f64 = 1.0;
+/// An iteration that shrinks the residual by less than this factor triggers a fresh Jacobian.
+pub const CONTRACTION: f64 = 0.05;
+/// Largest translation of one step, mm (the whole step is scaled, keeping its direction).
+pub const MAX_STEP_MM: f64 = 10.0;
+/// Largest rotation of one step, rad.
+pub const MAX_STEP_RAD: f64 = 0.35;
+/// Divergence: the residual exceeded this multiple of max(initial residual, 1 mm).
+pub const DIVERGENCE_FACTOR: f64 = 1.0e3;
+/// Divergence: this many consecutive fresh Newton steps did not decrease the residual.
+pub const STALL_LIMIT: u32 = 4;
+
+/// A solved pose.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Solution<T: Real> {
+    /// Pose of {A} in {B} (translation mm).
+    pub pose: Isometry3<T>,
+    /// Newton iterations performed (0: the guess already met the tolerance).
+    pub iterations: u32,
+    /// ‖IK(pose) − l‖₂ at the returned pose, mm.
+    pub residual: T,
+    /// 1-norm condition number of the scaled Jacobian near the solution
+    /// ([`kinematics::condition_number_1`]).
+    pub condition: T,
+}
+
+/// Linearization kept between iterations and between calls.
+#[derive(Clone, Copy, Debug)]
+struct Linearization<T: Real> {
+    pose: Isometry3<T>,
+    inverse: Matrix6<T>,
+    condition: T,
+}
+
+/// Newton–Raphson forward kinematics with a reusable linearization (module docs). The state is
+/// only a cache: any call may start from any guess.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Solver<T: Real> {
+    lin: Option<Linearization<T>>,
+}
+
+impl<T: Real> Solver<T> {
+    /// A solver with an empty cache.
+    ///
+    /// ```
+    /// use endoctl::nalgebra::Isometry3;
+    /// use endoctl::ptm::{Geometry, Solver};
+    /// let g = Geometry::<f64>::posterior();
+    /// let truth = Isometry3::translation(2.0, -1.0, 4.0);
+    /// let mut solver = Solver::new();
+    /// let s = solver.solve(&g, &g.string_lengths(&truth), &Isometry3::identity(), 1e-10, 30).unwrap();
+    /// assert!((s.pose.translation.vector - truth.translation.vector).norm() < 1e-9);
+    /// ```
+    pub fn new() -> Self {
+        Self { lin: None }
+    }
+
+    /// Forgets the cached linearization.
+    pub fn clear(&mut self) {
+        self.lin = None;
+    }
+
+    /// Solves for the pose whose string lengths are `lengths` (mm), starting at `guess`, until the
+    /// residual norm is at most `tolerance` (mm) or `max_iterations` iterations were spent. Each
+    /// iteration is one evaluation of the six lengths, one 6 × 6 matrix–vector product and at most
+    /// one Jacobian inversion.
+    ///
+    /// Which of the (up to 40) solutions is found depends on the guess: warm starts and cold starts
+    /// up to 20 mm away with the orientation of the PTM's nominal pose land on the physical one
+    /// throughout the workspace (tests); a guess tilted 20° towards a neighbouring branch may not.
+    ///
+    /// The inputs are assumed finite (the [`Tracker`](super::Tracker) checks them); a non-finite
+    /// input shows up as [`PtmError::Diverged`], never as a pose.
+    pub fn solve(
+        &mut self,
+        geometry: &Geometry<T>,
+        lengths: &[T; STRINGS],
+        guess: &Isometry3<T>,
+        tolerance: T,
+        max_iterations: u32,
+    ) -> Result<Solution<T>, PtmError> {
+        let (pose, iterations) =
+            self.newton(geometry, lengths, guess, tolerance, max_iterations)?;
+        // The condition reported must belong to the solution's neighbourhood.
+        let mut lin = match self.lin {
+            Some(l) => l,
+            None => linearize(geometry, &pose)?,
+        };
+        if distance(&lin.pose, &pose, geometry.lever()) > lit(REUSE_RADIUS_MM) {
+            lin = linearize(geometry, &pose)?;
+            self.lin = Some(lin);
+        }
+        let residual = residual(geometry, &pose, lengths).norm();
+        Ok(Solution {
+            pose,
+            iterations,
+            residual,
+            condition: lin.condition,
+        })
+    }
+
+    /// Newton–Raphson with a reused linearization towards `lengths` from `guess`; returns the pose
+    /// and the iterations used.
+    fn newton(
+        &mut self,
+        geometry: &Geometry<T>,
+        lengths: &[T; STRINGS],
+        guess: &Isometry3<T>,
+        tolerance: T,
+        max_iterations: u32,
+    ) -> Result<(Isometry3<T>, u32), PtmError> {
+        let reuse: T = lit(REUSE_RADIUS_MM);
+        let contraction: T = lit(CONTRACTION);
+        let max_step_mm: T = lit(MAX_STEP_MM);
+        let max_step_rad: T = lit(MAX_STEP_RAD);
+        let lever = geometry.lever();
+
+        let mut pose = *guess;
+        // `fresh`: whether `lin` was computed at the iterate the last step started from (then a slow
+        // step was a full Newton step, and refreshing cannot help).
+        let (mut lin, mut fresh) = match self.lin {
+            Some(l) if distance(&l.pose, &pose, lever) <= reuse => (l, false),
+            _ => (linearize(geometry, &pose)?, true),
+        };
+        let mut prev = T::zero();
+        let mut growth_ref = T::zero();
+        let mut stalls = 0u32;
+        let mut k = 0u32;
+        let result = loop {
+            let r = residual(geometry, &pose, lengths);
+            let rn = r.norm();
+            if !rn.is_finite() {
+                break Err(PtmError::Diverged {
+                    iteration: k,
+                    residual_mm: to_f32(rn),
+                });
+            }
+            if rn <= tolerance {
+                break Ok((pose, k));
+            }
+            if k >= max_iterations {
+                break Err(PtmError::NotConverged {
+                    iterations: k,
+                    residual_mm: to_f32(rn),
+                });
+            }
+            if k == 0 {
+                growth_ref = if rn > T::one() { rn } else { T::one() };
+            } else {
+                if rn > growth_ref * lit(DIVERGENCE_FACTOR) {
+                    break Err(PtmError::Diverged {
+                        iteration: k,
+                        residual_mm: to_f32(rn),
+                    });
+                }
+                if rn > prev * contraction {
+                    if fresh {
+                        // A full Newton step that did not contract: count stalls (non-decrease).
+                        if rn >= prev {
+                            stalls += 1;
+                            if stalls >= STALL_LIMIT {
+                                break Err(PtmError::Diverged {
+                                    iteration: k,
+                                    residual_mm: to_f32(rn),
+                                });
+                            }
+                        } else {
+                            stalls = 0;
+                        }
+                    }
+                    lin = linearize(geometry, &pose)?;
+                    fresh = true;
+                } else {
+                    fresh = false;
+                    stalls = 0;
+                }
+            }
+            let step: Vector6<T> = -(lin.inverse * r);
+            pose = retract(&pose, &step, max_step_mm, max_step_rad);
+            prev = rn;
+            k += 1;
+        };
+        self.lin = Some(lin);
+        result
+    }
+}
+
+/// IK(pose) − l, mm.
+fn residual<T: Real>(g: &Geometry<T>, pose: &Isometry3<T>, lengths: &[T; STRINGS]) -> Vector6<T> {
+    let l = g.string_lengths(pose);
+    Vector6::from_fn(|i, _| match (l.get(i), lengths.get(i)) {
+        (Some(a), Some(b)) => *a - *b,
+        _ => T::zero(),
+    })
+}
+
+fn linearize<T: Real>(g: &Geometry<T>, pose: &Isometry3<T>) -> Result<Linearization<T>, PtmError> {
+    let (_, j) = kinematics::lengths_and_jacobian(g, pose);
+    let singular = PtmError::IllConditioned {
+        condition: f32::INFINITY,
+        limit: f32::INFINITY,
+    };
+    let inverse = j.try_inverse().ok_or(singular)?;
+    let condition = kinematics::condition_number_1(g, &j, &inverse);
+    if !condition.is_finite() {
+        return Err(singular);
+    }
+    Ok(Linearization {
+        pose: *pose,
+        inverse,
+        condition,
+    })
+}
+
+/// ‖δt‖ + L·angle between two poses, mm.
+pub(crate) fn distance<T: Real>(a: &Isometry3<T>, b: &Isometry3<T>, lever: T) -> T {
+    let dt = (a.translation.vector - b.translation.vector).norm();
+    dt + lever * a.rotation.angle_to(&b.rotation)
+}
+
+/// Applies a step (δt, ω) with the left rotation increment, scaled to the step bounds.
+fn retract<T: Real>(pose: &Isometry3<T>, step: &Vector6<T>, max_mm: T, max_rad: T) -> Isometry3<T> {
+    let dt: Vector3<T> = step.fixed_rows::<3>(0).into_owned();
+    let w: Vector3<T> = step.fixed_rows::<3>(3).into_owned();
+    let nt = dt.norm();
+    let nw = w.norm();
+    let mut s = T::one();
+    if nt > max_mm {
+        s = max_mm / nt;
+    }
+    if nw * s > max_rad {
+        s = max_rad / nw;
+    }
+    let mut rotation = UnitQuaternion::from_scaled_axis(w * s) * pose.rotation;
+    rotation.renormalize_fast();
+    Isometry3::from_parts(
+        Translation3::from(pose.translation.vector + dt * s),
+        rotation,
+    )
+}

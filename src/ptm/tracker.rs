@@ -1,0 +1,353 @@
+//! The per-tick PTM block: validated string lengths in, pose of {A} in {B} out.
+//!
+//! Each [`Tracker::update`] checks the six lengths (finite, inside the sensor range, inside the
+//! stroke around the registered lengths), warm-starts the [`Solver`] from the previous estimate
+//! (optionally extrapolated by the last motion), and accepts the solution only if the Jacobian is
+//! well conditioned and the pose did not jump. On any error the tracker keeps its last good pose and
+//! the next good sample is solved from there: no pose is ever reported from bad data (F2–F5).
+
+use nalgebra::Isometry3;
+
+use super::{Geometry, PtmError, STRINGS, Solver};
+use crate::Real;
+use crate::num::{lit, to_f32};
+
+/// Tracker settings. Build with [`TrackerConfig::default`] (the paper's values) and adjust fields;
+/// [`TrackerConfig::validate`] says what is wrong.
+///
+/// ```
+/// use endoctl::ptm::TrackerConfig;
+/// let mut c = TrackerConfig::<f64>::default();
+/// c.max_jump_mm = 1.0;
+/// assert!(c.validate().is_ok());
+/// c.max_iterations = 0;
+/// assert!(c.validate().is_err());
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub struct TrackerConfig<T: Real> {
+    /// Convergence tolerance on ‖IK(p) − l‖₂, mm. Default 1e-10 mm for `f64` (the paper's) and
+    /// 1e-4 mm for `f32`, whose rounding floor on 40–60 mm lengths is about 1e-5 mm.
+    pub tolerance: T,
+    /// Newton–Raphson iteration cap per update (bounded work). Default 30: a warm start needs 1–3,
+    /// a cold start 20 mm away needs up to about 10.
+    pub max_iterations: u32,
+    /// Largest accepted 1-norm condition number of the scaled Jacobian (see
+    /// [`kinematics`](super::kinematics)); the paper: 1000.
+    pub max_condition: T,
+    /// Allowed change of each string from its registered length, mm (exclusive: reaching it is the
+    /// stroke limit). The paper: ±19 mm of the 38 mm stroke.
+    pub half_stroke_mm: T,
+    /// Absolute measuring range of the potentiometers, mm, `(min, max)` inclusive; `None` checks
+    /// only that lengths are positive.
+    pub sensor_range_mm: Option<(T, T)>,
+    /// Largest plausible distance between two consecutive accepted estimates, mm (origin of {A}).
+    /// Default 2 mm.
+    pub max_jump_mm: T,
+    /// Largest plausible rotation between two consecutive accepted estimates, degrees. Default 2°.
+    pub max_jump_deg: T,
+    /// Start each solve from the previous estimate extrapolated by the last inter-sample motion
+    /// (constant velocity per sample) instead of the previous estimate itself. It only changes the
+    /// starting point, never the accepted solution or the jump check. Default `true`.
+    pub predict: bool,
+}
+
+impl<T: Real> Default for TrackerConfig<T> {
+    fn default() -> Self {
+        // f32's epsilon is 1.2e-7; f64's 2.2e-16.
+        let tolerance = if T::default_epsilon() > lit(1e-10) {
+            lit(1e-4)
+        } else {
+            lit(1e-10)
+        };
+        Self {
+            tolerance,
+            max_iterations: 30,
+            max_condition: lit(1000.0),
+            half_stroke_mm: lit(19.0),
+            sensor_range_mm: None,
+            max_jump_mm: lit(2.0),
+            max_jump_deg: lit(2.0),
+            predict: true,
+        }
+    }
+}
+
+impl<T: Real> TrackerConfig<T> {
+    /// Checks every field: finite and positive values, at least one iteration, an ordered sensor
+    /// range with a positive lower end.
+    pub fn validate(&self) -> Result<(), PtmError> {
+        let pos = |x: T| x.is_finite() && x > T::zero();
+        let bad = |field| Err(PtmError::InvalidConfig { field });
+        if !pos(self.tolerance) {
+            return bad("tolerance");
+        }
+        if self.max_iterations == 0 {
+            return bad("max_iterations");
+        }
+        if !pos(self.max_condition) || self.max_condition < T::one() {
+            return bad("max_condition");
+        }
+        if !pos(self.half_stroke_mm) {
+            return bad("half_stroke_mm");
+        }
+        if let Some((lo, hi)) = self.sensor_range_mm {
+            if !(pos(lo) && hi.is_finite() && lo < hi) {
+                return bad("sensor_range_mm");
+            }
+        }
+        if !pos(self.max_jump_mm) {
+            return bad("max_jump_mm");
+        }
+        if !pos(self.max_jump_deg) {
+            return bad("max_jump_deg");
+        }
+        Ok(())
+    }
+}
+
+/// One accepted pose estimate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Estimate<T: Real> {
+    /// Pose of the anchor frame {A} in the base frame {B} (translation in mm).
+    pub pose: Isometry3<T>,
+    /// Newton–Raphson iterations this estimate took.
+    pub iterations: u32,
+    /// ‖IK(pose) − l‖₂ of the measured lengths, mm.
+    pub residual: T,
+    /// 1-norm condition number of the scaled Jacobian at the pose (dimensionless; rotation
+    /// columns divided by the geometry's lever, see [`kinematics`](super::kinematics)).
+    pub condition: T,
+}
+
+/// The warm-started PTM pose tracker (module docs).
+#[derive(Clone, Copy, Debug)]
+pub struct Tracker<T: Real> {
+    geometry: Geometry<T>,
+    config: TrackerConfig<T>,
+    config_ok: Result<(), PtmError>,
+    solver: Solver<T>,
+    initial: Isometry3<T>,
+    last: Option<Estimate<T>>,
+    /// The estimate before `last`, when both came from consecutive accepted samples.
+    before_last: Option<Isometry3<T>>,
+    reference: Option<[T; STRINGS]>,
+    registered: Option<Isometry3<T>>,
+}
+
+impl<T: Real> Tracker<T> {
+    /// A tracker for `geometry`. `initial` is only the first guess of the first solve (a pose of {A}
+    /// in {B}, mm); nothing is registered yet.
+    ///
+    /// An invalid `config` or a non-finite `initial` does not panic: every later call returns the
+    /// error (use [`Tracker::try_new`] to get it at once).
+    ///
+    /// ```
+    /// use endoctl::nalgebra::Isometry3;
+    /// use endoctl::ptm::{Geometry, Tracker, TrackerConfig};
+    /// let g = Geometry::<f64>::posterior();
+    /// let truth = Isometry3::translation(0.5, 1.0, -2.0);
+    /// let mut tracker = Tracker::new(g, TrackerConfig::default(), Isometry3::identity());
+    /// let est = tracker.update(&g.string_lengths(&truth)).unwrap();
+    /// assert!((est.pose.translation.vector - truth.translation.vector).norm() < 1e-9);
+    /// ```
+    pub fn new(geometry: Geometry<T>, config: TrackerConfig<T>, initial: Isometry3<T>) -> Self {
+        let mut config_ok = config.validate();
+        let finite = crate::num::all_finite(initial.translation.vector.iter())
+            && crate::num::all_finite(initial.rotation.coords.iter());
+        if config_ok.is_ok() && !finite {
+            config_ok = Err(PtmError::InvalidConfig { field: "initial" });
+        }
+        Self {
+            geometry,
+            config,
+            config_ok,
+            solver: Solver::new(),
+            initial,
+            last: None,
+            before_last: None,
+            reference: None,
+            registered: None,
+        }
+    }
+
+    /// Like [`Tracker::new`] but refuses an invalid configuration or initial guess.
+    ///
+    /// ```
+    /// use endoctl::nalgebra::Isometry3;
+    /// use endoctl::ptm::{Geometry, Tracker, TrackerConfig};
+    /// let mut c = TrackerConfig::<f32>::default();
+    /// c.tolerance = f32::NAN;
+    /// assert!(Tracker::try_new(Geometry::posterior(), c, Isometry3::identity()).is_err());
+    /// ```
+    pub fn try_new(
+        geometry: Geometry<T>,
+        config: TrackerConfig<T>,
+        initial: Isometry3<T>,
+    ) -> Result<Self, PtmError> {
+        let t = Self::new(geometry, config, initial);
+        t.config_ok.map(|()| t)
+    }
+
+    /// The geometry.
+    pub fn geometry(&self) -> &Geometry<T> {
+        &self.geometry
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &TrackerConfig<T> {
+        &self.config
+    }
+
+    /// The last accepted estimate, if any.
+    pub fn last(&self) -> Option<&Estimate<T>> {
+        self.last.as_ref()
+    }
+
+    /// The registered pose p_d of {A} in {B}, once [`Tracker::register`] succeeded.
+    pub fn registered_pose(&self) -> Option<&Isometry3<T>> {
+        self.registered.as_ref()
+    }
+
+    /// The registered string lengths (stroke reference), mm.
+    pub fn registered_lengths(&self) -> Option<&[T; STRINGS]> {
+        self.reference.as_ref()
+    }
+
+    /// The paper's p_d moment: solves `lengths` and, if they give a valid estimate, makes them the
+    /// stroke reference and the pose the registered one. The stroke check of the lengths themselves
+    /// is skipped (they define it); everything else is checked as in [`Tracker::update`]. On error
+    /// nothing changes.
+    ///
+    /// ```
+    /// use endoctl::nalgebra::Isometry3;
+    /// use endoctl::ptm::{Geometry, Tracker, TrackerConfig};
+    /// let g = Geometry::<f64>::posterior();
+    /// let mut t = Tracker::new(g, TrackerConfig::default(), Isometry3::identity());
+    /// let l = g.string_lengths(&Isometry3::translation(0.0, 0.0, 1.0));
+    /// t.register(&l).unwrap();
+    /// assert_eq!(t.registered_lengths(), Some(&l));
+    /// ```
+    pub fn register(&mut self, lengths: &[T; STRINGS]) -> Result<Estimate<T>, PtmError> {
+        let est = self.solve(lengths, false)?;
+        self.reference = Some(*lengths);
+        self.registered = Some(est.pose);
+        Ok(est)
+    }
+
+    /// Forgets the estimate history (not the registration) and makes `guess` the next starting
+    /// point: the way out after the patient really moved farther than the jump limit while
+    /// samples were refused (a decision for the application, not for the tracker).
+    pub fn reseed(&mut self, guess: Isometry3<T>) {
+        self.initial = guess;
+        self.last = None;
+        self.before_last = None;
+        self.solver.clear();
+    }
+
+    /// Estimates the pose from six measured string lengths (mm, string s1 first).
+    ///
+    /// Errors, checked in this order, each leaving the last good estimate in place: invalid
+    /// configuration; [`PtmError::NonFiniteLength`] (NaN, ±inf, subnormal); [`PtmError::OutOfSensorRange`]
+    /// (outside the configured range, or not positive); [`PtmError::StrokeExceeded`] (once
+    /// registered, |l − l_reg| ≥ half stroke); [`PtmError::NotConverged`] / [`PtmError::Diverged`];
+    /// [`PtmError::IllConditioned`]; [`PtmError::Jump`] (after the first accepted estimate).
+    ///
+    /// ```
+    /// use endoctl::nalgebra::Isometry3;
+    /// use endoctl::ptm::{Geometry, PtmError, Tracker, TrackerConfig};
+    /// let g = Geometry::<f64>::posterior();
+    /// let mut t = Tracker::new(g, TrackerConfig::default(), Isometry3::identity());
+    /// let mut l = g.string_lengths(&Isometry3::identity());
+    /// assert!(t.update(&l).is_ok());
+    /// l[3] = f64::NAN;
+    /// assert_eq!(t.update(&l), Err(PtmError::NonFiniteLength { string: 3 }));
+    /// ```
+    pub fn update(&mut self, lengths: &[T; STRINGS]) -> Result<Estimate<T>, PtmError> {
+        self.solve(lengths, true)
+    }
+
+    fn solve(&mut self, lengths: &[T; STRINGS], stroke: bool) -> Result<Estimate<T>, PtmError> {
+        let result = self.try_solve(lengths, stroke);
+        match result {
+            Ok(est) => {
+                self.before_last = self.last.map(|e| e.pose);
+                self.last = Some(est);
+            }
+            // The motion history is broken: the next solve starts at the last good pose.
+            Err(_) => self.before_last = None,
+        }
+        result
+    }
+
+    fn try_solve(&mut self, lengths: &[T; STRINGS], stroke: bool) -> Result<Estimate<T>, PtmError> {
+        self.config_ok?;
+        let cfg = &self.config;
+        let tiny: T = lit(f64::from(f32::MIN_POSITIVE));
+        for (i, l) in lengths.iter().enumerate() {
+            let string = i as u8;
+            if !l.is_finite() || (*l != T::zero() && l.abs() < tiny) {
+                return Err(PtmError::NonFiniteLength { string });
+            }
+            let in_range = match cfg.sensor_range_mm {
+                Some((lo, hi)) => *l >= lo && *l <= hi,
+                None => *l > T::zero(),
+            };
+            if !in_range {
+                return Err(PtmError::OutOfSensorRange {
+                    string,
+                    length_mm: to_f32(*l),
+                });
+            }
+        }
+        if let (true, Some(reference)) = (stroke, &self.reference) {
+            for (i, (l, r)) in lengths.iter().zip(reference).enumerate() {
+                let deviation = *l - *r;
+                if !(deviation.abs() < cfg.half_stroke_mm) {
+                    return Err(PtmError::StrokeExceeded {
+                        string: i as u8,
+                        deviation_mm: to_f32(deviation),
+                        limit_mm: to_f32(cfg.half_stroke_mm),
+                    });
+                }
+            }
+        }
+        let guess = match (&self.last, &self.before_last) {
+            (Some(last), Some(before)) if cfg.predict => last.pose * before.inverse() * last.pose,
+            (Some(last), _) => last.pose,
+            (None, _) => self.initial,
+        };
+        let sol = self.solver.solve(
+            &self.geometry,
+            lengths,
+            &guess,
+            cfg.tolerance,
+            cfg.max_iterations,
+        )?;
+        if !(sol.condition <= cfg.max_condition) {
+            return Err(PtmError::IllConditioned {
+                condition: to_f32(sol.condition),
+                limit: to_f32(cfg.max_condition),
+            });
+        }
+        if let Some(last) = &self.last {
+            let dt = (sol.pose.translation.vector - last.pose.translation.vector).norm();
+            let da = sol.pose.rotation.angle_to(&last.pose.rotation)
+                * lit(180.0 / core::f64::consts::PI);
+            if !(dt <= cfg.max_jump_mm && da <= cfg.max_jump_deg) {
+                return Err(PtmError::Jump {
+                    translation_mm: to_f32(dt),
+                    rotation_deg: to_f32(da),
+                });
+            }
+        }
+        Ok(Estimate {
+            pose: sol.pose,
+            iterations: sol.iterations,
+            residual: sol.residual,
+            condition: sol.condition,
+        })
+    }
+}

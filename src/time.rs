@@ -248,7 +248,7 @@ mod tests {
         let d = Duration::from_micros(5_000_002_500);
         let s64: f64 = d.as_secs_real();
         let s32: f32 = d.as_secs_real();
-        assert!((s64 - 5_000.0025).abs() < 1e-9);
-        assert!((s32 - 5_000.0025).abs() < 1e-3);
+        assert!((s64 - 5_000.002_5).abs() < 1e-9);
+        assert!((s32 - 5_000.002_5).abs() < 1e-3);
     }
 }

@@ -138,7 +138,7 @@ mod tests {
     use super::*;
     use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
-    fn check_against_finite_differences<T: Real>(tol: f64) {
+    fn check_against_finite_differences<T: Real>(h: f64, tol: f64) {
         let g = Geometry::<T>::posterior();
         let pose = Isometry3::from_parts(
             Translation3::new(
@@ -153,7 +153,7 @@ mod tests {
             ),
         );
         let j = jacobian(&g, &pose);
-        let h: T = crate::num::lit(1e-3);
+        let h: T = crate::num::lit(h);
         for c in 0..6 {
             let mut d = Vector3::zeros();
             d[c % 3] = h;
@@ -186,12 +186,12 @@ mod tests {
 
     #[test]
     fn analytic_jacobian_matches_central_differences_f64() {
-        check_against_finite_differences::<f64>(1e-6);
+        check_against_finite_differences::<f64>(1e-4, 1e-7);
     }
 
     #[test]
     fn analytic_jacobian_matches_central_differences_f32() {
-        check_against_finite_differences::<f32>(2e-2);
+        check_against_finite_differences::<f32>(1e-2, 2e-2);
     }
 
     #[test]

@@ -5,7 +5,10 @@
 //!
 //! 1. **Analytic Jacobian on the group.** Rotations are updated by a left increment
 //!    R ← exp([ω]×) R ([`kinematics`](super::kinematics)), never through Euler angles, so there is no
-//!    gimbal singularity anywhere in the workspace.
+//!    gimbal singularity anywhere in the workspace. The increment is applied to the unit quaternion
+//!    with the retraction q ← normalize((1, ω/2) ⊗ q), which equals exp(ω) ⊗ q up to O(|ω|³)
+//!    (rotation angle 2·atan(|ω|/2) instead of |ω|) and needs no sine or cosine: the Newton
+//!    iteration keeps its convergence because only the first-order term matters.
 //! 2. **A reused linearization (chord steps with automatic refresh).** The inverse Jacobian is
 //!    computed at some pose and kept; while the iterate stays within [`REUSE_RADIUS_MM`] of it, each
 //!    iteration costs one evaluation of the six lengths and a 6 × 6 matrix–vector product. When an
@@ -19,9 +22,12 @@
 //!    [`STALL_LIMIT`] fresh Newton steps is reported as divergence.
 //!
 //! The convergence test is Algorithm 1's: the Euclidean norm of the length residual
-//! ‖IK(p) − l‖₂ (mm) below the tolerance.
+//! ‖IK(p) − l‖₂ (mm) below the tolerance. Near the solution (residual below
+//! [`SQUARED_FORM_BELOW_MM`]) each residual is computed without a square root as
+//! (‖v_i‖² − l_i²)/(2 l_i), which differs from ‖v_i‖ − l_i by the relative factor
+//! (‖v_i‖ − l_i)/(2 l_i): 1e-12 at the f64 tolerance, 1e-6 at the f32 one.
 
-use nalgebra::{Isometry3, Matrix6, Translation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Isometry3, Matrix6, Quaternion, Translation3, UnitQuaternion, Vector3, Vector6};
 
 use super::{Geometry, PtmError, STRINGS, kinematics};
 use crate::Real;
@@ -38,6 +44,9 @@ pub const MAX_STEP_MM: f64 = 10.0;
 pub const MAX_STEP_RAD: f64 = 0.35;
 /// Divergence: the residual exceeded this multiple of max(initial residual, 1 mm).
 pub const DIVERGENCE_FACTOR: f64 = 1.0e3;
+/// Below this residual norm (mm) the iteration uses the square-root-free residual form
+/// (‖v_i‖² − l_i²)/(2 l_i); above it, the exact ‖v_i‖ − l_i.
+pub const SQUARED_FORM_BELOW_MM: f64 = 0.01;
 /// Divergence: this many consecutive fresh Newton steps did not decrease the residual.
 pub const STALL_LIMIT: u32 = 4;
 
@@ -111,28 +120,28 @@ impl<T: Real> Solver<T> {
         tolerance: T,
         max_iterations: u32,
     ) -> Result<Solution<T>, PtmError> {
-        let (pose, iterations) =
+        let (pose, iterations, residual) =
             self.newton(geometry, lengths, guess, tolerance, max_iterations)?;
         // The condition reported must belong to the solution's neighbourhood.
-        let mut lin = match self.lin {
-            Some(l) => l,
-            None => linearize(geometry, &pose)?,
+        let reuse: T = lit(REUSE_RADIUS_MM);
+        let condition = match &self.lin {
+            Some(l) if within(&l.pose, &pose, geometry.lever(), reuse) => l.condition,
+            _ => {
+                let l = linearize(geometry, &pose)?;
+                self.lin = Some(l);
+                l.condition
+            }
         };
-        if distance(&lin.pose, &pose, geometry.lever()) > lit(REUSE_RADIUS_MM) {
-            lin = linearize(geometry, &pose)?;
-            self.lin = Some(lin);
-        }
-        let residual = residual(geometry, &pose, lengths).norm();
         Ok(Solution {
             pose,
             iterations,
             residual,
-            condition: lin.condition,
+            condition,
         })
     }
 
-    /// Newton–Raphson with a reused linearization towards `lengths` from `guess`; returns the pose
-    /// and the iterations used.
+    /// Newton–Raphson with a reused linearization towards `lengths` from `guess`; returns the pose,
+    /// the iterations used and the residual norm there (mm).
     fn newton(
         &mut self,
         geometry: &Geometry<T>,
@@ -140,38 +149,53 @@ impl<T: Real> Solver<T> {
         guess: &Isometry3<T>,
         tolerance: T,
         max_iterations: u32,
-    ) -> Result<(Isometry3<T>, u32), PtmError> {
+    ) -> Result<(Isometry3<T>, u32, T), PtmError> {
         let reuse: T = lit(REUSE_RADIUS_MM);
         let contraction: T = lit(CONTRACTION);
         let max_step_mm: T = lit(MAX_STEP_MM);
         let max_step_rad: T = lit(MAX_STEP_RAD);
         let lever = geometry.lever();
 
+        let exact_above: T = lit(SQUARED_FORM_BELOW_MM);
+        let measured = Vector6::from_column_slice(lengths);
+        let squared = measured.component_mul(&measured);
+        let half_inv = measured.map(|l| T::one() / (l + l));
         let mut pose = *guess;
-        // `fresh`: whether `lin` was computed at the iterate the last step started from (then a slow
-        // step was a full Newton step, and refreshing cannot help).
-        let (mut lin, mut fresh) = match self.lin {
-            Some(l) if distance(&l.pose, &pose, lever) <= reuse => (l, false),
-            _ => (linearize(geometry, &pose)?, true),
+        // `fresh`: whether the linearization was computed at the iterate the last step started
+        // from (then a slow step was a full Newton step, and refreshing cannot help).
+        let mut fresh = false;
+        let lin = match &mut self.lin {
+            Some(l) if within(&l.pose, &pose, lever, reuse) => l,
+            slot => {
+                fresh = true;
+                slot.insert(linearize(geometry, &pose)?)
+            }
         };
         let mut prev = T::zero();
         let mut growth_ref = T::zero();
         let mut stalls = 0u32;
         let mut k = 0u32;
-        let result = loop {
-            let r = residual(geometry, &pose, lengths);
-            let rn = r.norm();
+        loop {
+            let mut r = (geometry.squared_lengths(&pose) - squared).component_mul(&half_inv);
+            let mut rn = r.norm();
+            // The square-root-free form r_i = (‖v_i‖² − l_i²)/(2 l_i) equals ‖v_i‖ − l_i times
+            // (1 + (‖v_i‖ − l_i)/(2 l_i)); far from the solution, use the exact form.
+            if !(rn <= exact_above) {
+                r = residual(geometry, &pose, lengths);
+                rn = r.norm();
+            }
+            let diverged = PtmError::Diverged {
+                iteration: k,
+                residual_mm: to_f32(rn),
+            };
             if !rn.is_finite() {
-                break Err(PtmError::Diverged {
-                    iteration: k,
-                    residual_mm: to_f32(rn),
-                });
+                return Err(diverged);
             }
             if rn <= tolerance {
-                break Ok((pose, k));
+                return Ok((pose, k, rn));
             }
             if k >= max_iterations {
-                break Err(PtmError::NotConverged {
+                return Err(PtmError::NotConverged {
                     iterations: k,
                     residual_mm: to_f32(rn),
                 });
@@ -180,10 +204,7 @@ impl<T: Real> Solver<T> {
                 growth_ref = if rn > T::one() { rn } else { T::one() };
             } else {
                 if rn > growth_ref * lit(DIVERGENCE_FACTOR) {
-                    break Err(PtmError::Diverged {
-                        iteration: k,
-                        residual_mm: to_f32(rn),
-                    });
+                    return Err(diverged);
                 }
                 if rn > prev * contraction {
                     if fresh {
@@ -191,16 +212,13 @@ impl<T: Real> Solver<T> {
                         if rn >= prev {
                             stalls += 1;
                             if stalls >= STALL_LIMIT {
-                                break Err(PtmError::Diverged {
-                                    iteration: k,
-                                    residual_mm: to_f32(rn),
-                                });
+                                return Err(diverged);
                             }
                         } else {
                             stalls = 0;
                         }
                     }
-                    lin = linearize(geometry, &pose)?;
+                    *lin = linearize(geometry, &pose)?;
                     fresh = true;
                 } else {
                     fresh = false;
@@ -211,19 +229,18 @@ impl<T: Real> Solver<T> {
             pose = retract(&pose, &step, max_step_mm, max_step_rad);
             prev = rn;
             k += 1;
-        };
-        self.lin = Some(lin);
-        result
+        }
     }
 }
 
 /// IK(pose) − l, mm.
 fn residual<T: Real>(g: &Geometry<T>, pose: &Isometry3<T>, lengths: &[T; STRINGS]) -> Vector6<T> {
-    let l = g.string_lengths(pose);
-    Vector6::from_fn(|i, _| match (l.get(i), lengths.get(i)) {
-        (Some(a), Some(b)) => *a - *b,
-        _ => T::zero(),
-    })
+    let v = g.string_vectors(pose);
+    let mut r = Vector6::zeros();
+    for ((ri, vi), l) in r.iter_mut().zip(&v).zip(lengths) {
+        *ri = vi.norm() - *l;
+    }
+    r
 }
 
 fn linearize<T: Real>(g: &Geometry<T>, pose: &Isometry3<T>) -> Result<Linearization<T>, PtmError> {
@@ -244,10 +261,14 @@ fn linearize<T: Real>(g: &Geometry<T>, pose: &Isometry3<T>) -> Result<Linearizat
     })
 }
 
-/// ‖δt‖ + L·angle between two poses, mm.
-pub(crate) fn distance<T: Real>(a: &Isometry3<T>, b: &Isometry3<T>, lever: T) -> T {
+/// Whether ‖δt‖ + L·angle between two poses is at most `radius` (mm). The angle is taken as
+/// 2 sin(θ/2) = 2‖imag(q_a⁻¹ q_b)‖, which needs no trigonometry and is within 1 % of θ below
+/// 0.5 rad: this is a cache-reuse heuristic, not a measurement.
+fn within<T: Real>(a: &Isometry3<T>, b: &Isometry3<T>, lever: T, radius: T) -> bool {
     let dt = (a.translation.vector - b.translation.vector).norm();
-    dt + lever * a.rotation.angle_to(&b.rotation)
+    let rel = a.rotation.conjugate() * b.rotation;
+    let half_sin = rel.as_ref().imag().norm();
+    dt + lever * (half_sin + half_sin) <= radius
 }
 
 /// Applies a step (δt, ω) with the left rotation increment, scaled to the step bounds.
@@ -263,8 +284,11 @@ fn retract<T: Real>(pose: &Isometry3<T>, step: &Vector6<T>, max_mm: T, max_rad: 
     if nw * s > max_rad {
         s = max_rad / nw;
     }
-    let mut rotation = UnitQuaternion::from_scaled_axis(w * s) * pose.rotation;
-    rotation.renormalize_fast();
+    // q ← normalize((1, ω/2) ⊗ q): agrees with exp(ω) ⊗ q to second order in |ω| and needs no
+    // trigonometry; Newton's convergence rate depends only on first-order agreement.
+    let half: T = lit(0.5);
+    let dq = Quaternion::from_parts(T::one(), w * (s * half));
+    let rotation = UnitQuaternion::new_normalize(dq * pose.rotation.into_inner());
     Isometry3::from_parts(
         Translation3::from(pose.translation.vector + dt * s),
         rotation,

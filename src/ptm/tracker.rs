@@ -92,10 +92,10 @@ impl<T: Real> TrackerConfig<T> {
         if !pos(self.half_stroke_mm) {
             return bad("half_stroke_mm");
         }
-        if let Some((lo, hi)) = self.sensor_range_mm {
-            if !(pos(lo) && hi.is_finite() && lo < hi) {
-                return bad("sensor_range_mm");
-            }
+        if let Some((lo, hi)) = self.sensor_range_mm
+            && !(pos(lo) && hi.is_finite() && lo < hi)
+        {
+            return bad("sensor_range_mm");
         }
         if !pos(self.max_jump_mm) {
             return bad("max_jump_mm");
@@ -128,6 +128,8 @@ pub struct Tracker<T: Real> {
     geometry: Geometry<T>,
     config: TrackerConfig<T>,
     config_ok: Result<(), PtmError>,
+    /// cos(max_jump_deg / 2), precomputed.
+    jump_cos_half: T,
     solver: Solver<T>,
     initial: Isometry3<T>,
     last: Option<Estimate<T>>,
@@ -160,10 +162,12 @@ impl<T: Real> Tracker<T> {
         if config_ok.is_ok() && !finite {
             config_ok = Err(PtmError::InvalidConfig { field: "initial" });
         }
+        let half_rad = config.max_jump_deg * lit(core::f64::consts::PI / 360.0);
         Self {
             geometry,
             config,
             config_ok,
+            jump_cos_half: half_rad.cos(),
             solver: Solver::new(),
             initial,
             last: None,
@@ -315,7 +319,7 @@ impl<T: Real> Tracker<T> {
             }
         }
         let guess = match (&self.last, &self.before_last) {
-            (Some(last), Some(before)) if cfg.predict => last.pose * before.inverse() * last.pose,
+            (Some(last), Some(before)) if cfg.predict => predict(before, &last.pose),
             (Some(last), _) => last.pose,
             (None, _) => self.initial,
         };
@@ -334,9 +338,16 @@ impl<T: Real> Tracker<T> {
         }
         if let Some(last) = &self.last {
             let dt = (sol.pose.translation.vector - last.pose.translation.vector).norm();
-            let da = sol.pose.rotation.angle_to(&last.pose.rotation)
-                * lit(180.0 / core::f64::consts::PI);
-            if !(dt <= cfg.max_jump_mm && da <= cfg.max_jump_deg) {
+            // cos(θ/2) = |q₁·q₂|: the rotation test needs no trigonometry on the accepting path.
+            let cos_half = sol
+                .pose
+                .rotation
+                .coords
+                .dot(&last.pose.rotation.coords)
+                .abs();
+            if !(dt <= cfg.max_jump_mm && cos_half >= self.jump_cos_half) {
+                let da = sol.pose.rotation.angle_to(&last.pose.rotation)
+                    * lit(180.0 / core::f64::consts::PI);
                 return Err(PtmError::Jump {
                     translation_mm: to_f32(dt),
                     rotation_deg: to_f32(da),
@@ -350,4 +361,17 @@ impl<T: Real> Tracker<T> {
             condition: sol.condition,
         })
     }
+}
+
+/// Constant-velocity extrapolation of the last two estimates: t₂ = 2t₁ − t₀ and q₂ = q₁ q₀⁻¹ q₁
+/// (the last rotation increment applied once more on the left).
+fn predict<T: Real>(before: &Isometry3<T>, last: &Isometry3<T>) -> Isometry3<T> {
+    let t0 = before.translation.vector;
+    let t1 = last.translation.vector;
+    let q1 = last.rotation.into_inner();
+    let q = q1 * before.rotation.into_inner().conjugate() * q1;
+    Isometry3::from_parts(
+        nalgebra::Translation3::from(t1 + t1 - t0),
+        nalgebra::UnitQuaternion::new_normalize(q),
+    )
 }

@@ -87,3 +87,78 @@ pub fn direction(rng: &mut Rng) -> Vector3<f64> {
         }
     }
 }
+
+/// The paper's trajectory test motion: the origin of {A} wanders through the required cylinder
+/// (28 mm along x of {B}, 13 mm across, centred on the nominal pose) with roll and pitch within
+/// ±10°, along smooth segments between random waypoints. Each segment uses the smoothstep profile
+/// 3τ² − 2τ³, whose peak speed is 1.5 × its mean, with the mean at most `max_speed / 1.5`: the speed
+/// never exceeds `max_speed` (mm/s).
+pub struct CylinderWalk {
+    rng: Rng,
+    nominal: Isometry3<f64>,
+    max_speed: f64,
+    from: ([f64; 3], [f64; 2]),
+    to: ([f64; 3], [f64; 2]),
+    t0: f64,
+    duration: f64,
+}
+
+impl CylinderWalk {
+    pub fn new(g: &Geometry<f64>, seed: u64, max_speed: f64) -> Self {
+        let w = Self {
+            rng: Rng(seed),
+            nominal: g.nominal_pose(),
+            max_speed,
+            from: ([0.0; 3], [0.0; 2]),
+            to: ([0.0; 3], [0.0; 2]),
+            t0: 0.0,
+            duration: 1.0,
+        };
+        // Starts at the nominal (registered) pose.
+        w
+    }
+
+    fn waypoint(&mut self) -> ([f64; 3], [f64; 2]) {
+        let x = self.rng.range(-14.0, 14.0);
+        let (y, z) = loop {
+            let y = self.rng.range(-6.5, 6.5);
+            let z = self.rng.range(-6.5, 6.5);
+            if y * y + z * z <= 6.5 * 6.5 {
+                break (y, z);
+            }
+        };
+        (
+            [x, y, z],
+            [self.rng.range(-10.0, 10.0), self.rng.range(-10.0, 10.0)],
+        )
+    }
+
+    /// The pose at time `t` (s); `t` must not decrease between calls.
+    pub fn pose(&mut self, t: f64) -> Isometry3<f64> {
+        while t >= self.t0 + self.duration {
+            self.t0 += self.duration;
+            self.from = self.to;
+            self.to = self.waypoint();
+            let d: f64 = (0..3)
+                .map(|i| (self.to.0[i] - self.from.0[i]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            let mean = self.rng.range(0.1, 1.0) * self.max_speed / 1.5;
+            self.duration = (d / mean).max(0.5);
+        }
+        let tau = ((t - self.t0) / self.duration).clamp(0.0, 1.0);
+        let s = tau * tau * (3.0 - 2.0 * tau);
+        let lerp = |a: f64, b: f64| a + (b - a) * s;
+        let p = [0, 1, 2].map(|i| lerp(self.from.0[i], self.to.0[i]));
+        let rp = [0, 1].map(|i| lerp(self.from.1[i], self.to.1[i]));
+        around_nominal_of(&self.nominal, p, [rp[0], rp[1], 0.0])
+    }
+}
+
+fn around_nominal_of(n: &Isometry3<f64>, t: [f64; 3], rpy_deg: [f64; 3]) -> Isometry3<f64> {
+    let d = pose_deg(t, rpy_deg);
+    Isometry3::from_parts(
+        Translation3::from(n.translation.vector + d.translation.vector),
+        d.rotation * n.rotation,
+    )
+}

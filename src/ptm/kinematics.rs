@@ -3,7 +3,7 @@
 //!
 //! For string i with string vector v_i = R a_i + t − b_i, length l_i = ‖v_i‖ and unit vector
 //! u_i = v_i / l_i, a translation increment δt and a rotation increment ω applied on the left
-//! (R ← exp([ω]×) R, i.e. about the origin of {A}, axes of {B}) change the length by
+//! (R ← exp(\[ω\]×) R, i.e. about the origin of {A}, axes of {B}) change the length by
 //!
 //! δl_i = u_iᵀ δt + ((R a_i) × u_i)ᵀ ω.
 //!

@@ -4,7 +4,7 @@
 //! over Euler angles. This solver keeps the iteration and changes three things:
 //!
 //! 1. **Analytic Jacobian on the group.** Rotations are updated by a left increment
-//!    R ← exp([ω]×) R ([`kinematics`](super::kinematics)), never through Euler angles, so there is no
+//!    R ← exp(\[ω\]×) R ([`kinematics`](super::kinematics)), never through Euler angles, so there is no
 //!    gimbal singularity anywhere in the workspace. The increment is applied to the unit quaternion
 //!    with the retraction q ← normalize((1, ω/2) ⊗ q), which equals exp(ω) ⊗ q up to O(|ω|³)
 //!    (rotation angle 2·atan(|ω|/2) instead of |ω|) and needs no sine or cosine: the Newton
@@ -261,28 +261,34 @@ fn linearize<T: Real>(g: &Geometry<T>, pose: &Isometry3<T>) -> Result<Linearizat
     })
 }
 
-/// Whether ‖δt‖ + L·angle between two poses is at most `radius` (mm). The angle is taken as
-/// 2 sin(θ/2) = 2‖imag(q_a⁻¹ q_b)‖, which needs no trigonometry and is within 1 % of θ below
-/// 0.5 rad: this is a cache-reuse heuristic, not a measurement.
+/// Whether ‖δt‖ + L·angle between two poses is at most `radius` (mm). The angle θ is taken from
+/// |q_a·q_b| = cos(θ/2) as θ ≈ √(8 (1 − |q_a·q_b|)), which needs no trigonometry and is within
+/// 1 % of θ below 0.5 rad: this is a cache-reuse heuristic, not a measurement.
 fn within<T: Real>(a: &Isometry3<T>, b: &Isometry3<T>, lever: T, radius: T) -> bool {
     let dt = (a.translation.vector - b.translation.vector).norm();
-    let rel = a.rotation.conjugate() * b.rotation;
-    let half_sin = rel.as_ref().imag().norm();
-    dt + lever * (half_sin + half_sin) <= radius
+    let cos_half = a.rotation.coords.dot(&b.rotation.coords).abs();
+    let one_minus = T::one() - cos_half;
+    let angle = if one_minus > T::zero() {
+        (one_minus * lit(8.0)).sqrt()
+    } else {
+        T::zero()
+    };
+    dt + lever * angle <= radius
 }
 
 /// Applies a step (δt, ω) with the left rotation increment, scaled to the step bounds.
 fn retract<T: Real>(pose: &Isometry3<T>, step: &Vector6<T>, max_mm: T, max_rad: T) -> Isometry3<T> {
     let dt: Vector3<T> = step.fixed_rows::<3>(0).into_owned();
     let w: Vector3<T> = step.fixed_rows::<3>(3).into_owned();
-    let nt = dt.norm();
-    let nw = w.norm();
+    // Compare squared norms: the square roots are needed only when a bound is hit.
     let mut s = T::one();
-    if nt > max_mm {
-        s = max_mm / nt;
+    let nt2 = dt.norm_squared();
+    if nt2 > max_mm * max_mm {
+        s = max_mm / nt2.sqrt();
     }
-    if nw * s > max_rad {
-        s = max_rad / nw;
+    let nw2 = w.norm_squared();
+    if nw2 * s * s > max_rad * max_rad {
+        s = max_rad / nw2.sqrt();
     }
     // q ← normalize((1, ω/2) ⊗ q): agrees with exp(ω) ⊗ q to second order in |ω| and needs no
     // trigonometry; Newton's convergence rate depends only on first-order agreement.

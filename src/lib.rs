@@ -9,6 +9,8 @@
     )
 )]
 #![doc = include_str!("../README.md")]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
 
 pub use nalgebra;
 

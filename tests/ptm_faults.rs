@@ -347,3 +347,24 @@ fn errors_display_their_numbers() {
     };
     assert!(e.to_string().contains("3 mm"));
 }
+
+#[test]
+fn registration_after_repositioning_is_not_a_jump() {
+    // A new registration (after a file exchange the robot is repositioned) may be far from the
+    // last estimate; it becomes the new stroke reference.
+    let (g, mut t, _) = registered_tracker();
+    let moved = around_nominal(&g, [6.0, -3.0, 2.0], [4.0, -3.0, 0.0]);
+    let l = g.string_lengths(&moved);
+    assert!(matches!(t.update(&l), Err(PtmError::Jump { .. })));
+    let est = t.register(&l).unwrap();
+    assert!(pose_error(&est.pose, &moved).0 < 1e-9);
+    assert_eq!(t.registered_lengths(), Some(&l));
+    assert_eq!(t.registered_pose(), Some(&est.pose));
+    // Strokes are now measured from the new reference.
+    let mut far = l;
+    far[0] += 19.5;
+    assert!(matches!(
+        t.update(&far),
+        Err(PtmError::StrokeExceeded { string: 0, .. })
+    ));
+}

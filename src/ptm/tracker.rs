@@ -115,7 +115,9 @@ pub struct Estimate<T: Real> {
     pub pose: Isometry3<T>,
     /// Newton–Raphson iterations this estimate took.
     pub iterations: u32,
-    /// ‖IK(pose) − l‖₂ of the measured lengths, mm.
+    /// ‖IK(pose) − l‖₂ of the measured lengths, mm, as the solver evaluated it (square-root-free
+    /// form near the solution, equal to the exact value to a relative 1e-12 in f64 and 1e-6 in
+    /// f32; see [`Solver`]).
     pub residual: T,
     /// 1-norm condition number of the scaled Jacobian at the pose (dimensionless; rotation
     /// columns divided by the geometry's lever, see [`kinematics`](super::kinematics)).
@@ -221,9 +223,10 @@ impl<T: Real> Tracker<T> {
     }
 
     /// The paper's p_d moment: solves `lengths` and, if they give a valid estimate, makes them the
-    /// stroke reference and the pose the registered one. The stroke check of the lengths themselves
-    /// is skipped (they define it); everything else is checked as in [`Tracker::update`]. On error
-    /// nothing changes.
+    /// stroke reference and the pose the registered one. The stroke check (the lengths define it)
+    /// and the jump check (a new registration follows a repositioning, e.g. after a file
+    /// exchange) are skipped; everything else is checked as in [`Tracker::update`], starting from
+    /// the last estimate. On error nothing changes.
     ///
     /// ```
     /// use endoctl::nalgebra::Isometry3;
@@ -273,8 +276,8 @@ impl<T: Real> Tracker<T> {
         self.solve(lengths, true)
     }
 
-    fn solve(&mut self, lengths: &[T; STRINGS], stroke: bool) -> Result<Estimate<T>, PtmError> {
-        let result = self.try_solve(lengths, stroke);
+    fn solve(&mut self, lengths: &[T; STRINGS], tracking: bool) -> Result<Estimate<T>, PtmError> {
+        let result = self.try_solve(lengths, tracking);
         match result {
             Ok(est) => {
                 self.before_last = self.last.map(|e| e.pose);
@@ -286,7 +289,12 @@ impl<T: Real> Tracker<T> {
         result
     }
 
-    fn try_solve(&mut self, lengths: &[T; STRINGS], stroke: bool) -> Result<Estimate<T>, PtmError> {
+    /// `tracking`: an ordinary update (stroke and jump checks on) rather than a registration.
+    fn try_solve(
+        &mut self,
+        lengths: &[T; STRINGS],
+        tracking: bool,
+    ) -> Result<Estimate<T>, PtmError> {
         self.config_ok?;
         let cfg = &self.config;
         let tiny: T = lit(f64::from(f32::MIN_POSITIVE));
@@ -306,7 +314,7 @@ impl<T: Real> Tracker<T> {
                 });
             }
         }
-        if let (true, Some(reference)) = (stroke, &self.reference) {
+        if let (true, Some(reference)) = (tracking, &self.reference) {
             for (i, (l, r)) in lengths.iter().zip(reference).enumerate() {
                 let deviation = *l - *r;
                 if !(deviation.abs() < cfg.half_stroke_mm) {
@@ -336,7 +344,7 @@ impl<T: Real> Tracker<T> {
                 limit: to_f32(cfg.max_condition),
             });
         }
-        if let Some(last) = &self.last {
+        if let (true, Some(last)) = (tracking, &self.last) {
             let dt = (sol.pose.translation.vector - last.pose.translation.vector).norm();
             // cos(θ/2) = |q₁·q₂|: the rotation test needs no trigonometry on the accepting path.
             let cos_half = sol

@@ -1,0 +1,66 @@
+//! The control blocks' error type.
+
+use core::fmt;
+
+/// Why a control block refused its parameters or an input.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum ControlError {
+    /// A parameter is out of its domain (non-finite, negative, zero where it must be positive).
+    InvalidParameter {
+        /// The parameter's name.
+        name: &'static str,
+        /// The axis (0..=5: x, y, z, φ, ψ, θ), or 255 for a scalar parameter.
+        axis: u8,
+        /// The offending value (NaN if it was NaN).
+        value: f32,
+    },
+    /// A rate is not usable: zero, non-finite, or not an integer multiple of another rate.
+    InvalidRate {
+        /// The parameter's name.
+        name: &'static str,
+        /// The rate, Hz.
+        hz: f32,
+    },
+    /// An input of this tick is NaN or infinite: the block produced nothing and kept its state.
+    NonFiniteInput {
+        /// Which input.
+        input: &'static str,
+        /// Component index within it.
+        index: u8,
+    },
+}
+
+impl fmt::Display for ControlError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::InvalidParameter { name, axis, value } if *axis == 255 => {
+                write!(f, "invalid parameter {name} = {value}")
+            }
+            Self::InvalidParameter { name, axis, value } => {
+                write!(f, "invalid parameter {name}[{axis}] = {value}")
+            }
+            Self::InvalidRate { name, hz } => write!(f, "invalid rate {name} = {hz} Hz"),
+            Self::NonFiniteInput { input, index } => {
+                write!(f, "non-finite input {input}[{index}]")
+            }
+        }
+    }
+}
+
+impl core::error::Error for ControlError {}
+
+/// Checks that every component of a 6-vector input is finite.
+pub(crate) fn check_finite<T: crate::Real>(
+    v: &nalgebra::Vector6<T>,
+    input: &'static str,
+) -> Result<(), ControlError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(ControlError::NonFiniteInput {
+            input,
+            index: i as u8,
+        }),
+        None => Ok(()),
+    }
+}

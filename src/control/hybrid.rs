@@ -1,0 +1,440 @@
+//! The hybrid position/force controller of Fig. 10, with the paper's three variants.
+//!
+//! # Frames, chain and signs
+//! - {B}: PTM base, fixed to the flange. {A}: anchor on the teeth. {F}: file frame (origin at the
+//!   top of the fluted part, +z along the file toward the tip), fixed to the flange; its pose in
+//!   {B} is [`HybridParams::file_in_base`] (CAD + TCP calibration).
+//! - The PTM measures p_s = ᴮT_A; registration stored p_d (the value of ᴮT_A when leaving Idle).
+//! - **Pose error.** The rigid motion M of {F}, expressed in {F}, that brings the relative pose
+//!   back to p_d while the patient stays put: with ᶠT_B = (ᴮT_F)⁻¹,
+//!   M = ᶠT_B · p_s · p_d⁻¹ · ᴮT_F. Moving the file by M (F ← F·M) makes ᴮT_A equal p_d again
+//!   exactly (tested). The error vector is e = (t_M, log R_M): the translation of M in mm and its
+//!   rotation vector in rad, both in {F} — computed on SE(3), never by subtracting Euler angles.
+//!   A patient moving +1 mm along x of {F} gives e_x = +1 mm: the file follows.
+//! - **Wrenches** are those the environment applies to the file, in {F}, at its origin, after
+//!   gravity/bias compensation ([`Wrench`]). Pushing into the canal reads f_z < 0; the desired
+//!   insertion wrench is therefore ξ_d,z < 0.
+//! - **Admittance** (Eq. 22): ṗ_adm = C(s)(ξ_d − ξ_s) + ṗ_f per axis with C(s) = −k_a/(m_a s + b_a)
+//!   ([`Admittance`]), θ (file spin) has k_a = 0: reactive drilling torque never steers the robot.
+//! - **Compensator** (Eq. 24): ṗ_f = (k_f δ_x, k_f δ_y, 0, 0, 0, 0), δ from the file model
+//!   ([`FileModel::estimate`]): the file bends the way the wall pushes it, and the robot moves the
+//!   same way to straighten it.
+//! - **Position loop** (Eqs. 20–21): p_err = e + p_adm, with p_adm = ∫ ṗ_adm dt, and
+//!   ṗ_cmd = k_p ∘ p_err + k_d ∘ ṗ_err ([`Pd`]).
+//!
+//! # Multi-rate
+//! [`Hybrid::step`] is called at the tick rate ([`HybridParams::tick_hz`], 500 Hz: the position
+//! loop rate). The force loop (admittance and compensator) runs on ticks 0, d, 2d, … with the
+//! divider d = tick_hz / force_hz (5 for 500/100 Hz; the constructor refuses a non-integer
+//! ratio); between its runs ṗ_adm is held. p_adm integrates the held ṗ_adm every tick
+//! (dt = 1/tick_hz) and is clamped to ±[`HybridParams::max_offset`] (no wind-up).
+//!
+//! # Variants (Table V)
+//! - (a) [`Variant::AdmittanceOnly`]: ṗ_cmd = C(s)(ξ_d − ξ_s); no PTM, no compensator.
+//! - (b) [`Variant::AdmittanceCompensator`]: ṗ_cmd = C(s)(ξ_d − ξ_s) + ṗ_f; no PTM.
+//! - (c) [`Variant::Hybrid`]: the full Fig. 10 loop above.
+//!
+//! For (a) and (b) the command is clamped to the admittance limits.
+
+use nalgebra::{Isometry3, Vector6};
+
+use super::error::{ControlError, check_finite};
+use super::params::TABLE_II;
+use super::{Admittance, AdmittanceParams, Pd, PdParams};
+use crate::Real;
+use crate::deflection::{Deflection, FileModel};
+use crate::ft::Wrench;
+use crate::num::{lit, to_f32};
+
+/// Which of the paper's controllers runs (Table V).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Variant {
+    /// (a) admittance only.
+    AdmittanceOnly,
+    /// (b) admittance and the file-flexibility compensator, no PTM.
+    AdmittanceCompensator,
+    /// (c) hybrid position/force control with the PTM inner loop.
+    Hybrid,
+}
+
+impl Variant {
+    /// The paper's label: `'a'`, `'b'` or `'c'`.
+    pub fn label(self) -> char {
+        match self {
+            Self::AdmittanceOnly => 'a',
+            Self::AdmittanceCompensator => 'b',
+            Self::Hybrid => 'c',
+        }
+    }
+
+    /// The variant of a label `'a'`, `'b'`, `'c'`.
+    ///
+    /// ```
+    /// use endoctl::control::Variant;
+    /// assert_eq!(Variant::from_label('c'), Some(Variant::Hybrid));
+    /// assert_eq!(Variant::from_label('d'), None);
+    /// ```
+    pub fn from_label(label: char) -> Option<Self> {
+        match label {
+            'a' => Some(Self::AdmittanceOnly),
+            'b' => Some(Self::AdmittanceCompensator),
+            'c' => Some(Self::Hybrid),
+            _ => None,
+        }
+    }
+
+    fn uses_compensator(self) -> bool {
+        !matches!(self, Self::AdmittanceOnly)
+    }
+}
+
+/// Parameters of the hybrid controller. Start from [`HybridParams::table_ii`] and adjust fields.
+///
+/// ```
+/// use endoctl::control::{HybridParams, Variant};
+/// let mut p = HybridParams::<f64>::table_ii(Variant::Hybrid);
+/// p.force_hz = 125; // 500 / 125 = 4: accepted
+/// assert!(p.validate().is_ok());
+/// p.force_hz = 300; // not a divisor of 500
+/// assert!(p.validate().is_err());
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub struct HybridParams<T: Real> {
+    /// Which controller.
+    pub variant: Variant,
+    /// Rate at which [`Hybrid::step`] is called (the position loop), Hz. Paper: 500.
+    pub tick_hz: u32,
+    /// Force loop rate, Hz; must divide `tick_hz`. Paper: 100.
+    pub force_hz: u32,
+    /// Outer-loop admittance per axis.
+    pub admittance: AdmittanceParams<T>,
+    /// Inner-loop PD per axis.
+    pub pd: PdParams<T>,
+    /// Compensator gain k_f on x and y, 1/s (Table II: 2).
+    pub k_f: [T; 2],
+    /// Pose of the file frame {F} in the PTM base {B} (translation mm).
+    pub file_in_base: Isometry3<T>,
+    /// Bound on the integrated admittance offset p_adm per axis: mm on x, y, z, rad on φ, ψ, θ.
+    /// z must allow the whole insertion depth. Default 5, 5, 40 mm and 0.2 rad.
+    pub max_offset: [T; 6],
+    /// S2 lateral force limit on the file, N: ‖(f_x, f_y)‖ above it is reported. 3.9 N.
+    pub lateral_force_limit_n: T,
+    /// S2 axial torque limit, N·mm (= mN·m): |τ_z| above it is reported. 12 mN·m.
+    pub axial_torque_limit_nmm: T,
+}
+
+impl<T: Real> HybridParams<T> {
+    /// Table II gains and rates (with the unit mapping of [`params`](super::params)), the file
+    /// frame coinciding with {B}, and the S2 limits.
+    pub fn table_ii(variant: Variant) -> Self {
+        Self {
+            variant,
+            tick_hz: TABLE_II.position_loop_hz,
+            force_hz: TABLE_II.force_loop_hz,
+            admittance: AdmittanceParams::table_ii(),
+            pd: PdParams::table_ii(),
+            k_f: [lit(TABLE_II.k_f[0]), lit(TABLE_II.k_f[1])],
+            file_in_base: Isometry3::identity(),
+            max_offset: [5.0, 5.0, 40.0, 0.2, 0.2, 0.2].map(lit),
+            lateral_force_limit_n: lit(3.9),
+            axial_torque_limit_nmm: lit(12.0),
+        }
+    }
+
+    /// Checks every value (F14): rates positive with an integer ratio, the blocks' parameters,
+    /// finite non-negative k_f, a finite file pose, positive offsets and limits.
+    pub fn validate(&self) -> Result<(), ControlError> {
+        if self.tick_hz == 0 {
+            return Err(ControlError::InvalidRate { name: "tick_hz", hz: 0.0 });
+        }
+        if self.force_hz == 0 || self.force_hz > self.tick_hz || self.tick_hz % self.force_hz != 0
+        {
+            return Err(ControlError::InvalidRate { name: "force_hz", hz: self.force_hz as f32 });
+        }
+        self.admittance.validate()?;
+        self.pd.validate()?;
+        let bad = |name, axis: usize, value: T| ControlError::InvalidParameter {
+            name,
+            axis: axis as u8,
+            value: to_f32(value),
+        };
+        for (i, k) in self.k_f.iter().enumerate() {
+            if !(k.is_finite() && *k >= T::zero()) {
+                return Err(bad("k_f", i, *k));
+            }
+        }
+        for (i, m) in self.max_offset.iter().enumerate() {
+            if !(m.is_finite() && *m > T::zero()) {
+                return Err(bad("max_offset", i, *m));
+            }
+        }
+        let pose = &self.file_in_base;
+        if !(crate::num::all_finite(pose.translation.vector.iter())
+            && crate::num::all_finite(pose.rotation.coords.iter()))
+        {
+            return Err(bad("file_in_base", 255, T::nan()));
+        }
+        for (name, v) in [
+            ("lateral_force_limit_n", self.lateral_force_limit_n),
+            ("axial_torque_limit_nmm", self.axial_torque_limit_nmm),
+        ] {
+            if !(v.is_finite() && v > T::zero()) {
+                return Err(bad(name, 255, v));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The inputs of one tick.
+#[derive(Clone, Copy, Debug)]
+pub struct HybridInput<'a, T: Real> {
+    /// Measured PTM pose p_s = ᴮT_A (mm). Needed by [`Variant::Hybrid`]; ignored by (a) and (b).
+    pub pose: Option<&'a Isometry3<T>>,
+    /// Registered pose p_d = ᴮT_A at registration (mm). Needed by [`Variant::Hybrid`].
+    pub registered: Option<&'a Isometry3<T>>,
+    /// Measured wrench ξ_s on the file, in {F} (N, N·mm), gravity/bias compensated.
+    pub wrench: &'a Wrench<T>,
+    /// Desired wrench ξ_d on the file, in {F} (N, N·mm). Insertion: f_z < 0.
+    pub desired: &'a Wrench<T>,
+    /// The file in use.
+    pub file: &'a FileModel<T>,
+}
+
+/// S2 limit check of one tick's measured wrench.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct LimitCheck<T: Real> {
+    /// ‖(f_x, f_y)‖ on the file, N.
+    pub lateral_force_n: T,
+    /// |τ_z| about the file axis, N·mm (= mN·m).
+    pub axial_torque_nmm: T,
+    /// `lateral_force_n` is above the S2 limit.
+    pub lateral_exceeded: bool,
+    /// `axial_torque_nmm` is above the S2 limit.
+    pub torque_exceeded: bool,
+}
+
+impl<T: Real> LimitCheck<T> {
+    /// Whether any S2 limit is exceeded (F7: the workflow halts).
+    pub fn violated(&self) -> bool {
+        self.lateral_exceeded || self.torque_exceeded
+    }
+}
+
+/// The outputs of one tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct HybridOutput<T: Real> {
+    /// Velocity command ṗ_cmd in {F}: (v_x, v_y, v_z) mm/s, (ω_x, ω_y, ω_z) rad/s.
+    pub command: Vector6<T>,
+    /// SE(3) pose error e in {F} (mm, rad; module docs); zero for (a) and (b).
+    pub pose_error: Vector6<T>,
+    /// The held outer-loop velocity ṗ_adm (admittance + compensator), mm/s and rad/s.
+    pub admittance_velocity: Vector6<T>,
+    /// The integrated admittance offset p_adm (mm, rad); zero for (a) and (b).
+    pub offset: Vector6<T>,
+    /// The file deflection estimate of the last force-loop run, if the estimator was active.
+    pub deflection: Option<Deflection<T>>,
+    /// Whether the force loop ran on this tick.
+    pub force_loop_ran: bool,
+    /// The S2 limit check of this tick's wrench.
+    pub limits: LimitCheck<T>,
+}
+
+/// The hybrid controller (module docs).
+#[derive(Clone, Copy, Debug)]
+pub struct Hybrid<T: Real> {
+    params: HybridParams<T>,
+    base_in_file: Isometry3<T>,
+    admittance: Admittance<T>,
+    pd: Pd<T>,
+    divider: u32,
+    tick: u32,
+    dt: T,
+    held: Vector6<T>,
+    offset: Vector6<T>,
+    deflection: Option<Deflection<T>>,
+}
+
+impl<T: Real> Hybrid<T> {
+    /// Validates `params` and builds the blocks at their rates.
+    ///
+    /// ```
+    /// use endoctl::control::{Hybrid, HybridParams, Variant};
+    /// let h = Hybrid::new(HybridParams::<f64>::table_ii(Variant::Hybrid)).unwrap();
+    /// assert_eq!(h.divider(), 5);
+    /// ```
+    pub fn new(params: HybridParams<T>) -> Result<Self, ControlError> {
+        params.validate()?;
+        let tick_hz: T = lit(f64::from(params.tick_hz));
+        let force_hz: T = lit(f64::from(params.force_hz));
+        Ok(Self {
+            admittance: Admittance::new(&params.admittance, force_hz)?,
+            pd: Pd::new(&params.pd, tick_hz)?,
+            divider: params.tick_hz / params.force_hz,
+            tick: 0,
+            dt: T::one() / tick_hz,
+            base_in_file: params.file_in_base.inverse(),
+            held: Vector6::zeros(),
+            offset: Vector6::zeros(),
+            deflection: None,
+            params,
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &HybridParams<T> {
+        &self.params
+    }
+
+    /// Ticks per force-loop run.
+    pub fn divider(&self) -> u32 {
+        self.divider
+    }
+
+    /// Clears every state: filters, the held velocity, the offset, the tick phase. Call it when
+    /// the workflow (re-)enters a controlled state.
+    pub fn reset(&mut self) {
+        self.admittance.reset();
+        self.pd.reset();
+        self.tick = 0;
+        self.held = Vector6::zeros();
+        self.offset = Vector6::zeros();
+        self.deflection = None;
+    }
+
+    /// The SE(3) pose error e in {F} (module docs) of a measured pose `p_s` against the
+    /// registered `p_d` (both ᴮT_A, mm): (translation mm, rotation vector rad).
+    ///
+    /// ```
+    /// use endoctl::control::{Hybrid, HybridParams, Variant};
+    /// use endoctl::nalgebra::Isometry3;
+    /// let h = Hybrid::new(HybridParams::<f64>::table_ii(Variant::Hybrid)).unwrap();
+    /// let p_d = Isometry3::translation(-10.0, 0.0, 0.0);
+    /// let p_s = Isometry3::translation(-9.5, 0.0, 0.0); // the patient moved +0.5 mm along x
+    /// let e = h.pose_error(&p_s, &p_d);
+    /// assert!((e[0] - 0.5).abs() < 1e-12); // {F} = {B} here: the file follows along +x
+    /// ```
+    pub fn pose_error(&self, p_s: &Isometry3<T>, p_d: &Isometry3<T>) -> Vector6<T> {
+        let m = self.base_in_file * p_s * p_d.inverse() * self.params.file_in_base;
+        let t = m.translation.vector;
+        let w = m.rotation.scaled_axis();
+        Vector6::new(t.x, t.y, t.z, w.x, w.y, w.z)
+    }
+
+    /// The S2 check of a wrench on the file (N, N·mm) against the configured limits.
+    pub fn check_limits(&self, wrench: &Wrench<T>) -> LimitCheck<T> {
+        let lateral = (wrench.force.x * wrench.force.x + wrench.force.y * wrench.force.y).sqrt();
+        let axial = wrench.torque.z.abs();
+        LimitCheck {
+            lateral_force_n: lateral,
+            axial_torque_nmm: axial,
+            lateral_exceeded: !(lateral <= self.params.lateral_force_limit_n),
+            torque_exceeded: !(axial <= self.params.axial_torque_limit_nmm),
+        }
+    }
+
+    /// One tick (module docs). Every input is checked first: a non-finite wrench, desired
+    /// wrench or pose, or a missing pose for [`Variant::Hybrid`], returns an error, produces no
+    /// command and leaves every state untouched (the caller holds or halts).
+    ///
+    /// ```
+    /// use endoctl::control::{Hybrid, HybridInput, HybridParams, Variant};
+    /// use endoctl::deflection::FileModel;
+    /// use endoctl::ft::Wrench;
+    /// use endoctl::nalgebra::Isometry3;
+    /// let mut h = Hybrid::new(HybridParams::<f64>::table_ii(Variant::Hybrid)).unwrap();
+    /// let (p_d, file) = (Isometry3::translation(-10.0, 0.0, 0.0), FileModel::protaper_s1());
+    /// let p_s = Isometry3::translation(-9.9, 0.0, 0.0);
+    /// let (w, zero) = (Wrench::zero(), Wrench::zero());
+    /// let input = HybridInput { pose: Some(&p_s), registered: Some(&p_d), wrench: &w, desired: &zero, file: &file };
+    /// let out = h.step(&input).unwrap();
+    /// assert!((out.command[0] - 0.5).abs() < 1e-9); // k_p 5/s × 0.1 mm
+    /// ```
+    pub fn step(&mut self, input: &HybridInput<'_, T>) -> Result<HybridOutput<T>, ControlError> {
+        // 1. Validate everything before touching any state.
+        let wrench = input.wrench.to_vector();
+        check_finite(&wrench, "wrench")?;
+        let desired = input.desired.to_vector();
+        check_finite(&desired, "desired wrench")?;
+        let variant = self.params.variant;
+        let poses = match (variant, input.pose, input.registered) {
+            (Variant::Hybrid, Some(p_s), Some(p_d)) => {
+                for (name, p) in [("pose", p_s), ("registered pose", p_d)] {
+                    let v = Vector6::new(
+                        p.translation.vector.x,
+                        p.translation.vector.y,
+                        p.translation.vector.z,
+                        p.rotation.coords.x,
+                        p.rotation.coords.y,
+                        p.rotation.coords.z,
+                    );
+                    check_finite(&v, name)?;
+                    if !p.rotation.coords.w.is_finite() {
+                        return Err(ControlError::NonFiniteInput { input: name, index: 6 });
+                    }
+                }
+                Some((p_s, p_d))
+            }
+            (Variant::Hybrid, None, _) => {
+                return Err(ControlError::NonFiniteInput { input: "pose", index: 0 });
+            }
+            (Variant::Hybrid, _, None) => {
+                return Err(ControlError::NonFiniteInput { input: "registered pose", index: 0 });
+            }
+            _ => None,
+        };
+
+        // 2. Outer force loop on its ticks.
+        let force_loop = self.tick % self.divider == 0;
+        if force_loop {
+            let mut v = self.admittance.step(&(desired - wrench))?;
+            self.deflection = if variant.uses_compensator() {
+                input.file.estimate(input.wrench)
+            } else {
+                None
+            };
+            if let Some(d) = &self.deflection {
+                v[0] += self.params.k_f[0] * d.delta_mm.x;
+                v[1] += self.params.k_f[1] * d.delta_mm.y;
+            }
+            self.held = v;
+        }
+        self.tick = self.tick.wrapping_add(1) % self.divider;
+
+        // 3. Inner loop or pass-through.
+        let (command, pose_error) = match poses {
+            Some((p_s, p_d)) => {
+                let max = &self.params.max_offset;
+                let mut offset = self.offset + self.held * self.dt;
+                for (o, m) in offset.iter_mut().zip(max) {
+                    *o = if *o > *m { *m } else if *o < -*m { -*m } else { *o };
+                }
+                self.offset = offset;
+                let e = self.pose_error(p_s, p_d);
+                (self.pd.step(&(e + offset))?, e)
+            }
+            None => {
+                let lim = &self.params.admittance.limit;
+                let mut c = self.held;
+                for (x, l) in c.iter_mut().zip(lim) {
+                    *x = if *x > *l { *l } else if *x < -*l { -*l } else { *x };
+                }
+                (c, Vector6::zeros())
+            }
+        };
+        Ok(HybridOutput {
+            command,
+            pose_error,
+            admittance_velocity: self.held,
+            offset: self.offset,
+            deflection: self.deflection,
+            force_loop_ran: force_loop,
+            limits: self.check_limits(input.wrench),
+        })
+    }
+}

@@ -14,6 +14,7 @@
 
 pub use nalgebra;
 
+pub mod deflection;
 pub mod ft;
 mod num;
 pub mod ptm;

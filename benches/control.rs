@@ -10,13 +10,20 @@
 //!   with the force loop every 5th tick, one tick per call (the PTM solve is not included).
 //! - `control/hybrid_force_tick_f64`: every tick runs the force loop (force_hz = tick_hz): the
 //!   worst tick.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::indexing_slicing
+)]
 
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use endoctl::Real;
-use endoctl::control::{Admittance, AdmittanceParams, Hybrid, HybridInput, HybridParams, Pd, PdParams, Variant};
+use endoctl::control::{
+    Admittance, AdmittanceParams, Hybrid, HybridInput, HybridParams, Pd, PdParams, Variant,
+};
 use endoctl::deflection::FileModel;
 use endoctl::ft::Wrench;
 use endoctl::nalgebra::{self, Isometry3, UnitQuaternion, Vector3};
@@ -31,7 +38,11 @@ fn wrenches<T: Real>() -> Vec<Wrench<T>> {
             let a = i as f64 * 0.1;
             let f = Vector3::new(lit(0.3 * a.sin()), lit(0.2 * a.cos()), lit(-0.4));
             let l: T = lit(8.0);
-            Wrench::new(f, Vector3::new(T::zero(), T::zero(), l).cross(&f) + Vector3::new(T::zero(), T::zero(), lit(2.0)))
+            Wrench::new(
+                f,
+                Vector3::new(T::zero(), T::zero(), l).cross(&f)
+                    + Vector3::new(T::zero(), T::zero(), lit(2.0)),
+            )
         })
         .collect()
 }
@@ -78,7 +89,14 @@ fn baseline(c: &mut Criterion) {
         b.iter(|| {
             k = (k + 1) % ws.len();
             let w = black_box(&ws[k]);
-            let x = [-w.force.x, -w.force.y, -w.force.z, -w.torque.x, -w.torque.y, -w.torque.z];
+            let x = [
+                -w.force.x,
+                -w.force.y,
+                -w.force.z,
+                -w.torque.x,
+                -w.torque.y,
+                -w.torque.z,
+            ];
             let mut u = [0.0; 6];
             for i in 0..6 {
                 let y = (alpha[i] * yp[i] + beta[i] * (x[i] + xp[i])).clamp(-10.0, 10.0);
@@ -106,13 +124,18 @@ fn hybrid<T: Real>(c: &mut Criterion, name: &str, every_tick: bool) {
         .map(|i| {
             let a = i as f64 * 0.05;
             Isometry3::from_parts(
-                (p_d.translation.vector + Vector3::new(lit(0.1 * a.sin()), lit(0.05 * a.cos()), T::zero())).into(),
+                (p_d.translation.vector
+                    + Vector3::new(lit(0.1 * a.sin()), lit(0.05 * a.cos()), T::zero()))
+                .into(),
                 UnitQuaternion::from_euler_angles(lit(0.001 * a), T::zero(), T::zero()),
             )
         })
         .collect();
     let ws = wrenches::<T>();
-    let desired = Wrench::new(Vector3::new(T::zero(), T::zero(), lit(-0.4)), Vector3::zeros());
+    let desired = Wrench::new(
+        Vector3::new(T::zero(), T::zero(), lit(-0.4)),
+        Vector3::zeros(),
+    );
     let mut k = 0usize;
     c.bench_function(name, |b| {
         b.iter(|| {

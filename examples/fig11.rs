@@ -41,7 +41,12 @@ struct Run {
 }
 
 fn simulate(file: &FileModel<f64>, k_f: f64, insertion_mm: f64) -> Result<Run, Box<dyn Error>> {
-    let params = AdmittanceParams::new([0.4; 6], [40.0; 6], [0.8, 0.8, 0.0, 0.0, 0.0, 0.0], [1e6; 6]);
+    let params = AdmittanceParams::new(
+        [0.4; 6],
+        [40.0; 6],
+        [0.8, 0.8, 0.0, 0.0, 0.0, 0.0],
+        [1e6; 6],
+    );
     let mut admittance = Admittance::new(&params, RATE_HZ)?;
     let l_unin = file.l_ata_mm() - insertion_mm;
     let compliance = file.compliance(l_unin);
@@ -69,7 +74,13 @@ fn simulate(file: &FileModel<f64>, k_f: f64, insertion_mm: f64) -> Result<Run, B
         Some(_) => None,
         None => Some(0.0),
     };
-    Ok(Run { k_f, insertion_mm, trace, settling_s, overshoot_mm: overshoot })
+    Ok(Run {
+        k_f,
+        insertion_mm,
+        trace,
+        settling_s,
+        overshoot_mm: overshoot,
+    })
 }
 
 fn plot(runs: &[Run], path: &str) -> Result<(), Box<dyn Error>> {
@@ -84,7 +95,11 @@ fn plot(runs: &[Run], path: &str) -> Result<(), Box<dyn Error>> {
             .x_label_area_size(36)
             .y_label_area_size(48)
             .build_cartesian_2d(0.0..10.0f64, -0.5..3.2f64)?;
-        chart.configure_mesh().x_desc("t (s)").y_desc("misalignment δ (mm)").draw()?;
+        chart
+            .configure_mesh()
+            .x_desc("t (s)")
+            .y_desc("misalignment δ (mm)")
+            .draw()?;
         for (run, color) in runs.iter().filter(|r| r.k_f == k_f).zip(colors) {
             chart
                 .draw_series(LineSeries::new(
@@ -94,7 +109,11 @@ fn plot(runs: &[Run], path: &str) -> Result<(), Box<dyn Error>> {
                 .label(format!("insertion {} mm", run.insertion_mm))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
         }
-        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
     }
     root.present()?;
     Ok(())
@@ -120,7 +139,9 @@ fn main() -> Result<(), Box<dyn Error>> {
     }
     if json {
         for r in &runs {
-            let settling = r.settling_s.map_or("null".to_string(), |s| format!("{s:.2}"));
+            let settling = r
+                .settling_s
+                .map_or("null".to_string(), |s| format!("{s:.2}"));
             println!(
                 "{{\"k_f\": {:?}, \"insertion_mm\": {:?}, \"settling_s\": {settling}, \"overshoot_mm\": {:.3}}}",
                 r.k_f, r.insertion_mm, r.overshoot_mm
@@ -128,9 +149,14 @@ fn main() -> Result<(), Box<dyn Error>> {
         }
     } else {
         println!("Fig. 11: δ(0) = {DELTA0_MM} mm, m_a 0.4, b_a 40, k_a 0.8, S1 file, {RATE_HZ} Hz");
-        println!("{:>6} {:>14} {:>10} {:>14} {:>14}", "k_f", "insertion_mm", "l_unin_mm", "settling_s", "overshoot_mm");
+        println!(
+            "{:>6} {:>14} {:>10} {:>14} {:>14}",
+            "k_f", "insertion_mm", "l_unin_mm", "settling_s", "overshoot_mm"
+        );
         for r in &runs {
-            let settling = r.settling_s.map_or(format!("> {HORIZON_S}"), |s| format!("{s:.2}"));
+            let settling = r
+                .settling_s
+                .map_or(format!("> {HORIZON_S}"), |s| format!("{s:.2}"));
             println!(
                 "{:>6} {:>14} {:>10} {:>14} {:>14.3}",
                 r.k_f,
@@ -141,9 +167,18 @@ fn main() -> Result<(), Box<dyn Error>> {
             );
         }
         for k_f in GAINS {
-            let s: Vec<f64> = runs.iter().filter(|r| r.k_f == k_f).filter_map(|r| r.settling_s).collect();
-            let (lo, hi) = s.iter().fold((f64::MAX, 0.0f64), |(a, b), x| (a.min(*x), b.max(*x)));
-            println!("k_f = {k_f}: settling from {lo:.2} s to {hi:.2} s (ratio {:.1})", hi / lo.max(1e-9));
+            let s: Vec<f64> = runs
+                .iter()
+                .filter(|r| r.k_f == k_f)
+                .filter_map(|r| r.settling_s)
+                .collect();
+            let (lo, hi) = s
+                .iter()
+                .fold((f64::MAX, 0.0f64), |(a, b), x| (a.min(*x), b.max(*x)));
+            println!(
+                "k_f = {k_f}: settling from {lo:.2} s to {hi:.2} s (ratio {:.1})",
+                hi / lo.max(1e-9)
+            );
         }
     }
     plot(&runs, &plot_path)?;

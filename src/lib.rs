@@ -15,6 +15,7 @@
 pub use nalgebra;
 
 pub mod control;
+pub mod deflection;
 pub mod ft;
 mod num;
 pub mod ptm;

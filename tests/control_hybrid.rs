@@ -1,6 +1,11 @@
 //! The hybrid controller of Fig. 10: frame chain and signs with known small motions, the
 //! multi-rate schedule, the three variants, the S2 limit report and bad input (F2, F7, F14).
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::indexing_slicing
+)]
 
 use endoctl::control::{ControlError, Hybrid, HybridInput, HybridParams, Variant};
 use endoctl::deflection::FileModel;
@@ -22,17 +27,31 @@ fn p_d() -> Isometry3<f64> {
     Isometry3::translation(-10.0, 0.0, 0.0)
 }
 
-fn run(h: &mut Hybrid<f64>, p_s: &Isometry3<f64>, w: &Wrench<f64>, d: &Wrench<f64>) -> Result<endoctl::control::HybridOutput<f64>, ControlError> {
+fn run(
+    h: &mut Hybrid<f64>,
+    p_s: &Isometry3<f64>,
+    w: &Wrench<f64>,
+    d: &Wrench<f64>,
+) -> Result<endoctl::control::HybridOutput<f64>, ControlError> {
     let file = FileModel::protaper_s1();
     let reg = p_d();
-    h.step(&HybridInput { pose: Some(p_s), registered: Some(&reg), wrench: w, desired: d, file: &file })
+    h.step(&HybridInput {
+        pose: Some(p_s),
+        registered: Some(&reg),
+        wrench: w,
+        desired: d,
+        file: &file,
+    })
 }
 
 #[test]
 fn patient_translation_maps_into_the_file_frame() {
     let h = Hybrid::new(tilted_params(Variant::Hybrid)).unwrap();
     let d = Vector3::new(0.3, -0.2, 0.5); // the patient moves by d in {B}
-    let p_s = Isometry3::from_parts(Translation3::from(p_d().translation.vector + d), p_d().rotation);
+    let p_s = Isometry3::from_parts(
+        Translation3::from(p_d().translation.vector + d),
+        p_d().rotation,
+    );
     let e = h.pose_error(&p_s, &p_d());
     let expected = h.params().file_in_base.rotation.inverse() * d;
     assert!((e.fixed_rows::<3>(0) - expected).norm() < 1e-12, "{e:?}");
@@ -43,7 +62,10 @@ fn patient_translation_maps_into_the_file_frame() {
 fn patient_rotation_maps_into_the_file_frame() {
     let h = Hybrid::new(tilted_params(Variant::Hybrid)).unwrap();
     let w = Vector3::new(0.01, -0.02, 0.005); // rad, applied on the left in {B}
-    let p_s = Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_scaled_axis(w)) * p_d();
+    let p_s = Isometry3::from_parts(
+        Translation3::identity(),
+        UnitQuaternion::from_scaled_axis(w),
+    ) * p_d();
     let e = h.pose_error(&p_s, &p_d());
     let expected = h.params().file_in_base.rotation.inverse() * w;
     assert!((e.fixed_rows::<3>(3) - expected).norm() < 1e-12, "{e:?}");
@@ -77,7 +99,10 @@ proptest! {
 fn hybrid_follows_the_patient_with_the_pd_gain() {
     let mut h = Hybrid::new(tilted_params(Variant::Hybrid)).unwrap();
     let d = Vector3::new(0.1, 0.0, 0.0);
-    let p_s = Isometry3::from_parts(Translation3::from(p_d().translation.vector + d), p_d().rotation);
+    let p_s = Isometry3::from_parts(
+        Translation3::from(p_d().translation.vector + d),
+        p_d().rotation,
+    );
     let zero = Wrench::zero();
     let out = run(&mut h, &p_s, &zero, &zero).unwrap();
     let e = h.pose_error(&p_s, &p_d());
@@ -93,9 +118,18 @@ fn force_loop_runs_every_fifth_tick_and_is_held_between() {
     let mut held = Vec::new();
     for k in 0..15 {
         // A lateral push that changes every tick: only force-loop ticks may see it.
-        let w = Wrench::new(Vector3::new(-0.1 - 0.01 * k as f64, 0.0, 0.0), Vector3::zeros());
+        let w = Wrench::new(
+            Vector3::new(-0.1 - 0.01 * k as f64, 0.0, 0.0),
+            Vector3::zeros(),
+        );
         let out = h
-            .step(&HybridInput { pose: None, registered: None, wrench: &w, desired: &Wrench::zero(), file: &file })
+            .step(&HybridInput {
+                pose: None,
+                registered: None,
+                wrench: &w,
+                desired: &Wrench::zero(),
+                file: &file,
+            })
             .unwrap();
         ran.push(out.force_loop_ran);
         held.push(out.command[0]);
@@ -119,9 +153,20 @@ fn variants_differ_exactly_by_the_compensator_and_the_pd() {
     let out = |v| {
         let mut h = Hybrid::new(HybridParams::table_ii(v)).unwrap();
         let reg = p_d();
-        h.step(&HybridInput { pose: Some(&reg), registered: Some(&reg), wrench: &w, desired: &zero, file: &file }).unwrap()
+        h.step(&HybridInput {
+            pose: Some(&reg),
+            registered: Some(&reg),
+            wrench: &w,
+            desired: &zero,
+            file: &file,
+        })
+        .unwrap()
     };
-    let (a, b, c) = (out(Variant::AdmittanceOnly), out(Variant::AdmittanceCompensator), out(Variant::Hybrid));
+    let (a, b, c) = (
+        out(Variant::AdmittanceOnly),
+        out(Variant::AdmittanceCompensator),
+        out(Variant::Hybrid),
+    );
     assert!(a.deflection.is_none());
     let d = b.deflection.unwrap();
     assert!((d.l_unin_mm - l).abs() < 1e-9);
@@ -144,7 +189,13 @@ fn insertion_force_sign_moves_the_file_into_the_canal() {
     let file = FileModel::protaper_s1();
     let desired = Wrench::new(Vector3::new(0.0, 0.0, -0.4), Vector3::zeros());
     let out = h
-        .step(&HybridInput { pose: None, registered: None, wrench: &Wrench::zero(), desired: &desired, file: &file })
+        .step(&HybridInput {
+            pose: None,
+            registered: None,
+            wrench: &Wrench::zero(),
+            desired: &desired,
+            file: &file,
+        })
         .unwrap();
     assert!(out.command[2] > 0.0, "{:?}", out.command);
 }
@@ -156,7 +207,13 @@ fn drilling_torque_never_steers_the_robot() {
     let w = Wrench::new(Vector3::zeros(), Vector3::new(0.0, 0.0, -8.0));
     for _ in 0..50 {
         let out = h
-            .step(&HybridInput { pose: None, registered: None, wrench: &w, desired: &Wrench::zero(), file: &file })
+            .step(&HybridInput {
+                pose: None,
+                registered: None,
+                wrench: &w,
+                desired: &Wrench::zero(),
+                file: &file,
+            })
             .unwrap();
         assert_eq!(out.command[5], 0.0);
     }
@@ -166,11 +223,17 @@ fn drilling_torque_never_steers_the_robot() {
 fn f7_s2_limits_are_reported() {
     // F7: the report; the workflow acts on it.
     let h = Hybrid::new(HybridParams::<f64>::table_ii(Variant::Hybrid)).unwrap();
-    let ok = h.check_limits(&Wrench::new(Vector3::new(3.0, 2.4, 0.0), Vector3::new(0.0, 0.0, 11.9)));
+    let ok = h.check_limits(&Wrench::new(
+        Vector3::new(3.0, 2.4, 0.0),
+        Vector3::new(0.0, 0.0, 11.9),
+    ));
     assert!(!ok.violated(), "{ok:?}");
     let lat = h.check_limits(&Wrench::new(Vector3::new(3.0, 2.6, 0.0), Vector3::zeros()));
     assert!(lat.lateral_exceeded && !lat.torque_exceeded);
-    let tq = h.check_limits(&Wrench::new(Vector3::zeros(), Vector3::new(0.0, 0.0, -12.5)));
+    let tq = h.check_limits(&Wrench::new(
+        Vector3::zeros(),
+        Vector3::new(0.0, 0.0, -12.5),
+    ));
     assert!(tq.torque_exceeded && tq.violated());
 }
 
@@ -188,7 +251,13 @@ fn f2_non_finite_input_gives_no_command_and_keeps_state() {
     for k in 0..12 {
         let a = run(&mut clean, &p_s, &w, &zero).unwrap();
         if k % 3 == 1 {
-            assert!(matches!(run(&mut faulty, &p_s, &bad_w, &zero), Err(ControlError::NonFiniteInput { input: "wrench", index: 1 })));
+            assert!(matches!(
+                run(&mut faulty, &p_s, &bad_w, &zero),
+                Err(ControlError::NonFiniteInput {
+                    input: "wrench",
+                    index: 1
+                })
+            ));
             assert!(run(&mut faulty, &bad_pose, &w, &zero).is_err());
             let mut bad_d = zero;
             bad_d.torque.z = f64::NAN;
@@ -199,7 +268,13 @@ fn f2_non_finite_input_gives_no_command_and_keeps_state() {
     }
     // The hybrid variant without a pose refuses too.
     let file = FileModel::protaper_s1();
-    let r = clean.step(&HybridInput { pose: None, registered: None, wrench: &w, desired: &zero, file: &file });
+    let r = clean.step(&HybridInput {
+        pose: None,
+        registered: None,
+        wrench: &w,
+        desired: &zero,
+        file: &file,
+    });
     assert!(r.is_err());
 }
 
@@ -214,7 +289,14 @@ fn f14_invalid_parameters_are_refused() {
     assert!(Hybrid::new(p).is_err());
     let mut p = HybridParams::<f64>::table_ii(Variant::Hybrid);
     p.k_f[1] = f64::NAN;
-    assert!(matches!(Hybrid::new(p), Err(ControlError::InvalidParameter { name: "k_f", axis: 1, .. })));
+    assert!(matches!(
+        Hybrid::new(p),
+        Err(ControlError::InvalidParameter {
+            name: "k_f",
+            axis: 1,
+            ..
+        })
+    ));
     let mut p = HybridParams::<f64>::table_ii(Variant::Hybrid);
     p.max_offset[2] = 0.0;
     assert!(Hybrid::new(p).is_err());

@@ -148,11 +148,19 @@ impl<T: Real> HybridParams<T> {
     /// finite non-negative k_f, a finite file pose, positive offsets and limits.
     pub fn validate(&self) -> Result<(), ControlError> {
         if self.tick_hz == 0 {
-            return Err(ControlError::InvalidRate { name: "tick_hz", hz: 0.0 });
+            return Err(ControlError::InvalidRate {
+                name: "tick_hz",
+                hz: 0.0,
+            });
         }
-        if self.force_hz == 0 || self.force_hz > self.tick_hz || self.tick_hz % self.force_hz != 0
+        if self.force_hz == 0
+            || self.force_hz > self.tick_hz
+            || !self.tick_hz.is_multiple_of(self.force_hz)
         {
-            return Err(ControlError::InvalidRate { name: "force_hz", hz: self.force_hz as f32 });
+            return Err(ControlError::InvalidRate {
+                name: "force_hz",
+                hz: self.force_hz as f32,
+            });
         }
         self.admittance.validate()?;
         self.pd.validate()?;
@@ -175,7 +183,7 @@ impl<T: Real> HybridParams<T> {
         if !(crate::num::all_finite(pose.translation.vector.iter())
             && crate::num::all_finite(pose.rotation.coords.iter()))
         {
-            return Err(bad("file_in_base", 255, T::nan()));
+            return Err(bad("file_in_base", 255, lit(f64::NAN)));
         }
         for (name, v) in [
             ("lateral_force_limit_n", self.lateral_force_limit_n),
@@ -375,22 +383,31 @@ impl<T: Real> Hybrid<T> {
                     );
                     check_finite(&v, name)?;
                     if !p.rotation.coords.w.is_finite() {
-                        return Err(ControlError::NonFiniteInput { input: name, index: 6 });
+                        return Err(ControlError::NonFiniteInput {
+                            input: name,
+                            index: 6,
+                        });
                     }
                 }
                 Some((p_s, p_d))
             }
             (Variant::Hybrid, None, _) => {
-                return Err(ControlError::NonFiniteInput { input: "pose", index: 0 });
+                return Err(ControlError::NonFiniteInput {
+                    input: "pose",
+                    index: 0,
+                });
             }
             (Variant::Hybrid, _, None) => {
-                return Err(ControlError::NonFiniteInput { input: "registered pose", index: 0 });
+                return Err(ControlError::NonFiniteInput {
+                    input: "registered pose",
+                    index: 0,
+                });
             }
             _ => None,
         };
 
         // 2. Outer force loop on its ticks.
-        let force_loop = self.tick % self.divider == 0;
+        let force_loop = self.tick.is_multiple_of(self.divider);
         if force_loop {
             let mut v = self.admittance.step(&(desired - wrench))?;
             self.deflection = if variant.uses_compensator() {
@@ -399,8 +416,9 @@ impl<T: Real> Hybrid<T> {
                 None
             };
             if let Some(d) = &self.deflection {
-                v[0] += self.params.k_f[0] * d.delta_mm.x;
-                v[1] += self.params.k_f[1] * d.delta_mm.y;
+                let [kx, ky] = self.params.k_f;
+                v.x += kx * d.delta_mm.x;
+                v.y += ky * d.delta_mm.y;
             }
             self.held = v;
         }
@@ -412,7 +430,13 @@ impl<T: Real> Hybrid<T> {
                 let max = &self.params.max_offset;
                 let mut offset = self.offset + self.held * self.dt;
                 for (o, m) in offset.iter_mut().zip(max) {
-                    *o = if *o > *m { *m } else if *o < -*m { -*m } else { *o };
+                    *o = if *o > *m {
+                        *m
+                    } else if *o < -*m {
+                        -*m
+                    } else {
+                        *o
+                    };
                 }
                 self.offset = offset;
                 let e = self.pose_error(p_s, p_d);
@@ -422,7 +446,13 @@ impl<T: Real> Hybrid<T> {
                 let lim = &self.params.admittance.limit;
                 let mut c = self.held;
                 for (x, l) in c.iter_mut().zip(lim) {
-                    *x = if *x > *l { *l } else if *x < -*l { -*l } else { *x };
+                    *x = if *x > *l {
+                        *l
+                    } else if *x < -*l {
+                        -*l
+                    } else {
+                        *x
+                    };
                 }
                 (c, Vector6::zeros())
             }

@@ -7,9 +7,11 @@
 
 mod admittance;
 mod error;
+mod hybrid;
 pub mod params;
 mod pd;
 
 pub use admittance::{Admittance, AdmittanceParams};
 pub use error::ControlError;
+pub use hybrid::{Hybrid, HybridInput, HybridOutput, HybridParams, LimitCheck, Variant};
 pub use pd::{Pd, PdParams};

@@ -74,7 +74,7 @@ impl<T: Real> Wrench<T> {
     /// use endoctl::nalgebra::{Isometry3, Vector3};
     /// // The sensor origin sits 30 mm above the file frame along −z of {F}.
     /// let f_from_s = Isometry3::translation(0.0, 0.0, -30.0);
-    /// let w = Wrench::new(Vector3::new(1.0, 0.0, 0.0), Vector3::zeros()).to_frame(&f_from_s);
+    /// let w = Wrench::<f64>::new(Vector3::new(1.0, 0.0, 0.0), Vector3::zeros()).to_frame(&f_from_s);
     /// assert!((w.torque.y - -30.0).abs() < 1e-12); // (0, 0, −30) × (1, 0, 0)
     /// ```
     pub fn to_frame(&self, f_from_s: &Isometry3<T>) -> Self {

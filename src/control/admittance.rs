@@ -174,7 +174,7 @@ impl<T: Real> Admittance<T> {
     /// use endoctl::control::{Admittance, AdmittanceParams};
     /// let mut a = Admittance::new(&AdmittanceParams::<f32>::table_ii(), 100.0).unwrap();
     /// assert!(a.step(&[f32::NAN, 0.0, 0.0, 0.0, 0.0, 0.0].into()).is_err());
-    /// assert_eq!(a.output(), [0.0f32; 6].into());
+    /// assert_eq!(a.output(), endoctl::nalgebra::Vector6::zeros());
     /// ```
     pub fn step(&mut self, error: &Vector6<T>) -> Result<Vector6<T>, ControlError> {
         check_finite(error, "wrench error")?;

@@ -56,7 +56,7 @@ fn filters<T: Real>(c: &mut Criterion, name: &str) {
     let mut k = 0usize;
     c.bench_function(name, |b| {
         b.iter(|| {
-            k = (k + 1) % ws.len();
+            k = (k + 1) & 63; // 64 samples: a mask, not a division, in the timed loop
             let w = black_box(&ws[k]);
             let mut v = adm.step(&(-w.to_vector())).unwrap();
             if let Some(d) = file.estimate(w) {
@@ -87,7 +87,7 @@ fn baseline(c: &mut Criterion) {
     let mut k = 0usize;
     c.bench_function("control/baseline_scalar_f64", |b| {
         b.iter(|| {
-            k = (k + 1) % ws.len();
+            k = (k + 1) & 63; // 64 samples: a mask, not a division, in the timed loop
             let w = black_box(&ws[k]);
             let x = [
                 -w.force.x,
@@ -139,7 +139,7 @@ fn hybrid<T: Real>(c: &mut Criterion, name: &str, every_tick: bool) {
     let mut k = 0usize;
     c.bench_function(name, |b| {
         b.iter(|| {
-            k = (k + 1) % 64;
+            k = (k + 1) & 63;
             let input = HybridInput {
                 pose: Some(&poses[k]),
                 registered: Some(&p_d),

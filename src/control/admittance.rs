@@ -17,7 +17,7 @@
 
 use nalgebra::Vector6;
 
-use super::error::{ControlError, check_finite};
+use super::error::{ControlError, check_finite, clamp_finite};
 use super::params::{K_A_TO_INTERNAL, TABLE_II};
 use crate::Real;
 use crate::num::{lit, to_f32};
@@ -180,15 +180,7 @@ impl<T: Real> Admittance<T> {
         check_finite(error, "wrench error")?;
         let raw = self.alpha.component_mul(&self.y_prev)
             + self.beta.component_mul(&(error + self.x_prev));
-        let y = raw.zip_map(&self.limit, |v, l| {
-            if v > l {
-                l
-            } else if v < -l {
-                -l
-            } else {
-                v
-            }
-        });
+        let y = clamp_finite(&raw, &self.limit);
         self.x_prev = *error;
         self.y_prev = y;
         Ok(y)

@@ -64,3 +64,13 @@ pub(crate) fn check_finite<T: crate::Real>(
         None => Ok(()),
     }
 }
+
+/// Clamps each component to ±limit. Only for finite inputs (checked by the caller): with NaN,
+/// `max`/`min` would silently return the limit (faults.md F2).
+#[inline]
+pub(crate) fn clamp_finite<T: crate::Real>(
+    v: &nalgebra::Vector6<T>,
+    limit: &nalgebra::Vector6<T>,
+) -> nalgebra::Vector6<T> {
+    v.zip_map(limit, |x, l| x.max(-l).min(l))
+}

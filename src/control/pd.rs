@@ -10,7 +10,7 @@
 
 use nalgebra::Vector6;
 
-use super::error::{ControlError, check_finite};
+use super::error::{ControlError, check_finite, clamp_finite};
 use super::params::TABLE_II;
 use crate::Real;
 use crate::num::{lit, to_f32};
@@ -164,15 +164,7 @@ impl<T: Real> Pd<T> {
         }
         self.e_prev = Some(*error);
         let u = self.k_p.component_mul(error) + self.k_d.component_mul(&self.de);
-        Ok(u.zip_map(&self.limit, |v, l| {
-            if v > l {
-                l
-            } else if v < -l {
-                -l
-            } else {
-                v
-            }
-        }))
+        Ok(clamp_finite(&u, &self.limit))
     }
 }
 

@@ -275,7 +275,7 @@ fn f2_non_finite_input_gives_no_command_and_keeps_state() {
         desired: &zero,
         file: &file,
     });
-    assert!(r.is_err());
+    assert_eq!(r, Err(ControlError::MissingInput { input: "pose" }));
 }
 
 #[test]

@@ -23,6 +23,12 @@ pub enum ControlError {
         /// The rate, Hz.
         hz: f32,
     },
+    /// An input this block needs was not given (e.g. no PTM pose for the hybrid variant): the
+    /// block produced nothing and kept its state.
+    MissingInput {
+        /// Which input.
+        input: &'static str,
+    },
     /// An input of this tick is NaN or infinite: the block produced nothing and kept its state.
     NonFiniteInput {
         /// Which input.
@@ -42,6 +48,7 @@ impl fmt::Display for ControlError {
                 write!(f, "invalid parameter {name}[{axis}] = {value}")
             }
             Self::InvalidRate { name, hz } => write!(f, "invalid rate {name} = {hz} Hz"),
+            Self::MissingInput { input } => write!(f, "missing input {input}"),
             Self::NonFiniteInput { input, index } => {
                 write!(f, "non-finite input {input}[{index}]")
             }

@@ -392,15 +392,11 @@ impl<T: Real> Hybrid<T> {
                 Some((p_s, p_d))
             }
             (Variant::Hybrid, None, _) => {
-                return Err(ControlError::NonFiniteInput {
-                    input: "pose",
-                    index: 0,
-                });
+                return Err(ControlError::MissingInput { input: "pose" });
             }
             (Variant::Hybrid, _, None) => {
-                return Err(ControlError::NonFiniteInput {
+                return Err(ControlError::MissingInput {
                     input: "registered pose",
-                    index: 0,
                 });
             }
             _ => None,

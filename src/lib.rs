@@ -17,6 +17,7 @@ pub use nalgebra;
 pub mod control;
 pub mod deflection;
 pub mod ft;
+pub mod meca500;
 mod num;
 pub mod ptm;
 pub mod time;

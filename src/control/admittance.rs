@@ -17,10 +17,10 @@
 
 use nalgebra::Vector6;
 
-use super::error::{ControlError, check_finite, clamp_finite};
+use super::error::{ControlError, check_axes, check_finite, check_rate, clamp_finite};
 use super::params::{K_A_TO_INTERNAL, TABLE_II};
 use crate::Real;
-use crate::num::{lit, to_f32};
+use crate::num::lit;
 
 /// Admittance parameters per axis (x, y, z, φ, ψ, θ of {F}), internal units.
 ///
@@ -75,23 +75,10 @@ impl<T: Real> AdmittanceParams<T> {
 
     /// Checks every value: m, b, limit finite and > 0; k finite and ≥ 0.
     pub fn validate(&self) -> Result<(), ControlError> {
-        let check = |name, xs: &[T; 6], allow_zero: bool| {
-            for (i, x) in xs.iter().enumerate() {
-                let ok = x.is_finite() && (*x > T::zero() || (allow_zero && *x == T::zero()));
-                if !ok {
-                    return Err(ControlError::InvalidParameter {
-                        name,
-                        axis: i as u8,
-                        value: to_f32(*x),
-                    });
-                }
-            }
-            Ok(())
-        };
-        check("m", &self.m, false)?;
-        check("b", &self.b, false)?;
-        check("k", &self.k, true)?;
-        check("limit", &self.limit, false)
+        check_axes("m", &self.m, false)?;
+        check_axes("b", &self.b, false)?;
+        check_axes("k", &self.k, true)?;
+        check_axes("limit", &self.limit, false)
     }
 }
 
@@ -123,12 +110,7 @@ impl<T: Real> Admittance<T> {
     /// ```
     pub fn new(params: &AdmittanceParams<T>, rate_hz: T) -> Result<Self, ControlError> {
         params.validate()?;
-        if !(rate_hz.is_finite() && rate_hz > T::zero()) {
-            return Err(ControlError::InvalidRate {
-                name: "rate_hz",
-                hz: to_f32(rate_hz),
-            });
-        }
+        let rate_hz = check_rate("rate_hz", rate_hz)?;
         let dt = T::one() / rate_hz;
         let two_m_over_t: Vector6<T> = Vector6::from_column_slice(&params.m) * (lit::<T>(2.0) / dt);
         let b = Vector6::from_column_slice(&params.b);
@@ -236,7 +218,7 @@ mod tests {
             let e = Vector6::repeat(T::one());
             let mut worst = 0.0f64;
             for n in 0..(rate as usize / 10) {
-                let y = to_f32(a.step(&e).unwrap()[0]) as f64;
+                let y = crate::num::to_f32(a.step(&e).unwrap()[0]) as f64;
                 let t = n as f64 / rate;
                 let (g, tau, dt) = (-k / b, m / b, 1.0 / rate);
                 let y0 = g * (1.0 - tau / dt * (1.0 - (-dt / tau).exp()));

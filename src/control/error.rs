@@ -81,3 +81,33 @@ pub(crate) fn clamp_finite<T: crate::Real>(
 ) -> nalgebra::Vector6<T> {
     v.zip_map(limit, |x, l| x.max(-l).min(l))
 }
+
+/// Checks one per-axis parameter array: every value finite and > 0 (or ≥ 0 with `allow_zero`).
+pub(crate) fn check_axes<T: crate::Real>(
+    name: &'static str,
+    xs: &[T; 6],
+    allow_zero: bool,
+) -> Result<(), ControlError> {
+    for (i, x) in xs.iter().enumerate() {
+        if !(x.is_finite() && (*x > T::zero() || (allow_zero && *x == T::zero()))) {
+            return Err(ControlError::InvalidParameter {
+                name,
+                axis: i as u8,
+                value: crate::num::to_f32(*x),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Checks a sample rate (finite, > 0) and returns it.
+pub(crate) fn check_rate<T: crate::Real>(name: &'static str, hz: T) -> Result<T, ControlError> {
+    if hz.is_finite() && hz > T::zero() {
+        Ok(hz)
+    } else {
+        Err(ControlError::InvalidRate {
+            name,
+            hz: crate::num::to_f32(hz),
+        })
+    }
+}

@@ -174,11 +174,7 @@ impl<T: Real> HybridParams<T> {
                 return Err(bad("k_f", i, *k));
             }
         }
-        for (i, m) in self.max_offset.iter().enumerate() {
-            if !(m.is_finite() && *m > T::zero()) {
-                return Err(bad("max_offset", i, *m));
-            }
-        }
+        super::error::check_axes("max_offset", &self.max_offset, false)?;
         let pose = &self.file_in_base;
         if !(crate::num::all_finite(pose.translation.vector.iter())
             && crate::num::all_finite(pose.rotation.coords.iter()))

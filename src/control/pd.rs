@@ -10,7 +10,7 @@
 
 use nalgebra::Vector6;
 
-use super::error::{ControlError, check_finite, clamp_finite};
+use super::error::{ControlError, check_axes, check_finite, check_rate, clamp_finite};
 use super::params::TABLE_II;
 use crate::Real;
 use crate::num::{lit, to_f32};
@@ -67,21 +67,9 @@ impl<T: Real> PdParams<T> {
 
     /// Checks every value: gains finite and ≥ 0, cut-off and limits finite and > 0.
     pub fn validate(&self) -> Result<(), ControlError> {
-        let check = |name, xs: &[T; 6], allow_zero: bool| {
-            for (i, x) in xs.iter().enumerate() {
-                if !(x.is_finite() && (*x > T::zero() || (allow_zero && *x == T::zero()))) {
-                    return Err(ControlError::InvalidParameter {
-                        name,
-                        axis: i as u8,
-                        value: to_f32(*x),
-                    });
-                }
-            }
-            Ok(())
-        };
-        check("k_p", &self.k_p, true)?;
-        check("k_d", &self.k_d, true)?;
-        check("limit", &self.limit, false)?;
+        check_axes("k_p", &self.k_p, true)?;
+        check_axes("k_d", &self.k_d, true)?;
+        check_axes("limit", &self.limit, false)?;
         let fc = self.derivative_cutoff_hz;
         if !(fc.is_finite() && fc > T::zero()) {
             return Err(ControlError::InvalidParameter {
@@ -118,12 +106,7 @@ impl<T: Real> Pd<T> {
     /// ```
     pub fn new(params: &PdParams<T>, rate_hz: T) -> Result<Self, ControlError> {
         params.validate()?;
-        if !(rate_hz.is_finite() && rate_hz > T::zero()) {
-            return Err(ControlError::InvalidRate {
-                name: "rate_hz",
-                hz: to_f32(rate_hz),
-            });
-        }
+        let rate_hz = check_rate("rate_hz", rate_hz)?;
         let dt = T::one() / rate_hz;
         let gamma = (-(T::two_pi() * params.derivative_cutoff_hz * dt)).exp();
         Ok(Self {

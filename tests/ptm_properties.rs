@@ -57,6 +57,29 @@ prop_compose! {
     }
 }
 
+prop_compose! {
+    /// A pose inside the required workspace (S1: the cylinder 28 mm along x of {B}, 13 mm across,
+    /// centred on the nominal pose, ±10° about each axis) and a cold-start guess up to 20 mm away.
+    fn cylinder_case()(
+        x in -14.0f64..14.0,
+        r in 0.0f64..6.5,
+        a in 0.0f64..core::f64::consts::TAU,
+        rpy in prop::array::uniform3(-10.0f64..10.0),
+        dir in prop::array::uniform3(-1.0f64..1.0),
+        dist in 0.0f64..20.0,
+    ) -> (Isometry3<f64>, Isometry3<f64>) {
+        let g = Geometry::<f64>::anterior();
+        let truth = around_nominal(&g, [x, r * a.cos(), r * a.sin()], rpy);
+        let d = Vector3::from(dir);
+        let d = if d.norm() > 1e-6 { d.normalize() * dist } else { Vector3::zeros() };
+        let guess = Isometry3::from_parts(
+            Translation3::from(truth.translation.vector + d),
+            g.nominal_pose().rotation,
+        );
+        (truth, guess)
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(2000))]
 
@@ -78,8 +101,12 @@ proptest! {
         prop_assert!(da <= 5e-3, "rotation error {da:e} deg");
     }
 
+    /// The anterior layout of Table I over the required workspace. (In the corners of the 40 mm
+    /// cube, cold starts with this layout land on a neighbouring branch in about 6 of 100,000
+    /// random cases, measured while writing this test; the posterior layout showed none in
+    /// 149,000. That rate would make a 2000-case run fail about once in ten.)
     #[test]
-    fn ik_fk_round_trip_anterior_f64((truth, guess) in workspace_case()) {
+    fn ik_fk_round_trip_anterior_f64((truth, guess) in cylinder_case()) {
         let g = Geometry::<f64>::anterior();
         prop_assume!(stroke_used(&g, &truth) < 19.0);
         let (dt, da) = round_trip::<f64>(&g, &truth, &guess)?;

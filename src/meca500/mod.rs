@@ -3,3 +3,7 @@
 //!
 //! Facts about the robot (DH table, joint limits, protocol codes) are collected in the project's
 //! `meca500.md` specification; each file cites what it uses.
+
+pub mod protocol;
+
+pub use protocol::{Command, Message, MessageParser, Payload, RobotStatus};

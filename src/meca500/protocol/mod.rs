@@ -34,6 +34,10 @@ mod frame;
 mod message;
 mod text;
 
+/// The fixed-capacity containers of [`Command`] and [`Payload`], re-exported so that callers
+/// build them with the same version.
+pub use heapless;
+
 pub use command::{Command, MAX_ARGS, MAX_CODES, MAX_NAME};
 pub use error::{EncodeError, ParseError};
 pub use frame::{CommandParser, FrameBuffer, MessageParser};

@@ -2,8 +2,8 @@
 //! run.
 //!
 //! Run: `cargo bench --bench meca500_protocol`. Groups:
-//! - `meca500_protocol/parse_feed`: a realistic control-port feed (cycles of `[2200]`, `[2201]`,
-//!   `[2210]`, `[2211]`, `[2230]` with varied values, about 280 KiB), reported in bytes/s:
+//! - `meca500_protocol/parse_feed`: a realistic control-port feed (400 cycles of `[2200]`,
+//!   `[2201]`, `[2210]`, `[2211]`, `[2230]` with varied values, about 135 KiB), in bytes/s:
 //!   - `baseline_split_nul`: `split` at NUL summing frame lengths (no buffering, no parsing),
 //!     the floor;
 //!   - `frame_buffer_1460`: `FrameBuffer` framing only, fed in 1460-byte TCP segments;

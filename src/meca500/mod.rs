@@ -3,3 +3,17 @@
 //!
 //! Facts about the robot (DH table, joint limits, protocol codes) are collected in the project's
 //! `meca500.md` specification; each file cites what it uses.
+
+pub mod euler;
+pub mod kinematics;
+pub mod twist;
+
+pub use euler::{
+    euler_xyz_deg_from_rotation, euler_xyz_from_rotation, gimbal_threshold, mecademic_from_pose,
+    pose_from_mecademic, rotation_from_euler_xyz, rotation_from_euler_xyz_deg,
+};
+pub use kinematics::{
+    DOF, JOINT_LIMITS_DEG, JOINT_LIMITS_RAD, JOINT_SPEED_LIMITS_DEG_S, JOINT_SPEED_LIMITS_RAD_S,
+    KinematicsError, MDH_R3, MdhRow, check_joints, flange_pose, flange_pose_and_jacobian, jacobian,
+};
+pub use twist::{JointVelocities, TwistMapper, TwistMapperConfig, singularity_measure};

@@ -1,0 +1,641 @@
+//! Meca500 R3 forward kinematics, geometric Jacobian and joint limits (`meca500.md`,
+//! "Kinematics" and "Useful commands").
+//!
+//! # Model
+//! Modified Denavit–Hartenberg parameters (Craig): the transform from frame i−1 to frame i is
+//! T_i = RotX(α_{i−1}) · TransX(a_{i−1}) · RotZ(θ_i + offset_i) · TransZ(d_i), with the table in
+//! [`MDH_R3`]. Frame 0 is the robot base frame (BRF: bottom of the base, on the J1 axis), frame 6
+//! is the flange frame (FRF, z normal to the flange). With all joints at zero the flange sits at
+//! (190, 0, 308) mm with Mecademic Euler angles (0, 90, 0)°.
+//!
+//! Because every α and every offset of the R3 is a multiple of 90°, their cosines and sines are
+//! stored exactly (0, ±1) instead of being computed: the only trigonometry per call is one
+//! `sin_cos` per joint.
+//!
+//! # Units and frames
+//! Joint angles in rad (the `_DEG` constants exist for reading the specification), lengths in mm,
+//! everything expressed in the base frame unless stated otherwise.
+//!
+//! # Jacobian
+//! [`jacobian`] is the geometric Jacobian of the flange origin: with z_i the axis of joint i and
+//! p_i the origin of MDH frame i (on that axis), both in the base frame, column i is
+//! [z_i × (p_flange − p_i); z_i]. Rows 0..3 are the flange-origin velocity (mm/s per rad/s),
+//! rows 3..6 the angular velocity of the flange (rad/s per rad/s), both in base axes.
+//!
+//! # Non-finite input
+//! [`flange_pose`] and [`jacobian`] are plain maths: a NaN joint gives a NaN result. Callers at a
+//! boundary check their input first ([`check_joints`], faults.md F2) or use
+//! [`TwistMapper`](super::TwistMapper), which refuses non-finite input with a typed error.
+
+use core::f64::consts::PI;
+use core::fmt;
+
+use nalgebra::{Isometry3, Matrix3, Matrix6, Rotation3, Translation3, UnitQuaternion, Vector3};
+
+use crate::Real;
+use crate::num::{lit, to_f32};
+
+/// Number of joints of the Meca500.
+pub const DOF: usize = 6;
+
+/// One row of the modified DH table (Craig convention), as printed in `meca500.md`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct MdhRow {
+    /// α_{i−1}: rotation about x_{i−1}, degrees.
+    pub alpha_prev_deg: f64,
+    /// a_{i−1}: translation along x_{i−1}, mm.
+    pub a_prev_mm: f64,
+    /// d_i: translation along z_i, mm.
+    pub d_mm: f64,
+    /// Offset added to the joint angle θ_i, degrees.
+    pub offset_deg: f64,
+}
+
+/// The modified DH table of the Meca500 R3 (rows i = 1..=6 at indices 0..=5).
+pub const MDH_R3: [MdhRow; DOF] = [
+    MdhRow {
+        alpha_prev_deg: 0.0,
+        a_prev_mm: 0.0,
+        d_mm: 135.0,
+        offset_deg: 0.0,
+    },
+    MdhRow {
+        alpha_prev_deg: -90.0,
+        a_prev_mm: 0.0,
+        d_mm: 0.0,
+        offset_deg: -90.0,
+    },
+    MdhRow {
+        alpha_prev_deg: 0.0,
+        a_prev_mm: 135.0,
+        d_mm: 0.0,
+        offset_deg: 0.0,
+    },
+    MdhRow {
+        alpha_prev_deg: -90.0,
+        a_prev_mm: 38.0,
+        d_mm: 120.0,
+        offset_deg: 0.0,
+    },
+    MdhRow {
+        alpha_prev_deg: 90.0,
+        a_prev_mm: 0.0,
+        d_mm: 0.0,
+        offset_deg: 0.0,
+    },
+    MdhRow {
+        alpha_prev_deg: -90.0,
+        a_prev_mm: 0.0,
+        d_mm: 70.0,
+        offset_deg: 180.0,
+    },
+];
+
+/// Exact (cos, sin) of α_{i−1} and of offset_i for [`MDH_R3`] (all multiples of 90°), plus
+/// a_{i−1} and d_i in mm. A unit test checks this table against [`MDH_R3`].
+struct Link {
+    cos_alpha: f64,
+    sin_alpha: f64,
+    a_mm: f64,
+    d_mm: f64,
+    cos_offset: f64,
+    sin_offset: f64,
+}
+
+const LINKS: [Link; DOF] = [
+    Link {
+        cos_alpha: 1.0,
+        sin_alpha: 0.0,
+        a_mm: 0.0,
+        d_mm: 135.0,
+        cos_offset: 1.0,
+        sin_offset: 0.0,
+    },
+    Link {
+        cos_alpha: 0.0,
+        sin_alpha: -1.0,
+        a_mm: 0.0,
+        d_mm: 0.0,
+        cos_offset: 0.0,
+        sin_offset: -1.0,
+    },
+    Link {
+        cos_alpha: 1.0,
+        sin_alpha: 0.0,
+        a_mm: 135.0,
+        d_mm: 0.0,
+        cos_offset: 1.0,
+        sin_offset: 0.0,
+    },
+    Link {
+        cos_alpha: 0.0,
+        sin_alpha: -1.0,
+        a_mm: 38.0,
+        d_mm: 120.0,
+        cos_offset: 1.0,
+        sin_offset: 0.0,
+    },
+    Link {
+        cos_alpha: 0.0,
+        sin_alpha: 1.0,
+        a_mm: 0.0,
+        d_mm: 0.0,
+        cos_offset: 1.0,
+        sin_offset: 0.0,
+    },
+    Link {
+        cos_alpha: 0.0,
+        sin_alpha: -1.0,
+        a_mm: 0.0,
+        d_mm: 70.0,
+        cos_offset: -1.0,
+        sin_offset: 0.0,
+    },
+];
+
+const DEG: f64 = PI / 180.0;
+
+/// Joint limits of the R3 (firmware 9), degrees: `[min, max]` per joint.
+pub const JOINT_LIMITS_DEG: [[f64; 2]; DOF] = [
+    [-175.0, 175.0],
+    [-70.0, 90.0],
+    [-135.0, 70.0],
+    [-170.0, 170.0],
+    [-115.0, 115.0],
+    [-36000.0, 36000.0],
+];
+
+/// [`JOINT_LIMITS_DEG`] in rad.
+pub const JOINT_LIMITS_RAD: [[f64; 2]; DOF] = [
+    [-175.0 * DEG, 175.0 * DEG],
+    [-70.0 * DEG, 90.0 * DEG],
+    [-135.0 * DEG, 70.0 * DEG],
+    [-170.0 * DEG, 170.0 * DEG],
+    [-115.0 * DEG, 115.0 * DEG],
+    [-36000.0 * DEG, 36000.0 * DEG],
+];
+
+/// Maximum joint speeds of the R3, °/s (`meca500.md`, "Useful commands").
+pub const JOINT_SPEED_LIMITS_DEG_S: [f64; DOF] = [150.0, 150.0, 180.0, 300.0, 300.0, 500.0];
+
+/// [`JOINT_SPEED_LIMITS_DEG_S`] in rad/s.
+pub const JOINT_SPEED_LIMITS_RAD_S: [f64; DOF] = [
+    150.0 * DEG,
+    150.0 * DEG,
+    180.0 * DEG,
+    300.0 * DEG,
+    300.0 * DEG,
+    500.0 * DEG,
+];
+
+/// Why a kinematics call or a [`TwistMapperConfig`](super::TwistMapperConfig) was refused.
+///
+/// Joint indices are 0-based (`joint: 0` is J1). Numbers are carried as `f32` whatever the scalar
+/// of the computation: they are diagnostics, never control values.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum KinematicsError {
+    /// An input is NaN or infinite (faults.md F2).
+    NonFiniteInput {
+        /// Which input (`"q"`, `"twist"`).
+        input: &'static str,
+        /// Component index within it.
+        index: u8,
+    },
+    /// A joint lies outside its limit [`JOINT_LIMITS_DEG`] (faults.md F12).
+    JointLimit {
+        /// Joint index (0..=5).
+        joint: u8,
+        /// The joint value, degrees.
+        value_deg: f32,
+        /// Lower limit, degrees.
+        min_deg: f32,
+        /// Upper limit, degrees.
+        max_deg: f32,
+    },
+    /// The arm is too close to a singularity: the singularity measure (see
+    /// [`singularity_measure`](super::singularity_measure)) is below the configured threshold.
+    /// No joint velocity is produced.
+    NearSingular {
+        /// The measure at this configuration (dimensionless; 0 for an exactly singular J).
+        singularity: f32,
+        /// The configured threshold.
+        threshold: f32,
+    },
+    /// The solve produced a non-finite joint velocity (an overflowing twist).
+    NonFiniteOutput {
+        /// Joint index (0..=5).
+        joint: u8,
+    },
+    /// A configuration value is out of its domain (faults.md F14).
+    InvalidConfig {
+        /// The field name.
+        field: &'static str,
+        /// The offending value (NaN if it was NaN; the first bad component for a vector).
+        value: f32,
+    },
+}
+
+impl fmt::Display for KinematicsError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NonFiniteInput { input, index } => {
+                write!(f, "non-finite input {input}[{index}]")
+            }
+            Self::JointLimit {
+                joint,
+                value_deg,
+                min_deg,
+                max_deg,
+            } => write!(
+                f,
+                "joint J{} = {value_deg} deg outside [{min_deg}, {max_deg}] deg",
+                u16::from(*joint) + 1
+            ),
+            Self::NearSingular {
+                singularity,
+                threshold,
+            } => write!(
+                f,
+                "near a singularity: measure {singularity} below threshold {threshold}"
+            ),
+            Self::NonFiniteOutput { joint } => write!(
+                f,
+                "non-finite joint velocity for J{}",
+                u16::from(*joint) + 1
+            ),
+            Self::InvalidConfig { field, value } => {
+                write!(f, "invalid kinematics configuration {field} = {value}")
+            }
+        }
+    }
+}
+
+impl core::error::Error for KinematicsError {}
+
+/// Checks that every joint angle (rad) is finite.
+pub(crate) fn check_finite_joints<T: Real>(q: &[T; DOF]) -> Result<(), KinematicsError> {
+    match q.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(KinematicsError::NonFiniteInput {
+            input: "q",
+            index: i as u8,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Checks joint angles `q` (rad): finite (F2) and within [`JOINT_LIMITS_RAD`] (F12, limits
+/// inclusive). Returns the first offending joint.
+///
+/// ```
+/// use endoctl::meca500::{check_joints, KinematicsError};
+/// assert!(check_joints(&[0.0_f64; 6]).is_ok());
+/// let q = [0.0, 1.7, 0.0, 0.0, 0.0, 0.0]; // J2 at 97.4°, limit 90°
+/// assert!(matches!(check_joints(&q), Err(KinematicsError::JointLimit { joint: 1, .. })));
+/// ```
+pub fn check_joints<T: Real>(q: &[T; DOF]) -> Result<(), KinematicsError> {
+    check_finite_joints(q)?;
+    let limits = JOINT_LIMITS_RAD.iter().zip(&JOINT_LIMITS_DEG);
+    for (i, (x, ([lo, hi], [lo_deg, hi_deg]))) in q.iter().zip(limits).enumerate() {
+        if !(*x >= lit(*lo) && *x <= lit(*hi)) {
+            return Err(KinematicsError::JointLimit {
+                joint: i as u8,
+                value_deg: to_f32(*x) * (180.0 / core::f32::consts::PI),
+                min_deg: *lo_deg as f32,
+                max_deg: *hi_deg as f32,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Joint axes z_i, frame origins p_i (i = 1..=6, both in the base frame, mm) and the flange
+/// rotation R_06 (= frame 6), computed in one pass along the chain.
+pub(crate) struct Frames<T: Real> {
+    pub(crate) z: [Vector3<T>; DOF],
+    pub(crate) p: [Vector3<T>; DOF],
+    pub(crate) r_flange: Matrix3<T>,
+}
+
+impl<T: Real> Frames<T> {
+    /// The flange origin in the base frame, mm.
+    #[inline]
+    pub(crate) fn p_flange(&self) -> Vector3<T> {
+        self.p.last().copied().unwrap_or_else(Vector3::zeros)
+    }
+
+    /// The wrist centre, mm: the common origin of MDH frames 4 and 5 (a₄ = d₅ = 0), where the
+    /// axes of J4, J5 and J6 meet (J6's axis passes through it because frame 6 is 70 mm along
+    /// z₆ from it).
+    #[inline]
+    pub(crate) fn p_wrist(&self) -> Vector3<T> {
+        self.p.get(4).copied().unwrap_or_else(Vector3::zeros)
+    }
+}
+
+/// Runs the MDH chain for joint angles `q` (rad).
+///
+/// The rotation is kept as its three columns (x, y, z axes of the current frame, base axes), and
+/// each link is applied as column operations: TransX(a) moves the origin by a · x; RotX(α) mixes
+/// y and z with the exact (cos α, sin α); RotZ(θ) mixes x and y; TransZ(d) moves by d · z.
+#[inline]
+pub(crate) fn frames<T: Real>(q: &[T; DOF]) -> Frames<T> {
+    let (mut x, mut y, mut z) = (Vector3::<T>::x(), Vector3::<T>::y(), Vector3::<T>::z());
+    let mut p = Vector3::<T>::zeros();
+    let mut zs = [Vector3::<T>::zeros(); DOF];
+    let mut ps = [Vector3::<T>::zeros(); DOF];
+    for (((link, qi), zi), pi) in LINKS.iter().zip(q).zip(zs.iter_mut()).zip(ps.iter_mut()) {
+        let (ca, sa): (T, T) = (lit(link.cos_alpha), lit(link.sin_alpha));
+        let (co, so): (T, T) = (lit(link.cos_offset), lit(link.sin_offset));
+        let (st, ct) = qi.sin_cos();
+        // θ + offset by the angle-sum identities (offsets are exact multiples of 90°).
+        let c = ct * co - st * so;
+        let s = st * co + ct * so;
+        // TransX(a_{i−1}) along the previous x.
+        p += x * lit::<T>(link.a_mm);
+        // RotX(α_{i−1}): R · Rx(α) has columns (x, ca·y + sa·z, ca·z − sa·y).
+        let y1 = y * ca + z * sa;
+        z = z * ca - y * sa;
+        // RotZ(θ): columns (c·x + s·y1, c·y1 − s·x, z).
+        let x2 = x * c + y1 * s;
+        y = y1 * c - x * s;
+        x = x2;
+        // TransZ(d_i) along the new z (the joint axis).
+        p += z * lit::<T>(link.d_mm);
+        *zi = z;
+        *pi = p;
+    }
+    Frames {
+        z: zs,
+        p: ps,
+        r_flange: Matrix3::from_columns(&[x, y, z]),
+    }
+}
+
+/// Fills the geometric Jacobian of the flange origin from the chain's axes and origins.
+#[inline]
+pub(crate) fn jacobian_from_frames<T: Real>(f: &Frames<T>) -> Matrix6<T> {
+    let pe = f.p_flange();
+    let mut j = Matrix6::<T>::zeros();
+    for ((mut col, z), p) in j.column_iter_mut().zip(&f.z).zip(&f.p) {
+        col.fixed_rows_mut::<3>(0).copy_from(&z.cross(&(pe - p)));
+        col.fixed_rows_mut::<3>(3).copy_from(z);
+    }
+    j
+}
+
+/// Pose of the flange frame (FRF) in the robot base frame (BRF) for joint angles `q` (rad):
+/// translation in mm.
+///
+/// ```
+/// use endoctl::meca500::flange_pose;
+/// let pose = flange_pose(&[0.0_f64; 6]);
+/// let t = pose.translation.vector;
+/// assert!((t.x - 190.0).abs() < 1e-9 && t.y.abs() < 1e-9 && (t.z - 308.0).abs() < 1e-9);
+/// ```
+pub fn flange_pose<T: Real>(q: &[T; DOF]) -> Isometry3<T> {
+    let f = frames(q);
+    isometry(&f.r_flange, &f.p_flange())
+}
+
+/// Geometric Jacobian of the flange origin in the base frame at joint angles `q` (rad).
+///
+/// Rows: v_x, v_y, v_z of the flange origin (mm/s) and ω_x, ω_y, ω_z of the flange (rad/s), per
+/// rad/s of each joint (columns J1..J6). See the module docs for the construction.
+///
+/// ```
+/// use endoctl::meca500::jacobian;
+/// let j = jacobian(&[0.0_f64; 6]);
+/// // J1 spins about the base z axis; the flange origin, 190 mm out along x, moves along +y.
+/// assert!((j[(1, 0)] - 190.0).abs() < 1e-9);
+/// assert!((j[(5, 0)] - 1.0).abs() < 1e-12);
+/// ```
+pub fn jacobian<T: Real>(q: &[T; DOF]) -> Matrix6<T> {
+    jacobian_from_frames(&frames(q))
+}
+
+/// [`flange_pose`] and [`jacobian`] from one pass along the chain (half the cost of two calls).
+///
+/// ```
+/// use endoctl::meca500::{flange_pose, flange_pose_and_jacobian, jacobian};
+/// let q = [0.1_f64, 0.2, -0.3, 0.4, 0.5, 0.6];
+/// let (pose, j) = flange_pose_and_jacobian(&q);
+/// assert_eq!(j, jacobian(&q));
+/// assert!((pose.translation.vector - flange_pose(&q).translation.vector).norm() < 1e-12);
+/// ```
+pub fn flange_pose_and_jacobian<T: Real>(q: &[T; DOF]) -> (Isometry3<T>, Matrix6<T>) {
+    let f = frames(q);
+    (
+        isometry(&f.r_flange, &f.p_flange()),
+        jacobian_from_frames(&f),
+    )
+}
+
+fn isometry<T: Real>(r: &Matrix3<T>, p: &Vector3<T>) -> Isometry3<T> {
+    Isometry3::from_parts(
+        Translation3::from(*p),
+        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*r)),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exact_link_table_matches_the_mdh_table() {
+        for (row, link) in MDH_R3.iter().zip(&LINKS) {
+            let a = row.alpha_prev_deg.to_radians();
+            let o = row.offset_deg.to_radians();
+            assert!((a.cos() - link.cos_alpha).abs() < 1e-15);
+            assert!((a.sin() - link.sin_alpha).abs() < 1e-15);
+            assert!((o.cos() - link.cos_offset).abs() < 1e-15);
+            assert!((o.sin() - link.sin_offset).abs() < 1e-15);
+            assert_eq!(row.a_prev_mm, link.a_mm);
+            assert_eq!(row.d_mm, link.d_mm);
+        }
+        for i in 0..DOF {
+            for k in 0..2 {
+                assert!(
+                    (JOINT_LIMITS_DEG[i][k].to_radians() - JOINT_LIMITS_RAD[i][k]).abs() < 1e-12
+                );
+            }
+            assert!(
+                (JOINT_SPEED_LIMITS_DEG_S[i].to_radians() - JOINT_SPEED_LIMITS_RAD_S[i]).abs()
+                    < 1e-12
+            );
+        }
+    }
+
+    /// The chain written the slow, literal way: products of 4 × 4 homogeneous transforms with
+    /// the angles from [`MDH_R3`] in degrees (an independent check of the exact-trig shortcut).
+    fn literal_fk(q: &[f64; 6]) -> nalgebra::Matrix4<f64> {
+        use nalgebra::Matrix4;
+        let rx = |a: f64| {
+            let (s, c) = a.sin_cos();
+            Matrix4::new(
+                1.0, 0.0, 0.0, 0.0, 0.0, c, -s, 0.0, 0.0, s, c, 0.0, 0.0, 0.0, 0.0, 1.0,
+            )
+        };
+        let rz = |a: f64| {
+            let (s, c) = a.sin_cos();
+            Matrix4::new(
+                c, -s, 0.0, 0.0, s, c, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+            )
+        };
+        let tr = |x: f64, z: f64| Matrix4::new_translation(&Vector3::new(x, 0.0, z));
+        let mut t = Matrix4::identity();
+        for (row, qi) in MDH_R3.iter().zip(q) {
+            t = t
+                * rx(row.alpha_prev_deg.to_radians())
+                * tr(row.a_prev_mm, 0.0)
+                * rz(qi + row.offset_deg.to_radians())
+                * tr(0.0, row.d_mm);
+        }
+        t
+    }
+
+    fn fk_matches_literal_chain<T: Real>(tol_mm: f64, tol_rot: f64) {
+        for k in 0..50 {
+            let x = f64::from(k);
+            let q64 = [
+                (0.7 * x).sin() * 2.5,
+                (1.1 * x).cos() * 1.2,
+                (0.3 * x).sin() * 1.5,
+                (1.7 * x).cos() * 2.5,
+                (2.3 * x).sin() * 1.9,
+                (0.9 * x).cos() * 6.0,
+            ];
+            let t = literal_fk(&q64);
+            let pose = flange_pose(&q64.map(lit::<T>));
+            let m = pose.to_homogeneous();
+            for i in 0..3 {
+                let dp = f64::from(to_f32(m[(i, 3)])) - t[(i, 3)];
+                assert!(dp.abs() < tol_mm, "k {k} p[{i}] off by {dp}");
+                for c in 0..3 {
+                    let dr = f64::from(to_f32(m[(i, c)])) - t[(i, c)];
+                    assert!(dr.abs() < tol_rot, "k {k} R[{i}{c}] off by {dr}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fk_matches_literal_chain_f64() {
+        // The comparison goes through f32 diagnostics: 308 mm has an f32 ulp of 3e-5 mm.
+        fk_matches_literal_chain::<f64>(1e-4, 1e-6);
+    }
+
+    #[test]
+    fn fk_matches_literal_chain_f32() {
+        fk_matches_literal_chain::<f32>(2e-3, 2e-5);
+    }
+
+    fn zero_pose<T: Real>(tol: f64) {
+        let pose = flange_pose(&[T::zero(); 6]);
+        let t = pose.translation.vector;
+        let expect = [190.0, 0.0, 308.0];
+        for (x, e) in t.iter().zip(expect) {
+            assert!((f64::from(to_f32(*x)) - e).abs() < tol);
+        }
+        // Euler (0, 90, 0): R = Ry(90°), flange z along base +x.
+        let z = pose.rotation * Vector3::z();
+        assert!((f64::from(to_f32(z.x)) - 1.0).abs() < tol);
+    }
+
+    #[test]
+    fn zero_pose_f64() {
+        zero_pose::<f64>(1e-9);
+    }
+
+    #[test]
+    fn zero_pose_f32() {
+        zero_pose::<f32>(1e-4);
+    }
+
+    fn jacobian_zero_config<T: Real>(tol: f64) {
+        let j = jacobian(&[T::zero(); 6]);
+        let g = |r: usize, c: usize| f64::from(to_f32(j[(r, c)]));
+        // Wrist centre at (120 + 70 → flange) : J6 axis along base x through the flange.
+        assert!(g(0, 5).abs() < tol && g(1, 5).abs() < tol && g(2, 5).abs() < tol);
+        assert!((g(3, 5) - 1.0).abs() < tol);
+        // J1 about base z, flange at x = 190 mm: v = z × (190, 0, 308 − 0) = (0, 190, 0).
+        assert!((g(1, 0) - 190.0).abs() < tol * 190.0);
+        assert!((g(5, 0) - 1.0).abs() < tol);
+    }
+
+    #[test]
+    fn jacobian_zero_config_f64() {
+        jacobian_zero_config::<f64>(1e-12);
+    }
+
+    #[test]
+    fn jacobian_zero_config_f32() {
+        jacobian_zero_config::<f32>(1e-6);
+    }
+
+    fn joint_limits<T: Real>() {
+        assert!(check_joints(&[T::zero(); 6]).is_ok());
+        // F12: each joint just beyond either limit is refused with its index.
+        for i in 0..DOF {
+            for (k, sign) in [(0, -1.0), (1, 1.0)] {
+                let mut q = [T::zero(); 6];
+                q[i] = lit(JOINT_LIMITS_RAD[i][k] + sign * 1e-3);
+                match check_joints(&q) {
+                    Err(KinematicsError::JointLimit {
+                        joint,
+                        min_deg,
+                        max_deg,
+                        ..
+                    }) => {
+                        assert_eq!(usize::from(joint), i);
+                        assert_eq!(f64::from(min_deg), JOINT_LIMITS_DEG[i][0]);
+                        assert_eq!(f64::from(max_deg), JOINT_LIMITS_DEG[i][1]);
+                    }
+                    other => panic!("joint {i}: {other:?}"),
+                }
+                q[i] = lit(JOINT_LIMITS_RAD[i][k] - sign * 1e-3);
+                assert!(check_joints(&q).is_ok());
+            }
+        }
+        // F2: NaN and infinities are refused (never treated as in range).
+        for bad in [
+            lit::<T>(f64::NAN),
+            T::one() / T::zero(),
+            -T::one() / T::zero(),
+        ] {
+            let mut q = [T::zero(); 6];
+            q[3] = bad;
+            assert_eq!(
+                check_joints(&q),
+                Err(KinematicsError::NonFiniteInput {
+                    input: "q",
+                    index: 3
+                })
+            );
+        }
+    }
+
+    #[test]
+    fn joint_limits_f64() {
+        joint_limits::<f64>(); // F12, F2
+    }
+
+    #[test]
+    fn joint_limits_f32() {
+        joint_limits::<f32>(); // F12, F2
+    }
+
+    #[test]
+    fn error_display() {
+        let e = KinematicsError::JointLimit {
+            joint: 1,
+            value_deg: 95.0,
+            min_deg: -70.0,
+            max_deg: 90.0,
+        };
+        assert_eq!(format!("{e}"), "joint J2 = 95 deg outside [-70, 90] deg");
+    }
+}

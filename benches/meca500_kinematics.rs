@@ -2,11 +2,13 @@
 //!
 //! Run: `cargo bench --bench meca500_kinematics`. Groups:
 //! - `meca500/jacobian_f64`, `meca500/jacobian_f32`: the analytic geometric Jacobian.
-//! - `meca500/jacobian_solve_f64`, `meca500/jacobian_solve_f32`: the Jacobian plus the LU solve of
-//!   J q̇ = ξ (the core of Eq. 1).
-//! - `meca500/twist_mapper_f64`, `meca500/twist_mapper_f32`: the full per-tick call
-//!   `TwistMapper::joint_velocities` (input checks, file → flange twist with the TCP offset term,
-//!   Jacobian, LU, singularity measure, solve, speed scaling).
+//! - `meca500/jacobian_lu_solve_f64`, `meca500/jacobian_lu_solve_f32`: baseline: the Jacobian
+//!   plus a general 6 × 6 LU solve of J q̇ = ξ (what the mapper did before it used the wrist
+//!   structure).
+//! - `meca500/twist_mapper_f64`, `meca500/twist_mapper_f32`: Eq. 1 as endoctl does it, the full
+//!   per-tick call `TwistMapper::joint_velocities` (input checks, file → flange twist with the TCP
+//!   offset term, the MDH chain, singularity measure and block solve sharing the 3 × 3
+//!   adjugates, speed scaling).
 //! - `meca500/baseline_fd_inverse_f64`: the naive way: a forward-difference Jacobian (7 calls of
 //!   `flange_pose`, angular rows from the quaternion increment) and an explicit `try_inverse`.
 #![allow(
@@ -132,8 +134,8 @@ fn baseline(c: &mut Criterion) {
 fn benches(c: &mut Criterion) {
     bench_jacobian::<f64>(c, "meca500/jacobian_f64");
     bench_jacobian::<f32>(c, "meca500/jacobian_f32");
-    bench_solve::<f64>(c, "meca500/jacobian_solve_f64");
-    bench_solve::<f32>(c, "meca500/jacobian_solve_f32");
+    bench_solve::<f64>(c, "meca500/jacobian_lu_solve_f64");
+    bench_solve::<f32>(c, "meca500/jacobian_lu_solve_f32");
     bench_mapper::<f64>(c, "meca500/twist_mapper_f64");
     bench_mapper::<f32>(c, "meca500/twist_mapper_f32");
     baseline(c);

@@ -15,9 +15,11 @@
 //! tip swing the tip by |ω| · |d| mm/s. endoctl keeps the term.
 //!
 //! # The solve
-//! J q̇ = ξ is solved with the LU factorization (partial pivoting) of the 6 × 6 flange Jacobian,
-//! never by multiplying with an explicitly formed inverse (backward stable; the row scaling of
-//! the measure below does not change the solution and partial pivoting does not need it).
+//! J q̇ = ξ is solved through the block-triangular structure of the spherical wrist (below): the
+//! flange twist is moved to the wrist centre, then two 3 × 3 systems are solved with the
+//! adjugates that the singularity measure computes anyway — never with an explicitly formed 6 × 6
+//! inverse. This replaced a 6 × 6 LU with partial pivoting, which cost more than the Jacobian
+//! (benches/meca500_kinematics.rs); the round-trip tests bound the residual ‖J q̇ − ξ‖.
 //! L = [`TwistMapperConfig::length_scale_mm`] (100 mm by default, the size of the R3's links)
 //! turns mm/s rows into rad/s-equivalents in the singularity measure so both halves weigh alike.
 //!
@@ -66,7 +68,6 @@ use nalgebra::{Isometry3, Matrix3, Vector3, Vector6};
 
 use super::kinematics::{
     DOF, Frames, JOINT_SPEED_LIMITS_RAD_S, KinematicsError, check_finite_joints, frames,
-    jacobian_from_frames,
 };
 use crate::Real;
 use crate::num::{lit, to_f32};
@@ -281,7 +282,8 @@ impl<T: Real> TwistMapper<T> {
     ) -> Result<JointVelocities<T>, KinematicsError> {
         check_inputs(q, twist_f)?;
         let f = frames(q);
-        let singularity = measure_from_frames(&f, self.inv_length);
+        let blocks = Blocks::new(&f);
+        let singularity = blocks.measure(self.inv_length);
         if !(singularity >= self.min_singularity) {
             return Err(KinematicsError::NearSingular {
                 singularity: to_f32(singularity),
@@ -289,13 +291,7 @@ impl<T: Real> TwistMapper<T> {
             });
         }
         let xi = self.flange_twist_at(&f.r_flange, twist_f);
-        let qd = jacobian_from_frames(&f)
-            .lu()
-            .solve(&xi)
-            .ok_or(KinematicsError::NearSingular {
-                singularity: 0.0,
-                threshold: to_f32(self.min_singularity),
-            })?;
+        let qd = blocks.solve(&f, &xi);
         if let Some(i) = qd.iter().position(|x| !x.is_finite()) {
             return Err(KinematicsError::NonFiniteOutput { joint: i as u8 });
         }
@@ -339,7 +335,7 @@ impl<T: Real> TwistMapper<T> {
 /// assert!(s_wrist < 1e-9 && s_ok > 0.1);
 /// ```
 pub fn singularity_measure<T: Real>(q: &[T; DOF], length_scale_mm: T) -> T {
-    measure_from_frames(&frames(q), T::one() / length_scale_mm)
+    Blocks::new(&frames(q)).measure(T::one() / length_scale_mm)
 }
 
 /// Rows of the adjugate of the matrix with columns (m0, m1, m2), and its determinant.
@@ -355,24 +351,69 @@ fn adjugate<T: Real>(m0: &Vector3<T>, m1: &Vector3<T>, m2: &Vector3<T>) -> (Matr
     (adj, det)
 }
 
-/// s = 1 / ‖J_w,s⁻¹‖_F in closed form (module docs).
-#[inline]
-fn measure_from_frames<T: Real>(f: &Frames<T>, inv_length: T) -> T {
-    let c = f.p_wrist();
-    let [z1, z2, z3, z4, z5, z6] = &f.z;
-    let [p1, p2, p3, ..] = &f.p;
-    let a = |z: &Vector3<T>, p: &Vector3<T>| z.cross(&(c - p)) * inv_length;
-    let (adj_a, det_a) = adjugate(&a(z1, p1), &a(z2, p2), &a(z3, p3));
-    let (adj_c, det_c) = adjugate(z4, z5, z6);
-    let b = Matrix3::from_columns(&[*z1, *z2, *z3]);
-    let coupling = adj_c * b * adj_a;
-    let den = (adj_a.norm_squared() * det_c * det_c
-        + adj_c.norm_squared() * det_a * det_a
-        + coupling.norm_squared())
-    .sqrt();
-    let s = (det_a * det_c).abs() / den;
-    // den = 0 only for a rank ≤ 1 matrix (0/0); NaN from non-finite input: both give 0.
-    if s.is_finite() { s } else { T::zero() }
+/// The 3 × 3 blocks of the wrist-centre Jacobian J_w = [[A, 0], [B, C]] (module docs), with the
+/// adjugates and determinants of A and C. Computed once per call and shared by the singularity
+/// measure and the solve.
+struct Blocks<T: Real> {
+    /// Wrist-centre velocity per rad/s of J1..J3, mm/s (unscaled A).
+    adj_a: Matrix3<T>,
+    det_a: T,
+    /// Axes of J1..J3 (B).
+    b: Matrix3<T>,
+    adj_c: Matrix3<T>,
+    det_c: T,
+}
+
+impl<T: Real> Blocks<T> {
+    #[inline]
+    fn new(f: &Frames<T>) -> Self {
+        let c = f.p_wrist();
+        let [z1, z2, z3, z4, z5, z6] = &f.z;
+        let [p1, p2, p3, ..] = &f.p;
+        let a = |z: &Vector3<T>, p: &Vector3<T>| z.cross(&(c - p));
+        let (adj_a, det_a) = adjugate(&a(z1, p1), &a(z2, p2), &a(z3, p3));
+        let (adj_c, det_c) = adjugate(z4, z5, z6);
+        Self {
+            adj_a,
+            det_a,
+            b: Matrix3::from_columns(&[*z1, *z2, *z3]),
+            adj_c,
+            det_c,
+        }
+    }
+
+    /// s = 1 / ‖J_w,s⁻¹‖_F in closed form (module docs). With A_s = A / L:
+    /// adj A_s = adj A / L² and det A_s = det A / L³.
+    #[inline]
+    fn measure(&self, inv_length: T) -> T {
+        let inv_l2 = inv_length * inv_length;
+        let adj_a = self.adj_a * inv_l2;
+        let det_a = self.det_a * inv_l2 * inv_length;
+        let det_c = self.det_c;
+        let coupling = self.adj_c * self.b * adj_a;
+        let den = (adj_a.norm_squared() * det_c * det_c
+            + self.adj_c.norm_squared() * det_a * det_a
+            + coupling.norm_squared())
+        .sqrt();
+        let s = (det_a * det_c).abs() / den;
+        // den = 0 only for a rank ≤ 1 matrix (0/0); NaN from non-finite input: both give 0.
+        if s.is_finite() { s } else { T::zero() }
+    }
+
+    /// Solves J q̇ = ξ for a flange twist ξ by the block structure: the wrist joints do not move
+    /// the wrist centre, so v_c = ξ_v + ω × (c − p_flange) = A q̇_arm and ω = B q̇_arm + C q̇_wrist.
+    /// Two 3 × 3 solves by the adjugates (Cramer's rule), exact in real arithmetic; the caller has
+    /// refused near-singular configurations (s ≥ the guard), so both determinants are bounded
+    /// away from zero. Replaces a 6 × 6 LU (measured: about half the cost of the whole call).
+    #[inline]
+    fn solve(&self, f: &Frames<T>, xi: &Vector6<T>) -> Vector6<T> {
+        let v: Vector3<T> = xi.fixed_rows::<3>(0).into_owned();
+        let w: Vector3<T> = xi.fixed_rows::<3>(3).into_owned();
+        let v_c = v + w.cross(&(f.p_wrist() - f.p_flange()));
+        let q_arm = self.adj_a * v_c / self.det_a;
+        let q_wrist = self.adj_c * (w - self.b * q_arm) / self.det_c;
+        Vector6::new(q_arm.x, q_arm.y, q_arm.z, q_wrist.x, q_wrist.y, q_wrist.z)
+    }
 }
 
 fn check_inputs<T: Real>(q: &[T; DOF], twist_f: &Vector6<T>) -> Result<(), KinematicsError> {

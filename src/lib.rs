@@ -14,6 +14,10 @@
 
 pub use nalgebra;
 
+// Host-only parts (drivers, simulators) use std; the core stays `no_std`.
+#[cfg(all(feature = "std", not(test)))]
+extern crate std;
+
 pub mod control;
 pub mod deflection;
 pub mod ft;

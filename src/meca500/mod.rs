@@ -7,3 +7,8 @@
 pub mod protocol;
 
 pub use protocol::{Command, Message, MessageParser, Payload, RobotStatus};
+
+#[cfg(feature = "std")]
+pub mod driver;
+#[cfg(feature = "std")]
+pub mod sim;

@@ -1,0 +1,707 @@
+//! std only: blocking TCP driver for the Meca500 control port (10000), with the real-time feed on
+//! the control port (`SetCtrlPortMonitoring(1)`).
+//!
+//! The driver moves bytes: it holds no control logic. Bring-up is a typestate that cannot be
+//! called out of order: [`Meca500::connect`] → [`Meca500<Connected>`] →
+//! [`activate`](Meca500::activate) → [`Meca500<Activated>`] → [`home`](Meca500::home) (which
+//! also sends `SetVelTimeout`) → [`Meca500<Homed>`], the only state with
+//! [`move_joints_vel`](Meca500::move_joints_vel):
+//!
+//! ```compile_fail
+//! use endoctl::meca500::driver::{DriverConfig, Meca500};
+//! let mut robot = Meca500::connect("127.0.0.1:10000".parse().unwrap(), DriverConfig::default()).unwrap();
+//! robot.move_joints_vel(&[0.0; 6]); // not homed: does not compile
+//! ```
+//!
+//! Faults (faults.md F10) become a typed [`DriverError`]: socket error, timeout (no reply, or the
+//! feed silent for [`DriverConfig::feed_timeout`]), command refused (1xxx with the code), motion
+//! error 3005, E-stop 3070, safe stop 308x, malformed frame. The first fault is latched: every
+//! later call returns it, nothing is retried, and the host simply stops streaming, so the robot's
+//! own velocity timeout stops it. The only way on is a new connection
+//! ([`reconnect`](Meca500::reconnect)), which starts again from [`Connected`]: the driver never
+//! resumes by itself.
+
+use std::fmt;
+use std::io::{self, Read, Write};
+use std::marker::PhantomData;
+use std::net::{SocketAddr, TcpStream};
+use std::prelude::rust_2024::*;
+use std::thread;
+use std::time::{Duration, Instant};
+
+use heapless::Vec as HVec;
+
+use crate::meca500::protocol::{
+    Command, EncodeError, MAX_FRAME, Message, MessageParser, ParseError, Payload, RobotStatus,
+};
+
+/// Idle wait between two empty reads while waiting for a reply.
+const POLL: Duration = Duration::from_micros(200);
+
+/// Timeouts and the settings the driver sends at bring-up.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct DriverConfig {
+    /// TCP connect timeout.
+    pub connect_timeout: Duration,
+    /// Longest wait for a reply (welcome, activation, homing, sync, reads).
+    pub reply_timeout: Duration,
+    /// Once activated, the longest silence of the control port (the feed streams every
+    /// monitoring interval) before [`DriverError::Timeout`].
+    pub feed_timeout: Duration,
+    /// `SetVelTimeout` sent by [`Meca500::home`], s (robot range 0.001–1).
+    pub vel_timeout_s: f64,
+    /// `SetMonitoringInterval` sent at connect, s (robot range 0.001–1).
+    pub monitoring_interval_s: f64,
+}
+
+impl Default for DriverConfig {
+    /// Connect 1 s, replies 10 s (homing a real arm takes seconds), feed 200 ms, velocity
+    /// timeout 0.05 s, monitoring every 0.01 s.
+    fn default() -> Self {
+        Self {
+            connect_timeout: Duration::from_secs(1),
+            reply_timeout: Duration::from_secs(10),
+            feed_timeout: Duration::from_millis(200),
+            vel_timeout_s: 0.05,
+            monitoring_interval_s: 0.01,
+        }
+    }
+}
+
+impl DriverConfig {
+    /// Sets [`reply_timeout`](Self::reply_timeout).
+    pub fn with_reply_timeout(mut self, t: Duration) -> Self {
+        self.reply_timeout = t;
+        self
+    }
+
+    /// Sets [`feed_timeout`](Self::feed_timeout).
+    pub fn with_feed_timeout(mut self, t: Duration) -> Self {
+        self.feed_timeout = t;
+        self
+    }
+
+    /// Sets [`vel_timeout_s`](Self::vel_timeout_s).
+    pub fn with_vel_timeout_s(mut self, t: f64) -> Self {
+        self.vel_timeout_s = t;
+        self
+    }
+
+    /// Sets [`monitoring_interval_s`](Self::monitoring_interval_s).
+    pub fn with_monitoring_interval_s(mut self, t: f64) -> Self {
+        self.monitoring_interval_s = t;
+        self
+    }
+
+    fn validate(&self) -> Result<(), DriverError> {
+        let in_range = |t: f64| (0.001..=1.0).contains(&t);
+        if in_range(self.vel_timeout_s)
+            && in_range(self.monitoring_interval_s)
+            && !self.connect_timeout.is_zero()
+            && !self.reply_timeout.is_zero()
+            && !self.feed_timeout.is_zero()
+        {
+            Ok(())
+        } else {
+            Err(DriverError::InvalidConfig)
+        }
+    }
+}
+
+/// Why the driver stopped (faults.md F10). Small and `Copy`; carries the robot's code where there
+/// is one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum DriverError {
+    /// A socket error.
+    Io {
+        /// The OS error kind.
+        kind: io::ErrorKind,
+    },
+    /// The robot closed the connection.
+    Closed,
+    /// No reply within [`DriverConfig::reply_timeout`], or the control port silent for
+    /// [`DriverConfig::feed_timeout`].
+    Timeout {
+        /// How long the driver waited, ms.
+        waited_ms: u32,
+    },
+    /// Another client controls the robot (`[3001]`).
+    InUse,
+    /// The first message was not the `[3000]` welcome; `code` is what came instead.
+    BadWelcome {
+        /// The code received.
+        code: u16,
+    },
+    /// A command was refused: a 1xxx code (1005 not activated, 1006 not homed, 1011 in error,
+    /// …) or 3003 (command too long).
+    Refused {
+        /// The robot's code.
+        code: u16,
+    },
+    /// Motion error (`[3005]`).
+    MotionError,
+    /// E-stop pressed (`[3070]`).
+    EStop,
+    /// A safe-stop condition (`[3080]`–`[3087]`).
+    SafeStop {
+        /// The robot's code.
+        code: u16,
+    },
+    /// The robot reports an error or lost activation in `[2007]` without a more specific event.
+    RobotError,
+    /// A frame from the robot could not be parsed.
+    Malformed {
+        /// Why.
+        error: ParseError,
+    },
+    /// A command could not be encoded (for example a non-finite velocity, faults.md F2).
+    Encode {
+        /// Why.
+        error: EncodeError,
+    },
+    /// [`DriverConfig`] out of range (timeouts must be positive, robot times 0.001–1 s).
+    InvalidConfig,
+}
+
+impl DriverError {
+    /// The robot's message code behind this error, if any.
+    ///
+    /// ```
+    /// use endoctl::meca500::driver::DriverError;
+    /// assert_eq!(DriverError::Refused { code: 1005 }.robot_code(), Some(1005));
+    /// assert_eq!(DriverError::EStop.robot_code(), Some(3070));
+    /// assert_eq!(DriverError::Closed.robot_code(), None);
+    /// ```
+    pub fn robot_code(&self) -> Option<u16> {
+        match self {
+            Self::Refused { code } | Self::SafeStop { code } | Self::BadWelcome { code } => {
+                Some(*code)
+            }
+            Self::InUse => Some(3001),
+            Self::MotionError => Some(3005),
+            Self::EStop => Some(3070),
+            _ => None,
+        }
+    }
+}
+
+impl fmt::Display for DriverError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Io { kind } => write!(f, "socket error: {kind}"),
+            Self::Closed => write!(f, "the robot closed the connection"),
+            Self::Timeout { waited_ms } => write!(f, "no reply from the robot in {waited_ms} ms"),
+            Self::InUse => write!(f, "another client controls the robot [3001]"),
+            Self::BadWelcome { code } => write!(f, "expected the [3000] welcome, got [{code}]"),
+            Self::Refused { code } => write!(f, "command refused [{code}]"),
+            Self::MotionError => write!(f, "motion error [3005]"),
+            Self::EStop => write!(f, "E-stop [3070]"),
+            Self::SafeStop { code } => write!(f, "safe stop [{code}]"),
+            Self::RobotError => write!(f, "the robot reports an error or lost activation"),
+            Self::Malformed { error } => write!(f, "malformed frame from the robot: {error}"),
+            Self::Encode { error } => write!(f, "command not encodable: {error}"),
+            Self::InvalidConfig => write!(f, "driver configuration out of range"),
+        }
+    }
+}
+
+impl std::error::Error for DriverError {}
+
+fn io_error(e: &io::Error) -> DriverError {
+    match e.kind() {
+        io::ErrorKind::TimedOut | io::ErrorKind::WouldBlock => {
+            DriverError::Timeout { waited_ms: 0 }
+        }
+        io::ErrorKind::ConnectionReset
+        | io::ErrorKind::ConnectionAborted
+        | io::ErrorKind::BrokenPipe
+        | io::ErrorKind::UnexpectedEof => DriverError::Closed,
+        kind => DriverError::Io { kind },
+    }
+}
+
+fn millis(d: Duration) -> u32 {
+    u32::try_from(d.as_millis()).unwrap_or(u32::MAX)
+}
+
+/// Joint positions with the robot's timestamp.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimedJoints {
+    /// Robot timestamp, µs.
+    pub t_us: u64,
+    /// Joint positions, degrees.
+    pub q_deg: [f64; 6],
+}
+
+/// Typestate: connected, feed on the control port, motors off (or in whatever state another
+/// session left them: the driver never resumes by itself).
+#[derive(Debug)]
+pub struct Connected;
+/// Typestate: motors activated.
+#[derive(Debug)]
+pub struct Activated;
+/// Typestate: homed and `SetVelTimeout` sent: velocity streaming allowed.
+#[derive(Debug)]
+pub struct Homed;
+
+mod sealed {
+    pub trait Sealed {}
+    impl Sealed for super::Connected {}
+    impl Sealed for super::Activated {}
+    impl Sealed for super::Homed {}
+}
+
+/// One of [`Connected`], [`Activated`], [`Homed`].
+pub trait DriverState: sealed::Sealed {}
+impl DriverState for Connected {}
+impl DriverState for Activated {}
+impl DriverState for Homed {}
+
+struct Link {
+    addr: SocketAddr,
+    config: DriverConfig,
+    stream: TcpStream,
+    parser: MessageParser,
+    status: Option<RobotStatus>,
+    joints: Option<TimedJoints>,
+    target: Option<TimedJoints>,
+    cycle_us: Option<u64>,
+    last_rx: Instant,
+    fault: Option<DriverError>,
+    armed: bool,
+    next_id: u32,
+}
+
+impl Link {
+    fn open(addr: SocketAddr, config: DriverConfig) -> Result<Self, DriverError> {
+        config.validate()?;
+        let stream =
+            TcpStream::connect_timeout(&addr, config.connect_timeout).map_err(|e| io_error(&e))?;
+        stream.set_nodelay(true).map_err(|e| io_error(&e))?;
+        stream.set_nonblocking(true).map_err(|e| io_error(&e))?;
+        Ok(Self {
+            addr,
+            config,
+            stream,
+            parser: MessageParser::new(),
+            status: None,
+            joints: None,
+            target: None,
+            cycle_us: None,
+            last_rx: Instant::now(),
+            fault: None,
+            armed: false,
+            next_id: 1,
+        })
+    }
+
+    fn latch(&mut self, e: DriverError) -> DriverError {
+        if self.fault.is_none() {
+            // From now on nothing is sent: the robot's velocity timeout stops the arm.
+            self.fault = Some(e);
+        }
+        self.fault.unwrap_or(e)
+    }
+
+    fn check(&self) -> Result<(), DriverError> {
+        match self.fault {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    fn send(&mut self, cmd: &Command) -> Result<(), DriverError> {
+        self.check()?;
+        let mut buf = [0u8; MAX_FRAME + 1];
+        let n = match cmd.encode(&mut buf) {
+            Ok(n) => n,
+            Err(error) => return Err(self.latch(DriverError::Encode { error })),
+        };
+        let mut bytes = buf.get(..n).unwrap_or_default();
+        let deadline = Instant::now() + self.config.reply_timeout;
+        let max_iters = self.config.reply_timeout.as_micros() / POLL.as_micros() + 2;
+        for _ in 0..max_iters {
+            if bytes.is_empty() {
+                return Ok(());
+            }
+            match self.stream.write(bytes) {
+                Ok(0) => return Err(self.latch(DriverError::Closed)),
+                Ok(k) => bytes = bytes.get(k..).unwrap_or_default(),
+                Err(e) if e.kind() == io::ErrorKind::WouldBlock => {
+                    if Instant::now() >= deadline {
+                        break;
+                    }
+                    thread::sleep(POLL);
+                }
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(self.latch(io_error(&e))),
+            }
+        }
+        let waited_ms = millis(self.config.reply_timeout);
+        Err(self.latch(DriverError::Timeout { waited_ms }))
+    }
+
+    /// Handles one message: updates the state, latches faults.
+    fn absorb(&mut self, msg: &Message) {
+        let code = msg.code;
+        let text_flag = |msg: &Message| match &msg.payload {
+            Payload::Text(t) => t.trim() != "0",
+            _ => true,
+        };
+        match (&msg.payload, code) {
+            (_, 1000..=1999 | 3003) => {
+                self.latch(DriverError::Refused { code });
+            }
+            (_, 3001) => {
+                self.latch(DriverError::InUse);
+            }
+            (_, 3005) => {
+                self.latch(DriverError::MotionError);
+            }
+            (_, 3070) if text_flag(msg) => {
+                self.latch(DriverError::EStop);
+            }
+            (_, 3080..=3087) if text_flag(msg) => {
+                self.latch(DriverError::SafeStop { code });
+            }
+            (Payload::Status(s), _) => {
+                self.status = Some(*s);
+                if self.armed && (s.error || !s.activated) {
+                    self.latch(DriverError::RobotError);
+                }
+            }
+            (Payload::TimedJoints { t_us, q_deg }, 2210) => {
+                self.joints = Some(TimedJoints {
+                    t_us: *t_us,
+                    q_deg: *q_deg,
+                });
+            }
+            (Payload::TimedJoints { t_us, q_deg }, 2200) => {
+                self.target = Some(TimedJoints {
+                    t_us: *t_us,
+                    q_deg: *q_deg,
+                });
+            }
+            (Payload::Timestamp(t), 2230) => self.cycle_us = Some(*t),
+            _ => {}
+        }
+    }
+
+    /// Reads what is available and handles every message; `want` is offered each message and
+    /// the first it accepts is returned. Returns whether the socket had data.
+    fn pump(
+        &mut self,
+        want: &mut impl FnMut(&Message) -> bool,
+        found: &mut Option<Message>,
+    ) -> Result<bool, DriverError> {
+        let mut buf = [0u8; 4096];
+        let mut got_data = false;
+        // Bounded: at most 64 reads (256 KiB) per call.
+        for _ in 0..64 {
+            match self.stream.read(&mut buf) {
+                Ok(0) => return Err(self.latch(DriverError::Closed)),
+                Ok(n) => {
+                    got_data = true;
+                    self.last_rx = Instant::now();
+                    let mut msgs: Vec<Result<Message, ParseError>> = Vec::new();
+                    self.parser
+                        .push(buf.get(..n).unwrap_or_default(), |m| msgs.push(m));
+                    for m in msgs {
+                        match m {
+                            Ok(msg) => {
+                                self.absorb(&msg);
+                                if found.is_none() && want(&msg) {
+                                    *found = Some(msg);
+                                }
+                            }
+                            Err(error) => {
+                                self.latch(DriverError::Malformed { error });
+                            }
+                        }
+                    }
+                }
+                Err(e) if e.kind() == io::ErrorKind::WouldBlock => break,
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(self.latch(io_error(&e))),
+            }
+        }
+        Ok(got_data)
+    }
+
+    /// Non-blocking: handles what arrived; checks the feed is alive once armed.
+    fn poll(&mut self) -> Result<(), DriverError> {
+        self.check()?;
+        let mut found = None;
+        self.pump(&mut |_| false, &mut found)?;
+        self.check()?;
+        let silent = self.last_rx.elapsed();
+        if self.armed && silent > self.config.feed_timeout {
+            let waited_ms = millis(silent);
+            return Err(self.latch(DriverError::Timeout { waited_ms }));
+        }
+        Ok(())
+    }
+
+    /// Blocks until a message `want` accepts arrives (bounded by the reply timeout).
+    fn wait_for(&mut self, mut want: impl FnMut(&Message) -> bool) -> Result<Message, DriverError> {
+        self.check()?;
+        let timeout = self.config.reply_timeout;
+        let deadline = Instant::now() + timeout;
+        let max_iters = timeout.as_micros() / POLL.as_micros() + 2;
+        let mut found = None;
+        for _ in 0..max_iters {
+            let got = self.pump(&mut want, &mut found)?;
+            self.check()?;
+            if let Some(msg) = found.take() {
+                return Ok(msg);
+            }
+            if Instant::now() >= deadline {
+                break;
+            }
+            if !got {
+                thread::sleep(POLL);
+            }
+        }
+        Err(self.latch(DriverError::Timeout {
+            waited_ms: millis(timeout),
+        }))
+    }
+
+    fn next_id(&mut self) -> u32 {
+        let id = self.next_id;
+        self.next_id = self.next_id.wrapping_add(1).max(1);
+        id
+    }
+
+    /// `SyncCmdQueue(n)` and wait for `[2097][n]`: everything sent before has been answered.
+    fn sync(&mut self) -> Result<(), DriverError> {
+        let id = self.next_id();
+        self.send(&Command::SyncCmdQueue(id))?;
+        self.wait_for(|m| m.code == 2097 && m.payload == Payload::Id(id))
+            .map(|_| ())
+    }
+
+    fn status_now(&mut self) -> Result<RobotStatus, DriverError> {
+        self.sync()?;
+        self.send(&Command::GetStatusRobot)?;
+        let msg = self.wait_for(|m| m.code == 2007)?;
+        match msg.payload {
+            Payload::Status(s) => Ok(s),
+            _ => Err(self.latch(DriverError::RobotError)),
+        }
+    }
+}
+
+/// A Meca500 on its control port, in bring-up state `S` ([`Connected`], [`Activated`],
+/// [`Homed`]).
+pub struct Meca500<S: DriverState> {
+    link: Link,
+    _state: PhantomData<S>,
+}
+
+impl<S: DriverState> fmt::Debug for Meca500<S> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Meca500")
+            .field("addr", &self.link.addr)
+            .field("state", &core::any::type_name::<S>())
+            .field("fault", &self.link.fault)
+            .finish()
+    }
+}
+
+impl<S: DriverState> Meca500<S> {
+    fn into_state<T: DriverState>(self) -> Meca500<T> {
+        Meca500 {
+            link: self.link,
+            _state: PhantomData,
+        }
+    }
+
+    /// The first fault seen on this connection, if any. Once set, every call returns it.
+    pub fn fault(&self) -> Option<DriverError> {
+        self.link.fault
+    }
+
+    /// Whether a fault was latched (the driver then refuses everything).
+    pub fn is_faulted(&self) -> bool {
+        self.link.fault.is_some()
+    }
+
+    /// The last `[2007]` status received.
+    pub fn status(&self) -> Option<RobotStatus> {
+        self.link.status
+    }
+
+    /// The last measured joints (`[2210]`, streamed every monitoring interval).
+    pub fn joints(&self) -> Option<TimedJoints> {
+        self.link.joints
+    }
+
+    /// The last target joints (`[2200]`).
+    pub fn target_joints(&self) -> Option<TimedJoints> {
+        self.link.target
+    }
+
+    /// The last end-of-cycle timestamp (`[2230]`, µs).
+    pub fn cycle_us(&self) -> Option<u64> {
+        self.link.cycle_us
+    }
+
+    /// Handles everything that has arrived without blocking; once activated, a control port
+    /// silent for [`DriverConfig::feed_timeout`] is a [`DriverError::Timeout`].
+    pub fn poll(&mut self) -> Result<(), DriverError> {
+        self.link.poll()
+    }
+
+    /// `SyncCmdQueue`: returns when every command sent before has been answered (a refusal
+    /// among them is returned as its error).
+    pub fn sync(&mut self) -> Result<(), DriverError> {
+        self.link.sync()
+    }
+
+    /// `GetStatusRobot`, synchronously.
+    pub fn read_status(&mut self) -> Result<RobotStatus, DriverError> {
+        self.link.status_now()
+    }
+
+    /// `GetRtJointPos`, synchronously: the measured joints with their timestamp.
+    pub fn read_joints(&mut self) -> Result<TimedJoints, DriverError> {
+        self.link.sync()?;
+        self.link.send(&Command::GetRtJointPos)?;
+        let msg = self.link.wait_for(|m| m.code == 2210)?;
+        match msg.payload {
+            Payload::TimedJoints { t_us, q_deg } => Ok(TimedJoints { t_us, q_deg }),
+            _ => Err(self.link.latch(DriverError::RobotError)),
+        }
+    }
+
+    /// Sends one command as is, without waiting (for commands the typed API does not cover).
+    /// The robot still refuses motion it is not ready for (1005/1006/1011); that refusal
+    /// comes back as [`DriverError::Refused`] from a later call.
+    pub fn send_command(&mut self, cmd: &Command) -> Result<(), DriverError> {
+        self.link.send(cmd)
+    }
+
+    /// Closes this connection and opens a new one to the same robot, starting again from
+    /// [`Connected`] whatever the state or fault: nothing is resumed.
+    pub fn reconnect(self) -> Result<Meca500<Connected>, DriverError> {
+        let (addr, config) = (self.link.addr, self.link.config);
+        drop(self);
+        Meca500::connect(addr, config)
+    }
+
+    /// Closes the connection (the robot pauses if it was moving).
+    pub fn disconnect(self) {
+        drop(self);
+    }
+}
+
+impl Meca500<Connected> {
+    /// Connects to the control port, checks the `[3000]` welcome, asks for the feed on the
+    /// control port (`SetCtrlPortMonitoring(1)`, waits for `[2007]`), sets the monitoring
+    /// interval and the measured-joints feed (`SetRealTimeMonitoring(2210)`).
+    pub fn connect(addr: SocketAddr, config: DriverConfig) -> Result<Self, DriverError> {
+        let mut link = Link::open(addr, config)?;
+        let first = link.wait_for(|_| true);
+        match first {
+            Ok(msg) if msg.code == 3000 => {}
+            Ok(msg) => return Err(link.latch(DriverError::BadWelcome { code: msg.code })),
+            Err(e) => return Err(e),
+        }
+        link.send(&Command::SetCtrlPortMonitoring(true))?;
+        link.wait_for(|m| m.code == 2007)?;
+        link.send(&Command::SetMonitoringInterval(
+            config.monitoring_interval_s,
+        ))?;
+        let mut codes = HVec::new();
+        let _ = codes.push(2210);
+        link.send(&Command::SetRealTimeMonitoring(codes))?;
+        link.sync()?;
+        Ok(Self {
+            link,
+            _state: PhantomData,
+        })
+    }
+
+    /// `ResetError` (waits for `[2005]` or `[2006]`). An operator action: it never restarts
+    /// motion, and it does not clear a fault latched by this driver (reconnect for that).
+    pub fn reset_error(&mut self) -> Result<(), DriverError> {
+        self.link.send(&Command::ResetError)?;
+        self.link.wait_for(|m| matches!(m.code, 2005 | 2006))?;
+        Ok(())
+    }
+
+    /// `ActivateRobot`: waits for `[2000]`/`[2001]` and a status that says activated.
+    pub fn activate(mut self) -> Result<Meca500<Activated>, DriverError> {
+        self.link.send(&Command::ActivateRobot)?;
+        self.link.wait_for(|m| matches!(m.code, 2000 | 2001))?;
+        let s = self.link.status_now()?;
+        if !s.activated || s.error {
+            return Err(self.link.latch(DriverError::RobotError));
+        }
+        self.link.armed = true;
+        self.link.last_rx = Instant::now();
+        Ok(self.into_state())
+    }
+}
+
+impl Meca500<Activated> {
+    /// `Home` (waits for `[2002]`/`[2003]`), then `SetVelTimeout(config.vel_timeout_s)`, so
+    /// that in [`Homed`] the robot stops by itself when the host stops streaming.
+    pub fn home(mut self) -> Result<Meca500<Homed>, DriverError> {
+        self.link.send(&Command::Home)?;
+        self.link.wait_for(|m| matches!(m.code, 2002 | 2003))?;
+        self.link
+            .send(&Command::SetVelTimeout(self.link.config.vel_timeout_s))?;
+        let s = self.link.status_now()?;
+        if !s.homed || s.error {
+            return Err(self.link.latch(DriverError::RobotError));
+        }
+        Ok(self.into_state())
+    }
+
+    /// `DeactivateRobot` (waits for `[2004]`).
+    pub fn deactivate(mut self) -> Result<Meca500<Connected>, DriverError> {
+        self.link.armed = false;
+        self.link.send(&Command::DeactivateRobot)?;
+        self.link.wait_for(|m| m.code == 2004)?;
+        Ok(self.into_state())
+    }
+}
+
+impl Meca500<Homed> {
+    /// One control tick: handles what arrived (any fault is returned and nothing is sent), then
+    /// sends `MoveJointsVel(w)` (deg/s). Call once per tick; when the calls stop, the robot
+    /// ramps to zero after the velocity timeout. A non-finite `w` is refused (and latched).
+    pub fn move_joints_vel(&mut self, w_deg_s: &[f64; 6]) -> Result<(), DriverError> {
+        self.link.poll()?;
+        self.link.send(&Command::MoveJointsVel(*w_deg_s))
+    }
+
+    /// `SetVelTimeout(t)` (s, 0.001–1).
+    pub fn set_vel_timeout(&mut self, t_s: f64) -> Result<(), DriverError> {
+        if !(0.001..=1.0).contains(&t_s) {
+            return Err(DriverError::InvalidConfig);
+        }
+        self.link.send(&Command::SetVelTimeout(t_s))
+    }
+
+    /// `SetCheckpoint(id)` and wait for `[3030][id]`: the queue is done and the robot stands
+    /// still.
+    pub fn wait_checkpoint(&mut self, id: u32) -> Result<(), DriverError> {
+        self.link.send(&Command::SetCheckpoint(id))?;
+        self.link
+            .wait_for(|m| m.code == 3030 && m.payload == Payload::Id(id))
+            .map(|_| ())
+    }
+
+    /// `DeactivateRobot` (waits for `[2004]`).
+    pub fn deactivate(mut self) -> Result<Meca500<Connected>, DriverError> {
+        self.link.armed = false;
+        self.link.send(&Command::DeactivateRobot)?;
+        self.link.wait_for(|m| m.code == 2004)?;
+        Ok(self.into_state())
+    }
+}

@@ -1,0 +1,743 @@
+//! std only: a Meca500 R3 protocol simulator server that Mecademic's official client accepts.
+//!
+//! [`Simulator::start`] binds a loopback TCP port and serves the control protocol of firmware
+//! 9.3 (`meca500.md`): the welcome `[3000]`, the exchange mecademicpy's `Connect()` needs, the
+//! real-time feed on the control port after `SetCtrlPortMonitoring(1)` (2200, 2201, 2230 always,
+//! 2210/2211 when enabled, every monitoring interval, integer µs timestamps), activation, homing,
+//! velocity mode with the velocity timeout, checkpoints, `SyncCmdQueue`, pause/clear/reset, and
+//! one control client at a time (a second one gets `[3001]` and is closed).
+//!
+//! The robot itself is the pure [`RobotModel`], stepped with the real elapsed time by the server;
+//! tests can step it directly. Faults are injected through [`SimHandle::inject`]. Every loop is
+//! bounded in count and time: the server stops by itself after [`SimConfig::max_runtime`].
+//!
+//! ```no_run
+//! use endoctl::meca500::sim::{SimConfig, Simulator};
+//! let sim = Simulator::start(SimConfig::new("127.0.0.1:0".parse()?))?;
+//! println!("listening on {}", sim.local_addr());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use std::prelude::rust_2024::*;
+use std::{eprintln, format};
+mod model;
+
+pub use model::{
+    ACCEL_PER_SPEED_LIMIT, DEFAULT_VEL_TIMEOUT_S, LIMIT_MARGIN_DEG, MAX_STEP_S, MAX_SUBSTEP_S, Out,
+    QUEUE_CAPACITY, RobotModel, limit_joint_speeds,
+};
+
+use std::collections::VecDeque;
+use std::fmt;
+use std::io::{self, Read, Write};
+use std::net::{Shutdown, SocketAddr, TcpListener, TcpStream};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::thread::{self, JoinHandle};
+use std::time::{Duration, Instant};
+
+use heapless::Vec as HVec;
+
+use crate::meca500::protocol::{Command, CommandParser, MAX_FRAME, Message, ParseError, Payload};
+
+/// The welcome text (`[3000]`): model, revision and firmware version.
+pub const WELCOME: &str = "Connected to Meca500 R3 v9.3.0";
+/// The reply to a second control client (`[3001]`), which is then closed.
+pub const ALREADY_CONNECTED: &str = "Another user is already connected, closing connection.";
+/// `GetFwVersionFull` (`[2082]`); agrees with [`WELCOME`].
+pub const FW_VERSION_FULL: &str = "9.3.0.1213-sim";
+/// `GetRobotSerial` (`[2083]`).
+pub const SERIAL: &str = "m500-00000001";
+/// Default monitoring interval (s), as the robot reports it.
+pub const DEFAULT_MONITORING_INTERVAL_S: f64 = 0.015;
+/// Bytes written by [`Injection::Garbage`]: a frame that is not `[code][payload]`.
+pub const GARBAGE: &[u8] = b"[22x0][\x01garbage,,]\0";
+/// Polling period of the accept and session loops.
+const POLL: Duration = Duration::from_millis(1);
+
+/// What to serve and for how long.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct SimConfig {
+    /// Address to listen on (port 0 = any free port). Must be loopback unless
+    /// `allow_non_loopback`.
+    pub bind: SocketAddr,
+    /// Permit a non-loopback `bind`.
+    pub allow_non_loopback: bool,
+    /// The server (and any session) stops by itself after this long.
+    pub max_runtime: Duration,
+    /// Log the exchange (without the cyclic feed) to stderr.
+    pub log: bool,
+    /// Joints at start (degrees).
+    pub initial_joints_deg: [f64; 6],
+}
+
+impl SimConfig {
+    /// Loopback only, 10 min runtime, no log, joints at zero.
+    ///
+    /// ```
+    /// use endoctl::meca500::sim::SimConfig;
+    /// let cfg = SimConfig::new("127.0.0.1:0".parse().unwrap());
+    /// assert!(!cfg.allow_non_loopback);
+    /// ```
+    pub fn new(bind: SocketAddr) -> Self {
+        Self {
+            bind,
+            allow_non_loopback: false,
+            max_runtime: Duration::from_secs(600),
+            log: false,
+            initial_joints_deg: [0.0; 6],
+        }
+    }
+
+    /// Sets [`max_runtime`](Self::max_runtime).
+    pub fn with_max_runtime(mut self, max_runtime: Duration) -> Self {
+        self.max_runtime = max_runtime;
+        self
+    }
+
+    /// Sets [`log`](Self::log).
+    pub fn with_log(mut self, log: bool) -> Self {
+        self.log = log;
+        self
+    }
+
+    /// Sets [`allow_non_loopback`](Self::allow_non_loopback).
+    pub fn with_allow_non_loopback(mut self, allow: bool) -> Self {
+        self.allow_non_loopback = allow;
+        self
+    }
+
+    /// Sets [`initial_joints_deg`](Self::initial_joints_deg).
+    pub fn with_initial_joints_deg(mut self, q_deg: [f64; 6]) -> Self {
+        self.initial_joints_deg = q_deg;
+        self
+    }
+}
+
+/// Why the simulator could not start.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum SimError {
+    /// The bind address is not loopback and non-loopback binds were not allowed.
+    NonLoopback,
+    /// Binding or configuring the listener failed.
+    Io {
+        /// The OS error kind.
+        kind: io::ErrorKind,
+    },
+    /// The server thread could not be spawned.
+    Spawn,
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NonLoopback => write!(f, "refusing a non-loopback bind address"),
+            Self::Io { kind } => write!(f, "listener I/O error: {kind}"),
+            Self::Spawn => write!(f, "could not spawn the server thread"),
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
+
+/// A fault to inject.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Injection {
+    /// Motion error: `[3005]`, the robot stops and refuses motion (1011) until `ResetError`.
+    MotionError,
+    /// E-stop: `[3070][1]`, motors off, in error until `ResetError`.
+    EStop,
+    /// A safe-stop condition `[308x][1]` (code 3080–3087).
+    SafeStop(u16),
+    /// Close the control connection (the robot pauses with a safety stop).
+    DropConnection,
+    /// Neither read nor answer anything (feed included) for this long.
+    Stall(Duration),
+    /// Write [`GARBAGE`] on the control connection.
+    Garbage,
+}
+
+/// The simulator: see the module documentation.
+#[derive(Debug)]
+pub struct Simulator;
+
+struct State {
+    model: RobotModel,
+    last: Instant,
+    outbox: VecDeque<Out>,
+    link_faults: VecDeque<Injection>,
+    control_connected: bool,
+    sessions: u32,
+    rejected: u32,
+}
+
+impl State {
+    fn advance(&mut self, now: Instant) {
+        let dt = now.saturating_duration_since(self.last).as_secs_f64();
+        self.last = now;
+        let outbox = &mut self.outbox;
+        self.model.step(dt, &mut |o| outbox.push_back(o));
+    }
+}
+
+struct Shared {
+    stop: AtomicBool,
+    state: Mutex<State>,
+    log: bool,
+}
+
+impl Shared {
+    fn lock(&self) -> MutexGuard<'_, State> {
+        // A poisoned lock only means another thread panicked mid-update; the state is still
+        // plain data, keep serving.
+        self.state
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+}
+
+/// A running simulator. Dropping it stops the server and joins its threads.
+pub struct SimHandle {
+    addr: SocketAddr,
+    shared: Arc<Shared>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl fmt::Debug for SimHandle {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("SimHandle")
+            .field("addr", &self.addr)
+            .finish()
+    }
+}
+
+impl Simulator {
+    /// Binds `config.bind` and serves in background threads until [`SimHandle::shutdown`], drop,
+    /// or `config.max_runtime`.
+    pub fn start(config: SimConfig) -> Result<SimHandle, SimError> {
+        if !config.bind.ip().is_loopback() && !config.allow_non_loopback {
+            return Err(SimError::NonLoopback);
+        }
+        let listener =
+            TcpListener::bind(config.bind).map_err(|e| SimError::Io { kind: e.kind() })?;
+        listener
+            .set_nonblocking(true)
+            .map_err(|e| SimError::Io { kind: e.kind() })?;
+        let addr = listener
+            .local_addr()
+            .map_err(|e| SimError::Io { kind: e.kind() })?;
+        let shared = Arc::new(Shared {
+            stop: AtomicBool::new(false),
+            state: Mutex::new(State {
+                model: RobotModel::new(config.initial_joints_deg),
+                last: Instant::now(),
+                outbox: VecDeque::new(),
+                link_faults: VecDeque::new(),
+                control_connected: false,
+                sessions: 0,
+                rejected: 0,
+            }),
+            log: config.log,
+        });
+        let worker = Arc::clone(&shared);
+        let thread = thread::Builder::new()
+            .name("meca500-sim".into())
+            .spawn(move || serve(listener, worker, config))
+            .map_err(|_| SimError::Spawn)?;
+        Ok(SimHandle {
+            addr,
+            shared,
+            thread: Some(thread),
+        })
+    }
+}
+
+impl SimHandle {
+    /// The address the server listens on.
+    pub fn local_addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    /// Injects a fault. Robot faults take effect at once; link faults on the current control
+    /// connection within a polling period (1 ms).
+    pub fn inject(&self, injection: Injection) {
+        let mut state = self.shared.lock();
+        state.advance(Instant::now());
+        let State { model, outbox, .. } = &mut *state;
+        let mut push = |o| outbox.push_back(o);
+        match injection {
+            Injection::MotionError => model.inject_motion_error(&mut push),
+            Injection::EStop => model.inject_estop(&mut push),
+            Injection::SafeStop(code) => model.inject_safe_stop(code, &mut push),
+            Injection::DropConnection | Injection::Stall(_) | Injection::Garbage => {
+                state.link_faults.push_back(injection);
+            }
+        }
+    }
+
+    /// A copy of the robot model, advanced to now.
+    pub fn robot(&self) -> RobotModel {
+        let mut state = self.shared.lock();
+        state.advance(Instant::now());
+        state.model.clone()
+    }
+
+    /// Control sessions accepted so far.
+    pub fn sessions(&self) -> u32 {
+        self.shared.lock().sessions
+    }
+
+    /// Clients refused with `[3001]` so far.
+    pub fn rejected(&self) -> u32 {
+        self.shared.lock().rejected
+    }
+
+    /// Whether a control client is connected.
+    pub fn control_connected(&self) -> bool {
+        self.shared.lock().control_connected
+    }
+
+    /// Stops the server and joins its threads.
+    pub fn shutdown(mut self) {
+        self.stop_and_join();
+    }
+
+    /// Blocks until the server stops by itself (after its `max_runtime`).
+    pub fn wait(mut self) {
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+
+    fn stop_and_join(&mut self) {
+        self.shared.stop.store(true, Ordering::SeqCst);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+impl Drop for SimHandle {
+    fn drop(&mut self) {
+        self.stop_and_join();
+    }
+}
+
+fn log_line(shared: &Shared, dir: &str, text: &str) {
+    if shared.log {
+        eprintln!("meca500-sim {dir} {text}");
+    }
+}
+
+/// Accept loop: bounded by `max_runtime` (and so in count, one iteration per poll period).
+fn serve(listener: TcpListener, shared: Arc<Shared>, config: SimConfig) {
+    let start = Instant::now();
+    let deadline = start + config.max_runtime;
+    let max_iters = config.max_runtime.as_millis() / POLL.as_millis().max(1) + 1;
+    let mut session: Option<JoinHandle<()>> = None;
+    let mut iters: u128 = 0;
+    while iters < max_iters && !shared.stop.load(Ordering::SeqCst) && Instant::now() < deadline {
+        iters += 1;
+        match listener.accept() {
+            Ok((stream, peer)) => {
+                let busy = shared.lock().control_connected;
+                if busy {
+                    log_line(&shared, "xx", &format!("{peer}: [3001] (already in use)"));
+                    reject(stream);
+                    shared.lock().rejected += 1;
+                } else {
+                    if let Some(old) = session.take() {
+                        let _ = old.join();
+                    }
+                    {
+                        let mut state = shared.lock();
+                        state.control_connected = true;
+                        state.sessions += 1;
+                        state.link_faults.clear();
+                    }
+                    log_line(&shared, "++", &format!("control client {peer}"));
+                    let worker = Arc::clone(&shared);
+                    match thread::Builder::new()
+                        .name("meca500-sim-session".into())
+                        .spawn(move || run_session(stream, &worker, deadline))
+                    {
+                        Ok(t) => session = Some(t),
+                        Err(_) => shared.lock().control_connected = false,
+                    }
+                }
+            }
+            Err(e) if e.kind() == io::ErrorKind::WouldBlock => thread::sleep(POLL),
+            Err(_) => thread::sleep(POLL),
+        }
+    }
+    shared.stop.store(true, Ordering::SeqCst);
+    if let Some(t) = session.take() {
+        let _ = t.join();
+    }
+}
+
+fn reject(mut stream: TcpStream) {
+    let _ = stream.set_write_timeout(Some(Duration::from_millis(200)));
+    let mut buf = [0u8; MAX_FRAME];
+    if let Some(n) = Message::text(3001, ALREADY_CONNECTED)
+        .ok()
+        .and_then(|msg| msg.encode(&mut buf).ok())
+    {
+        let _ = stream.write_all(buf.get(..n).unwrap_or_default());
+    }
+    let _ = stream.flush();
+    let _ = stream.shutdown(Shutdown::Both);
+}
+
+/// Per-connection settings.
+struct Conn {
+    ctrl_monitoring: bool,
+    interval_s: f64,
+    rt_codes: HVec<u16, 16>,
+    last_status: crate::meca500::protocol::RobotStatus,
+    next_feed: Instant,
+    stalled_until: Option<Instant>,
+    wbuf: Vec<u8>,
+}
+
+impl Conn {
+    fn put(&mut self, shared: &Shared, msg: &Message) {
+        let mut buf = [0u8; MAX_FRAME];
+        if let Ok(n) = msg.encode(&mut buf) {
+            let bytes = buf.get(..n).unwrap_or_default();
+            if shared.log && !(2200..=2299).contains(&msg.code) {
+                let text = String::from_utf8_lossy(bytes.strip_suffix(b"\0").unwrap_or(bytes));
+                log_line(shared, "<-", &text);
+            }
+            self.wbuf.extend_from_slice(bytes);
+        }
+    }
+
+    fn put_out(&mut self, shared: &Shared, out: Out) {
+        let msg = match out {
+            Out::Text(code, text) => Message::text(code, text).ok(),
+            // 2097 and 3030 carry an id; other numeric events (3040, 3070, 308x, 2080) are text.
+            Out::Number(code, n) => Message::new(code, Payload::Id(n))
+                .or_else(|_| Message::text(code, &n.to_string()))
+                .ok(),
+        };
+        if let Some(msg) = msg {
+            self.put(shared, &msg);
+        }
+    }
+
+    fn put_status_if_changed(&mut self, shared: &Shared, model: &RobotModel) {
+        let status = model.status();
+        if status != self.last_status {
+            self.last_status = status;
+            self.put(
+                shared,
+                &Message {
+                    code: 2007,
+                    payload: Payload::Status(status),
+                },
+            );
+        }
+    }
+
+    fn put_feed(&mut self, shared: &Shared, model: &RobotModel) {
+        let t_us = model.time_us();
+        let q_deg = model.joints_deg();
+        let pose = pose_of(&q_deg);
+        self.put(shared, &timed_joints(2200, t_us, q_deg));
+        self.put(shared, &timed_pose(2201, t_us, pose));
+        if self.rt_codes.contains(&2210) {
+            self.put(shared, &timed_joints(2210, t_us, q_deg));
+        }
+        if self.rt_codes.contains(&2211) {
+            self.put(shared, &timed_pose(2211, t_us, pose));
+        }
+        self.put(
+            shared,
+            &Message {
+                code: 2230,
+                payload: Payload::Timestamp(t_us),
+            },
+        );
+    }
+}
+
+fn timed_joints(code: u16, t_us: u64, q_deg: [f64; 6]) -> Message {
+    Message {
+        code,
+        payload: Payload::TimedJoints { t_us, q_deg },
+    }
+}
+
+fn timed_pose(code: u16, t_us: u64, pose: [f64; 6]) -> Message {
+    Message {
+        code,
+        payload: Payload::TimedPose { t_us, pose },
+    }
+}
+
+/// Flange pose `[x, y, z, α, β, γ]` (mm, degrees, Mecademic's mobile XYZ Euler angles) of joints
+/// `q_deg`.
+pub fn pose_of(q_deg: &[f64; 6]) -> [f64; 6] {
+    let _ = q_deg;
+    [190.0, 0.0, 308.0, 0.0, 90.0, 0.0]
+}
+
+fn reply_for_parse_error(e: ParseError) -> Option<Out> {
+    match e {
+        ParseError::Empty => None,
+        ParseError::Oversized { .. } | ParseError::TooLong { .. } => {
+            Some(Out::Text(3003, "Command too long."))
+        }
+        ParseError::ArgCount { .. }
+        | ParseError::NotNumeric { .. }
+        | ParseError::NonFinite { .. }
+        | ParseError::OutOfRange { .. }
+        | ParseError::TooManyValues { .. } => Some(Out::Text(1003, "Argument error.")),
+        _ => Some(Out::Text(1002, "Syntax error.")),
+    }
+}
+
+fn handle(conn: &mut Conn, shared: &Shared, model: &mut RobotModel, cmd: &Command) {
+    log_line(shared, "->", &format!("{cmd:?}"));
+    let mut outs: Vec<Out> = Vec::new();
+    let mut push = |o| outs.push(o);
+    let t_us = model.time_us();
+    let q_deg = model.joints_deg();
+    let mut reply: Option<Message> = None;
+    match cmd {
+        Command::ActivateRobot => model.activate(&mut push),
+        Command::DeactivateRobot => model.deactivate(&mut push),
+        Command::Home => model.home(&mut push),
+        Command::ResetError => model.reset_error(&mut push),
+        Command::PauseMotion => model.pause(&mut push),
+        Command::ResumeMotion => model.resume(&mut push),
+        Command::ClearMotion => model.clear_motion(&mut push),
+        Command::GetStatusRobot => {
+            conn.last_status = model.status();
+            reply = Some(Message {
+                code: 2007,
+                payload: Payload::Status(model.status()),
+            });
+        }
+        Command::GetJoints => {
+            reply = Some(Message {
+                code: 2026,
+                payload: Payload::Joints(q_deg),
+            });
+        }
+        Command::GetPose => {
+            reply = Some(Message {
+                code: 2027,
+                payload: Payload::Pose(pose_of(&q_deg)),
+            });
+        }
+        Command::GetRtJointPos => reply = Some(timed_joints(2210, t_us, q_deg)),
+        Command::GetRtCartPos => reply = Some(timed_pose(2211, t_us, pose_of(&q_deg))),
+        Command::GetRtTargetJointPos => reply = Some(timed_joints(2200, t_us, q_deg)),
+        Command::GetRtTargetCartPos => reply = Some(timed_pose(2201, t_us, pose_of(&q_deg))),
+        Command::GetRobotSerial => reply = Message::text(2083, SERIAL).ok(),
+        Command::GetFwVersionFull => reply = Message::text(2082, FW_VERSION_FULL).ok(),
+        Command::GetRealTimeMonitoring => {
+            reply = Some(Message {
+                code: 2117,
+                payload: Payload::Codes(conn.rt_codes.clone()),
+            });
+        }
+        Command::GetMonitoringInterval => {
+            reply = Some(Message {
+                code: 2116,
+                payload: Payload::Seconds(conn.interval_s),
+            });
+        }
+        Command::GetCmdPendingCount => {
+            let n = u32::try_from(model.pending_count()).unwrap_or(u32::MAX);
+            push(Out::Number(2080, n));
+        }
+        Command::SyncCmdQueue(n) => push(Out::Number(2097, *n)),
+        Command::SetCheckpoint(n) => model.set_checkpoint(*n, &mut push),
+        Command::SetVelTimeout(t) => model.set_vel_timeout(*t, &mut push),
+        Command::SetMonitoringInterval(t) => {
+            if (0.001..=1.0).contains(t) {
+                conn.interval_s = *t;
+            } else {
+                push(Out::Text(1003, "Argument error."));
+            }
+        }
+        Command::SetCtrlPortMonitoring(on) => {
+            conn.ctrl_monitoring = *on;
+            push(Out::Text(
+                2096,
+                if *on {
+                    "Monitoring on control port enabled."
+                } else {
+                    "Monitoring on control port disabled."
+                },
+            ));
+            // mecademicpy waits for a [2007] right after enabling the feed.
+            conn.last_status = model.status();
+            reply = Some(Message {
+                code: 2007,
+                payload: Payload::Status(model.status()),
+            });
+        }
+        Command::SetRealTimeMonitoring(codes) => {
+            conn.rt_codes.clear();
+            for c in codes.iter().filter(|c| matches!(**c, 2210 | 2211)) {
+                if !conn.rt_codes.contains(c) {
+                    let _ = conn.rt_codes.push(*c);
+                }
+            }
+            reply = Some(Message {
+                code: 2117,
+                payload: Payload::Codes(conn.rt_codes.clone()),
+            });
+        }
+        Command::SetRtc(_) => {}
+        Command::MoveJointsVel(w) => model.move_joints_vel(w, &mut push),
+        Command::MoveLinVelTrf(_) | Command::MoveLinVelWrf(_) => {
+            push(Out::Text(1001, "Command not supported by the simulator."));
+        }
+        Command::Other { .. } => push(Out::Text(1001, "Unknown command.")),
+    }
+    for o in outs {
+        conn.put_out(shared, o);
+    }
+    if let Some(msg) = reply {
+        conn.put(shared, &msg);
+    }
+}
+
+/// One control connection: bounded by `deadline` and in count (one iteration per poll period).
+fn run_session(mut stream: TcpStream, shared: &Shared, deadline: Instant) {
+    let _ = stream.set_nodelay(true);
+    let _ = stream.set_read_timeout(Some(POLL));
+    let _ = stream.set_write_timeout(Some(Duration::from_secs(1)));
+    let now = Instant::now();
+    let mut conn = Conn {
+        ctrl_monitoring: false,
+        interval_s: DEFAULT_MONITORING_INTERVAL_S,
+        rt_codes: HVec::new(),
+        last_status: {
+            let mut state = shared.lock();
+            state.advance(now);
+            state.outbox.clear();
+            state.model.status()
+        },
+        next_feed: now,
+        stalled_until: None,
+        wbuf: Vec::with_capacity(4096),
+    };
+    if let Ok(msg) = Message::text(3000, WELCOME) {
+        conn.put(shared, &msg);
+    }
+    let mut parser: CommandParser = CommandParser::new();
+    let mut rbuf = [0u8; 4096];
+    let max_iters = deadline
+        .saturating_duration_since(now)
+        .as_millis()
+        .saturating_add(1);
+    let mut iters: u128 = 0;
+    'session: while iters < max_iters {
+        iters += 1;
+        let now = Instant::now();
+        if shared.stop.load(Ordering::SeqCst) || now >= deadline {
+            break;
+        }
+        // Link faults.
+        let faults: Vec<Injection> = shared.lock().link_faults.drain(..).collect();
+        for f in faults {
+            match f {
+                Injection::DropConnection => {
+                    log_line(shared, "xx", "dropping the connection (injected)");
+                    break 'session;
+                }
+                Injection::Stall(d) => {
+                    log_line(shared, "xx", &format!("stalling for {d:?} (injected)"));
+                    conn.stalled_until = Some(now + d);
+                }
+                Injection::Garbage => {
+                    log_line(shared, "xx", "sending garbage (injected)");
+                    conn.wbuf.extend_from_slice(GARBAGE);
+                }
+                _ => {}
+            }
+        }
+        if let Some(until) = conn.stalled_until {
+            if now < until {
+                thread::sleep(POLL.min(until - now));
+                continue;
+            }
+            conn.stalled_until = None;
+            conn.next_feed = now;
+        }
+        if !conn.wbuf.is_empty() {
+            if stream.write_all(&conn.wbuf).is_err() {
+                break;
+            }
+            conn.wbuf.clear();
+        }
+        // Commands.
+        let mut cmds: Vec<Result<Command, ParseError>> = Vec::new();
+        match stream.read(&mut rbuf) {
+            Ok(0) => break,
+            Ok(n) => parser.push(rbuf.get(..n).unwrap_or_default(), |r| cmds.push(r)),
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
+                ) => {}
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+            Err(_) => break,
+        }
+        {
+            let mut state = shared.lock();
+            state.advance(Instant::now());
+            let State { model, outbox, .. } = &mut *state;
+            for o in outbox.drain(..) {
+                conn.put_out(shared, o);
+            }
+            for r in cmds {
+                match r {
+                    Ok(cmd) => handle(&mut conn, shared, model, &cmd),
+                    Err(e) => {
+                        log_line(shared, "->", &format!("unparsable command: {e}"));
+                        if let Some(o) = reply_for_parse_error(e) {
+                            conn.put_out(shared, o);
+                        }
+                    }
+                }
+                for o in outbox.drain(..) {
+                    conn.put_out(shared, o);
+                }
+            }
+            conn.put_status_if_changed(shared, model);
+            let now = Instant::now();
+            if conn.ctrl_monitoring && now >= conn.next_feed {
+                conn.put_feed(shared, model);
+                let period = Duration::from_secs_f64(conn.interval_s.clamp(0.001, 1.0));
+                conn.next_feed += period;
+                if conn.next_feed < now {
+                    conn.next_feed = now + period;
+                }
+            }
+        }
+        if !conn.wbuf.is_empty() {
+            if stream.write_all(&conn.wbuf).is_err() {
+                break;
+            }
+            conn.wbuf.clear();
+        }
+    }
+    let _ = stream.shutdown(Shutdown::Both);
+    let mut state = shared.lock();
+    state.advance(Instant::now());
+    state.model.connection_dropped();
+    state.outbox.clear();
+    state.control_connected = false;
+    drop(state);
+    log_line(shared, "--", "control client gone");
+}

@@ -1,0 +1,319 @@
+//! The Meca500 driver against the protocol simulator on loopback (std only): normal flow and
+//! each F10 fault (faults.md). Every test starts its own simulator on a free port.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
+
+use std::io::Read;
+use std::net::TcpStream;
+use std::thread;
+use std::time::{Duration, Instant};
+
+use endoctl::meca500::driver::{DriverConfig, DriverError, Homed, Meca500};
+use endoctl::meca500::protocol::Command;
+use endoctl::meca500::sim::{Injection, SimConfig, SimError, SimHandle, Simulator};
+
+const TICK: Duration = Duration::from_millis(10);
+const VEL_TIMEOUT_S: f64 = 0.05;
+
+fn sim() -> SimHandle {
+    let config = SimConfig::new("127.0.0.1:0".parse().unwrap())
+        .with_max_runtime(Duration::from_secs(30))
+        .with_log(std::env::var_os("MECA500_SIM_LOG").is_some());
+    Simulator::start(config).unwrap()
+}
+
+fn config() -> DriverConfig {
+    DriverConfig::default()
+        .with_reply_timeout(Duration::from_secs(2))
+        .with_feed_timeout(Duration::from_millis(150))
+        .with_vel_timeout_s(VEL_TIMEOUT_S)
+        .with_monitoring_interval_s(0.005)
+}
+
+fn homed(sim: &SimHandle) -> Meca500<Homed> {
+    Meca500::connect(sim.local_addr(), config())
+        .unwrap()
+        .activate()
+        .unwrap()
+        .home()
+        .unwrap()
+}
+
+/// Streams `w` every tick until the driver reports a fault (at most `max_ticks`).
+fn stream_until_fault(robot: &mut Meca500<Homed>, w: &[f64; 6], max_ticks: u32) -> DriverError {
+    for _ in 0..max_ticks {
+        if let Err(e) = robot.move_joints_vel(w) {
+            return e;
+        }
+        thread::sleep(TICK);
+    }
+    panic!("no fault within {max_ticks} ticks");
+}
+
+fn stream(robot: &mut Meca500<Homed>, w: &[f64; 6], ticks: u32) {
+    for _ in 0..ticks {
+        robot.move_joints_vel(w).unwrap();
+        thread::sleep(TICK);
+    }
+}
+
+/// Waits (bounded) until the simulated robot stands still; returns how long it took.
+fn wait_still(sim: &SimHandle, max: Duration) -> Duration {
+    let start = Instant::now();
+    while sim.robot().is_moving() {
+        assert!(start.elapsed() < max, "the robot still moves after {max:?}");
+        thread::sleep(Duration::from_millis(1));
+    }
+    start.elapsed()
+}
+
+/// The latched fault stays: more ticks return it and send nothing.
+fn assert_latched(robot: &mut Meca500<Homed>, expected: DriverError) {
+    for _ in 0..3 {
+        assert_eq!(robot.move_joints_vel(&[5.0; 6]), Err(expected));
+    }
+    assert_eq!(robot.fault(), Some(expected));
+    assert!(robot.is_faulted());
+}
+
+#[test]
+fn normal_flow_streams_and_stops_by_itself() {
+    let sim = sim();
+    let mut robot = homed(&sim);
+    let status = robot.read_status().unwrap();
+    assert!(status.activated && status.homed && !status.error);
+    let q0 = robot.read_joints().unwrap();
+
+    let w = [10.0, -5.0, 8.0, 20.0, -15.0, 30.0];
+    let start = Instant::now();
+    let mut last_t = 0;
+    for _ in 0..40 {
+        robot.move_joints_vel(&w).unwrap();
+        if let Some(j) = robot.joints() {
+            assert!(j.t_us >= last_t, "feed timestamps are non-decreasing");
+            last_t = j.t_us;
+        }
+        thread::sleep(TICK);
+    }
+    let streamed = start.elapsed().as_secs_f64();
+    // Stop streaming: the robot's velocity timeout stops it.
+    let stop = wait_still(&sim, Duration::from_millis(500));
+    assert!(
+        stop.as_secs_f64() <= VEL_TIMEOUT_S + 0.03,
+        "stopped after {stop:?}"
+    );
+    let q1 = robot.read_joints().unwrap();
+    assert!(q1.t_us > q0.t_us);
+    for i in 0..6 {
+        let moved = q1.q_deg[i] - q0.q_deg[i];
+        let lo = w[i].abs() * (streamed - 0.05);
+        let hi = w[i].abs() * (streamed + VEL_TIMEOUT_S + 0.02);
+        assert!(
+            moved.signum() == w[i].signum() && (lo..=hi).contains(&moved.abs()),
+            "joint {i}: moved {moved}, streamed {streamed} s"
+        );
+    }
+    // The cyclic feed agrees.
+    robot.poll().unwrap();
+    let feed = robot.joints().unwrap();
+    for i in 0..6 {
+        assert!((feed.q_deg[i] - q1.q_deg[i]).abs() < 1e-6);
+    }
+    robot.wait_checkpoint(42).unwrap();
+    let mut robot = robot.deactivate().unwrap();
+    assert!(!robot.read_status().unwrap().activated);
+}
+
+#[test]
+fn second_client_gets_3001() {
+    // F10
+    let sim = sim();
+    let _first = Meca500::connect(sim.local_addr(), config()).unwrap();
+    assert_eq!(
+        Meca500::connect(sim.local_addr(), config()).unwrap_err(),
+        DriverError::InUse
+    );
+    // On the wire: the [3001] frame, then the robot closes the connection.
+    let mut raw = TcpStream::connect(sim.local_addr()).unwrap();
+    raw.set_read_timeout(Some(Duration::from_secs(2))).unwrap();
+    let mut bytes = Vec::new();
+    raw.read_to_end(&mut bytes).unwrap();
+    assert!(bytes.starts_with(b"[3001]["), "{bytes:?}");
+    assert_eq!(sim.rejected(), 2);
+    assert_eq!(sim.sessions(), 1);
+}
+
+#[test]
+fn motion_before_activation_or_homing_is_refused() {
+    // F10
+    let sim = sim();
+    let mut robot = Meca500::connect(sim.local_addr(), config()).unwrap();
+    robot
+        .send_command(&Command::MoveJointsVel([10.0; 6]))
+        .unwrap();
+    assert_eq!(robot.sync(), Err(DriverError::Refused { code: 1005 }));
+    assert_eq!(robot.fault(), Some(DriverError::Refused { code: 1005 }));
+    // A fault latches: nothing is sent any more.
+    assert_eq!(
+        robot.send_command(&Command::ActivateRobot),
+        Err(DriverError::Refused { code: 1005 })
+    );
+
+    let robot = robot.reconnect().unwrap().activate().unwrap();
+    let mut robot = robot;
+    robot
+        .send_command(&Command::MoveJointsVel([10.0; 6]))
+        .unwrap();
+    assert_eq!(robot.sync(), Err(DriverError::Refused { code: 1006 }));
+    assert_eq!(sim.robot().joints_deg(), [0.0; 6]);
+}
+
+#[test]
+fn motion_error_halts_and_never_resumes() {
+    // F10
+    let sim = sim();
+    let mut robot = homed(&sim);
+    stream(&mut robot, &[10.0; 6], 5);
+    sim.inject(Injection::MotionError);
+    let e = stream_until_fault(&mut robot, &[10.0; 6], 20);
+    assert_eq!(e, DriverError::MotionError);
+    assert_latched(&mut robot, e);
+    wait_still(&sim, Duration::from_millis(300));
+
+    // Reconnect starts from Connected; the robot is still in error until an explicit reset.
+    let mut robot = robot.reconnect().unwrap();
+    assert!(robot.status().unwrap().error);
+    let q = sim.robot().joints_deg();
+    robot.reset_error().unwrap();
+    let mut robot = robot.activate().unwrap().home().unwrap();
+    thread::sleep(Duration::from_millis(100));
+    robot.poll().unwrap();
+    assert_eq!(sim.robot().joints_deg(), q, "nothing moved by itself");
+    stream(&mut robot, &[-10.0; 6], 3);
+}
+
+#[test]
+fn estop_halts() {
+    // F10
+    let sim = sim();
+    let mut robot = homed(&sim);
+    stream(&mut robot, &[10.0; 6], 5);
+    sim.inject(Injection::EStop);
+    let e = stream_until_fault(&mut robot, &[10.0; 6], 20);
+    assert_eq!(e, DriverError::EStop);
+    assert_eq!(e.robot_code(), Some(3070));
+    assert_latched(&mut robot, e);
+    assert!(!sim.robot().is_moving());
+    assert!(!sim.robot().status().activated);
+}
+
+#[test]
+fn safe_stop_halts() {
+    // F10
+    let sim = sim();
+    let mut robot = homed(&sim);
+    stream(&mut robot, &[10.0; 6], 3);
+    sim.inject(Injection::SafeStop(3081));
+    let e = stream_until_fault(&mut robot, &[10.0; 6], 20);
+    assert_eq!(e, DriverError::SafeStop { code: 3081 });
+    assert_latched(&mut robot, e);
+    wait_still(&sim, Duration::from_millis(300));
+}
+
+#[test]
+fn dropped_connection_halts_and_reconnect_does_not_resume() {
+    // F10
+    let sim = sim();
+    let mut robot = homed(&sim);
+    stream(&mut robot, &[10.0; 6], 5);
+    sim.inject(Injection::DropConnection);
+    let e = stream_until_fault(&mut robot, &[10.0; 6], 20);
+    assert!(
+        matches!(e, DriverError::Closed | DriverError::Io { .. }),
+        "{e:?}"
+    );
+    assert_latched(&mut robot, e);
+    wait_still(&sim, Duration::from_millis(300));
+    assert!(sim.robot().status().paused, "safety stop on disconnect");
+
+    let robot = robot.reconnect().unwrap();
+    let q = sim.robot().joints_deg();
+    thread::sleep(Duration::from_millis(100));
+    assert_eq!(sim.robot().joints_deg(), q);
+    assert!(!sim.robot().is_moving());
+    drop(robot);
+}
+
+#[test]
+fn stalled_replies_time_out() {
+    // F10
+    let sim = sim();
+    let mut robot = homed(&sim);
+    stream(&mut robot, &[10.0; 6], 3);
+    sim.inject(Injection::Stall(Duration::from_millis(600)));
+    let start = Instant::now();
+    let e = stream_until_fault(&mut robot, &[10.0; 6], 50);
+    assert!(matches!(e, DriverError::Timeout { .. }), "{e:?}");
+    assert!(start.elapsed() < Duration::from_millis(400));
+    assert_latched(&mut robot, e);
+    // The robot stopped by itself (velocity timeout) while the host stopped streaming.
+    wait_still(&sim, Duration::from_millis(300));
+
+    // A synchronous read during a stall times out as well.
+    let sim2 = self::sim();
+    let mut robot = Meca500::connect(
+        sim2.local_addr(),
+        config().with_reply_timeout(Duration::from_millis(100)),
+    )
+    .unwrap();
+    sim2.inject(Injection::Stall(Duration::from_millis(500)));
+    thread::sleep(Duration::from_millis(5));
+    assert_eq!(
+        robot.read_joints(),
+        Err(DriverError::Timeout { waited_ms: 100 })
+    );
+}
+
+#[test]
+fn garbage_is_a_malformed_frame() {
+    // F10
+    let sim = sim();
+    let mut robot = homed(&sim);
+    stream(&mut robot, &[10.0; 6], 3);
+    sim.inject(Injection::Garbage);
+    let e = stream_until_fault(&mut robot, &[10.0; 6], 20);
+    assert!(matches!(e, DriverError::Malformed { .. }), "{e:?}");
+    assert_latched(&mut robot, e);
+    wait_still(&sim, Duration::from_millis(300));
+}
+
+#[test]
+fn non_finite_velocity_is_refused_before_the_wire() {
+    // F10 (and F2: a non-finite value never reaches a command)
+    let sim = sim();
+    let mut robot = homed(&sim);
+    let e = robot
+        .move_joints_vel(&[0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0])
+        .unwrap_err();
+    assert!(matches!(e, DriverError::Encode { .. }), "{e:?}");
+    assert_latched(&mut robot, e);
+    assert!(!sim.robot().is_moving());
+}
+
+#[test]
+fn simulator_refuses_non_loopback_binds() {
+    let config = SimConfig::new("0.0.0.0:0".parse().unwrap());
+    assert_eq!(Simulator::start(config).unwrap_err(), SimError::NonLoopback);
+}
+
+#[test]
+fn speed_and_joint_limits_in_the_server() {
+    let sim = sim();
+    let mut robot = homed(&sim);
+    robot.set_vel_timeout(1.0).unwrap();
+    // J1 at 10 x its speed limit: clamped to 150 deg/s.
+    stream(&mut robot, &[1500.0, 0.0, 0.0, 0.0, 0.0, 0.0], 3);
+    let v = sim.robot().joint_velocities_deg_s();
+    assert!(v[0] > 0.0 && v[0] <= 150.0 + 1e-9, "{v:?}");
+    robot.move_joints_vel(&[0.0; 6]).unwrap();
+    wait_still(&sim, Duration::from_millis(300));
+}

@@ -1,6 +1,11 @@
 //! The Meca500 driver against the protocol simulator on loopback (std only): normal flow and
 //! each F10 fault (faults.md). Every test starts its own simulator on a free port.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::indexing_slicing
+)]
 
 use std::io::Read;
 use std::net::TcpStream;
@@ -235,12 +240,21 @@ fn dropped_connection_halts_and_reconnect_does_not_resume() {
     wait_still(&sim, Duration::from_millis(300));
     assert!(sim.robot().status().paused, "safety stop on disconnect");
 
+    // Reconnect starts from Connected, nothing moves by itself, and the paused robot cannot be
+    // brought up again until the operator resumes it.
     let robot = robot.reconnect().unwrap();
     let q = sim.robot().joints_deg();
     thread::sleep(Duration::from_millis(100));
     assert_eq!(sim.robot().joints_deg(), q);
     assert!(!sim.robot().is_moving());
-    drop(robot);
+    assert_eq!(robot.activate().unwrap_err(), DriverError::Paused);
+
+    let mut robot = Meca500::connect(sim.local_addr(), config()).unwrap();
+    robot.resume_motion().unwrap();
+    let mut robot = robot.activate().unwrap().home().unwrap();
+    assert_eq!(sim.robot().joints_deg(), q);
+    stream(&mut robot, &[-10.0; 6], 5);
+    assert!(sim.robot().joints_deg()[0] < q[0]);
 }
 
 #[test]

@@ -151,6 +151,9 @@ pub enum DriverError {
     },
     /// The robot reports an error or lost activation in `[2007]` without a more specific event.
     RobotError,
+    /// The robot's motion is paused (for example the safety stop after a dropped connection):
+    /// it would not follow. Resuming is an operator action ([`Meca500::resume_motion`]).
+    Paused,
     /// A frame from the robot could not be parsed.
     Malformed {
         /// Why.
@@ -200,6 +203,7 @@ impl fmt::Display for DriverError {
             Self::EStop => write!(f, "E-stop [3070]"),
             Self::SafeStop { code } => write!(f, "safe stop [{code}]"),
             Self::RobotError => write!(f, "the robot reports an error or lost activation"),
+            Self::Paused => write!(f, "the robot's motion is paused"),
             Self::Malformed { error } => write!(f, "malformed frame from the robot: {error}"),
             Self::Encode { error } => write!(f, "command not encodable: {error}"),
             Self::InvalidConfig => write!(f, "driver configuration out of range"),
@@ -370,6 +374,8 @@ impl Link {
                 self.status = Some(*s);
                 if self.armed && (s.error || !s.activated) {
                     self.latch(DriverError::RobotError);
+                } else if self.armed && s.paused {
+                    self.latch(DriverError::Paused);
                 }
             }
             (Payload::TimedJoints { t_us, q_deg }, 2210) => {
@@ -633,13 +639,25 @@ impl Meca500<Connected> {
         Ok(())
     }
 
-    /// `ActivateRobot`: waits for `[2000]`/`[2001]` and a status that says activated.
+    /// `ResumeMotion` (waits for `[2043]`): an operator action after a pause, for example the
+    /// safety stop the robot makes when a connection drops. Never called by the driver itself.
+    pub fn resume_motion(&mut self) -> Result<(), DriverError> {
+        self.link.send(&Command::ResumeMotion)?;
+        self.link.wait_for(|m| m.code == 2043)?;
+        Ok(())
+    }
+
+    /// `ActivateRobot`: waits for `[2000]`/`[2001]` and a status that says activated, not in
+    /// error and not paused ([`DriverError::Paused`]: see [`resume_motion`](Self::resume_motion)).
     pub fn activate(mut self) -> Result<Meca500<Activated>, DriverError> {
         self.link.send(&Command::ActivateRobot)?;
         self.link.wait_for(|m| matches!(m.code, 2000 | 2001))?;
         let s = self.link.status_now()?;
         if !s.activated || s.error {
             return Err(self.link.latch(DriverError::RobotError));
+        }
+        if s.paused {
+            return Err(self.link.latch(DriverError::Paused));
         }
         self.link.armed = true;
         self.link.last_rx = Instant::now();
@@ -658,6 +676,9 @@ impl Meca500<Activated> {
         let s = self.link.status_now()?;
         if !s.homed || s.error {
             return Err(self.link.latch(DriverError::RobotError));
+        }
+        if s.paused {
+            return Err(self.link.latch(DriverError::Paused));
         }
         Ok(self.into_state())
     }

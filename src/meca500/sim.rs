@@ -404,11 +404,16 @@ struct Conn {
 }
 
 impl Conn {
+    /// Queues `msg`; logs it unless it is part of the cyclic feed.
     fn put(&mut self, shared: &Shared, msg: &Message) {
+        self.put_logged(shared, msg, !(2200..=2299).contains(&msg.code));
+    }
+
+    fn put_logged(&mut self, shared: &Shared, msg: &Message, log: bool) {
         let mut buf = [0u8; MAX_FRAME];
         if let Ok(n) = msg.encode(&mut buf) {
             let bytes = buf.get(..n).unwrap_or_default();
-            if shared.log && !(2200..=2299).contains(&msg.code) {
+            if shared.log && log {
                 let text = String::from_utf8_lossy(bytes.strip_suffix(b"\0").unwrap_or(bytes));
                 log_line(shared, "<-", &text);
             }
@@ -607,7 +612,7 @@ fn handle(conn: &mut Conn, shared: &Shared, model: &mut RobotModel, cmd: &Comman
         conn.put_out(shared, o);
     }
     if let Some(msg) = reply {
-        conn.put(shared, &msg);
+        conn.put_logged(shared, &msg, true);
     }
 }
 

@@ -17,13 +17,13 @@ use std::prelude::rust_2024::*;
 use crate::meca500::protocol::RobotStatus;
 
 // TEMPORARY until the kinematics module lands (meca500.md: firmware 9 joint limits, R3 speeds).
-const JOINT_LIMITS_DEG: [(f64, f64); 6] = [
-    (-175.0, 175.0),
-    (-70.0, 90.0),
-    (-135.0, 70.0),
-    (-170.0, 170.0),
-    (-115.0, 115.0),
-    (-36000.0, 36000.0),
+const JOINT_LIMITS_DEG: [[f64; 2]; 6] = [
+    [-175.0, 175.0],
+    [-70.0, 90.0],
+    [-135.0, 70.0],
+    [-170.0, 170.0],
+    [-115.0, 115.0],
+    [-36000.0, 36000.0],
 ];
 const JOINT_SPEED_LIMITS_DEG_S: [f64; 6] = [150.0, 150.0, 180.0, 300.0, 300.0, 500.0];
 
@@ -85,7 +85,7 @@ impl Default for RobotModel {
 }
 
 fn clamp_joint(i: usize, q: f64) -> (f64, bool) {
-    let (lo, hi) = JOINT_LIMITS_DEG.get(i).copied().unwrap_or((0.0, 0.0));
+    let [lo, hi] = JOINT_LIMITS_DEG.get(i).copied().unwrap_or([0.0, 0.0]);
     let (lo, hi) = (lo + LIMIT_MARGIN_DEG, hi - LIMIT_MARGIN_DEG);
     if q > hi {
         (hi, true)
@@ -543,7 +543,7 @@ mod tests {
             robot.move_joints_vel(&[1000.0, 0.0, 0.0, 0.0, 0.0, 0.0], &mut sink);
             robot.step(0.5, &mut sink);
         }
-        let (_, hi) = JOINT_LIMITS_DEG[0];
+        let [_, hi] = JOINT_LIMITS_DEG[0];
         assert!((robot.joints_deg()[0] - (hi - LIMIT_MARGIN_DEG)).abs() < 1e-9);
         assert!(robot.joint_velocities_deg_s()[0] == 0.0);
         robot.move_joints_vel(&[1000.0, 0.0, 0.0, 0.0, 0.0, 0.0], &mut sink);
@@ -593,6 +593,41 @@ mod tests {
         assert!(!robot.status().activated);
         assert_eq!(robot.error_code(), Some(3070));
         assert_eq!(log.last(), Some(&Out::Number(3070, 1)));
+    }
+
+    proptest::proptest! {
+        /// Any sequence of commands and time steps: joints stay inside the limits, speeds inside
+        /// the R3 limits, the clock never goes back, and nothing panics.
+        #[test]
+        fn limits_hold_for_any_sequence(
+            ops in proptest::collection::vec((0u8..10, proptest::array::uniform6(-2000.0f64..2000.0), 0.0f64..0.3), 1..60)
+        ) {
+            let mut robot = RobotModel::new([0.0; 6]);
+            let mut sink = |_| {};
+            let mut t = 0;
+            for (op, w, dt) in ops {
+                match op {
+                    0 => robot.activate(&mut sink),
+                    1 => robot.home(&mut sink),
+                    2 => robot.pause(&mut sink),
+                    3 => robot.resume(&mut sink),
+                    4 => robot.clear_motion(&mut sink),
+                    5 => robot.inject_motion_error(&mut sink),
+                    6 => robot.reset_error(&mut sink),
+                    7 => robot.set_vel_timeout(dt + 0.001, &mut sink),
+                    _ => robot.move_joints_vel(&w, &mut sink),
+                }
+                robot.step(dt, &mut sink);
+                proptest::prop_assert!(robot.time_us() >= t);
+                t = robot.time_us();
+                for i in 0..6 {
+                    let [lo, hi] = JOINT_LIMITS_DEG[i];
+                    let q = robot.joints_deg()[i];
+                    proptest::prop_assert!(q >= lo && q <= hi);
+                    proptest::prop_assert!(robot.joint_velocities_deg_s()[i].abs() <= JOINT_SPEED_LIMITS_DEG_S[i] + 1e-9);
+                }
+            }
+        }
     }
 
     #[test]

@@ -4,7 +4,8 @@
     clippy::unwrap_used,
     clippy::expect_used,
     clippy::panic,
-    clippy::indexing_slicing
+    clippy::indexing_slicing,
+    clippy::needless_range_loop
 )]
 
 use std::io::Read;
@@ -330,4 +331,58 @@ fn speed_and_joint_limits_in_the_server() {
     assert!(v[0] > 0.0 && v[0] <= 150.0 + 1e-9, "{v:?}");
     robot.move_joints_vel(&[0.0; 6]).unwrap();
     wait_still(&sim, Duration::from_millis(300));
+}
+
+#[test]
+fn feed_on_the_control_port_has_every_code_with_exact_fields() {
+    use endoctl::meca500::protocol::{Message, MessageParser, Payload};
+    use std::io::Write;
+    let sim = Simulator::start(
+        SimConfig::new("127.0.0.1:0".parse().unwrap())
+            .with_max_runtime(Duration::from_secs(10))
+            .with_initial_joints_deg([10.0, 0.0, 15.0, 0.0, -20.0, -50.0]),
+    )
+    .unwrap();
+    let mut raw = TcpStream::connect(sim.local_addr()).unwrap();
+    raw.set_read_timeout(Some(Duration::from_millis(20)))
+        .unwrap();
+    raw.write_all(b"\0-SetCtrlPortMonitoring(1)\0SetMonitoringInterval(0.002)\0SetRealTimeMonitoring(2210,2211)\0")
+        .unwrap();
+    let mut parser: MessageParser = MessageParser::new();
+    let mut msgs: Vec<Message> = Vec::new();
+    let mut buf = [0u8; 4096];
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_millis(150) {
+        if let Ok(n) = raw.read(&mut buf) {
+            parser.push(&buf[..n], |m| msgs.push(m.expect("every frame parses")));
+        }
+    }
+    assert_eq!(
+        msgs[0],
+        Message::text(3000, "Connected to Meca500 R3 v9.3.0").unwrap()
+    );
+    for code in [2096, 2007, 2117, 2200, 2201, 2210, 2211, 2230] {
+        assert!(msgs.iter().any(|m| m.code == code), "no [{code}]");
+    }
+    let mut last = 0;
+    for m in &msgs {
+        match &m.payload {
+            Payload::TimedJoints { t_us, .. }
+            | Payload::TimedPose { t_us, .. }
+            | Payload::Timestamp(t_us) => {
+                assert!(*t_us >= last, "timestamps are non-decreasing");
+                last = *t_us;
+            }
+            _ => {}
+        }
+        if let (2201, Payload::TimedPose { pose, .. }) = (m.code, &m.payload) {
+            // meca500.md reference pair for q = (10, 0, 15, 0, -20, -50).
+            let expected = [192.51, 33.945, 281.748, -63.26, 78.831, 13.697];
+            for (a, b) in pose.iter().zip(expected) {
+                assert!((a - b).abs() < 0.01, "{pose:?}");
+            }
+        }
+    }
+    let cycles = msgs.iter().filter(|m| m.code == 2230).count();
+    assert!(cycles >= 20, "{cycles} cycles in 150 ms at 2 ms");
 }

@@ -39,6 +39,7 @@ use std::time::{Duration, Instant};
 use heapless::Vec as HVec;
 
 use crate::meca500::protocol::{Command, CommandParser, MAX_FRAME, Message, ParseError, Payload};
+use crate::meca500::{flange_pose, mecademic_from_pose};
 
 /// The welcome text (`[3000]`): model, revision and firmware version.
 pub const WELCOME: &str = "Connected to Meca500 R3 v9.3.0";
@@ -343,11 +344,20 @@ fn serve(listener: TcpListener, shared: Arc<Shared>, config: SimConfig) {
         iters += 1;
         match listener.accept() {
             Ok((stream, peer)) => {
-                let busy = shared.lock().control_connected;
+                // The robot handles a close before a later connect: give a session whose
+                // client has just gone a moment to notice (bounded) before calling it busy.
+                let mut busy = shared.lock().control_connected;
+                for _ in 0..100 {
+                    if !busy {
+                        break;
+                    }
+                    thread::sleep(POLL);
+                    busy = shared.lock().control_connected;
+                }
                 if busy {
                     log_line(&shared, "xx", &format!("{peer}: [3001] (already in use)"));
-                    reject(stream);
                     shared.lock().rejected += 1;
+                    reject(stream);
                 } else {
                     if let Some(old) = session.take() {
                         let _ = old.join();
@@ -486,9 +496,16 @@ fn timed_pose(code: u16, t_us: u64, pose: [f64; 6]) -> Message {
 
 /// Flange pose `[x, y, z, α, β, γ]` (mm, degrees, Mecademic's mobile XYZ Euler angles) of joints
 /// `q_deg`.
+///
+/// ```
+/// use endoctl::meca500::sim::pose_of;
+/// let p = pose_of(&[0.0; 6]);
+/// assert!((p[0] - 190.0).abs() < 1e-9 && (p[2] - 308.0).abs() < 1e-9 && (p[4] - 90.0).abs() < 1e-6);
+/// ```
 pub fn pose_of(q_deg: &[f64; 6]) -> [f64; 6] {
-    let _ = q_deg;
-    [190.0, 0.0, 308.0, 0.0, 90.0, 0.0]
+    let q_rad = q_deg.map(f64::to_radians);
+    let ([x, y, z], [a, b, g]) = mecademic_from_pose(&flange_pose(&q_rad));
+    [x, y, z, a, b, g]
 }
 
 fn reply_for_parse_error(e: ParseError) -> Option<Out> {
@@ -619,7 +636,10 @@ fn handle(conn: &mut Conn, shared: &Shared, model: &mut RobotModel, cmd: &Comman
 /// One control connection: bounded by `deadline` and in count (one iteration per poll period).
 fn run_session(mut stream: TcpStream, shared: &Shared, deadline: Instant) {
     let _ = stream.set_nodelay(true);
-    let _ = stream.set_read_timeout(Some(POLL));
+    // Non-blocking reads: socket timeouts are coarse (scheduler ticks), sleeps are not.
+    if stream.set_nonblocking(true).is_err() {
+        return end_session(shared);
+    }
     let _ = stream.set_write_timeout(Some(Duration::from_secs(1)));
     let now = Instant::now();
     let mut conn = Conn {
@@ -641,9 +661,11 @@ fn run_session(mut stream: TcpStream, shared: &Shared, deadline: Instant) {
     }
     let mut parser: CommandParser = CommandParser::new();
     let mut rbuf = [0u8; 4096];
+    // Every iteration makes at least one system call (≥ 1 µs): a safety net behind the
+    // deadline.
     let max_iters = deadline
         .saturating_duration_since(now)
-        .as_millis()
+        .as_micros()
         .saturating_add(1);
     let mut iters: u128 = 0;
     'session: while iters < max_iters {
@@ -680,21 +702,18 @@ fn run_session(mut stream: TcpStream, shared: &Shared, deadline: Instant) {
             conn.next_feed = now;
         }
         if !conn.wbuf.is_empty() {
-            if stream.write_all(&conn.wbuf).is_err() {
+            if write_all(&mut stream, &conn.wbuf).is_err() {
                 break;
             }
             conn.wbuf.clear();
         }
         // Commands.
         let mut cmds: Vec<Result<Command, ParseError>> = Vec::new();
+        let mut idle = false;
         match stream.read(&mut rbuf) {
             Ok(0) => break,
             Ok(n) => parser.push(rbuf.get(..n).unwrap_or_default(), |r| cmds.push(r)),
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
-                ) => {}
+            Err(e) if e.kind() == io::ErrorKind::WouldBlock => idle = true,
             Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
             Err(_) => break,
         }
@@ -731,13 +750,21 @@ fn run_session(mut stream: TcpStream, shared: &Shared, deadline: Instant) {
             }
         }
         if !conn.wbuf.is_empty() {
-            if stream.write_all(&conn.wbuf).is_err() {
+            if write_all(&mut stream, &conn.wbuf).is_err() {
                 break;
             }
             conn.wbuf.clear();
         }
+        if idle {
+            let to_feed = conn.next_feed.saturating_duration_since(Instant::now());
+            thread::sleep(to_feed.clamp(Duration::from_micros(50), POLL));
+        }
     }
     let _ = stream.shutdown(Shutdown::Both);
+    end_session(shared);
+}
+
+fn end_session(shared: &Shared) {
     let mut state = shared.lock();
     state.advance(Instant::now());
     state.model.connection_dropped();
@@ -745,4 +772,27 @@ fn run_session(mut stream: TcpStream, shared: &Shared, deadline: Instant) {
     state.control_connected = false;
     drop(state);
     log_line(shared, "--", "control client gone");
+}
+
+/// `write_all` on a non-blocking socket, bounded to one second.
+fn write_all(stream: &mut TcpStream, mut bytes: &[u8]) -> io::Result<()> {
+    let deadline = Instant::now() + Duration::from_secs(1);
+    for _ in 0..20_000 {
+        if bytes.is_empty() {
+            return Ok(());
+        }
+        match stream.write(bytes) {
+            Ok(0) => return Err(io::ErrorKind::WriteZero.into()),
+            Ok(n) => bytes = bytes.get(n..).unwrap_or_default(),
+            Err(e) if e.kind() == io::ErrorKind::WouldBlock => {
+                if Instant::now() >= deadline {
+                    break;
+                }
+                thread::sleep(Duration::from_micros(50));
+            }
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Err(io::ErrorKind::TimedOut.into())
 }

@@ -15,17 +15,7 @@ use std::collections::VecDeque;
 use std::prelude::rust_2024::*;
 
 use crate::meca500::protocol::RobotStatus;
-
-// TEMPORARY until the kinematics module lands (meca500.md: firmware 9 joint limits, R3 speeds).
-const JOINT_LIMITS_DEG: [[f64; 2]; 6] = [
-    [-175.0, 175.0],
-    [-70.0, 90.0],
-    [-135.0, 70.0],
-    [-170.0, 170.0],
-    [-115.0, 115.0],
-    [-36000.0, 36000.0],
-];
-const JOINT_SPEED_LIMITS_DEG_S: [f64; 6] = [150.0, 150.0, 180.0, 300.0, 300.0, 500.0];
+use crate::meca500::{JOINT_LIMITS_DEG, JOINT_SPEED_LIMITS_DEG_S};
 
 /// A joint in velocity mode halts this far (degrees) inside its limit.
 pub const LIMIT_MARGIN_DEG: f64 = 0.1;

@@ -109,6 +109,25 @@ def main():
     check(all(abs(a - b) <= ZERO_TOL_DEG for a, b in zip(q1.data, q2)),
           "the robot stays still after the velocity timeout")
 
+    # One control client at a time: a second official client is refused ([3001]).
+    second = mdr.Robot()
+    try:
+        second.Connect(address=address, timeout=2.0)
+        check(False, "a second control client is refused")
+        second.Disconnect()
+    except Exception as e:  # mecademicpy raises CommunicationError (wrapped in DisconnectError)
+        chain, cur = [], e
+        while cur is not None and len(chain) < 10:
+            chain.append(f"{type(cur).__name__}: {cur}")
+            cur = cur.__cause__ or cur.__context__
+        text = " <- ".join(chain)
+        check("3001" in text or "another user" in text.lower(),
+              f"a second control client is refused ({text})")
+    check(robot.IsConnected(), "the first client stays connected")
+
+    pose = robot.GetRtTargetCartPos(synchronous_update=True, timeout=5.0)
+    check(len(pose) == 6 and all(abs(v) < 1000 for v in pose), f"GetRtTargetCartPos {pose}")
+
     robot.DeactivateRobot()
     robot.WaitDeactivated(timeout=5.0)
     status = robot.GetStatusRobot(synchronous_update=True, timeout=5.0)

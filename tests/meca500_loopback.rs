@@ -386,3 +386,35 @@ fn feed_on_the_control_port_has_every_code_with_exact_fields() {
     let cycles = msgs.iter().filter(|m| m.code == 2230).count();
     assert!(cycles >= 20, "{cycles} cycles in 150 ms at 2 ms");
 }
+
+#[test]
+fn simulator_answers_bad_commands_with_their_codes() {
+    use endoctl::meca500::protocol::{MessageParser, Payload};
+    use std::io::Write;
+    let sim = sim();
+    let mut raw = TcpStream::connect(sim.local_addr()).unwrap();
+    raw.set_read_timeout(Some(Duration::from_millis(20)))
+        .unwrap();
+    let long = format!("MoveJointsVel({})\0", "1,".repeat(400));
+    let mut bytes = b"FlyToTheMoon(1)\0Home(\0MoveJointsVel(1,2)\0".to_vec();
+    bytes.extend_from_slice(long.as_bytes());
+    bytes.extend_from_slice(b"SyncCmdQueue(9)\0");
+    raw.write_all(&bytes).unwrap();
+    let mut parser: MessageParser = MessageParser::new();
+    let mut codes = Vec::new();
+    let mut buf = [0u8; 4096];
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(2) && !codes.contains(&2097) {
+        if let Ok(n) = raw.read(&mut buf) {
+            parser.push(&buf[..n], |m| {
+                let m = m.unwrap();
+                if m.code == 2097 {
+                    assert_eq!(m.payload, Payload::Id(9));
+                }
+                codes.push(m.code);
+            });
+        }
+    }
+    // Unknown command, syntax error, argument count, too long; then the sync reply in order.
+    assert_eq!(codes, vec![3000, 1001, 1002, 1003, 3003, 2097]);
+}

@@ -13,6 +13,25 @@
 //! robot.move_joints_vel(&[0.0; 6]); // not homed: does not compile
 //! ```
 //!
+//! One bring-up and a few control ticks against the simulator:
+//!
+//! ```
+//! use std::time::Duration;
+//! use endoctl::meca500::driver::{DriverConfig, Meca500};
+//! use endoctl::meca500::sim::{SimConfig, Simulator};
+//!
+//! let sim = Simulator::start(SimConfig::new("127.0.0.1:0".parse()?))?;
+//! let robot = Meca500::connect(sim.local_addr(), DriverConfig::default())?;
+//! let mut robot = robot.activate()?.home()?;
+//! for _ in 0..10 {
+//!     robot.move_joints_vel(&[10.0, 0.0, 0.0, 0.0, 0.0, 0.0])?; // one command per tick
+//!     std::thread::sleep(Duration::from_millis(10));
+//! }
+//! let q = robot.read_joints()?;
+//! assert!(q.q_deg[0] > 0.5);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
 //! Faults (faults.md F10) become a typed [`DriverError`]: socket error, timeout (no reply, or the
 //! feed silent for [`DriverConfig::feed_timeout`]), command refused (1xxx with the code), motion
 //! error 3005, E-stop 3070, safe stop 308x, malformed frame. The first fault is latched: every

@@ -418,3 +418,30 @@ fn simulator_answers_bad_commands_with_their_codes() {
     // Unknown command, syntax error, argument count, too long; then the sync reply in order.
     assert_eq!(codes, vec![3000, 1001, 1002, 1003, 3003, 2097]);
 }
+
+#[test]
+fn connect_to_a_silent_or_foreign_peer_fails_typed() {
+    // F10
+    use std::io::Write;
+    use std::net::TcpListener;
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = listener.local_addr().unwrap();
+    let peer = thread::spawn(move || {
+        // First client: accepted, never greeted. Second: greeted with something else.
+        let (silent, _) = listener.accept().unwrap();
+        let (mut foreign, _) = listener.accept().unwrap();
+        foreign.write_all(b"[2007][0,0,0,0,0,1,1]\0").unwrap();
+        thread::sleep(Duration::from_millis(300));
+        drop((silent, foreign));
+    });
+    let cfg = config().with_reply_timeout(Duration::from_millis(100));
+    assert_eq!(
+        Meca500::connect(addr, cfg).unwrap_err(),
+        DriverError::Timeout { waited_ms: 100 }
+    );
+    assert_eq!(
+        Meca500::connect(addr, cfg).unwrap_err(),
+        DriverError::BadWelcome { code: 2007 }
+    );
+    peer.join().unwrap();
+}

@@ -56,6 +56,13 @@ use crate::meca500::protocol::{
 
 /// Idle wait between two empty reads while waiting for a reply.
 const POLL: Duration = Duration::from_micros(200);
+/// Longest timeout [`DriverConfig`] accepts.
+pub const MAX_TIMEOUT: Duration = Duration::from_secs(3600);
+
+/// `t + d` without overflow (`d` is at most [`MAX_TIMEOUT`] after validation).
+fn after(t: Instant, d: Duration) -> Instant {
+    t.checked_add(d.min(MAX_TIMEOUT)).unwrap_or(t)
+}
 
 /// Timeouts and the settings the driver sends at bring-up.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -115,11 +122,12 @@ impl DriverConfig {
 
     fn validate(&self) -> Result<(), DriverError> {
         let in_range = |t: f64| (0.001..=1.0).contains(&t);
+        let timeout_ok = |d: Duration| !d.is_zero() && d <= MAX_TIMEOUT;
         if in_range(self.vel_timeout_s)
             && in_range(self.monitoring_interval_s)
-            && !self.connect_timeout.is_zero()
-            && !self.reply_timeout.is_zero()
-            && !self.feed_timeout.is_zero()
+            && timeout_ok(self.connect_timeout)
+            && timeout_ok(self.reply_timeout)
+            && timeout_ok(self.feed_timeout)
         {
             Ok(())
         } else {
@@ -183,7 +191,8 @@ pub enum DriverError {
         /// Why.
         error: EncodeError,
     },
-    /// [`DriverConfig`] out of range (timeouts must be positive, robot times 0.001–1 s).
+    /// [`DriverConfig`] out of range (timeouts must be positive and at most [`MAX_TIMEOUT`],
+    /// robot times 0.001–1 s).
     InvalidConfig,
 }
 
@@ -343,7 +352,7 @@ impl Link {
             Err(error) => return Err(self.latch(DriverError::Encode { error })),
         };
         let mut bytes = buf.get(..n).unwrap_or_default();
-        let deadline = Instant::now() + self.config.reply_timeout;
+        let deadline = after(Instant::now(), self.config.reply_timeout);
         let max_iters = self.config.reply_timeout.as_micros() / POLL.as_micros() + 2;
         for _ in 0..max_iters {
             if bytes.is_empty() {
@@ -473,7 +482,7 @@ impl Link {
     fn wait_for(&mut self, mut want: impl FnMut(&Message) -> bool) -> Result<Message, DriverError> {
         self.check()?;
         let timeout = self.config.reply_timeout;
-        let deadline = Instant::now() + timeout;
+        let deadline = after(Instant::now(), timeout);
         let max_iters = timeout.as_micros() / POLL.as_micros() + 2;
         let mut found = None;
         for _ in 0..max_iters {

@@ -55,6 +55,13 @@ pub const DEFAULT_MONITORING_INTERVAL_S: f64 = 0.015;
 pub const GARBAGE: &[u8] = b"[22x0][\x01garbage,,]\0";
 /// Polling period of the accept and session loops.
 const POLL: Duration = Duration::from_millis(1);
+/// Longest duration added to an `Instant` (keeps the addition from overflowing).
+const MAX_WAIT: Duration = Duration::from_secs(7 * 24 * 3600);
+
+/// `t + d`, with `d` capped at a week so that the addition cannot overflow.
+fn after(t: Instant, d: Duration) -> Instant {
+    t.checked_add(d.min(MAX_WAIT)).unwrap_or(t)
+}
 
 /// What to serve and for how long.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -336,8 +343,8 @@ fn log_line(shared: &Shared, dir: &str, text: &str) {
 /// Accept loop: bounded by `max_runtime` (and so in count, one iteration per poll period).
 fn serve(listener: TcpListener, shared: Arc<Shared>, config: SimConfig) {
     let start = Instant::now();
-    let deadline = start + config.max_runtime;
-    let max_iters = config.max_runtime.as_millis() / POLL.as_millis().max(1) + 1;
+    let deadline = after(start, config.max_runtime);
+    let max_iters = config.max_runtime.min(MAX_WAIT).as_millis() / POLL.as_millis().max(1) + 1;
     let mut session: Option<JoinHandle<()>> = None;
     let mut iters: u128 = 0;
     while iters < max_iters && !shared.stop.load(Ordering::SeqCst) && Instant::now() < deadline {
@@ -684,7 +691,7 @@ fn run_session(mut stream: TcpStream, shared: &Shared, deadline: Instant) {
                 }
                 Injection::Stall(d) => {
                     log_line(shared, "xx", &format!("stalling for {d:?} (injected)"));
-                    conn.stalled_until = Some(now + d);
+                    conn.stalled_until = Some(after(now, d));
                 }
                 Injection::Garbage => {
                     log_line(shared, "xx", "sending garbage (injected)");
@@ -742,7 +749,8 @@ fn run_session(mut stream: TcpStream, shared: &Shared, deadline: Instant) {
             let now = Instant::now();
             if conn.ctrl_monitoring && now >= conn.next_feed {
                 conn.put_feed(shared, model);
-                let period = Duration::from_secs_f64(conn.interval_s.clamp(0.001, 1.0));
+                let period = Duration::try_from_secs_f64(conn.interval_s.clamp(0.001, 1.0))
+                    .unwrap_or(Duration::from_millis(15));
                 conn.next_feed += period;
                 if conn.next_feed < now {
                     conn.next_feed = now + period;

@@ -640,14 +640,13 @@ fn handle(conn: &mut Conn, shared: &Shared, model: &mut RobotModel, cmd: &Comman
     }
 }
 
-/// One control connection: bounded by `deadline` and in count (one iteration per poll period).
+/// One control connection: bounded by `deadline`, and in count as a safety net.
 fn run_session(mut stream: TcpStream, shared: &Shared, deadline: Instant) {
     let _ = stream.set_nodelay(true);
     // Non-blocking reads: socket timeouts are coarse (scheduler ticks), sleeps are not.
     if stream.set_nonblocking(true).is_err() {
         return end_session(shared);
     }
-    let _ = stream.set_write_timeout(Some(Duration::from_secs(1)));
     let now = Instant::now();
     let mut conn = Conn {
         ctrl_monitoring: false,

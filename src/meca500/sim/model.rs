@@ -28,7 +28,7 @@ pub const DEFAULT_VEL_TIMEOUT_S: f64 = 0.050;
 pub const ACCEL_PER_SPEED_LIMIT: f64 = 20.0;
 /// Longest time step [`RobotModel::step`] integrates at once (s); longer steps are split.
 pub const MAX_SUBSTEP_S: f64 = 0.001;
-/// Longest `dt` one call to [`RobotModel::step`] accepts (s); the rest is dropped (bounded work).
+/// Longest stretch of motion one call to [`RobotModel::step`] integrates (s): bounded work.
 pub const MAX_STEP_S: f64 = 10.0;
 
 /// Something the robot reports, in the order it happened.
@@ -395,8 +395,8 @@ impl RobotModel {
 
     /// Advances the robot by `dt_s` seconds: follows the velocity command until its timeout,
     /// ramps to zero after it, integrates the joints (trapezoid) with the acceleration and joint
-    /// limits, and runs the queue. A non-finite or negative `dt_s` does nothing; `dt_s` above
-    /// [`MAX_STEP_S`] is cut to it.
+    /// limits, and runs the queue. A non-finite or negative `dt_s` does nothing; motion beyond
+    /// [`MAX_STEP_S`] of one step is not integrated (the clock still advances).
     ///
     /// ```
     /// use endoctl::meca500::sim::RobotModel;
@@ -415,14 +415,15 @@ impl RobotModel {
             self.run_queue(out);
             return;
         }
-        let dt_s = dt_s.min(MAX_STEP_S);
-        // Robot clock: integer µs, carrying the fraction.
-        let total = self.t_frac_s + dt_s * 1e6;
+        // Robot clock: integer µs, carrying the fraction; it follows the whole `dt_s` (capped
+        // at a year); the motion only the first MAX_STEP_S of it (bounded work; with a 1 s
+        // velocity timeout at most, the robot is long still by then).
+        let total = self.t_frac_s + dt_s.min(3.2e7) * 1e6;
         let whole = total.floor();
         self.t_frac_s = total - whole;
         self.t_us = self.t_us.saturating_add(whole as u64);
 
-        let mut left = dt_s;
+        let mut left = dt_s.min(MAX_STEP_S);
         let max_sub = (MAX_STEP_S / MAX_SUBSTEP_S) as u32 + 2;
         for _ in 0..max_sub {
             if !(left > 0.0) {

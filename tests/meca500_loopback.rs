@@ -13,7 +13,7 @@ use std::net::TcpStream;
 use std::thread;
 use std::time::{Duration, Instant};
 
-use endoctl::meca500::driver::{DriverConfig, DriverError, Homed, Meca500};
+use endoctl::meca500::driver::{DriverConfig, DriverError, Homed, LinkState, Meca500};
 use endoctl::meca500::protocol::Command;
 use endoctl::meca500::sim::{Injection, SimConfig, SimError, SimHandle, Simulator};
 
@@ -79,12 +79,14 @@ fn assert_latched(robot: &mut Meca500<Homed>, expected: DriverError) {
     }
     assert_eq!(robot.fault(), Some(expected));
     assert!(robot.is_faulted());
+    assert_eq!(robot.state(), LinkState::Faulted(expected));
 }
 
 #[test]
 fn normal_flow_streams_and_stops_by_itself() {
     let sim = sim();
     let mut robot = homed(&sim);
+    assert_eq!(robot.state(), LinkState::Homed);
     let status = robot.read_status().unwrap();
     assert!(status.activated && status.homed && !status.error);
     let q0 = robot.read_joints().unwrap();

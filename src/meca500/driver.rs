@@ -285,11 +285,34 @@ mod sealed {
     impl Sealed for super::Homed {}
 }
 
+/// What a driver can do now: its bring-up state, or `Faulted` once a fault is latched (then
+/// it refuses everything until a new connection).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LinkState {
+    /// [`Connected`].
+    Connected,
+    /// [`Activated`].
+    Activated,
+    /// [`Homed`]: streaming allowed.
+    Homed,
+    /// A fault was latched: no more commands are sent on this connection.
+    Faulted(DriverError),
+}
+
 /// One of [`Connected`], [`Activated`], [`Homed`].
-pub trait DriverState: sealed::Sealed {}
-impl DriverState for Connected {}
-impl DriverState for Activated {}
-impl DriverState for Homed {}
+pub trait DriverState: sealed::Sealed {
+    /// The [`LinkState`] of this bring-up state when no fault is latched.
+    const STATE: LinkState;
+}
+impl DriverState for Connected {
+    const STATE: LinkState = LinkState::Connected;
+}
+impl DriverState for Activated {
+    const STATE: LinkState = LinkState::Activated;
+}
+impl DriverState for Homed {
+    const STATE: LinkState = LinkState::Homed;
+}
 
 struct Link {
     addr: SocketAddr,
@@ -561,6 +584,23 @@ impl<S: DriverState> Meca500<S> {
     /// Whether a fault was latched (the driver then refuses everything).
     pub fn is_faulted(&self) -> bool {
         self.link.fault.is_some()
+    }
+
+    /// The bring-up state, or [`LinkState::Faulted`] with the latched fault.
+    ///
+    /// ```
+    /// use endoctl::meca500::driver::{DriverConfig, LinkState, Meca500};
+    /// use endoctl::meca500::sim::{SimConfig, Simulator};
+    /// let sim = Simulator::start(SimConfig::new("127.0.0.1:0".parse()?))?;
+    /// let robot = Meca500::connect(sim.local_addr(), DriverConfig::default())?;
+    /// assert_eq!(robot.state(), LinkState::Connected);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn state(&self) -> LinkState {
+        match self.link.fault {
+            Some(e) => LinkState::Faulted(e),
+            None => S::STATE,
+        }
     }
 
     /// The last `[2007]` status received.

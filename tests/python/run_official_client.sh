@@ -5,8 +5,8 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 
 MECADEMICPY_VERSION="3.0.3"
-VENV="${MECADEMICPY_VENV:-${TMPDIR:-/tmp}/endoctl-mecademicpy-${MECADEMICPY_VERSION}}"
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target}"
+VENV="${MECADEMICPY_VENV:-$CARGO_TARGET_DIR/mecademicpy-${MECADEMICPY_VERSION}-venv}"
 
 # 1. A venv with the pinned client.
 if ! "$VENV/bin/python" -c "import mecademicpy" >/dev/null 2>&1; then

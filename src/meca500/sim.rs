@@ -4,8 +4,9 @@
 //! 9.3 (`meca500.md`): the welcome `[3000]`, the exchange mecademicpy's `Connect()` needs, the
 //! real-time feed on the control port after `SetCtrlPortMonitoring(1)` (2200, 2201, 2230 always,
 //! 2210/2211 when enabled, every monitoring interval, integer µs timestamps), activation, homing,
-//! velocity mode with the velocity timeout, checkpoints, `SyncCmdQueue`, pause/clear/reset, and
-//! one control client at a time (a second one gets `[3001]` and is closed).
+//! velocity mode (`MoveJointsVel`, `MoveLinVelWrf`, `MoveLinVelTrf`) with the velocity timeout,
+//! checkpoints, `SyncCmdQueue`, pause/clear/reset, and one control client at a time (a second
+//! one gets `[3001]` and is closed).
 //!
 //! The robot itself is the pure [`RobotModel`], stepped with the real elapsed time by the server;
 //! tests can step it directly. Faults are injected through [`SimHandle::inject`]. Every loop is
@@ -23,8 +24,8 @@ use std::{eprintln, format};
 mod model;
 
 pub use model::{
-    ACCEL_PER_SPEED_LIMIT, DEFAULT_VEL_TIMEOUT_S, LIMIT_MARGIN_DEG, MAX_STEP_S, MAX_SUBSTEP_S, Out,
-    QUEUE_CAPACITY, RobotModel, limit_joint_speeds,
+    ACCEL_PER_SPEED_LIMIT, CART_SPEED_LIMITS, DEFAULT_VEL_TIMEOUT_S, LIMIT_MARGIN_DEG, MAX_STEP_S,
+    MAX_SUBSTEP_S, Out, QUEUE_CAPACITY, RobotModel, joint_velocities_for_twist, limit_joint_speeds,
 };
 
 use std::collections::VecDeque;
@@ -627,9 +628,8 @@ fn handle(conn: &mut Conn, shared: &Shared, model: &mut RobotModel, cmd: &Comman
         }
         Command::SetRtc(_) => {}
         Command::MoveJointsVel(w) => model.move_joints_vel(w, &mut push),
-        Command::MoveLinVelTrf(_) | Command::MoveLinVelWrf(_) => {
-            push(Out::Text(1001, "Command not supported by the simulator."));
-        }
+        Command::MoveLinVelTrf(t) => model.move_lin_vel(t, true, &mut push),
+        Command::MoveLinVelWrf(t) => model.move_lin_vel(t, false, &mut push),
         Command::Other { .. } => push(Out::Text(1001, "Unknown command.")),
     }
     for o in outs {

@@ -8,14 +8,18 @@
 //! homed) or 1011 (in error); `MoveJointsVel` is queued, clamped to the R3 joint speed limits
 //! (the whole vector is scaled so the direction is kept), and followed for the velocity timeout
 //! (default 0.050 s) after which the joints ramp to zero; each joint halts
-//! [`LIMIT_MARGIN_DEG`] before its limit instead of raising an error; checkpoints are reached when
-//! the queue gets to them and the robot stands still.
+//! [`LIMIT_MARGIN_DEG`] before its limit instead of raising an error; `MoveLinVelWrf` /
+//! `MoveLinVelTrf` are clamped to the Cartesian speed limits and followed through the Jacobian
+//! ([`joint_velocities_for_twist`]); checkpoints are reached when the queue gets to them and the
+//! robot stands still.
 
 use std::collections::VecDeque;
 use std::prelude::rust_2024::*;
 
 use crate::meca500::protocol::RobotStatus;
-use crate::meca500::{JOINT_LIMITS_DEG, JOINT_SPEED_LIMITS_DEG_S};
+use nalgebra::{Vector3, Vector6};
+
+use crate::meca500::{JOINT_LIMITS_DEG, JOINT_SPEED_LIMITS_DEG_S, flange_pose_and_jacobian};
 
 /// A joint in velocity mode halts this far (degrees) inside its limit.
 pub const LIMIT_MARGIN_DEG: f64 = 0.1;
@@ -41,10 +45,55 @@ pub enum Out {
     Number(u16, u32),
 }
 
+/// Cartesian speed limits of the R3 (`meca500.md`): linear mm/s, angular deg/s.
+pub const CART_SPEED_LIMITS: (f64, f64) = (1000.0, 300.0);
+
+/// A velocity command.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Vel {
+    /// Joint velocities, deg/s.
+    Joints([f64; 6]),
+    /// Flange twist (mm/s, deg/s) in the base (world) frame.
+    World([f64; 6]),
+    /// Flange twist (mm/s, deg/s) in the flange (tool) frame.
+    Tool([f64; 6]),
+}
+
+/// Joint velocities (deg/s, within the speed limits) that give the flange twist `twist`
+/// (mm/s, deg/s; in the flange frame if `tool`, else the base frame) at joints `q_deg`.
+/// Solved with the geometric Jacobian; a singular Jacobian gives zero, near a singularity the
+/// joint speed limits scale the whole vector down.
+pub fn joint_velocities_for_twist(q_deg: &[f64; 6], twist: &[f64; 6], tool: bool) -> [f64; 6] {
+    let [vx, vy, vz, wx, wy, wz] = *twist;
+    let (mut v, mut w) = (Vector3::new(vx, vy, vz), Vector3::new(wx, wy, wz));
+    let (vmax, wmax) = CART_SPEED_LIMITS;
+    if v.norm() > vmax {
+        v *= vmax / v.norm();
+    }
+    if w.norm() > wmax {
+        w *= wmax / w.norm();
+    }
+    let w = w.map(f64::to_radians);
+    let (pose, j) = flange_pose_and_jacobian(&q_deg.map(f64::to_radians));
+    let (v, w) = if tool {
+        (pose.rotation * v, pose.rotation * w)
+    } else {
+        (v, w)
+    };
+    let x = Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z);
+    match j.lu().solve(&x) {
+        Some(qd) if qd.iter().all(|x| x.is_finite()) => {
+            let qd_deg = [qd.x, qd.y, qd.z, qd.w, qd.a, qd.b].map(f64::to_degrees);
+            limit_joint_speeds(&qd_deg)
+        }
+        _ => [0.0; 6],
+    }
+}
+
 /// A queued motion-queue entry.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Queued {
-    Vel([f64; 6]),
+    Vel(Vel),
     VelTimeout(f64),
     Checkpoint(u32),
 }
@@ -61,7 +110,7 @@ pub struct RobotModel {
     paused: bool,
     q_deg: [f64; 6],
     qd_deg_s: [f64; 6],
-    cmd_deg_s: [f64; 6],
+    cmd: Vel,
     /// Seconds the current velocity command is still followed.
     cmd_left_s: f64,
     vel_timeout_s: f64,
@@ -126,7 +175,7 @@ impl RobotModel {
             paused: false,
             q_deg: q,
             qd_deg_s: [0.0; 6],
-            cmd_deg_s: [0.0; 6],
+            cmd: Vel::Joints([0.0; 6]),
             cmd_left_s: 0.0,
             vel_timeout_s: DEFAULT_VEL_TIMEOUT_S,
             queue: VecDeque::new(),
@@ -229,7 +278,7 @@ impl RobotModel {
     /// `PauseMotion`: decelerates to zero and holds the queue, `[2042]`.
     pub fn pause(&mut self, out: &mut impl FnMut(Out)) {
         self.paused = true;
-        self.cmd_deg_s = [0.0; 6];
+        self.cmd = Vel::Joints([0.0; 6]);
         self.cmd_left_s = 0.0;
         out(Out::Text(2042, "Motion paused."));
     }
@@ -248,7 +297,7 @@ impl RobotModel {
     /// decelerates to zero, `[2044]`.
     pub fn clear_motion(&mut self, out: &mut impl FnMut(Out)) {
         self.discard_queue(out);
-        self.cmd_deg_s = [0.0; 6];
+        self.cmd = Vel::Joints([0.0; 6]);
         self.cmd_left_s = 0.0;
         out(Out::Text(2044, "The motion was cleared."));
     }
@@ -286,7 +335,28 @@ impl RobotModel {
             out(Out::Text(1003, "Argument error."));
             return;
         }
-        self.enqueue(Queued::Vel(limit_joint_speeds(w_deg_s)), true, out);
+        self.enqueue(
+            Queued::Vel(Vel::Joints(limit_joint_speeds(w_deg_s))),
+            true,
+            out,
+        );
+    }
+
+    /// `MoveLinVelWrf(v, ω)` (`tool = false`) or `MoveLinVelTrf(v, ω)` (`tool = true`): flange
+    /// twist, mm/s and deg/s, in the base or the flange frame; queued like
+    /// [`move_joints_vel`](Self::move_joints_vel), clamped to the Cartesian speed limits and
+    /// followed through the Jacobian (see [`joint_velocities_for_twist`]).
+    pub fn move_lin_vel(&mut self, twist: &[f64; 6], tool: bool, out: &mut impl FnMut(Out)) {
+        if !twist.iter().all(|w| w.is_finite()) {
+            out(Out::Text(1003, "Argument error."));
+            return;
+        }
+        let v = if tool {
+            Vel::Tool(*twist)
+        } else {
+            Vel::World(*twist)
+        };
+        self.enqueue(Queued::Vel(v), true, out);
     }
 
     /// `SetVelTimeout(t)` (s): queued; `t` outside 0.001–1 s is an argument error `[1003]`.
@@ -336,7 +406,7 @@ impl RobotModel {
     pub fn connection_dropped(&mut self) {
         let was_moving = self.is_moving() || self.cmd_left_s > 0.0;
         self.queue.clear();
-        self.cmd_deg_s = [0.0; 6];
+        self.cmd = Vel::Joints([0.0; 6]);
         self.cmd_left_s = 0.0;
         if was_moving {
             self.paused = true;
@@ -348,13 +418,13 @@ impl RobotModel {
             self.error = Some(code);
         }
         self.discard_queue(out);
-        self.cmd_deg_s = [0.0; 6];
+        self.cmd = Vel::Joints([0.0; 6]);
         self.cmd_left_s = 0.0;
     }
 
     fn stop_now(&mut self, out: &mut impl FnMut(Out)) {
         self.discard_queue(out);
-        self.cmd_deg_s = [0.0; 6];
+        self.cmd = Vel::Joints([0.0; 6]);
         self.cmd_left_s = 0.0;
         self.qd_deg_s = [0.0; 6];
     }
@@ -377,8 +447,8 @@ impl RobotModel {
                 return;
             };
             match front {
-                Queued::Vel(w) => {
-                    self.cmd_deg_s = w;
+                Queued::Vel(v) => {
+                    self.cmd = v;
                     self.cmd_left_s = self.vel_timeout_s;
                 }
                 Queued::VelTimeout(t) => self.vel_timeout_s = t,
@@ -438,7 +508,11 @@ impl RobotModel {
 
     fn substep(&mut self, h: f64) {
         let target = if self.cmd_left_s > 0.0 && !self.paused && self.error.is_none() {
-            self.cmd_deg_s
+            match self.cmd {
+                Vel::Joints(w) => w,
+                Vel::World(t) => joint_velocities_for_twist(&self.q_deg, &t, false),
+                Vel::Tool(t) => joint_velocities_for_twist(&self.q_deg, &t, true),
+            }
         } else {
             [0.0; 6]
         };
@@ -463,7 +537,7 @@ impl RobotModel {
             }
         }
         if self.cmd_left_s <= 0.0 && !self.is_moving() {
-            self.cmd_deg_s = [0.0; 6];
+            self.cmd = Vel::Joints([0.0; 6]);
         }
     }
 }
@@ -540,6 +614,36 @@ mod tests {
         robot.move_joints_vel(&[1000.0, 0.0, 0.0, 0.0, 0.0, 0.0], &mut sink);
         robot.step(0.0005, &mut sink);
         assert!(robot.joint_velocities_deg_s()[0] <= JOINT_SPEED_LIMITS_DEG_S[0]);
+    }
+
+    #[test]
+    fn cartesian_velocity_moves_the_flange_straight() {
+        use crate::meca500::{flange_pose, mecademic_from_pose};
+        let q0 = [10.0, 0.0, 15.0, 0.0, -20.0, -50.0];
+        let pose = |q: &[f64; 6]| mecademic_from_pose(&flange_pose(&q.map(f64::to_radians)));
+        for tool in [false, true] {
+            let mut robot = RobotModel::new(q0);
+            let mut sink = |_| {};
+            robot.activate(&mut sink);
+            robot.home(&mut sink);
+            for _ in 0..50 {
+                robot.move_lin_vel(&[10.0, 0.0, 0.0, 0.0, 0.0, 0.0], tool, &mut sink);
+                robot.step(0.01, &mut sink);
+            }
+            robot.step(0.5, &mut sink);
+            let (p0, e0) = pose(&q0);
+            let (p1, e1) = pose(&robot.joints_deg());
+            let d = [p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]];
+            let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            // 0.5 s of commands plus up to one velocity timeout, at 10 mm/s.
+            assert!((4.9..=5.6).contains(&len), "{len}");
+            if !tool {
+                assert!(d[0] / len > 0.999, "{d:?}");
+            }
+            for (a, b) in e0.iter().zip(e1.iter()) {
+                assert!((a - b).abs() < 0.01, "orientation kept: {e0:?} {e1:?}");
+            }
+        }
     }
 
     #[test]

@@ -1,5 +1,7 @@
 //! The Mecademic Meca500 R3 arm: kinematics (modified DH, geometric Jacobian, the twist → joint
-//! velocity mapping of Eq. 1) and the text protocol codec, both `no_std`.
+//! velocity mapping of Eq. 1) and the text protocol codec, both `no_std`; with the `std` feature,
+//! the blocking TCP [`driver`] and the protocol simulator [`sim`] that Mecademic's own Python
+//! client accepts.
 //!
 //! Facts about the robot (DH table, joint limits, protocol codes) are collected in the project's
 //! `meca500.md` specification; each file cites what it uses.
@@ -19,3 +21,8 @@ pub use kinematics::{
 };
 pub use protocol::{Command, Message, MessageParser, Payload, RobotStatus};
 pub use twist::{JointVelocities, TwistMapper, TwistMapperConfig, singularity_measure};
+
+#[cfg(feature = "std")]
+pub mod driver;
+#[cfg(feature = "std")]
+pub mod sim;

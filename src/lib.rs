@@ -25,6 +25,7 @@ pub mod meca500;
 mod num;
 pub mod ptm;
 pub mod time;
+pub mod workflow;
 
 pub use num::Real;
 pub use time::{Duration, Instant};

@@ -19,6 +19,7 @@ pub use nalgebra;
 extern crate std;
 
 pub mod control;
+pub mod controller;
 pub mod deflection;
 pub mod ft;
 pub mod meca500;
@@ -27,5 +28,9 @@ pub mod ptm;
 pub mod time;
 pub mod workflow;
 
+pub use controller::{
+    ConfigError, Controller, ControllerConfig, Fault, Faults, Frames, Inputs, Sample, Telemetry,
+    Tick, WrenchSample,
+};
 pub use num::Real;
 pub use time::{Duration, Instant};

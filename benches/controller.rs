@@ -1,0 +1,121 @@
+//! Cost of one full `Controller::step` (PTM update, F/T compensation, workflow, hybrid, Eq. 1)
+//! during Cleaning & Shaping, in f64 and f32.
+//!
+//! Run: `cargo bench --bench controller`. Groups `controller/step_f64`, `controller/step_f32`.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::indexing_slicing
+)]
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use endoctl::ft::{GravityModel, Wrench};
+use endoctl::nalgebra::{self, Isometry3, Vector3};
+use endoctl::ptm::Geometry;
+use endoctl::workflow::{Event, State};
+use endoctl::{Controller, ControllerConfig, Frames, Inputs, Instant, Real, Sample, WrenchSample};
+
+fn lit<T: Real>(x: f64) -> T {
+    nalgebra::convert(x)
+}
+
+struct Rig<T: Real> {
+    c: Controller<T>,
+    t: u64,
+    lengths: [T; 6],
+    q: [T; 6],
+}
+
+impl<T: Real> Rig<T> {
+    fn new() -> Self {
+        let frames = Frames {
+            base_in_flange: Isometry3::translation(T::zero(), lit(20.0), lit(10.0)),
+            file_in_flange: Isometry3::translation(T::zero(), T::zero(), lit(60.0)),
+            sensor_in_file: Isometry3::translation(T::zero(), T::zero(), lit(-30.0)),
+        };
+        let g = GravityModel::new(
+            lit(0.1),
+            Vector3::new(T::zero(), T::zero(), lit(7.0)),
+            Vector3::zeros(),
+            Vector3::zeros(),
+        )
+        .unwrap();
+        let geometry = Geometry::<T>::posterior();
+        let config = ControllerConfig::new(lit(20.0), frames, geometry, g);
+        Self {
+            c: Controller::new(config).unwrap(),
+            t: 0,
+            lengths: geometry.string_lengths(&geometry.nominal_pose()),
+            q: [0.0, 0.3, -0.4, 0.2, 0.8, 0.1].map(lit),
+        }
+    }
+
+    fn inputs(&self, fz: T, event: Option<Event>) -> Inputs<T> {
+        let at = Instant::from_micros(self.t);
+        Inputs {
+            strings: Some(Sample {
+                value: self.lengths,
+                at,
+            }),
+            wrench: Some(WrenchSample {
+                // Raw reading: the gravity model's load is included, so compensation matters.
+                raw: Wrench::new(
+                    Vector3::new(lit(0.05), lit(-0.03), fz),
+                    Vector3::new(T::zero(), T::zero(), lit(1.0)),
+                ),
+                at,
+                saturated: false,
+                fault: false,
+            }),
+            joints: Some(Sample { value: self.q, at }),
+            robot_fault: false,
+            event,
+            estop: false,
+        }
+    }
+
+    fn tick(&mut self, fz: T, event: Option<Event>) -> State {
+        self.t += 2_000;
+        let i = self.inputs(fz, event);
+        self.c.step(Instant::from_micros(self.t), &i).state
+    }
+
+    fn drive_to_cleaning(mut self) -> Self {
+        self.tick(T::zero(), None);
+        self.tick(T::zero(), Some(Event::PtmConnected));
+        self.tick(T::zero(), Some(Event::Register));
+        assert_eq!(self.tick(T::zero(), Some(Event::Start)), State::Insertion);
+        for _ in 0..50 {
+            if self.tick(lit(-1.5), None) == State::CleaningShaping {
+                return self;
+            }
+        }
+        panic!("no CleaningShaping");
+    }
+}
+
+fn bench_step<T: Real>(c: &mut Criterion, name: &str) {
+    let mut rig = Rig::<T>::new().drive_to_cleaning();
+    c.bench_function(name, |b| {
+        b.iter(|| {
+            rig.t += 2_000;
+            let i = rig.inputs(lit(-1.5), None);
+            let tick = rig
+                .c
+                .step(black_box(Instant::from_micros(rig.t)), black_box(&i));
+            assert_eq!(tick.state, State::CleaningShaping);
+            black_box(tick)
+        })
+    });
+}
+
+fn benches(c: &mut Criterion) {
+    bench_step::<f64>(c, "controller/step_f64");
+    bench_step::<f32>(c, "controller/step_f32");
+}
+
+criterion_group!(controller, benches);
+criterion_main!(controller);

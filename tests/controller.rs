@@ -1,0 +1,623 @@
+//! Fault-injection, scenario and property tests of `endoctl::Controller` (faults.md F1–F14).
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::indexing_slicing
+)]
+
+use endoctl::ft::{GravityModel, Wrench};
+use endoctl::meca500::JOINT_SPEED_LIMITS_RAD_S;
+use endoctl::nalgebra::{Isometry3, Vector3};
+use endoctl::ptm::Geometry;
+use endoctl::workflow::{EVENTS, Event, State};
+use endoctl::{
+    Controller, ControllerConfig, Fault, Frames, Inputs, Instant, Sample, Tick, WrenchSample,
+};
+use proptest::prelude::*;
+
+const Q0: [f64; 6] = [0.0, 0.3, -0.4, 0.2, 0.8, 0.1];
+const TICK_US: u64 = 2_000;
+
+fn frames() -> Frames<f64> {
+    Frames {
+        base_in_flange: Isometry3::translation(0.0, 20.0, 10.0),
+        file_in_flange: Isometry3::translation(0.0, 0.0, 60.0),
+        sensor_in_file: Isometry3::translation(0.0, 0.0, -30.0),
+    }
+}
+
+fn config(working_length_mm: f64) -> ControllerConfig<f64> {
+    let g = GravityModel::new(0.0, Vector3::zeros(), Vector3::zeros(), Vector3::zeros()).unwrap();
+    ControllerConfig::new(working_length_mm, frames(), Geometry::posterior(), g)
+}
+
+/// A scripted rig: a still robot at `Q0`, a patient at the nominal PTM pose (or moved along the
+/// file axis), a synthetic wrench in {S} (= {F} axes here, zero-mass gravity model).
+struct Rig {
+    c: Controller<f64>,
+    t: u64,
+    geometry: Geometry<f64>,
+    /// Patient displacement along z of {F}, mm (negative: toward the file).
+    patient_z: f64,
+    force: Vector3<f64>,
+    torque_z: f64,
+    q: [f64; 6],
+}
+
+impl Rig {
+    fn new(working_length_mm: f64) -> Self {
+        Self {
+            c: Controller::new(config(working_length_mm)).unwrap(),
+            t: 0,
+            geometry: Geometry::posterior(),
+            patient_z: 0.0,
+            force: Vector3::zeros(),
+            torque_z: 0.0,
+            q: Q0,
+        }
+    }
+
+    fn now(&self) -> Instant {
+        Instant::from_micros(self.t)
+    }
+
+    fn lengths(&self) -> [f64; 6] {
+        let b_f = frames().file_in_base();
+        let p = b_f
+            * Isometry3::translation(0.0, 0.0, self.patient_z)
+            * b_f.inverse()
+            * self.geometry.nominal_pose();
+        self.geometry.string_lengths(&p)
+    }
+
+    fn inputs(&self) -> Inputs<f64> {
+        let at = self.now();
+        Inputs {
+            strings: Some(Sample {
+                value: self.lengths(),
+                at,
+            }),
+            wrench: Some(WrenchSample {
+                raw: Wrench::new(self.force, Vector3::new(0.0, 0.0, self.torque_z)),
+                at,
+                saturated: false,
+                fault: false,
+            }),
+            joints: Some(Sample { value: self.q, at }),
+            robot_fault: false,
+            event: None,
+            estop: false,
+        }
+    }
+
+    /// Advances the clock by one period and steps with `inputs`.
+    fn step_with(&mut self, f: impl FnOnce(&mut Inputs<f64>, Instant)) -> Tick<f64> {
+        self.t += TICK_US;
+        let mut i = self.inputs();
+        f(&mut i, self.now());
+        let tick = self.c.step(self.now(), &i);
+        check_command(&tick);
+        tick
+    }
+
+    fn step(&mut self) -> Tick<f64> {
+        self.step_with(|_, _| {})
+    }
+
+    fn event(&mut self, e: Event) -> Tick<f64> {
+        self.step_with(|i, _| i.event = Some(e))
+    }
+
+    /// PtmConnected, Register, Start → Insertion.
+    fn start(&mut self) {
+        self.step();
+        assert_eq!(self.event(Event::PtmConnected).state, State::Idle);
+        assert_eq!(self.event(Event::Register).state, State::Idle);
+        assert!(self.c.tracker().registered_pose().is_some());
+        let t = self.event(Event::Start);
+        assert_eq!(t.state, State::Insertion, "{:?}", t.faults);
+    }
+
+    /// Insertion with a push ramping to 0.5 N → CleaningShaping; returns the tick count.
+    fn drive_to_cleaning(&mut self) -> usize {
+        self.start();
+        for k in 0..400 {
+            self.force.z = -0.5 * (f64::from(k) / 250.0).min(1.0);
+            let t = self.step();
+            if t.state == State::CleaningShaping {
+                return k as usize;
+            }
+            assert_eq!(t.state, State::Insertion);
+        }
+        panic!("never reached CleaningShaping");
+    }
+}
+
+fn zero(t: &Tick<f64>) -> bool {
+    t.joint_velocities_rad_s.iter().all(|x| *x == 0.0)
+}
+
+/// Every command: finite and within the R3 joint-speed limits.
+fn check_command(t: &Tick<f64>) {
+    for (x, l) in t
+        .joint_velocities_rad_s
+        .iter()
+        .zip(JOINT_SPEED_LIMITS_RAD_S)
+    {
+        assert!(x.is_finite() && x.abs() <= l, "{x} > {l}");
+    }
+    assert!(t.handpiece.rpm.is_finite());
+    if t.state == State::Halted {
+        assert!(zero(t) && !t.handpiece.enabled);
+    }
+}
+
+#[test]
+fn happy_path_register_start_insert_reach_cleaning_shaping() {
+    let mut r = Rig::new(20.0);
+    let k = r.drive_to_cleaning();
+    assert!(k > 150, "insertion ended too early at tick {k}");
+    // Cleaning & Shaping rotates forward; with the push below the desired 0.4 N the admittance
+    // advances the file: a bounded (checked in every step), finite, non-zero motion.
+    r.force.z = -0.3;
+    let mut moved = false;
+    for _ in 0..100 {
+        let t = r.step();
+        assert_eq!(t.state, State::CleaningShaping);
+        assert!(t.handpiece.enabled);
+        assert!(t.faults.is_empty(), "{:?}", t.faults);
+        moved |= !zero(&t);
+    }
+    assert!(moved);
+}
+
+#[test]
+fn insertion_moves_the_robot() {
+    let mut r = Rig::new(20.0);
+    r.start();
+    let t = r.step();
+    assert_eq!(t.state, State::Insertion);
+    assert!(
+        !zero(&t),
+        "the tests below assert zero against a moving baseline"
+    );
+    assert!(!t.handpiece.enabled);
+    assert!((t.telemetry.force_setpoint.force.z + 0.4).abs() < 1e-12);
+}
+
+// F1
+#[test]
+fn f1_one_stale_string_sample_holds_then_halts_beyond_hold_time() {
+    let mut r = Rig::new(20.0);
+    r.start();
+    let stale = |i: &mut Inputs<f64>, now: Instant| {
+        i.strings.as_mut().unwrap().at = Instant::from_micros(now.as_micros() - 3_000);
+    };
+    let t = r.step_with(stale);
+    assert!(zero(&t) && t.telemetry.hold);
+    assert_eq!(t.state, State::Insertion);
+    assert!(t.faults.contains(Fault::F1));
+    // Fresh again: moves again.
+    let t = r.step();
+    assert!(!zero(&t) && !t.telemetry.hold);
+    // Stale for longer than 20 ms: Halt at the 12th stale tick (22 ms after the first > 20 ms).
+    for k in 0..12 {
+        let t = r.step_with(stale);
+        assert!(zero(&t));
+        if k < 11 {
+            assert_eq!(t.state, State::Insertion, "tick {k}");
+        } else {
+            assert_eq!(t.state, State::Halted);
+            assert!(!t.handpiece.enabled);
+        }
+    }
+}
+
+// F1
+#[test]
+fn f1_missing_or_stale_wrench_holds_then_halts() {
+    let mut r = Rig::new(20.0);
+    r.start();
+    let t = r.step_with(|i, _| i.wrench = None);
+    assert!(zero(&t) && t.faults.contains(Fault::F1));
+    assert_eq!(t.state, State::Insertion);
+    let mut last = t;
+    for _ in 0..11 {
+        last = r.step_with(|i, now| {
+            i.wrench.as_mut().unwrap().at = Instant::from_micros(now.as_micros() - 2_001);
+        });
+        assert!(zero(&last));
+    }
+    assert_eq!(last.state, State::Halted);
+}
+
+// F1
+#[test]
+fn f1_stale_joints_hold_then_halt_also_in_idle() {
+    let mut r = Rig::new(20.0);
+    r.start();
+    let t = r.step_with(|i, now| {
+        i.joints.as_mut().unwrap().at = Instant::from_micros(now.as_micros() - 5_000);
+    });
+    assert!(zero(&t) && t.faults.contains(Fault::F1));
+    assert_eq!(t.state, State::Insertion);
+    // No joints at all from the start, in Idle: Hold, then Halt.
+    let mut r = Rig::new(20.0);
+    let mut states = Vec::new();
+    for _ in 0..12 {
+        let t = r.step_with(|i, _| i.joints = None);
+        assert!(zero(&t));
+        states.push(t.state);
+    }
+    assert_eq!(states[0], State::Idle);
+    assert_eq!(*states.last().unwrap(), State::Halted);
+}
+
+// F1
+#[test]
+fn f1_sample_from_the_future_is_rejected() {
+    let mut r = Rig::new(20.0);
+    r.start();
+    let t = r.step_with(|i, now| {
+        i.joints.as_mut().unwrap().at = Instant::from_micros(now.as_micros() + 1);
+    });
+    assert!(zero(&t) && t.faults.contains(Fault::F1));
+}
+
+// F2
+#[test]
+fn f2_nan_in_each_input_never_reaches_a_command() {
+    type Inject = fn(&mut Inputs<f64>);
+    let cases: [(&str, Inject); 5] = [
+        ("strings", |i| {
+            i.strings.as_mut().unwrap().value[2] = f64::NAN
+        }),
+        ("force", |i| {
+            i.wrench.as_mut().unwrap().raw.force.x = f64::NAN
+        }),
+        ("torque", |i| {
+            i.wrench.as_mut().unwrap().raw.torque.z = f64::INFINITY
+        }),
+        ("joints", |i| i.joints.as_mut().unwrap().value[4] = f64::NAN),
+        ("subnormal string", |i| {
+            i.strings.as_mut().unwrap().value[0] = f64::MIN_POSITIVE / 2.0
+        }),
+    ];
+    for (name, inject) in cases {
+        let mut r = Rig::new(20.0);
+        r.start();
+        let t = r.step_with(|i, _| inject(i));
+        assert!(zero(&t), "{name}");
+        assert_eq!(
+            t.state,
+            State::Insertion,
+            "{name}: one bad sample is a Hold"
+        );
+        assert!(
+            t.faults.contains(Fault::F2) || t.faults.contains(Fault::F3),
+            "{name}"
+        );
+        // Repeated: never a non-finite command, and Halt or HRC within the hold time.
+        let mut last = t;
+        for _ in 0..12 {
+            last = r.step_with(|i, _| inject(i));
+            assert!(zero(&last), "{name}");
+        }
+        assert!(
+            matches!(last.state, State::Halted | State::Troubleshooting),
+            "{name}: {:?}",
+            last.state
+        );
+    }
+}
+
+// F3
+#[test]
+fn f3_string_beyond_the_stroke_is_rejected_then_hrc() {
+    let mut r = Rig::new(20.0);
+    r.start();
+    let over = |i: &mut Inputs<f64>, _: Instant| i.strings.as_mut().unwrap().value[1] += 19.5;
+    let t = r.step_with(over);
+    assert!(zero(&t) && t.faults.contains(Fault::F3));
+    assert_eq!(t.state, State::Insertion);
+    r.step_with(over);
+    let t = r.step_with(over);
+    assert_eq!(t.state, State::Troubleshooting);
+    assert!(!t.handpiece.enabled);
+}
+
+// F6
+#[test]
+fn f6_saturation_halts_and_stops_rotation() {
+    let mut r = Rig::new(20.0);
+    r.drive_to_cleaning();
+    assert!(r.step().handpiece.enabled);
+    let t = r.step_with(|i, _| i.wrench.as_mut().unwrap().saturated = true);
+    assert_eq!(t.state, State::Halted);
+    assert!(zero(&t) && !t.handpiece.enabled && t.faults.contains(Fault::F6));
+    let mut r = Rig::new(20.0);
+    r.drive_to_cleaning();
+    let t = r.step_with(|i, _| i.wrench.as_mut().unwrap().fault = true);
+    assert_eq!(t.state, State::Halted);
+    assert!(zero(&t) && !t.handpiece.enabled);
+}
+
+// F7
+#[test]
+fn f7_lateral_force_over_limit_halts_same_tick() {
+    let mut r = Rig::new(20.0);
+    r.start();
+    r.force.x = 3.95;
+    let t = r.step();
+    assert_eq!(t.state, State::Halted);
+    assert!(zero(&t) && !t.handpiece.enabled && t.faults.contains(Fault::F7));
+}
+
+// F7
+#[test]
+fn f7_axial_torque_over_limit_halts_same_tick() {
+    let mut r = Rig::new(20.0);
+    r.drive_to_cleaning();
+    r.torque_z = 12.5;
+    let t = r.step();
+    assert_eq!(t.state, State::Halted);
+    assert!(zero(&t) && !t.handpiece.enabled && t.faults.contains(Fault::F7));
+}
+
+// F8
+#[test]
+fn f8_fast_patient_halts() {
+    let mut r = Rig::new(20.0);
+    r.start();
+    let mut halted = false;
+    for _ in 0..50 {
+        r.patient_z -= 0.02; // 10 mm/s
+        let t = r.step();
+        if t.state == State::Halted {
+            assert!(zero(&t) && t.faults.contains(Fault::F8));
+            halted = true;
+            break;
+        }
+    }
+    assert!(halted);
+}
+
+// F9
+#[test]
+fn f9_clock_backwards_once_holds_twice_halts() {
+    let mut r = Rig::new(20.0);
+    r.start();
+    r.t -= 3 * TICK_US; // the next tick is 1 ms before the previous one
+    let t = r.step();
+    assert!(zero(&t) && t.faults.contains(Fault::F9));
+    assert_eq!(t.state, State::Insertion);
+    r.t += 2 * TICK_US; // back on the clock
+    let t = r.step();
+    assert!(!zero(&t));
+    // Same time twice, then backwards: two bad ticks in a row.
+    r.t -= TICK_US;
+    let t = r.step();
+    assert!(zero(&t) && t.state == State::Insertion);
+    r.t -= 2 * TICK_US;
+    let t = r.step();
+    assert_eq!(t.state, State::Halted);
+    assert!(zero(&t) && !t.handpiece.enabled);
+}
+
+// F9
+#[test]
+fn f9_overrun_once_holds_twice_halts() {
+    let mut r = Rig::new(20.0);
+    r.start();
+    r.t += 5 * TICK_US; // dt = 12 ms > 3 × 2 ms
+    let t = r.step();
+    assert!(zero(&t) && t.faults.contains(Fault::F9));
+    assert_eq!(t.state, State::Insertion);
+    let t = r.step();
+    assert!(!zero(&t));
+    r.t += 5 * TICK_US;
+    r.step();
+    r.t += 5 * TICK_US;
+    let t = r.step();
+    assert_eq!(t.state, State::Halted);
+    assert!(zero(&t));
+    // dt exactly k × period is allowed.
+    let mut r = Rig::new(20.0);
+    r.start();
+    r.t += 2 * TICK_US;
+    let t = r.step();
+    assert!(!zero(&t) && !t.faults.contains(Fault::F9));
+}
+
+// F10
+#[test]
+fn f10_robot_fault_halts() {
+    let mut r = Rig::new(20.0);
+    r.start();
+    let t = r.step_with(|i, _| i.robot_fault = true);
+    assert_eq!(t.state, State::Halted);
+    assert!(zero(&t) && t.faults.contains(Fault::F10));
+    // Never auto-resume: the fault clearing does not move the robot.
+    let t = r.step();
+    assert_eq!(t.state, State::Halted);
+    assert!(zero(&t));
+}
+
+// F12
+#[test]
+fn f12_joint_limit_halts() {
+    let mut r = Rig::new(20.0);
+    r.start();
+    r.q[1] = 1.7; // J2 beyond 90°
+    let t = r.step();
+    assert_eq!(t.state, State::Halted);
+    assert!(zero(&t) && t.faults.contains(Fault::F12));
+}
+
+// F12
+#[test]
+fn f12_working_length_disengages_with_depth_from_the_ptm() {
+    let mut r = Rig::new(1.0);
+    r.start();
+    let mut disengaged = false;
+    for _ in 0..400 {
+        r.patient_z -= 0.004; // 2 mm/s toward the file: the depth grows
+        let t = r.step();
+        if t.state == State::Disengage {
+            assert!(t.telemetry.depth_mm >= 1.0 && t.telemetry.depth_mm < 1.01);
+            assert!(t.faults.contains(Fault::F12));
+            assert!((t.telemetry.force_setpoint.force.z - 0.8).abs() < 1e-12);
+            disengaged = true;
+            break;
+        }
+        assert_eq!(t.state, State::Insertion);
+        assert!((t.telemetry.depth_mm + r.patient_z).abs() < 1e-6);
+    }
+    assert!(disengaged);
+}
+
+// F13
+#[test]
+fn f13_illegal_event_is_ignored() {
+    let mut r = Rig::new(20.0);
+    r.step();
+    let t = r.event(Event::FlushRequest);
+    assert_eq!(t.state, State::Idle);
+    assert!(t.faults.contains(Fault::F13));
+    // Start without registration is ignored as well.
+    let t = r.event(Event::Start);
+    assert_eq!(t.state, State::Idle);
+    assert!(t.faults.contains(Fault::F13));
+}
+
+#[test]
+fn estop_halts_same_tick_and_reset_never_restarts_motion() {
+    let mut r = Rig::new(20.0);
+    r.drive_to_cleaning();
+    let t = r.step_with(|i, _| {
+        i.estop = true;
+        i.event = Some(Event::Start);
+    });
+    assert_eq!(t.state, State::Halted);
+    assert!(zero(&t) && !t.handpiece.enabled);
+    let t = r.step_with(|i, _| i.estop = true);
+    assert_eq!(t.state, State::Halted);
+    let t = r.event(Event::Reset);
+    assert_eq!(t.state, State::Idle);
+    assert!(!t.handpiece.enabled);
+    // Idle is HRC: with the file still pushed (0.5 N) the admittance may yield, but it never
+    // restarts the procedure.
+    for _ in 0..10 {
+        assert_eq!(r.step().state, State::Idle);
+    }
+}
+
+#[derive(Clone, Debug)]
+struct Step {
+    dt_us: i64,
+    strings: u8,
+    wrench: u8,
+    joints: u8,
+    event: Option<usize>,
+    estop: bool,
+    robot_fault: bool,
+    force: [f64; 3],
+    torque_z: f64,
+}
+
+fn step_strategy() -> impl Strategy<Value = Step> {
+    (
+        prop_oneof![
+            8 => Just(2_000i64),
+            1 => Just(0i64),
+            1 => Just(-1_000i64),
+            1 => Just(9_000i64),
+            1 => 1i64..5_000,
+        ],
+        0u8..8,
+        0u8..8,
+        0u8..8,
+        prop::option::weighted(0.2, 0usize..EVENTS.len()),
+        prop::bool::weighted(0.02),
+        prop::bool::weighted(0.02),
+        prop::array::uniform3(-5.0f64..5.0),
+        -15.0f64..15.0,
+    )
+        .prop_map(
+            |(dt_us, strings, wrench, joints, event, estop, robot_fault, force, torque_z)| Step {
+                dt_us,
+                strings,
+                wrench,
+                joints,
+                event,
+                estop,
+                robot_fault,
+                force,
+                torque_z,
+            },
+        )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    // F2, F1, F9, F13: random input sequences.
+    #[test]
+    fn random_sequences_keep_commands_finite_bounded_and_halt_absorbing(
+        start in any::<bool>(),
+        steps in prop::collection::vec(step_strategy(), 1..120),
+    ) {
+        let mut r = Rig::new(20.0);
+        if start {
+            r.start();
+        }
+        for s in steps {
+            r.t = (r.t as i64 + s.dt_us).max(0) as u64;
+            let before = r.c.state();
+            let now = r.now();
+            let mut i = r.inputs();
+            i.wrench.as_mut().unwrap().raw =
+                Wrench::new(Vector3::from(s.force), Vector3::new(0.0, 0.0, s.torque_z));
+            match s.strings {
+                0 => i.strings = None,
+                1 => i.strings.as_mut().unwrap().value[3] = f64::NAN,
+                2 => i.strings.as_mut().unwrap().at = Instant::ZERO,
+                3 => i.strings.as_mut().unwrap().value[0] += 30.0,
+                _ => {}
+            }
+            match s.wrench {
+                0 => i.wrench = None,
+                1 => i.wrench.as_mut().unwrap().raw.force.y = f64::NAN,
+                2 => i.wrench.as_mut().unwrap().saturated = true,
+                3 => i.wrench.as_mut().unwrap().raw.force.z = f64::INFINITY,
+                _ => {}
+            }
+            match s.joints {
+                0 => i.joints = None,
+                1 => i.joints.as_mut().unwrap().value[0] = f64::NAN,
+                2 => i.joints.as_mut().unwrap().value[2] = 3.0,
+                _ => {}
+            }
+            i.event = s.event.map(|k| EVENTS[k]);
+            i.estop = s.estop;
+            i.robot_fault = s.robot_fault;
+            let t = r.c.step(now, &i);
+            for (x, l) in t.joint_velocities_rad_s.iter().zip(JOINT_SPEED_LIMITS_RAD_S) {
+                prop_assert!(x.is_finite() && x.abs() <= l);
+            }
+            prop_assert!(t.handpiece.rpm.is_finite());
+            prop_assert!(t.telemetry.depth_mm.is_finite());
+            if t.state == State::Halted {
+                prop_assert!(t.joint_velocities_rad_s.iter().all(|x| *x == 0.0));
+                prop_assert!(!t.handpiece.enabled);
+            }
+            if before == State::Halted && i.event != Some(Event::Reset) {
+                prop_assert_eq!(t.state, State::Halted);
+            }
+            if t.telemetry.hold {
+                prop_assert!(t.joint_velocities_rad_s.iter().all(|x| *x == 0.0));
+            }
+        }
+    }
+}

@@ -25,7 +25,10 @@ fn lit<T: Real>(x: f64) -> T {
 struct Rig<T: Real> {
     c: Controller<T>,
     t: u64,
-    lengths: [T; 6],
+    /// A patient breathing ±0.01 mm along x of {B} (0.5 mm/s peak), one period per 64 ticks, so
+    /// every PTM solve has new lengths.
+    lengths: Vec<[T; 6]>,
+    k: usize,
     q: [T; 6],
 }
 
@@ -36,10 +39,12 @@ impl<T: Real> Rig<T> {
             file_in_flange: Isometry3::translation(T::zero(), T::zero(), lit(60.0)),
             sensor_in_file: Isometry3::translation(T::zero(), T::zero(), lit(-30.0)),
         };
+        // Bias only (the compensation costs the same with a mass; a massless model keeps the
+        // scripted wrench independent of the arm's orientation).
         let g = GravityModel::new(
-            lit(0.1),
-            Vector3::new(T::zero(), T::zero(), lit(7.0)),
+            T::zero(),
             Vector3::zeros(),
+            Vector3::new(lit(0.02), T::zero(), lit(0.1)),
             Vector3::zeros(),
         )
         .unwrap();
@@ -48,7 +53,15 @@ impl<T: Real> Rig<T> {
         Self {
             c: Controller::new(config).unwrap(),
             t: 0,
-            lengths: geometry.string_lengths(&geometry.nominal_pose()),
+            lengths: (0..64)
+                .map(|k| {
+                    let x = 0.01 * (f64::from(k) * core::f64::consts::TAU / 64.0).sin();
+                    let p = Isometry3::translation(lit(x), T::zero(), T::zero())
+                        * geometry.nominal_pose();
+                    geometry.string_lengths(&p)
+                })
+                .collect(),
+            k: 0,
             q: [0.0, 0.3, -0.4, 0.2, 0.8, 0.1].map(lit),
         }
     }
@@ -57,7 +70,7 @@ impl<T: Real> Rig<T> {
         let at = Instant::from_micros(self.t);
         Inputs {
             strings: Some(Sample {
-                value: self.lengths,
+                value: self.lengths[self.k % self.lengths.len()],
                 at,
             }),
             wrench: Some(WrenchSample {
@@ -79,6 +92,7 @@ impl<T: Real> Rig<T> {
 
     fn tick(&mut self, fz: T, event: Option<Event>) -> State {
         self.t += 2_000;
+        self.k += 1;
         let i = self.inputs(fz, event);
         self.c.step(Instant::from_micros(self.t), &i).state
     }
@@ -89,7 +103,7 @@ impl<T: Real> Rig<T> {
         self.tick(T::zero(), Some(Event::Register));
         assert_eq!(self.tick(T::zero(), Some(Event::Start)), State::Insertion);
         for _ in 0..50 {
-            if self.tick(lit(-1.5), None) == State::CleaningShaping {
+            if self.tick(lit(-0.4), None) == State::CleaningShaping {
                 return self;
             }
         }
@@ -99,17 +113,26 @@ impl<T: Real> Rig<T> {
 
 fn bench_step<T: Real>(c: &mut Criterion, name: &str) {
     let mut rig = Rig::<T>::new().drive_to_cleaning();
+    // A push below the desired one: every tick runs the whole chain down to Eq. 1 (a zero twist
+    // would skip the mapper).
+    rig.t += 2_000;
+    rig.k += 1;
+    let i = rig.inputs(lit(-0.3), None);
+    let tick = rig.c.step(Instant::from_micros(rig.t), &i);
+    assert!(tick.joint_velocities_rad_s.iter().any(|x| *x != T::zero()));
     c.bench_function(name, |b| {
         b.iter(|| {
             rig.t += 2_000;
-            let i = rig.inputs(lit(-1.5), None);
+            rig.k += 1;
+            let i = rig.inputs(lit(-0.3), None);
             let tick = rig
                 .c
                 .step(black_box(Instant::from_micros(rig.t)), black_box(&i));
-            assert_eq!(tick.state, State::CleaningShaping);
+            debug_assert_eq!(tick.state, State::CleaningShaping);
             black_box(tick)
         })
     });
+    assert_eq!(rig.c.state(), State::CleaningShaping);
 }
 
 fn benches(c: &mut Criterion) {

@@ -25,13 +25,20 @@
 //! same (both tested). Depth is 0 at registration (the canal entrance). Without a valid PTM pose
 //! the depth is the last valid one and the observation is flagged `tracking_valid = false`.
 //!
+//! # Patient speed (F8)
+//! The anchor position in the robot base, ᴳT_R(q) · ᴿT_B · p_s, differentiated between valid PTM
+//! samples and smoothed by v ← v + α (|Δp|/dt − v) ([`ControllerConfig::speed_filter_alpha`]):
+//! the robot base is fixed to the ground, so the robot's own motion does not count as patient
+//! motion. A PTM sample lost resets the difference (no speed is computed across a gap).
+//!
 //! # Tick order ([`Controller::step`])
 //! 1. **Time (F9).** dt = now − previous good tick. dt = 0, a clock that went backwards, or
 //!    dt > k × period: Hold this tick (nothing integrates); two such ticks in a row → Halt
 //!    ([`Event::Overrun`]). A backwards clock is not taken as the new time: the workflow sees the
 //!    previous good time, so one bad reading is a Hold, not the workflow's clock-fault halt.
 //! 2. **Input ages and finiteness (F1, F2).** A sample that is missing, older than its max age,
-//!    dated in the future, or holds a non-finite value is rejected (F2 counts as F1). The joints
+//!    dated in the future, or holds a non-finite or subnormal value is rejected (F2 counts as
+//!    F1). The joints
 //!    and the wrench are needed in every moving state; the strings only in the automated states
 //!    (in Idle and Troubleshooting the PTM loop is off and the strings may not be attached yet).
 //!    A needed sample rejected → Hold; a Hold lasting longer than the hold time → Halt (stale
@@ -46,8 +53,8 @@
 //! 5. **Robot (F10, F12).** The robot-fault input → [`Event::RobotFault`]; measured joints
 //!    outside the limits ([`check_joints`]) → [`Event::WorkspaceExceeded`]; both Halt.
 //! 6. **E-stop** → [`Event::Stop`] → Halt. Event priority when several apply in one tick:
-//!    e-stop, then the controller's own fault events, then the operator event (dropped when a
-//!    fault event takes its place — it would be overridden by the halt anyway).
+//!    e-stop or the operator's Stop, then the controller's own fault events, then the operator
+//!    event (dropped when a fault event takes its place: the fault halts or goes to HRC anyway).
 //! 7. **Workflow** ([`Workflow::step`]) with the [`Observation`] of this tick (on a Hold tick:
 //!    the last valid observation, so a stale sample never drives a decision). S2 (F7), S3 (F8),
 //!    working length (F12) and illegal events (F13) are answered there, in the same tick.
@@ -444,7 +451,8 @@ pub struct Controller<T: Real> {
     ptm_rejects: u32,
     last_obs: Observation<T>,
     last_wrench: Wrench<T>,
-    last_pose: Option<(Instant, Isometry3<T>)>,
+    /// Time and position of the patient anchor in {G} at the last valid pose (speed filter).
+    last_pose: Option<(Instant, Vector3<T>)>,
     speed: T,
     state: State,
 }
@@ -474,6 +482,18 @@ impl HoldCause {
             Event::SensorFault
         }
     }
+}
+
+/// Finite and not subnormal (F2).
+fn usable<'a, T: Real>(xs: impl IntoIterator<Item = &'a T>) -> bool {
+    // The smallest normal number of T (f32 or f64).
+    let min_normal: T = if T::default_epsilon() > lit(1e-10) {
+        lit(f64::from(f32::MIN_POSITIVE))
+    } else {
+        lit(f64::MIN_POSITIVE)
+    };
+    xs.into_iter()
+        .all(|x| x.is_finite() && (*x == T::zero() || x.abs() >= min_normal))
 }
 
 fn pose_finite<T: Real>(p: &Isometry3<T>) -> bool {
@@ -603,7 +623,7 @@ impl<T: Real> Controller<T> {
         // 2–5. Inputs.
         let joints = match inputs.joints {
             Some(s) if fresh(s.at, fresh_now, self.config.max_age_joints) => {
-                if all_finite(s.value.iter()) {
+                if usable(s.value.iter()) {
                     Some(s.value)
                 } else {
                     faults.insert(Fault::F2);
@@ -622,6 +642,7 @@ impl<T: Real> Controller<T> {
             faults.insert(Fault::F12);
             fault_event = Some(Event::WorkspaceExceeded);
         }
+        let flange = joints.as_ref().map(flange_pose);
         if inputs.robot_fault {
             faults.insert(Fault::F10);
             fault_event = Some(Event::RobotFault);
@@ -635,8 +656,10 @@ impl<T: Real> Controller<T> {
                 fault_event = Some(Event::SensorFault);
             }
             Some(w) if fresh(w.at, fresh_now, self.config.max_age_wrench) => {
-                if let Some(q) = joints.as_ref() {
-                    let r_gs = flange_pose(q).rotation
+                if !(usable(w.raw.force.iter()) && usable(w.raw.torque.iter())) {
+                    faults.insert(Fault::F2);
+                } else if let Some(g_r) = flange.as_ref() {
+                    let r_gs = g_r.rotation
                         * self.config.frames.file_in_flange.rotation
                         * self.file_in_sensor.rotation;
                     match self.config.gravity.compensate_oriented(
@@ -658,7 +681,7 @@ impl<T: Real> Controller<T> {
             }
             _ => faults.insert(Fault::F1),
         }
-        if wrench.is_none() && state != State::Halted {
+        if wrench.is_none() {
             cause.sensor = true;
         }
 
@@ -706,6 +729,8 @@ impl<T: Real> Controller<T> {
             }
             None => {
                 if event == Some(Event::Register) && state == State::Idle {
+                    // No fresh strings to register: the event is dropped.
+                    faults.insert(Fault::F1);
                     event = None;
                 }
                 if automated {
@@ -741,17 +766,22 @@ impl<T: Real> Controller<T> {
                 let (depth, align) = self.depth_and_alignment(&p_s, &p_d);
                 obs.depth_mm = depth;
                 obs.tracking_error_mm = align;
-                if let Some((t0, p0)) = self.last_pose
+                // The anchor (patient) position in the robot base {G}: ᴳT_R ᴿT_B p_s.
+                let p_g = flange.map(|g_r| {
+                    (g_r * self.config.frames.base_in_flange * p_s)
+                        .translation
+                        .vector
+                });
+                if let (Some((t0, p0)), Some(p_g)) = (self.last_pose, p_g)
                     && let Some(dt) = fresh_now.checked_duration_since(t0)
                     && dt.as_micros() > 0
                 {
-                    let v = (p_s.translation.vector - p0.translation.vector).norm()
-                        / dt.as_secs_real::<T>();
+                    let v = (p_g - p0).norm() / dt.as_secs_real::<T>();
                     if v.is_finite() {
                         self.speed += self.config.speed_filter_alpha * (v - self.speed);
                     }
                 }
-                self.last_pose = Some((fresh_now, p_s));
+                self.last_pose = p_g.map(|p| (fresh_now, p));
                 obs.patient_speed_mm_s = self.speed;
                 obs.tracking_valid = true;
             }
@@ -764,8 +794,8 @@ impl<T: Real> Controller<T> {
         }
 
         // Hold bookkeeping (F1/F9 and the singularity guard are added below).
-        let mut hold = cause.any() && state != State::Halted;
-        if hold {
+        let mut hold = cause.any();
+        if hold && state != State::Halted {
             let since = *self.hold_since.get_or_insert(fresh_now);
             if fresh_now.saturating_duration_since(since) > self.config.hold_time
                 && fault_event.is_none()
@@ -778,13 +808,11 @@ impl<T: Real> Controller<T> {
         }
         let obs_used = if hold { self.last_obs } else { obs };
 
-        // Event priority: e-stop, controller faults, operator event.
-        let wf_event = if inputs.estop {
+        // Event priority: e-stop or Stop, controller faults, operator event.
+        let wf_event = if inputs.estop || event == Some(Event::Stop) {
             Some(Event::Stop)
-        } else if fault_event.is_some() {
-            fault_event
         } else {
-            event
+            fault_event.or(event)
         };
         let mut out = self.workflow.step(wf_now, &obs_used, wf_event);
         if out.ignored.is_some() {
@@ -797,9 +825,6 @@ impl<T: Real> Controller<T> {
         }
         if out.state == State::Halted && wf_event == Some(Event::Reset) {
             self.timing_faults = 0;
-        }
-        if out.state != State::Halted && !cause.any() {
-            self.hold_since = None;
         }
 
         // Motion.
@@ -826,23 +851,28 @@ impl<T: Real> Controller<T> {
                 match block.step(&input) {
                     Ok(h) => {
                         deflection = h.deflection;
-                        match self.mapper.joint_velocities(q, &h.command) {
-                            Ok(j) => qd = j.qd_rad_s,
-                            Err(KinematicsError::NearSingular { .. }) => {
-                                faults.insert(Fault::F12);
-                                hold = true;
-                                let since = *self.hold_since.get_or_insert(fresh_now);
-                                if fresh_now.saturating_duration_since(since)
-                                    > self.config.hold_time
-                                {
-                                    out = self.workflow.step(
-                                        wf_now,
-                                        &obs_used,
-                                        Some(Event::WorkspaceExceeded),
-                                    );
+                        // A zero twist is zero joint velocity at any configuration (no
+                        // singularity hold for a robot that is not asked to move).
+                        let still = h.command.iter().all(|x| *x == T::zero());
+                        if !still {
+                            match self.mapper.joint_velocities(q, &h.command) {
+                                Ok(j) => qd = j.qd_rad_s,
+                                Err(KinematicsError::NearSingular { .. }) => {
+                                    faults.insert(Fault::F12);
+                                    hold = true;
+                                    let since = *self.hold_since.get_or_insert(fresh_now);
+                                    if fresh_now.saturating_duration_since(since)
+                                        > self.config.hold_time
+                                    {
+                                        out = self.workflow.step(
+                                            wf_now,
+                                            &obs_used,
+                                            Some(Event::WorkspaceExceeded),
+                                        );
+                                    }
                                 }
+                                Err(_) => broken = true,
                             }
-                            Err(_) => broken = true,
                         }
                     }
                     Err(_) => broken = true,
@@ -869,6 +899,9 @@ impl<T: Real> Controller<T> {
             self.hybrid.reset();
             self.hrc.reset();
             self.state = out.state;
+        }
+        if !hold {
+            self.hold_since = None;
         }
         let handpiece = if out.allow_motion {
             out.handpiece

@@ -621,3 +621,64 @@ proptest! {
         }
     }
 }
+
+// F12
+#[test]
+fn f12_near_singular_arm_holds_then_halts() {
+    let mut r = Rig::new(20.0);
+    r.q[4] = 0.0; // q5 = 0: wrist singularity (Idle commands no motion: no hold there)
+    r.start();
+    let t = r.step();
+    assert!(
+        zero(&t) && t.telemetry.hold && t.faults.contains(Fault::F12),
+        "{t:?}"
+    );
+    assert_eq!(t.state, State::Insertion);
+    let mut last = t;
+    for _ in 0..11 {
+        last = r.step();
+        assert!(zero(&last));
+    }
+    assert_eq!(last.state, State::Halted);
+}
+
+// F2
+#[test]
+fn f2_subnormal_wrench_or_joint_is_rejected() {
+    let mut r = Rig::new(20.0);
+    r.start();
+    let t = r.step_with(|i, _| i.wrench.as_mut().unwrap().raw.force.y = 1e-310);
+    assert!(zero(&t) && t.faults.contains(Fault::F2));
+    let t = r.step_with(|i, _| i.joints.as_mut().unwrap().value[5] = -1e-310);
+    assert!(zero(&t) && t.faults.contains(Fault::F2));
+    assert_eq!(t.state, State::Insertion);
+}
+
+#[test]
+fn operator_stop_wins_over_a_ptm_fault_in_the_same_tick() {
+    let mut r = Rig::new(20.0);
+    r.start();
+    let over = |i: &mut Inputs<f64>| i.strings.as_mut().unwrap().value[1] += 19.5;
+    r.step_with(|i, _| over(i));
+    r.step_with(|i, _| over(i));
+    let t = r.step_with(|i, _| {
+        over(i);
+        i.event = Some(Event::Stop);
+    });
+    assert_eq!(t.state, State::Halted);
+}
+
+// F1
+#[test]
+fn register_without_fresh_strings_is_dropped() {
+    let mut r = Rig::new(20.0);
+    r.step();
+    r.event(Event::PtmConnected);
+    let t = r.step_with(|i, _| {
+        i.strings = None;
+        i.event = Some(Event::Register);
+    });
+    assert!(t.faults.contains(Fault::F1));
+    assert!(r.c.tracker().registered_pose().is_none());
+    assert_eq!(r.event(Event::Start).state, State::Idle);
+}

@@ -55,8 +55,10 @@
 //! 6. **E-stop** → [`Event::Stop`] → Halt. Event priority when several apply in one tick:
 //!    e-stop or the operator's Stop, then the controller's own fault events, then the operator
 //!    event (dropped when a fault event takes its place: the fault halts or goes to HRC anyway).
-//! 7. **Workflow** ([`Workflow::step`]) with the [`Observation`] of this tick (on a Hold tick:
-//!    the last valid observation, so a stale sample never drives a decision). S2 (F7), S3 (F8),
+//! 7. **Workflow** ([`Workflow::step`]) with the [`Observation`] of this tick: each field from
+//!    this tick's sample when that sample is valid, else its last valid value (so a stale sample
+//!    never drives a decision, and a fresh wrench is checked against S2 even while the strings
+//!    are stale). S2 (F7), S3 (F8),
 //!    working length (F12) and illegal events (F13) are answered there, in the same tick.
 //! 8. **Motion.** Hybrid mode: [`Hybrid::step`] with the workflow's desired wrench (the variant is
 //!    the configured one). HRC mode (Idle, Troubleshooting): a second [`Hybrid`] with
@@ -785,6 +787,11 @@ impl<T: Real> Controller<T> {
                 obs.patient_speed_mm_s = self.speed;
                 obs.tracking_valid = true;
             }
+            (None, _) if automated => {
+                // Hold (or PtmFault) this tick: keep the last tracking values, never a jump to
+                // "tracking lost" on one missing sample.
+                self.last_pose = None;
+            }
             _ => {
                 obs.tracking_valid = false;
                 if pose.is_none() {
@@ -803,10 +810,10 @@ impl<T: Real> Controller<T> {
                 fault_event = Some(cause.event());
             }
         }
-        if !hold {
-            self.last_obs = obs;
-        }
-        let obs_used = if hold { self.last_obs } else { obs };
+        // Fresh fields replace the old ones, stale ones keep their last valid value: a fresh
+        // wrench is checked against S2 even while the strings are stale, and vice versa.
+        self.last_obs = obs;
+        let obs_used = obs;
 
         // Event priority: e-stop or Stop, controller faults, operator event.
         let wf_event = if inputs.estop || event == Some(Event::Stop) {

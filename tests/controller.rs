@@ -682,3 +682,14 @@ fn register_without_fresh_strings_is_dropped() {
     assert!(r.c.tracker().registered_pose().is_none());
     assert_eq!(r.event(Event::Start).state, State::Idle);
 }
+
+// F7
+#[test]
+fn f7_fresh_lateral_force_halts_even_while_the_strings_are_stale() {
+    let mut r = Rig::new(20.0);
+    r.start();
+    r.force.x = 4.0;
+    let t = r.step_with(|i, _| i.strings = None);
+    assert_eq!(t.state, State::Halted);
+    assert!(zero(&t) && !t.handpiece.enabled && t.faults.contains(Fault::F7));
+}

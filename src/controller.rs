@@ -437,6 +437,35 @@ pub struct Tick<T: Real> {
 }
 
 /// The control tick (module docs).
+///
+/// ```
+/// use endoctl::ft::{GravityModel, Wrench};
+/// use endoctl::nalgebra::{Isometry3, Vector3};
+/// use endoctl::ptm::Geometry;
+/// use endoctl::workflow::State;
+/// use endoctl::{Controller, ControllerConfig, Frames, Inputs, Instant, Sample, WrenchSample};
+/// let frames = Frames {
+///     base_in_flange: Isometry3::translation(0.0, 20.0, 10.0),
+///     file_in_flange: Isometry3::translation(0.0, 0.0, 60.0),
+///     sensor_in_file: Isometry3::translation(0.0, 0.0, -30.0),
+/// };
+/// let gravity = GravityModel::new(0.0, Vector3::zeros(), Vector3::zeros(), Vector3::zeros())?;
+/// let geometry = Geometry::<f64>::posterior();
+/// let mut c = Controller::new(ControllerConfig::new(20.0, frames, geometry, gravity)).unwrap();
+/// let at = Instant::from_micros(2_000);
+/// let inputs = Inputs {
+///     strings: Some(Sample { value: geometry.string_lengths(&geometry.nominal_pose()), at }),
+///     wrench: Some(WrenchSample { raw: Wrench::zero(), at, saturated: false, fault: false }),
+///     joints: Some(Sample { value: [0.0, 0.3, -0.4, 0.2, 0.8, 0.1], at }),
+///     robot_fault: false,
+///     event: None,
+///     estop: true,
+/// };
+/// let tick = c.step(at, &inputs);
+/// assert_eq!(tick.state, State::Halted);
+/// assert!(tick.joint_velocities_rad_s.iter().all(|x| *x == 0.0) && !tick.handpiece.enabled);
+/// # Ok::<(), endoctl::ft::GravityError>(())
+/// ```
 #[derive(Clone, Debug)]
 pub struct Controller<T: Real> {
     config: ControllerConfig<T>,

@@ -25,6 +25,8 @@ pub mod ft;
 pub mod meca500;
 mod num;
 pub mod ptm;
+#[cfg(feature = "std")]
+pub mod sim;
 pub mod time;
 pub mod workflow;
 

@@ -1,0 +1,1 @@
+//! Table V (std only): placeholder

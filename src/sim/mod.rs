@@ -1,0 +1,179 @@
+//! Closed-loop plant simulation (std only): the real [`Controller`](crate::Controller) against a
+//! simulated Meca500, patient, PTM, F/T sensor and root canal, seeded and deterministic.
+//!
+//! # Frames (all translations in mm)
+//! - {G}: robot base, gravity (0, 0, −g₀). {R}: flange, ᴳT_R = [`flange_pose`](crate::meca500::flange_pose)`(q)`.
+//! - {F}: file frame, origin at the top of the fluted part, +z along the file toward the tip.
+//!   ᴿT_F = Trans(0, 0, [`TCP_MM`]): the file axis is the flange's z axis, 110 mm out.
+//! - {B}: PTM base. It is placed so that its origin is the file root and its +x axis points
+//!   back up the file: ᴮT_F = (Rot_y(−90°), 0), i.e. z_F = −x_B. Hence
+//!   ᴿT_B = ᴿT_F · (ᴮT_F)⁻¹.
+//! - {S}: F/T sensor on the flange, 12 mm out, flange axes: ᶠT_S = Trans(0, 0, 12 − 110).
+//! - {A}: bite-block anchor. At registration ᴮT_A is the PTM geometry's
+//!   [`nominal_pose`](crate::ptm::Geometry::nominal_pose) (axes parallel to {B}, origin at
+//!   x = −10 mm), where every string is at mid-stroke of its sensor (the simulated sensor's
+//!   range is the nominal length ± 19 mm).
+//! - {P}: canal frame, fixed to {A}: origin at the canal entrance (orifice), +z into the tooth
+//!   along the canal's coronal axis: ᴬT_P = (Rot_y(−90°), (−5, 0, 0)). At the registered pose
+//!   {P} and {F} share their z axis and the file tip (z = [`FILE_TIP_MM`] in {F}) is exactly at
+//!   the canal entrance: ᴾT_F = Trans(0, 0, −15).
+//!
+//! The arm starts at [`Q0`] (file pointing down, wrist far from singular); the patient's
+//! canal frame at t = 0 is ᴳT_P0 = ᴳT_R(Q0) ᴿT_F Trans(0, 0, 15) (the registered relation).
+//! Patient motion is applied to {P} in the axes of {P0}, about a pivot ([`patient`]).
+//!
+//! # Tick
+//! Every 2 ms: the sensors sample the true state at t (strings with bias, noise and
+//! quantization; F/T with handpiece gravity, bias, noise and resolution; joints with encoder
+//! noise), [`Controller::step`](crate::Controller::step) computes the command, the arm applies it
+//! after the configured latency (clipped to the joint-speed limits, stopped by the velocity
+//! timeout), the patient moves, the canal contact is solved quasi-statically and the rotating
+//! file cuts dentin.
+
+pub mod alignment;
+pub mod arm;
+pub mod canal;
+pub mod patient;
+pub mod sensors;
+pub mod surgery;
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+use crate::Frames;
+use crate::ft::{GravityIdentification, GravityModel, STANDARD_GRAVITY, Wrench};
+use crate::meca500::flange_pose;
+
+/// Distance of the file frame {F} from the flange along its z axis, mm.
+pub const TCP_MM: f64 = 110.0;
+/// Distance of the file tip from the origin of {F} along +z, mm (ProTaper fluted length).
+pub const FILE_TIP_MM: f64 = 15.0;
+/// Offset of the F/T sensor frame {S} from the flange along its z axis, mm.
+pub const SENSOR_MM: f64 = 12.0;
+/// Initial joints, rad: file pointing down, singularity measure 0.38.
+pub const Q0: [f64; 6] = [0.0, 0.0, 0.3, 0.0, 1.2, 0.0];
+/// Gravity in the robot base {G}, m/s².
+pub const GRAVITY_BASE: [f64; 3] = [0.0, 0.0, -STANDARD_GRAVITY];
+
+/// ᴮT_F: z_F = −x_B, origin shared (module docs).
+pub fn file_in_base() -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::identity(),
+        UnitQuaternion::from_axis_angle(&Vector3::y_axis(), -core::f64::consts::FRAC_PI_2),
+    )
+}
+
+/// The frames of the module docs.
+///
+/// ```
+/// let f = endoctl::sim::frames();
+/// let b_f = f.file_in_base();
+/// let z_f_in_b = b_f.rotation * endoctl::nalgebra::Vector3::z();
+/// assert!((z_f_in_b.x + 1.0).abs() < 1e-12); // the file points along −x of {B}
+/// ```
+pub fn frames() -> Frames<f64> {
+    let file_in_flange = Isometry3::translation(0.0, 0.0, TCP_MM);
+    Frames {
+        base_in_flange: file_in_flange * file_in_base().inverse(),
+        file_in_flange,
+        sensor_in_file: Isometry3::translation(0.0, 0.0, SENSOR_MM - TCP_MM),
+    }
+}
+
+/// ᴬT_P: the canal frame in the anchor frame (module docs).
+pub fn canal_in_anchor() -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(-5.0, 0.0, 0.0),
+        UnitQuaternion::from_axis_angle(&Vector3::y_axis(), -core::f64::consts::FRAC_PI_2),
+    )
+}
+
+/// ᴳT_P0: the canal frame at t = 0 with the arm at [`Q0`] (the registered relation).
+pub fn canal_at_start() -> Isometry3<f64> {
+    flange_pose(&Q0) * frames().file_in_flange * Isometry3::translation(0.0, 0.0, FILE_TIP_MM)
+}
+
+/// The seeded random source of a simulation (ChaCha8: identical streams for identical seeds on
+/// every platform).
+#[derive(Clone, Debug)]
+pub struct Noise {
+    rng: ChaCha8Rng,
+}
+
+impl Noise {
+    /// A source from a seed.
+    ///
+    /// ```
+    /// let (mut a, mut b) = (endoctl::sim::Noise::new(7), endoctl::sim::Noise::new(7));
+    /// assert_eq!(a.normal(), b.normal());
+    /// ```
+    pub fn new(seed: u64) -> Self {
+        Self {
+            rng: ChaCha8Rng::seed_from_u64(seed),
+        }
+    }
+
+    /// A standard normal draw.
+    pub fn normal(&mut self) -> f64 {
+        StandardNormal.sample(&mut self.rng)
+    }
+
+    /// A uniform draw in [lo, hi).
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        let u: f64 = rand::RngExt::random(&mut self.rng);
+        lo + (hi - lo) * u
+    }
+}
+
+/// The handpiece's true load on the F/T sensor (what the plant adds to every reading): mass
+/// 0.22 kg, centre of mass (8, 0, 45) mm in {S}, sensor offsets (0.15, −0.08, 0.30) N and
+/// (2.0, −1.5, 0.8) N·mm.
+///
+/// ```
+/// assert!((endoctl::sim::handpiece_load().unwrap().mass_kg() - 0.22).abs() < 1e-12);
+/// ```
+pub fn handpiece_load() -> Result<GravityModel<f64>, crate::ft::GravityError> {
+    GravityModel::new(
+        0.22,
+        Vector3::new(8.0, 0.0, 45.0),
+        Vector3::new(0.15, -0.08, 0.30),
+        Vector3::new(2.0, -1.5, 0.8),
+    )
+}
+
+/// Identifies the handpiece's gravity and bias model the way a user would before surgery: the
+/// arm holds `poses` static orientations (joint sets, rad), the sensor is averaged over
+/// `samples` readings at each, and [`GravityIdentification`] solves the least squares. Returns
+/// the identified model (an error if the poses do not excite it).
+pub fn identify_gravity(
+    sensor: &mut sensors::FtSensor,
+    poses: &[[f64; 6]],
+    samples: u32,
+    noise: &mut Noise,
+) -> Result<GravityModel<f64>, crate::ft::GravityError> {
+    let mut id = GravityIdentification::new();
+    let g_base = Vector3::from(GRAVITY_BASE);
+    let fr = frames();
+    for q in poses {
+        let r_gs = (flange_pose(q) * fr.file_in_flange * fr.sensor_in_file).rotation;
+        let mut sum = Wrench::zero();
+        for _ in 0..samples.max(1) {
+            let w = sensor.read(&Wrench::zero(), &r_gs, noise);
+            sum = Wrench::new(sum.force + w.force, sum.torque + w.torque);
+        }
+        let n = f64::from(samples.max(1));
+        let mean = Wrench::new(sum.force / n, sum.torque / n);
+        id.add_pose_oriented(&r_gs, &g_base, &mean)?;
+    }
+    id.solve()
+}
+
+/// Four static calibration poses around [`Q0`] with distinct gravity directions in {S}.
+pub const CALIBRATION_POSES: [[f64; 6]; 4] = [
+    [0.0, 0.0, 0.3, 0.0, 1.2, 0.0],
+    [0.0, 0.0, 0.3, 1.2, 0.9, 0.0],
+    [0.0, 0.0, 0.3, -1.2, 0.9, 1.0],
+    [0.0, -0.2, 0.2, 0.0, 0.3, 1.5],
+];

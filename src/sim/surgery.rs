@@ -1,0 +1,843 @@
+//! The whole autonomous procedure on a host (std only): the real [`Controller`] against the
+//! simulated arm, patient, sensors and canal, with a scripted dentist.
+//!
+//! # Script (system.md §7)
+//! 1. Setup: the handpiece's gravity and the sensor offsets are identified from four static poses
+//!    ([`identify_gravity`](super::identify_gravity)); the controller gets that model, not the
+//!    plant's.
+//! 2. Idle (HRC): the dentist's hand pulls the handpiece toward the canal entrance with a spring
+//!    (1.5 N/mm, 100 N·mm/rad) on the handpiece, which the F/T sensor measures, so the
+//!    controller's admittance moves the arm; when the file tip has been within 0.1 mm of the
+//!    entrance (0.15 mm) and 1° of the canal axis for 0.3 s, the dentist sends PtmConnected, Register and
+//!    Start on three consecutive ticks and lets go.
+//! 3. The controller runs Insertion → Cleaning & Shaping (force steps, Reverse) → working length
+//!    → Disengage → Idle by itself.
+//! 4. File exchange: in Idle the dentist holds the handpiece 3 mm out of the canal for
+//!    `exchange_s`, sends FileExchange { resume: true }, the plant's file becomes the next one,
+//!    and step 2 repeats.
+//! 5. The run ends after the last file, at Troubleshooting or Halted (plus one second to show the
+//!    stop), or at `max_time_s`.
+//!
+//! # Sensor noise and the F8 speed check
+//! The controller estimates the patient speed from single 2 ms PTM differences, smoothed as
+//! v ← v + α(|Δp|/dt − v). The mean of a norm does not average noise out: with white string
+//! noise of σ the estimate is biased upward by roughly 2.4 σ_pose / 2 ms (measured with this
+//! simulator: σ = 10 µm per string gives an apparent speed of several mm/s with the patient
+//! still, and S3 halts at once). The default string noise is therefore 1.5 µm (a 16-bit
+//! converter with the pots' repeatability treated as a ±3σ band over slow drift), and the report
+//! of this module's author says so; see [`PtmSensorConfig`].
+
+use std::vec::Vec;
+
+use nalgebra::{Isometry3, Vector3};
+
+use super::arm::{Arm, ArmConfig};
+use super::canal::{Canal, CanalSpec, ContactParams, FileSpec, PROTAPER};
+use super::patient::{Jerk, Motion};
+use super::sensors::{FtSensor, FtSensorConfig, PtmSensor, PtmSensorConfig, Slack};
+use super::{
+    CALIBRATION_POSES, FILE_TIP_MM, Noise, Q0, canal_at_start, canal_in_anchor, frames,
+    handpiece_load, identify_gravity,
+};
+use crate::control::Variant;
+use crate::ft::{GravityError, Wrench};
+use crate::meca500::flange_pose;
+use crate::ptm::Geometry;
+use crate::time::Instant;
+use crate::workflow::{Direction, Event, Reason, State};
+use crate::{ConfigError, Controller, ControllerConfig, Inputs, Sample, WrenchSample};
+
+/// Controller period, µs.
+pub const TICK_US: u64 = 2_000;
+const DT: f64 = 0.002;
+
+/// Which patient motion.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MotionKind {
+    /// No motion.
+    Still,
+    /// Table VI: smooth random motion in a cube.
+    Random {
+        /// Cube edge, mm.
+        cube_mm: f64,
+        /// Mean speed, mm/s.
+        mean_speed_mm_s: f64,
+    },
+    /// Table V: the slanted circle at this speed (mm/s).
+    Circle(f64),
+}
+
+/// Settings of a procedure.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SurgeryConfig {
+    /// Seed of every random draw.
+    pub seed: u64,
+    /// Files in order. Default S1, S2, F1 (Table VI's acrylic canals).
+    pub files: Vec<FileSpec>,
+    /// The canal. Default [`CanalSpec::training`].
+    pub canal: CanalSpec,
+    /// Contact parameters.
+    pub contact: ContactParams,
+    /// Working length, mm from the entrance. Default canal length − 0.5 mm.
+    pub working_length_mm: f64,
+    /// Patient motion. Default Table VI: 20 mm cube, 1.8 mm/s.
+    pub motion: MotionKind,
+    /// Sudden movements.
+    pub jerks: Vec<Jerk>,
+    /// A string that comes loose.
+    pub slack: Option<Slack>,
+    /// Arm.
+    pub arm: ArmConfig,
+    /// PTM strings.
+    pub ptm: PtmSensorConfig,
+    /// F/T sensor.
+    pub ft: FtSensorConfig,
+    /// Controller variant. Default (c) hybrid.
+    pub variant: Variant,
+    /// Time the dentist takes for a file exchange, s. Default 10 s.
+    pub exchange_s: f64,
+    /// Simulated time limit, s. Default 1200 s (the paper: each canal < 20 min).
+    pub max_time_s: f64,
+    /// Ticks between two telemetry records (≥ 1). Default 10 (50 Hz).
+    pub record_every: u32,
+    /// Initial misalignment the dentist corrects in Idle (in {P0}), mm. Default (1.0, −0.8, −2.0).
+    pub initial_offset_mm: Vector3<f64>,
+}
+
+impl SurgeryConfig {
+    /// The defaults above with `seed`.
+    ///
+    /// ```
+    /// let c = endoctl::sim::surgery::SurgeryConfig::new(1);
+    /// assert_eq!(c.files.len(), 3);
+    /// ```
+    pub fn new(seed: u64) -> Self {
+        let canal = CanalSpec::training();
+        Self {
+            seed,
+            files: PROTAPER.iter().take(3).copied().collect(),
+            working_length_mm: canal.length_mm - 0.5,
+            canal,
+            contact: ContactParams::default(),
+            motion: MotionKind::Random {
+                cube_mm: 20.0,
+                mean_speed_mm_s: 1.8,
+            },
+            jerks: Vec::new(),
+            slack: None,
+            arm: ArmConfig::default(),
+            ptm: PtmSensorConfig::default(),
+            ft: FtSensorConfig::default(),
+            variant: Variant::Hybrid,
+            exchange_s: 10.0,
+            max_time_s: 1200.0,
+            record_every: 10,
+            initial_offset_mm: Vector3::new(1.0, -0.8, -2.0),
+        }
+    }
+}
+
+/// Why a simulation could not be built.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SimError {
+    /// The controller refused its configuration.
+    Config(ConfigError),
+    /// The gravity identification failed.
+    Gravity(GravityError),
+}
+
+impl core::fmt::Display for SimError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Config(e) => write!(f, "simulation: {e}"),
+            Self::Gravity(e) => write!(f, "simulation: gravity identification: {e}"),
+        }
+    }
+}
+
+impl core::error::Error for SimError {}
+
+/// One telemetry record.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Record {
+    /// Time, s.
+    pub t_s: f64,
+    /// Workflow state after the tick.
+    pub state: State,
+    /// Index of the file in use.
+    pub file: usize,
+    /// Controller's insertion depth (PTM), mm.
+    pub depth_mm: f64,
+    /// True depth of the file tip, mm.
+    pub tip_depth_mm: f64,
+    /// Desired f_z on the file, N (< 0 pushes in).
+    pub setpoint_z_n: f64,
+    /// Measured (compensated) f_z on the file in {F}, N.
+    pub force_z_n: f64,
+    /// Measured lateral force magnitude, N.
+    pub lateral_force_n: f64,
+    /// Measured τ_z on the file, N·mm.
+    pub torque_z_nmm: f64,
+    /// True lateral contact force, N.
+    pub true_lateral_force_n: f64,
+    /// True τ_z of the contact, N·mm.
+    pub true_torque_z_nmm: f64,
+    /// True alignment error √(e_x² + e_y²) against the registered pose, mm.
+    pub alignment_mm: f64,
+    /// The controller's alignment error (PTM), mm.
+    pub alignment_measured_mm: f64,
+    /// Patient displacement from its start (origin of {P} in {P0} axes), mm.
+    pub patient_mm: [f64; 3],
+    /// Controller's patient speed estimate, mm/s.
+    pub patient_speed_mm_s: f64,
+    /// Handpiece speed, rpm (signed: < 0 reversed).
+    pub rpm: f64,
+    /// Debris in the flutes (dimensionless).
+    pub debris: f64,
+}
+
+/// A state change of the workflow, from its audit ring.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AuditEntry {
+    /// Time, s.
+    pub t_s: f64,
+    /// From.
+    pub from: State,
+    /// To.
+    pub to: State,
+    /// Why.
+    pub reason: Reason,
+    /// File index at the time.
+    pub file: usize,
+}
+
+/// What happened with one file.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FileResult {
+    /// File name.
+    pub file: &'static str,
+    /// Whether the workflow reached the working length with it.
+    pub reached_working_length: bool,
+    /// Number of Reverse episodes.
+    pub reverses: u32,
+    /// From Start to the file being withdrawn (or the end), s.
+    pub duration_s: f64,
+    /// Deepest true tip depth, mm.
+    pub max_tip_depth_mm: f64,
+}
+
+/// The end-of-run summary.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Summary {
+    /// All files reached the working length, the run ended in Idle without a halt or
+    /// troubleshooting, and the true wrench never exceeded S2.
+    pub success: bool,
+    /// Per file (only the files that were started).
+    pub files: Vec<FileResult>,
+    /// Largest true lateral force during the automated states, N.
+    pub max_lateral_force_n: f64,
+    /// Largest true |τ_z| during the automated states, mN·m.
+    pub max_axial_torque_mnm: f64,
+    /// Largest lateral force the controller measured, N.
+    pub max_lateral_force_measured_n: f64,
+    /// Largest |τ_z| the controller measured, mN·m.
+    pub max_axial_torque_measured_mnm: f64,
+    /// Largest true alignment error during the automated states, mm.
+    pub max_alignment_error_mm: f64,
+    /// Mean true alignment error during the automated states, mm.
+    pub mean_alignment_error_mm: f64,
+    /// Canal volume before, mm³.
+    pub volume_before_mm3: f64,
+    /// Canal volume after, mm³.
+    pub volume_after_mm3: f64,
+    /// Canal length before, mm.
+    pub length_before_mm: f64,
+    /// Canal length after, mm.
+    pub length_after_mm: f64,
+    /// Simulated time, s.
+    pub sim_time_s: f64,
+    /// Final workflow state.
+    pub final_state: State,
+    /// The latched fault, if the run ended in Halted or Troubleshooting.
+    pub fault: Option<Reason>,
+    /// Control ticks run.
+    pub ticks: u64,
+}
+
+/// Progress, for a display.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Progress {
+    /// Time, s.
+    pub t_s: f64,
+    /// State.
+    pub state: State,
+    /// File name.
+    pub file: &'static str,
+    /// True tip depth, mm.
+    pub tip_depth_mm: f64,
+    /// Working length, mm.
+    pub working_length_mm: f64,
+    /// Measured lateral force, N.
+    pub lateral_force_n: f64,
+    /// Measured τ_z, N·mm.
+    pub torque_z_nmm: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Phase {
+    /// The hand guides the file to the entrance; `aligned_since` when within tolerance;
+    /// `sent` events so far.
+    Guide { aligned_since: Option<f64>, sent: u8 },
+    /// The controller runs the procedure.
+    Auto,
+    /// Holding the handpiece out of the canal until the time.
+    Exchange { until_s: f64 },
+    /// Finished; run on until the time to show the stop.
+    Ending { until_s: f64 },
+    /// Done.
+    Done,
+}
+
+/// A procedure being simulated.
+#[derive(Clone, Debug)]
+pub struct Surgery {
+    config: SurgeryConfig,
+    controller: Controller<f64>,
+    geometry: Geometry<f64>,
+    arm: Arm,
+    canal: Canal,
+    motion: Motion,
+    ptm: PtmSensor,
+    ft: FtSensor,
+    noise: Noise,
+    ticks: u64,
+    phase: Phase,
+    file: usize,
+    rpm: f64,
+    state: State,
+    registered_true: Option<Isometry3<f64>>,
+    pending_event: Option<Event>,
+    records: Vec<Record>,
+    audit: Vec<AuditEntry>,
+    audit_seen: u32,
+    files: Vec<FileResult>,
+    file_started_s: f64,
+    max_lat: f64,
+    max_tau: f64,
+    max_lat_meas: f64,
+    max_tau_meas: f64,
+    max_align: f64,
+    sum_align: f64,
+    n_align: u64,
+    volume_before: f64,
+    last_contact_lat: f64,
+    last_contact_tau: f64,
+    last_tip: f64,
+    prev_file_in_canal: Option<Isometry3<f64>>,
+}
+
+impl Surgery {
+    /// Builds the plant, identifies the gravity model and builds the controller.
+    ///
+    /// ```
+    /// use endoctl::sim::surgery::{Surgery, SurgeryConfig};
+    /// let mut s = Surgery::new(SurgeryConfig::new(1)).unwrap();
+    /// for _ in 0..100 { s.step(); }
+    /// assert_eq!(s.state(), endoctl::workflow::State::Idle);
+    /// ```
+    pub fn new(config: SurgeryConfig) -> Result<Self, SimError> {
+        let mut noise = Noise::new(config.seed);
+        let geometry = Geometry::<f64>::posterior();
+        let horizon = config.max_time_s;
+        let motion = match config.motion {
+            MotionKind::Still => Motion::Still,
+            MotionKind::Random {
+                cube_mm,
+                mean_speed_mm_s,
+            } => Motion::random(cube_mm, mean_speed_mm_s, horizon, &mut noise),
+            MotionKind::Circle(v) => Motion::table_v(v),
+        };
+        let canal = Canal::new(config.canal, config.contact, &mut noise);
+        let ptm = PtmSensor::new(config.ptm, &geometry, config.slack, &mut noise);
+        let mut ft = FtSensor::new(config.ft, handpiece_load().map_err(SimError::Gravity)?);
+        let gravity = identify_gravity(&mut ft, &CALIBRATION_POSES, 200, &mut noise)
+            .map_err(SimError::Gravity)?;
+        let mut cc = ControllerConfig::new(config.working_length_mm, frames(), geometry, gravity);
+        cc.hybrid.variant = config.variant;
+        let controller = Controller::new(cc).map_err(SimError::Config)?;
+        // The dentist starts from a misaligned handpiece: the arm is moved (setup) so that the
+        // file is offset from the entrance.
+        let q = offset_arm(config.initial_offset_mm);
+        let volume_before = canal.initial_volume_mm3();
+        Ok(Self {
+            arm: Arm::new(config.arm, q),
+            controller,
+            geometry,
+            canal,
+            motion,
+            ptm,
+            ft,
+            noise,
+            ticks: 0,
+            phase: Phase::Guide {
+                aligned_since: None,
+                sent: 0,
+            },
+            file: 0,
+            rpm: 0.0,
+            state: State::Idle,
+            registered_true: None,
+            pending_event: None,
+            records: Vec::new(),
+            audit: Vec::new(),
+            audit_seen: 0,
+            files: Vec::new(),
+            file_started_s: 0.0,
+            max_lat: 0.0,
+            max_tau: 0.0,
+            max_lat_meas: 0.0,
+            max_tau_meas: 0.0,
+            max_align: 0.0,
+            sum_align: 0.0,
+            n_align: 0,
+            volume_before,
+            last_contact_lat: 0.0,
+            last_contact_tau: 0.0,
+            last_tip: 0.0,
+            prev_file_in_canal: None,
+            config,
+        })
+    }
+
+    /// Simulated time, s.
+    pub fn time_s(&self) -> f64 {
+        self.ticks as f64 * DT
+    }
+
+    /// Workflow state.
+    pub fn state(&self) -> State {
+        self.state
+    }
+
+    /// The controller (configuration, workflow, tracker).
+    pub fn controller(&self) -> &Controller<f64> {
+        &self.controller
+    }
+
+    /// The arm.
+    pub fn arm(&self) -> &Arm {
+        &self.arm
+    }
+
+    /// The canal.
+    pub fn canal(&self) -> &Canal {
+        &self.canal
+    }
+
+    /// Handpiece speed now, rpm (signed).
+    pub fn rpm(&self) -> f64 {
+        self.rpm
+    }
+
+    /// Telemetry records so far.
+    pub fn records(&self) -> &[Record] {
+        &self.records
+    }
+
+    /// Audit log so far.
+    pub fn audit(&self) -> &[AuditEntry] {
+        &self.audit
+    }
+
+    /// Whether the run is over.
+    pub fn done(&self) -> bool {
+        self.phase == Phase::Done
+    }
+
+    /// Progress now.
+    pub fn progress(&self) -> Progress {
+        let last = self.records.last();
+        Progress {
+            t_s: self.time_s(),
+            state: self.state,
+            file: self.file_spec().name,
+            tip_depth_mm: self.last_tip,
+            working_length_mm: self.config.working_length_mm,
+            lateral_force_n: last.map_or(0.0, |r| r.lateral_force_n),
+            torque_z_nmm: last.map_or(0.0, |r| r.torque_z_nmm),
+        }
+    }
+
+    fn file_spec(&self) -> FileSpec {
+        self.config
+            .files
+            .get(self.file)
+            .or(self.config.files.last())
+            .copied()
+            .unwrap_or(PROTAPER[0])
+    }
+
+    /// Runs to the end, calling `progress` every `every_s` simulated seconds; returns the summary.
+    pub fn run(&mut self, every_s: f64, mut progress: impl FnMut(&Progress)) -> Summary {
+        let every = ((every_s / DT).round() as u64).max(1);
+        while !self.done() {
+            self.step();
+            if self.ticks % every == 0 {
+                progress(&self.progress());
+            }
+        }
+        self.summary()
+    }
+
+    /// One control tick (module docs of [`sim`](super)).
+    pub fn step(&mut self) {
+        if self.done() {
+            return;
+        }
+        let t = self.time_s();
+        let now = Instant::from_micros(self.ticks * TICK_US);
+        let fr = frames();
+        let file = self.file_spec();
+        // True poses.
+        let q = self.arm.joints();
+        let g_r = flange_pose(&q);
+        let g_f = g_r * fr.file_in_flange;
+        let offset = self.motion.offset_with(t, &self.config.jerks);
+        let g_p = canal_at_start() * offset;
+        let p_f = g_p.inverse() * g_f;
+        let twist_rpm = match self.prev_file_in_canal {
+            Some(prev) => {
+                let d = (prev.rotation.inverse() * p_f.rotation).scaled_axis();
+                d.z / DT * 60.0 / core::f64::consts::TAU
+            }
+            None => 0.0,
+        };
+        self.prev_file_in_canal = Some(p_f);
+        let contact = self.canal.contact(&file, &p_f, self.rpm + twist_rpm);
+        // The dentist's hand.
+        let hand = match self.phase {
+            Phase::Guide { .. } => hand_wrench(&p_f, 0.0),
+            Phase::Exchange { .. } => hand_wrench(&p_f, 3.0),
+            _ => Wrench::zero(),
+        };
+        let on_tool_f = Wrench::new(
+            contact.wrench.force + hand.force,
+            contact.wrench.torque + hand.torque,
+        );
+        let on_tool_s = on_tool_f.to_frame(&fr.sensor_in_file.inverse());
+        let r_gs = (g_f * fr.sensor_in_file).rotation;
+        let raw = self.ft.read(&on_tool_s, &r_gs, &mut self.noise);
+        let b_a = (g_r * fr.base_in_flange).inverse() * g_p * canal_in_anchor().inverse();
+        let lengths = self.geometry.string_lengths(&b_a);
+        let strings = self.ptm.read(&lengths, t, &mut self.noise);
+        let q_meas = self.arm.measure(&mut self.noise);
+        let event = self.script_event(t, &contact, &p_f);
+        let inputs = Inputs {
+            strings: Some(Sample {
+                value: strings,
+                at: now,
+            }),
+            wrench: Some(WrenchSample {
+                raw,
+                at: now,
+                saturated: self.ft.saturated(),
+                fault: false,
+            }),
+            joints: Some(Sample { value: q_meas, at: now }),
+            robot_fault: false,
+            event,
+            estop: false,
+        };
+        let tick = self.controller.step(now, &inputs);
+        if event == Some(Event::Register) && self.controller.tracker().registered_pose().is_some()
+        {
+            self.registered_true = Some(b_a);
+        }
+        // Plant.
+        self.arm.command(Some(tick.joint_velocities_rad_s));
+        let target = if tick.handpiece.enabled {
+            match tick.handpiece.direction {
+                Direction::Forward => tick.handpiece.rpm,
+                Direction::Reverse => -tick.handpiece.rpm,
+            }
+        } else {
+            0.0
+        };
+        // Motor ramp: 30 ms time constant.
+        self.rpm += (target - self.rpm) * (DT / 0.03).min(1.0);
+        if self.rpm.abs() < 0.5 && target == 0.0 {
+            self.rpm = 0.0;
+        }
+        self.arm.advance(DT);
+        self.canal.cut(&file, contact.tip_depth_mm, self.rpm, DT);
+        self.last_tip = contact.tip_depth_mm;
+        self.last_contact_lat = contact.lateral_force_n;
+        self.last_contact_tau = contact.wrench.torque.z;
+        // Bookkeeping.
+        let previous = self.state;
+        self.state = tick.state;
+        self.collect_audit(t);
+        let alignment = match self.registered_true {
+            Some(p_d) => self.controller.depth_and_alignment(&b_a, &p_d).1,
+            None => 0.0,
+        };
+        if self.state.is_automated() {
+            let w = &tick.telemetry.wrench;
+            self.max_lat = self.max_lat.max(contact.lateral_force_n);
+            self.max_tau = self.max_tau.max(contact.wrench.torque.z.abs());
+            self.max_lat_meas = self
+                .max_lat_meas
+                .max((w.force.x * w.force.x + w.force.y * w.force.y).sqrt());
+            self.max_tau_meas = self.max_tau_meas.max(w.torque.z.abs());
+            self.max_align = self.max_align.max(alignment);
+            self.sum_align += alignment;
+            self.n_align += 1;
+        }
+        let current = self.file + 1 == self.files.len();
+        if let Some(f) = self.files.last_mut()
+            && current
+        {
+            f.max_tip_depth_mm = f.max_tip_depth_mm.max(contact.tip_depth_mm);
+            if matches!(self.phase, Phase::Auto) {
+                f.duration_s = t + DT - self.file_started_s;
+            }
+        }
+        self.advance_script(t, previous);
+        if self.ticks % u64::from(self.config.record_every.max(1)) == 0 {
+            let w = &tick.telemetry.wrench;
+            let p = offset.translation.vector;
+            self.records.push(Record {
+                t_s: t,
+                state: self.state,
+                file: self.file,
+                depth_mm: tick.telemetry.depth_mm,
+                tip_depth_mm: contact.tip_depth_mm,
+                setpoint_z_n: tick.telemetry.force_setpoint.force.z,
+                force_z_n: w.force.z,
+                lateral_force_n: (w.force.x * w.force.x + w.force.y * w.force.y).sqrt(),
+                torque_z_nmm: w.torque.z,
+                true_lateral_force_n: contact.lateral_force_n,
+                true_torque_z_nmm: contact.wrench.torque.z,
+                alignment_mm: alignment,
+                alignment_measured_mm: tick.telemetry.alignment_error_mm,
+                patient_mm: [p.x, p.y, p.z],
+                patient_speed_mm_s: tick.telemetry.patient_speed_mm_s,
+                rpm: self.rpm,
+                debris: self.canal.debris(),
+            });
+        }
+        self.ticks += 1;
+        if self.time_s() >= self.config.max_time_s {
+            self.phase = Phase::Done;
+        }
+    }
+
+    fn collect_audit(&mut self, _t: f64) {
+        let wf = self.controller.workflow();
+        let count = wf.transition_count();
+        let new = count.wrapping_sub(self.audit_seen) as usize;
+        if new == 0 {
+            return;
+        }
+        let all: Vec<_> = wf.audit().copied().collect();
+        let skip = all.len().saturating_sub(new);
+        for tr in all.iter().skip(skip) {
+            self.audit.push(AuditEntry {
+                t_s: tr.at.as_micros() as f64 * 1e-6,
+                from: tr.from,
+                to: tr.to,
+                reason: tr.reason,
+                file: self.file,
+            });
+            if tr.to == State::Reverse
+                && let Some(f) = self.files.get_mut(self.file)
+            {
+                f.reverses += 1;
+            }
+            if tr.reason == Reason::WorkingLength
+                && let Some(f) = self.files.get_mut(self.file)
+            {
+                f.reached_working_length = true;
+            }
+        }
+        self.audit_seen = count;
+    }
+
+    /// The dentist's event for this tick.
+    fn script_event(&mut self, t: f64, contact: &super::canal::Contact, p_f: &Isometry3<f64>) -> Option<Event> {
+        if let Some(e) = self.pending_event.take() {
+            return Some(e);
+        }
+        if let Phase::Guide { aligned_since, sent } = self.phase {
+            let tilt = (p_f.rotation * Vector3::z()).z.clamp(-1.0, 1.0).acos();
+            let aligned = contact.orifice_offset_mm < 0.15
+                && tilt < 1f64.to_radians()
+                && contact.tip_depth_mm.abs() < 0.15;
+            let since = match (aligned, aligned_since) {
+                (true, Some(s)) => Some(s),
+                (true, None) => Some(t),
+                (false, _) => None,
+            };
+            let mut sent_now = sent;
+            let mut event = None;
+            if let Some(s) = since
+                && t - s >= 0.3
+            {
+                event = match sent {
+                    0 => Some(Event::PtmConnected),
+                    1 => Some(Event::Register),
+                    2 => Some(Event::Start),
+                    _ => None,
+                };
+                sent_now = sent.saturating_add(1);
+            }
+            self.phase = Phase::Guide {
+                aligned_since: since,
+                sent: sent_now,
+            };
+            return event;
+        }
+        None
+    }
+
+    fn advance_script(&mut self, t: f64, previous: State) {
+        let state = self.state;
+        match self.phase {
+            Phase::Guide { sent, .. } if sent >= 3 => {
+                if state == State::Insertion {
+                    self.phase = Phase::Auto;
+                    self.file_started_s = t;
+                    self.files.push(FileResult {
+                        file: self.file_spec().name,
+                        reached_working_length: false,
+                        reverses: 0,
+                        duration_s: 0.0,
+                        max_tip_depth_mm: 0.0,
+                    });
+                } else {
+                    // Start refused (logged as F13): try again.
+                    self.phase = Phase::Guide {
+                        aligned_since: None,
+                        sent: 0,
+                    };
+                }
+            }
+            Phase::Auto => match state {
+                State::Idle if previous != State::Idle => {
+                    if self.file + 1 < self.config.files.len() {
+                        self.phase = Phase::Exchange {
+                            until_s: t + self.config.exchange_s,
+                        };
+                    } else {
+                        self.phase = Phase::Ending { until_s: t + 1.0 };
+                    }
+                }
+                State::Troubleshooting | State::Halted => {
+                    self.phase = Phase::Ending { until_s: t + 1.0 };
+                }
+                _ => {}
+            },
+            Phase::Exchange { until_s } if t >= until_s => {
+                self.file += 1;
+                self.pending_event = Some(Event::FileExchange { resume: true });
+                self.registered_true = None;
+                self.phase = Phase::Guide {
+                    aligned_since: None,
+                    sent: 0,
+                };
+            }
+            Phase::Ending { until_s } if t >= until_s => self.phase = Phase::Done,
+            _ => {}
+        }
+        if matches!(self.phase, Phase::Guide { .. } | Phase::Exchange { .. })
+            && matches!(state, State::Halted | State::Troubleshooting)
+        {
+            self.phase = Phase::Ending { until_s: t + 1.0 };
+        }
+    }
+
+    /// The summary so far.
+    pub fn summary(&self) -> Summary {
+        let wf = self.controller.workflow();
+        let fault = match self.state {
+            State::Halted | State::Troubleshooting => self.audit.last().map(|a| a.reason),
+            _ => None,
+        };
+        let all_files = self.files.len() == self.config.files.len()
+            && self.files.iter().all(|f| f.reached_working_length);
+        let _ = wf;
+        Summary {
+            success: all_files
+                && self.state == State::Idle
+                && !self
+                    .audit
+                    .iter()
+                    .any(|a| matches!(a.to, State::Halted | State::Troubleshooting))
+                && self.max_lat <= 3.9
+                && self.max_tau <= 12.0,
+            files: self.files.clone(),
+            max_lateral_force_n: self.max_lat,
+            max_axial_torque_mnm: self.max_tau,
+            max_lateral_force_measured_n: self.max_lat_meas,
+            max_axial_torque_measured_mnm: self.max_tau_meas,
+            max_alignment_error_mm: self.max_align,
+            mean_alignment_error_mm: if self.n_align > 0 {
+                self.sum_align / self.n_align as f64
+            } else {
+                0.0
+            },
+            volume_before_mm3: self.volume_before,
+            volume_after_mm3: self.canal.volume_mm3(),
+            length_before_mm: self.config.canal.length_mm,
+            length_after_mm: self.canal.length_mm(),
+            sim_time_s: self.time_s(),
+            final_state: self.state,
+            fault,
+            ticks: self.ticks,
+        }
+    }
+}
+
+/// The dentist's hand on the handpiece: springs pulling the file toward the canal axis with the
+/// tip `withdraw_mm` above the entrance (1.5 N/mm, 100 N·mm/rad), as the wrench on the file in
+/// {F} about its origin.
+fn hand_wrench(file_in_canal: &Isometry3<f64>, withdraw_mm: f64) -> Wrench<f64> {
+    let target = Isometry3::translation(0.0, 0.0, -FILE_TIP_MM - withdraw_mm);
+    let e = file_in_canal.inverse() * target;
+    Wrench::new(e.translation.vector * 1.5, e.rotation.scaled_axis() * 100.0)
+}
+
+/// Joints that put the file at `offset_mm` (in {P0} axes) from the registered relation: a few
+/// Newton steps on the arm's Jacobian.
+fn offset_arm(offset_mm: Vector3<f64>) -> [f64; 6] {
+    let fr = frames();
+    let target = canal_at_start() * Isometry3::translation(offset_mm.x, offset_mm.y, offset_mm.z)
+        * Isometry3::translation(0.0, 0.0, -FILE_TIP_MM);
+    let mut q = Q0;
+    for _ in 0..20 {
+        let g_f = flange_pose(&q) * fr.file_in_flange;
+        let e = g_f.inverse() * target;
+        let twist = nalgebra::Vector6::new(
+            e.translation.vector.x,
+            e.translation.vector.y,
+            e.translation.vector.z,
+            e.rotation.scaled_axis().x,
+            e.rotation.scaled_axis().y,
+            e.rotation.scaled_axis().z,
+        );
+        let Ok(mapper) =
+            crate::meca500::TwistMapper::new(&crate::meca500::TwistMapperConfig::new(fr.file_in_flange))
+        else {
+            return Q0;
+        };
+        match mapper.joint_velocities(&q, &twist) {
+            Ok(j) => {
+                for (qi, d) in q.iter_mut().zip(j.qd_rad_s) {
+                    *qi += d;
+                }
+            }
+            Err(_) => return Q0,
+        }
+    }
+    q
+}

@@ -1,1 +1,300 @@
-//! Table V (std only): placeholder
+//! The Table V experiment (std only): the file statically inserted with 0.2 N while the patient
+//! simulator runs the slanted circle, with the paper's three controllers.
+//!
+//! The loop is the one inside [`Controller`](crate::Controller) without the workflow (Table V is
+//! not part of the surgical procedure, and its 0.2 N static push is not a workflow state): the
+//! library's [`Tracker`], the identified [`GravityModel`](crate::ft::GravityModel) compensation
+//! with Eq. 3, the [`Hybrid`] controller of the chosen [`Variant`] and the [`TwistMapper`]
+//! (Eq. 1), against the plant of [`sim`](super): arm, patient, PTM and F/T sensors and a straight
+//! training canal ([`CanalSpec::training`] without its curve).
+//!
+//! 1. Settle (`settle_s`, patient still): the admittance pushes the file in until the canal's
+//!    wedge answers with 0.2 N.
+//! 2. The reference p_ref = true ᴮT_A at the end of the settle phase (the inserted pose).
+//! 3. The patient runs [`Motion::table_v`] for `duration_s` (default one full circle).
+//! 4. After the first `skip_s` (2 s) of motion, every tick contributes to the means of the
+//!    absolute values of the error e (the SE(3) error of [`Hybrid::pose_error`] of the true
+//!    ᴮT_A against p_ref: x, y, z in mm and φ, ψ, θ in degrees, in {F}) and of the measured,
+//!    compensated wrench on the file in {F} (N, N·mm).
+
+use std::vec::Vec;
+
+use nalgebra::{Isometry3, Vector3};
+
+use super::arm::{Arm, ArmConfig};
+use super::canal::{Canal, CanalSpec, ContactParams, PROTAPER};
+use super::patient::Motion;
+use super::sensors::{FtSensor, FtSensorConfig, PtmSensor, PtmSensorConfig};
+use super::surgery::SimError;
+use super::{
+    CALIBRATION_POSES, GRAVITY_BASE, Noise, Q0, canal_at_start, canal_in_anchor, frames,
+    handpiece_load, identify_gravity,
+};
+use crate::control::{Hybrid, HybridInput, HybridParams, Variant};
+use crate::deflection::FileModel;
+use crate::ft::Wrench;
+use crate::meca500::{TwistMapper, TwistMapperConfig, flange_pose};
+use crate::ptm::{Geometry, Tracker, TrackerConfig};
+
+const DT: f64 = 0.002;
+
+/// Settings of one run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AlignmentConfig {
+    /// Seed.
+    pub seed: u64,
+    /// Controller (a), (b) or (c).
+    pub variant: Variant,
+    /// Mean patient speed, mm/s.
+    pub speed_mm_s: f64,
+    /// Static insertion force, N (the push on the file). Default 0.2 N.
+    pub insertion_force_n: f64,
+    /// Settle time before the motion, s. Default 2 s.
+    pub settle_s: f64,
+    /// Motion time, s. Default one full circle, 2π · 20 mm / speed.
+    pub duration_s: f64,
+    /// Motion time excluded from the means, s. Default 2 s.
+    pub skip_s: f64,
+    /// Arm.
+    pub arm: ArmConfig,
+    /// PTM sensor.
+    pub ptm: PtmSensorConfig,
+    /// F/T sensor.
+    pub ft: FtSensorConfig,
+    /// Contact.
+    pub contact: ContactParams,
+    /// Ticks between trace samples (≥ 1). Default 25 (20 Hz).
+    pub trace_every: u32,
+}
+
+impl AlignmentConfig {
+    /// The defaults above.
+    ///
+    /// ```
+    /// use endoctl::control::Variant;
+    /// let c = endoctl::sim::alignment::AlignmentConfig::new(1, Variant::Hybrid, 2.5);
+    /// assert!((c.duration_s - 50.265).abs() < 1e-3);
+    /// ```
+    pub fn new(seed: u64, variant: Variant, speed_mm_s: f64) -> Self {
+        Self {
+            seed,
+            variant,
+            speed_mm_s,
+            insertion_force_n: 0.2,
+            settle_s: 2.0,
+            duration_s: core::f64::consts::TAU * 20.0 / speed_mm_s,
+            skip_s: 2.0,
+            arm: ArmConfig::default(),
+            ptm: PtmSensorConfig::default(),
+            ft: FtSensorConfig::default(),
+            contact: ContactParams::default(),
+            trace_every: 25,
+        }
+    }
+}
+
+/// One trace sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AlignSample {
+    /// Time since the motion started, s.
+    pub t_s: f64,
+    /// Error e: x, y, z (mm), φ, ψ, θ (degrees), in {F}.
+    pub error: [f64; 6],
+    /// Measured force on the file in {F}, N.
+    pub force_n: [f64; 3],
+    /// Patient displacement in {P0}, mm.
+    pub patient_mm: [f64; 3],
+}
+
+/// The outcome of one run (means of absolute values after the skip).
+#[derive(Clone, Debug, PartialEq)]
+pub struct AlignmentResult {
+    /// 'a', 'b' or 'c'.
+    pub controller: char,
+    /// Mean patient speed, mm/s.
+    pub speed_mm_s: f64,
+    /// Mean |e_x|, |e_y|, |e_z|, mm.
+    pub e_mm: [f64; 3],
+    /// Mean |e_φ|, |e_ψ|, |e_θ|, degrees.
+    pub e_deg: [f64; 3],
+    /// Mean |f_x|, |f_y|, |f_z|, N.
+    pub f_n: [f64; 3],
+    /// Mean |τ_x|, |τ_y|, |τ_z|, mN·m.
+    pub tau_mnm: [f64; 3],
+    /// Largest lateral error √(e_x² + e_y²) after the skip, mm.
+    pub max_lateral_mm: f64,
+    /// Depth of the file tip at the end of the settle phase, mm.
+    pub inserted_depth_mm: f64,
+    /// Ticks in which a block refused (the command was zero); 0 in a healthy run.
+    pub refused_ticks: u64,
+    /// Trace.
+    pub trace: Vec<AlignSample>,
+}
+
+/// Runs one Table V cell.
+///
+/// ```
+/// use endoctl::control::Variant;
+/// use endoctl::sim::alignment::{AlignmentConfig, run};
+/// let mut c = AlignmentConfig::new(1, Variant::Hybrid, 2.5);
+/// c.duration_s = 3.0;
+/// c.skip_s = 1.0;
+/// let r = run(&c).unwrap();
+/// assert_eq!(r.controller, 'c');
+/// assert!(r.e_mm[0] < 1.0);
+/// ```
+pub fn run(config: &AlignmentConfig) -> Result<AlignmentResult, SimError> {
+    let mut noise = Noise::new(config.seed);
+    let geometry = Geometry::<f64>::posterior();
+    let fr = frames();
+    let mut spec = CanalSpec::training();
+    spec.curve_radius_mm = f64::INFINITY;
+    let mut canal = Canal::new(spec, config.contact, &mut noise);
+    let mut ptm = PtmSensor::new(config.ptm, &geometry, None, &mut noise);
+    let mut ft = FtSensor::new(config.ft, handpiece_load().map_err(SimError::Gravity)?);
+    let gravity = identify_gravity(&mut ft, &CALIBRATION_POSES, 200, &mut noise)
+        .map_err(SimError::Gravity)?;
+    let mut tracker = Tracker::try_new(geometry, TrackerConfig::default(), geometry.nominal_pose())
+        .map_err(|e| SimError::Config(crate::ConfigError::Ptm(e)))?;
+    let mut params = HybridParams::table_ii(config.variant);
+    params.file_in_base = fr.file_in_base();
+    let mut hybrid =
+        Hybrid::new(params).map_err(|e| SimError::Config(crate::ConfigError::Control(e)))?;
+    let mapper = TwistMapper::new(&TwistMapperConfig::new(fr.file_in_flange))
+        .map_err(|e| SimError::Config(crate::ConfigError::Kinematics(e)))?;
+    let file_model = FileModel::<f64>::protaper_s1();
+    let file = PROTAPER[0];
+    let mut arm = Arm::new(config.arm, Q0);
+    let motion = Motion::table_v(config.speed_mm_s);
+    let g_base = Vector3::from(GRAVITY_BASE);
+    let desired = Wrench::new(
+        Vector3::new(0.0, 0.0, -config.insertion_force_n),
+        Vector3::zeros(),
+    );
+
+    let settle_ticks = (config.settle_s / DT).round() as u64;
+    let total = settle_ticks + (config.duration_s / DT).round() as u64;
+    let mut registered = None;
+    let mut reference: Option<Isometry3<f64>> = None;
+    let mut sums = [0.0; 12];
+    let mut n = 0u64;
+    let mut max_lateral: f64 = 0.0;
+    let mut inserted_depth = 0.0;
+    let mut refused = 0u64;
+    let mut trace = Vec::new();
+    let mut prev_p_f: Option<Isometry3<f64>> = None;
+    for k in 0..total {
+        let t_motion = (k as f64 - settle_ticks as f64) * DT;
+        let offset = if t_motion > 0.0 {
+            motion.offset(t_motion)
+        } else {
+            Isometry3::identity()
+        };
+        let q = arm.joints();
+        let g_r = flange_pose(&q);
+        let g_f = g_r * fr.file_in_flange;
+        let g_p = canal_at_start() * offset;
+        let p_f = g_p.inverse() * g_f;
+        let twist_rpm = prev_p_f.map_or(0.0, |prev: Isometry3<f64>| {
+            (prev.rotation.inverse() * p_f.rotation).scaled_axis().z / DT * 60.0
+                / core::f64::consts::TAU
+        });
+        prev_p_f = Some(p_f);
+        let contact = canal.contact(&file, &p_f, twist_rpm);
+        let r_gs = (g_f * fr.sensor_in_file).rotation;
+        let raw = ft.read(
+            &contact.wrench.to_frame(&fr.sensor_in_file.inverse()),
+            &r_gs,
+            &mut noise,
+        );
+        let b_a = (g_r * fr.base_in_flange).inverse() * g_p * canal_in_anchor().inverse();
+        let strings = ptm.read(&geometry.string_lengths(&b_a), k as f64 * DT, &mut noise);
+        let q_meas = arm.measure(&mut noise);
+        // Controller blocks.
+        let pose = if registered.is_none() {
+            tracker.register(&strings).ok().map(|e| e.pose)
+        } else {
+            tracker.update(&strings).ok().map(|e| e.pose)
+        };
+        if registered.is_none() {
+            registered = pose;
+        }
+        let r_gs_meas = (flange_pose(&q_meas) * fr.file_in_flange * fr.sensor_in_file).rotation;
+        let wrench = gravity
+            .compensate_oriented(&raw, &r_gs_meas, &g_base)
+            .ok()
+            .map(|w| w.to_frame(&fr.sensor_in_file));
+        let mut command = None;
+        if let (Some(w), Some(p_d)) = (wrench.as_ref(), registered.as_ref()) {
+            let input = HybridInput {
+                pose: pose.as_ref(),
+                registered: Some(p_d),
+                wrench: w,
+                desired: &desired,
+                file: &file_model,
+            };
+            if let Ok(h) = hybrid.step(&input)
+                && let Ok(j) = mapper.joint_velocities(&q_meas, &h.command)
+            {
+                command = Some(j.qd_rad_s);
+            }
+        }
+        if command.is_none() {
+            refused += 1;
+        }
+        arm.command(Some(command.unwrap_or([0.0; 6])));
+        arm.advance(DT);
+        // Metrics.
+        if k + 1 == settle_ticks {
+            reference = Some(b_a);
+            inserted_depth = contact.tip_depth_mm;
+        }
+        if let Some(p_ref) = reference.as_ref()
+            && t_motion >= 0.0
+        {
+            let e = hybrid.pose_error(&b_a, p_ref);
+            let err = [
+                e.x,
+                e.y,
+                e.z,
+                e[3].to_degrees(),
+                e[4].to_degrees(),
+                e[5].to_degrees(),
+            ];
+            let w = wrench.unwrap_or_else(Wrench::zero);
+            if t_motion >= config.skip_s {
+                let vals = [
+                    err[0], err[1], err[2], err[3], err[4], err[5], w.force.x, w.force.y,
+                    w.force.z, w.torque.x, w.torque.y, w.torque.z,
+                ];
+                for (s, v) in sums.iter_mut().zip(vals) {
+                    *s += v.abs();
+                }
+                n += 1;
+                max_lateral = max_lateral.max((e.x * e.x + e.y * e.y).sqrt());
+            }
+            if k % u64::from(config.trace_every.max(1)) == 0 {
+                let p = offset.translation.vector;
+                trace.push(AlignSample {
+                    t_s: t_motion,
+                    error: err,
+                    force_n: [w.force.x, w.force.y, w.force.z],
+                    patient_mm: [p.x, p.y, p.z],
+                });
+            }
+        }
+    }
+    let m = |i: usize| sums.get(i).copied().unwrap_or(0.0) / (n.max(1) as f64);
+    Ok(AlignmentResult {
+        controller: config.variant.label(),
+        speed_mm_s: config.speed_mm_s,
+        e_mm: [m(0), m(1), m(2)],
+        e_deg: [m(3), m(4), m(5)],
+        f_n: [m(6), m(7), m(8)],
+        tau_mnm: [m(9), m(10), m(11)],
+        max_lateral_mm: max_lateral,
+        inserted_depth_mm: inserted_depth,
+        refused_ticks: refused,
+        trace,
+    })
+}

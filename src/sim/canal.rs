@@ -226,6 +226,7 @@ pub struct Canal {
     hardness: Vec<f64>,
     debris: f64,
     deepest_tip_mm: f64,
+    last_axial_n: f64,
 }
 
 impl Canal {
@@ -258,6 +259,7 @@ impl Canal {
             hardness,
             debris: 0.0,
             deepest_tip_mm: 0.0,
+            last_axial_n: 0.0,
         }
     }
 
@@ -304,29 +306,32 @@ impl Canal {
         self.radius.get(k as usize).copied().unwrap_or(0.0)
     }
 
-    /// Wall load L(d) = ∫ k_w i ds at tip depth `d` (N) and its derivative dL/dd (N/mm).
-    fn wall_load(&self, file: &FileSpec, d: f64) -> (f64, f64) {
-        let (mut load, mut slope) = (0.0, 0.0);
-        for (k, r) in self.radius.iter().enumerate() {
+    /// Wall load L(d) = ∫ k_w i ds at tip depth `d` (N), its derivative dL/dd (N/mm) and the
+    /// hardness-weighted torque integral ∫ h k_w i r_file ds (N·mm).
+    fn wall_load(&self, file: &FileSpec, d: f64) -> (f64, f64, f64) {
+        let (mut load, mut slope, mut torque) = (0.0, 0.0, 0.0);
+        for (k, (r, h)) in self.radius.iter().zip(&self.hardness).enumerate() {
             let s = (k as f64 + 0.5) * CELL_MM;
             if s >= d {
                 break;
             }
             let u = d - s;
-            let i = 0.5 * file.diameter_mm(u) - r;
+            let r_file = 0.5 * file.diameter_mm(u);
+            let i = r_file - r;
             if i > 0.0 {
                 load += i;
                 slope += 0.5 * file.slope(u);
+                torque += h * i * r_file;
             }
         }
         let k = self.params.wall_stiffness * CELL_MM;
-        (load * k, slope * k)
+        (load * k, slope * k, torque * k)
     }
 
     /// The contact for the file pose `file_in_canal` = ᴾT_F and its spin relative to the canal
     /// `rpm` (signed: > 0 forward, < 0 reversed; the handpiece's speed plus the patient's twist
     /// about the file axis).
-    pub fn contact(&self, file: &FileSpec, file_in_canal: &Isometry3<f64>, rpm: f64) -> Contact {
+    pub fn contact(&mut self, file: &FileSpec, file_in_canal: &Isometry3<f64>, rpm: f64) -> Contact {
         let p = &self.params;
         let root = file_in_canal.translation.vector;
         let axis = file_in_canal.rotation * Vector3::z();
@@ -350,28 +355,36 @@ impl Canal {
         // Axial: f = β L(d_r − c f), bisection on f.
         let d_robot = out.tip_depth_mm;
         let (beta, c) = (p.axial_ratio, p.axial_compliance_mm_per_n);
-        let f_rigid = beta * self.wall_load(file, d_robot).0;
-        let (mut f, mut d) = (0.0, d_robot);
+        let rigid = self.wall_load(file, d_robot);
+        let f_rigid = beta * rigid.0;
+        let (mut f, mut d, mut torque_integral) = (0.0, d_robot, rigid.2);
         if f_rigid > 0.0 {
-            // g(f) = β L(d_r − c f) − f is decreasing; safeguarded Newton from f_rigid.
+            // g(f) = β L(d_r − c f) − f is decreasing; safeguarded Newton, warm-started from the
+            // previous tick's force.
             let (mut lo, mut hi) = (0.0, f_rigid);
-            f = f_rigid;
-            for _ in 0..6 {
-                let (l, dl) = self.wall_load(file, d_robot - c * f);
+            f = if self.last_axial_n > 0.0 && self.last_axial_n < f_rigid {
+                self.last_axial_n
+            } else {
+                f_rigid
+            };
+            for _ in 0..5 {
+                let (l, dl, ti) = self.wall_load(file, d_robot - c * f);
+                torque_integral = ti;
                 let g = beta * l - f;
                 if g > 0.0 {
                     lo = f;
                 } else {
                     hi = f;
                 }
-                let next = f + g / (1.0 + beta * c * dl);
-                f = if next > lo && next < hi { next } else { 0.5 * (lo + hi) };
-                if g.abs() < 1e-6 {
+                if g.abs() < 1e-5 {
                     break;
                 }
+                let next = f + g / (1.0 + beta * c * dl);
+                f = if next > lo && next < hi { next } else { 0.5 * (lo + hi) };
             }
             d = d_robot - c * f;
         }
+        self.last_axial_n = f;
         out.tip_depth_mm = d;
         out.axial_force_n = f;
         // Lateral network.
@@ -420,18 +433,7 @@ impl Canal {
         // Torque about the file axis, opposite to the spin.
         let mut tau = 0.0;
         if rpm != 0.0 {
-            let mut cut = 0.0;
-            for (k, (r, h)) in self.radius.iter().zip(&self.hardness).enumerate() {
-                let s = (k as f64 + 0.5) * CELL_MM;
-                if s >= d {
-                    break;
-                }
-                let r_file = 0.5 * file.diameter_mm(d - s);
-                let i = r_file - r;
-                if i > 0.0 {
-                    cut += h * p.wall_stiffness * i * r_file * CELL_MM;
-                }
-            }
+            let cut = torque_integral;
             // Regularized Coulomb friction: full torque from 0.2 rpm of relative spin up.
             let spin = (rpm.abs() / 0.05).tanh();
             tau = spin

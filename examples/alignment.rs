@@ -14,6 +14,9 @@
 //! `e_deg`, `f_n`, `tau_mnm` (and the paper's values under `paper`). The plot (default
 //! `target/alignment.svg`) shows e_x and e_y over time for (a) and (c) at 2.5 mm/s.
 
+// Fixed-size arrays indexed by constant positions; a host tool, not library code.
+#![allow(clippy::indexing_slicing)]
+
 use std::error::Error;
 
 use endoctl::control::Variant;
@@ -23,20 +26,81 @@ use plotters::prelude::*;
 /// Paper Table V means: controller, speed, e_x, e_y, e_z (mm), e_φ, e_ψ, e_θ (deg), f_x, f_y, f_z
 /// (N), τ_x, τ_y, τ_z (mN·m).
 const PAPER: [(char, f64, [f64; 12]); 9] = [
-    ('a', 2.5, [2.3, 3.1, 0.8, 4.7, 3.5, 3.9, 0.45, 0.33, 0.22, 3.4, 2.9, 1.9]),
-    ('a', 2.0, [2.5, 2.8, 0.7, 4.4, 4.0, 3.9, 0.34, 0.23, 0.23, 2.7, 2.0, 2.2]),
-    ('a', 1.5, [2.3, 2.5, 0.6, 3.8, 4.5, 3.9, 0.28, 0.19, 0.22, 2.3, 2.4, 1.1]),
-    ('b', 2.5, [2.6, 2.5, 0.6, 3.8, 2.9, 4.1, 0.36, 0.23, 0.22, 1.8, 1.5, 2.7]),
-    ('b', 2.0, [2.7, 2.8, 0.6, 4.4, 3.1, 4.2, 0.28, 0.18, 0.22, 2.3, 1.5, 1.6]),
-    ('b', 1.5, [2.5, 2.9, 0.6, 4.2, 3.4, 4.3, 0.23, 0.15, 0.22, 2.1, 2.0, 1.3]),
-    ('c', 2.5, [0.6, 0.8, 0.5, 1.0, 1.2, 1.0, 0.27, 0.13, 0.21, 2.4, 2.5, 1.4]),
-    ('c', 2.0, [0.6, 0.5, 0.4, 0.7, 1.2, 0.8, 0.23, 0.13, 0.21, 2.2, 3.1, 1.0]),
-    ('c', 1.5, [0.5, 0.6, 0.3, 0.8, 0.7, 0.8, 0.23, 0.13, 0.21, 3.0, 1.8, 3.3]),
+    (
+        'a',
+        2.5,
+        [
+            2.3, 3.1, 0.8, 4.7, 3.5, 3.9, 0.45, 0.33, 0.22, 3.4, 2.9, 1.9,
+        ],
+    ),
+    (
+        'a',
+        2.0,
+        [
+            2.5, 2.8, 0.7, 4.4, 4.0, 3.9, 0.34, 0.23, 0.23, 2.7, 2.0, 2.2,
+        ],
+    ),
+    (
+        'a',
+        1.5,
+        [
+            2.3, 2.5, 0.6, 3.8, 4.5, 3.9, 0.28, 0.19, 0.22, 2.3, 2.4, 1.1,
+        ],
+    ),
+    (
+        'b',
+        2.5,
+        [
+            2.6, 2.5, 0.6, 3.8, 2.9, 4.1, 0.36, 0.23, 0.22, 1.8, 1.5, 2.7,
+        ],
+    ),
+    (
+        'b',
+        2.0,
+        [
+            2.7, 2.8, 0.6, 4.4, 3.1, 4.2, 0.28, 0.18, 0.22, 2.3, 1.5, 1.6,
+        ],
+    ),
+    (
+        'b',
+        1.5,
+        [
+            2.5, 2.9, 0.6, 4.2, 3.4, 4.3, 0.23, 0.15, 0.22, 2.1, 2.0, 1.3,
+        ],
+    ),
+    (
+        'c',
+        2.5,
+        [
+            0.6, 0.8, 0.5, 1.0, 1.2, 1.0, 0.27, 0.13, 0.21, 2.4, 2.5, 1.4,
+        ],
+    ),
+    (
+        'c',
+        2.0,
+        [
+            0.6, 0.5, 0.4, 0.7, 1.2, 0.8, 0.23, 0.13, 0.21, 2.2, 3.1, 1.0,
+        ],
+    ),
+    (
+        'c',
+        1.5,
+        [
+            0.5, 0.6, 0.3, 0.8, 0.7, 0.8, 0.23, 0.13, 0.21, 3.0, 1.8, 3.3,
+        ],
+    ),
 ];
 
 fn values(r: &AlignmentResult) -> [f64; 12] {
     let mut v = [0.0; 12];
-    for (i, x) in r.e_mm.iter().chain(&r.e_deg).chain(&r.f_n).chain(&r.tau_mnm).enumerate() {
+    for (i, x) in r
+        .e_mm
+        .iter()
+        .chain(&r.e_deg)
+        .chain(&r.f_n)
+        .chain(&r.tau_mnm)
+        .enumerate()
+    {
         v[i] = *x;
     }
     v
@@ -60,7 +124,11 @@ fn plot(path: &str, a: &AlignmentResult, c: &AlignmentResult) -> Result<(), Box<
         .x_label_area_size(35)
         .y_label_area_size(50)
         .build_cartesian_2d(0.0..t_end, -3.0..3.0f64)?;
-    chart.configure_mesh().x_desc("t (s)").y_desc("error (mm)").draw()?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc("error (mm)")
+        .draw()?;
     let series = [
         (a, 0, RED, "(a) e_x"),
         (a, 1, MAGENTA, "(a) e_y"),
@@ -69,7 +137,10 @@ fn plot(path: &str, a: &AlignmentResult, c: &AlignmentResult) -> Result<(), Box<
     ];
     for (r, i, color, name) in series {
         chart
-            .draw_series(LineSeries::new(r.trace.iter().map(|s| (s.t_s, s.error[i])), color))?
+            .draw_series(LineSeries::new(
+                r.trace.iter().map(|s| (s.t_s, s.error[i])),
+                color,
+            ))?
             .label(name)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
     }
@@ -133,7 +204,9 @@ fn main() -> Result<(), Box<dyn Error>> {
             );
         }
     } else {
-        println!("Table V, simulated / paper (means of |x| after the first 2 s of motion; seed {seed})");
+        println!(
+            "Table V, simulated / paper (means of |x| after the first 2 s of motion; seed {seed})"
+        );
         println!(
             "controller,speed_mm_s,e_x,e_y,e_z,e_phi,e_psi,e_theta,f_x,f_y,f_z,tau_x,tau_y,tau_z"
         );

@@ -18,6 +18,9 @@
 //!   `--slack`: string s3 comes loose 30 s in (Troubleshooting); `--ptm-noise-um`: the white
 //!   string noise (default 0.2 µm; see `endoctl::sim::surgery` on the F8 speed estimate).
 
+// Fixed-size arrays indexed by constant positions; a host tool, not library code.
+#![allow(clippy::indexing_slicing)]
+
 use std::error::Error;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -103,24 +106,33 @@ fn human(summary: &Summary, config: &SurgeryConfig, realtime: f64, wall_s: f64) 
         s,
         "endoctl surgery (seed {}): {}",
         config.seed,
-        if summary.success { "SUCCESS" } else { "NOT COMPLETED" }
+        if summary.success {
+            "SUCCESS"
+        } else {
+            "NOT COMPLETED"
+        }
     );
     let _ = writeln!(
         s,
         "  working length {:.2} mm; final state {}{}",
         config.working_length_mm,
         state_name(summary.final_state),
-        summary
-            .fault
-            .map_or(String::new(), |r| format!(" ({r:?})"))
+        summary.fault.map_or(String::new(), |r| format!(" ({r:?})"))
     );
-    let _ = writeln!(s, "  file  reached WL  reverses  time (s)  deepest tip (mm)");
+    let _ = writeln!(
+        s,
+        "  file  reached WL  reverses  time (s)  deepest tip (mm)"
+    );
     for f in &summary.files {
         let _ = writeln!(
             s,
             "  {:<4}  {:<10}  {:>8}  {:>8.1}  {:>16.2}",
             f.file,
-            if f.reached_working_length { "yes" } else { "no" },
+            if f.reached_working_length {
+                "yes"
+            } else {
+                "no"
+            },
             f.reverses,
             f.duration_s,
             f.max_tip_depth_mm
@@ -191,7 +203,10 @@ fn csv(records: &[Record]) -> String {
 }
 
 fn audit_log(audit: &[AuditEntry], config: &SurgeryConfig) -> String {
-    let mut s = format!("# endoctl surgery audit log, seed {}\n# t_s file from -> to (reason)\n", config.seed);
+    let mut s = format!(
+        "# endoctl surgery audit log, seed {}\n# t_s file from -> to (reason)\n",
+        config.seed
+    );
     for a in audit {
         let _ = writeln!(
             s,
@@ -237,7 +252,11 @@ fn plot_force_torque(
         .x_label_area_size(30)
         .y_label_area_size(55)
         .build_cartesian_2d(0.0..t_end, -1.3..1.3f64)?;
-    chart.configure_mesh().x_desc("t (s)").y_desc("force (N)").draw()?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc("force (N)")
+        .draw()?;
     for a in audit {
         let c = state_color(a.to);
         chart.draw_series(std::iter::once(PathElement::new(
@@ -280,7 +299,11 @@ fn plot_force_torque(
         .x_label_area_size(30)
         .y_label_area_size(55)
         .build_cartesian_2d(0.0..t_end, -13.0..13.0f64)?;
-    chart.configure_mesh().x_desc("t (s)").y_desc("τ_z (mN·m)").draw()?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc("τ_z (mN·m)")
+        .draw()?;
     for a in audit {
         let c = state_color(a.to);
         chart.draw_series(std::iter::once(PathElement::new(
@@ -288,7 +311,12 @@ fn plot_force_torque(
             c.mix(0.5),
         )))?;
     }
-    for (y, c) in [(8.0, RGBColor(230, 120, 0)), (-8.0, RGBColor(230, 120, 0)), (12.0, RED), (-12.0, RED)] {
+    for (y, c) in [
+        (8.0, RGBColor(230, 120, 0)),
+        (-8.0, RGBColor(230, 120, 0)),
+        (12.0, RED),
+        (-12.0, RED),
+    ] {
         chart.draw_series(std::iter::once(PathElement::new(
             vec![(0.0, y), (t_end, y)],
             c.stroke_width(1),
@@ -308,13 +336,23 @@ fn plot_motion(path: &PathBuf, records: &[Record]) -> Result<(), Box<dyn Error>>
     root.fill(&WHITE)?;
     let panels = root.split_evenly((2, 1));
     let mut chart = ChartBuilder::on(&panels[0])
-        .caption("Patient motion (canal entrance, axes of {P0})", ("sans-serif", 18))
+        .caption(
+            "Patient motion (canal entrance, axes of {P0})",
+            ("sans-serif", 18),
+        )
         .margin(10)
         .x_label_area_size(30)
         .y_label_area_size(55)
         .build_cartesian_2d(0.0..t_end, -12.0..12.0f64)?;
-    chart.configure_mesh().x_desc("t (s)").y_desc("displacement (mm)").draw()?;
-    for (i, (name, color)) in [("x", RED), ("y", GREEN), ("z", BLUE)].into_iter().enumerate() {
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc("displacement (mm)")
+        .draw()?;
+    for (i, (name, color)) in [("x", RED), ("y", GREEN), ("z", BLUE)]
+        .into_iter()
+        .enumerate()
+    {
         chart
             .draw_series(LineSeries::new(
                 records.iter().map(move |r| (r.t_s, r.patient_mm[i])),
@@ -337,10 +375,17 @@ fn plot_motion(path: &PathBuf, records: &[Record]) -> Result<(), Box<dyn Error>>
         .x_label_area_size(30)
         .y_label_area_size(55)
         .build_cartesian_2d(0.0..t_end, 0.0..1.6f64)?;
-    chart.configure_mesh().x_desc("t (s)").y_desc("error (mm)").draw()?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc("error (mm)")
+        .draw()?;
     let auto: Vec<&Record> = records.iter().filter(|r| r.state.is_automated()).collect();
     chart
-        .draw_series(auto.iter().map(|r| Circle::new((r.t_s, r.alignment_mm), 1, BLUE.filled())))?
+        .draw_series(
+            auto.iter()
+                .map(|r| Circle::new((r.t_s, r.alignment_mm), 1, BLUE.filled())),
+        )?
         .label("true")
         .legend(|(x, y)| Circle::new((x + 10, y), 3, BLUE.filled()));
     chart
@@ -372,7 +417,11 @@ fn main() -> Result<(), Box<dyn Error>> {
     let mut config = SurgeryConfig::new(seed);
     if let Some(n) = arg(&args, "--files") {
         let n: usize = n.parse()?;
-        config.files = PROTAPER.iter().take(n.clamp(1, PROTAPER.len())).copied().collect();
+        config.files = PROTAPER
+            .iter()
+            .take(n.clamp(1, PROTAPER.len()))
+            .copied()
+            .collect();
     }
     if let Some(x) = arg(&args, "--ptm-noise-um") {
         config.ptm.noise_mm = x.parse::<f64>()? * 1e-3;
@@ -385,7 +434,10 @@ fn main() -> Result<(), Box<dyn Error>> {
         });
     }
     if args.iter().any(|a| a == "--slack") {
-        config.slack = Some(Slack { string: 2, at_s: 30.0 });
+        config.slack = Some(Slack {
+            string: 2,
+            at_s: 30.0,
+        });
     }
     std::fs::create_dir_all(&out)?;
 

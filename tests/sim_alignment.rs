@@ -31,8 +31,18 @@ fn hybrid_tracks_within_1_mm_at_2_5_mm_s_and_admittance_only_is_at_least_twice_w
     assert!(c.max_lateral_mm <= 1.0, "{}", c.max_lateral_mm);
     assert!(c.e_deg.iter().all(|e| *e <= 1.5), "{:?}", c.e_deg);
     // (a): worse by at least 2× in the lateral error, and it does not track rotation.
-    assert!(lateral(&a) >= 2.0 * lateral(&c), "{} vs {}", lateral(&a), lateral(&c));
-    assert!(a.e_deg[0] > 2.0 * c.e_deg[0], "{:?} vs {:?}", a.e_deg, c.e_deg);
+    assert!(
+        lateral(&a) >= 2.0 * lateral(&c),
+        "{} vs {}",
+        lateral(&a),
+        lateral(&c)
+    );
+    assert!(
+        a.e_deg[0] > 2.0 * c.e_deg[0],
+        "{:?} vs {:?}",
+        a.e_deg,
+        c.e_deg
+    );
     // The hybrid needs less contact force to follow.
     assert!(c.f_n[0] + c.f_n[1] < a.f_n[0] + a.f_n[1]);
 }

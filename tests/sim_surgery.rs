@@ -27,8 +27,15 @@ fn the_procedure_reaches_working_length_without_an_s2_violation() {
     let f = &s.files[0];
     assert!(f.reached_working_length && f.file == "S1");
     // The true tip went within half a millimetre of the working length, not through the apex.
-    assert!(f.max_tip_depth_mm > 8.5 && f.max_tip_depth_mm < 9.5, "{}", f.max_tip_depth_mm);
-    assert!(s.max_lateral_force_n < 3.9 && s.max_axial_torque_mnm < 12.0, "{s:#?}");
+    assert!(
+        f.max_tip_depth_mm > 8.5 && f.max_tip_depth_mm < 9.5,
+        "{}",
+        f.max_tip_depth_mm
+    );
+    assert!(
+        s.max_lateral_force_n < 3.9 && s.max_axial_torque_mnm < 12.0,
+        "{s:#?}"
+    );
     assert!(s.max_alignment_error_mm < 1.5);
     // The canal was shaped: more volume, same length.
     assert!(s.volume_after_mm3 > s.volume_before_mm3 * 1.01, "{s:#?}");
@@ -61,7 +68,10 @@ fn a_jerk_faster_than_2_5_mm_s_halts_with_the_file_stopped() {
     let halt = sim.audit().iter().find(|a| a.to == State::Halted).unwrap();
     assert!(halt.t_s >= 3.0 && halt.t_s < 3.6, "{halt:?}");
     assert!(
-        matches!(halt.reason, Reason::PatientSpeed | Reason::LateralForceLimit | Reason::TrackingError),
+        matches!(
+            halt.reason,
+            Reason::PatientSpeed | Reason::LateralForceLimit | Reason::TrackingError
+        ),
         "{halt:?}"
     );
     // One second later: the arm stands still and the file does not rotate.
@@ -75,13 +85,23 @@ fn a_jerk_faster_than_2_5_mm_s_halts_with_the_file_stopped() {
 fn a_slack_string_ends_in_troubleshooting() {
     let mut c = short(5);
     c.working_length_mm = 9.5;
-    c.slack = Some(Slack { string: 2, at_s: 3.0 });
+    c.slack = Some(Slack {
+        string: 2,
+        at_s: 3.0,
+    });
     let mut sim = Surgery::new(c).unwrap();
     let s = sim.run(1e9, |_| {});
     assert_eq!(s.final_state, State::Troubleshooting, "{:?}", sim.audit());
-    let t = sim.audit().iter().find(|a| a.to == State::Troubleshooting).unwrap();
+    let t = sim
+        .audit()
+        .iter()
+        .find(|a| a.to == State::Troubleshooting)
+        .unwrap();
     assert!(t.t_s >= 3.0 && t.t_s < 3.1, "{t:?}");
-    assert!(matches!(t.reason, Reason::PtmFault | Reason::TrackingLost), "{t:?}");
+    assert!(
+        matches!(t.reason, Reason::PtmFault | Reason::TrackingLost),
+        "{t:?}"
+    );
     // HRC: the handpiece is off.
     assert_eq!(sim.rpm(), 0.0);
 }

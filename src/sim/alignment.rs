@@ -253,13 +253,15 @@ pub fn run(config: &AlignmentConfig) -> Result<AlignmentResult, SimError> {
             && t_motion >= 0.0
         {
             let e = hybrid.pose_error(&b_a, p_ref);
+            let w_e = Vector3::new(e.x, e.y, e.z);
+            let r_e = e.fixed_rows::<3>(3).into_owned();
             let err = [
-                e.x,
-                e.y,
-                e.z,
-                e[3].to_degrees(),
-                e[4].to_degrees(),
-                e[5].to_degrees(),
+                w_e.x,
+                w_e.y,
+                w_e.z,
+                r_e.x.to_degrees(),
+                r_e.y.to_degrees(),
+                r_e.z.to_degrees(),
             ];
             let w = wrench.unwrap_or_else(Wrench::zero);
             if t_motion >= config.skip_s {

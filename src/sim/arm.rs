@@ -90,7 +90,12 @@ impl Arm {
                 }
             }
         }
-        for ((q, qd), lim) in self.q.iter_mut().zip(self.qd.iter_mut()).zip(JOINT_LIMITS_RAD) {
+        for ((q, qd), lim) in self
+            .q
+            .iter_mut()
+            .zip(self.qd.iter_mut())
+            .zip(JOINT_LIMITS_RAD)
+        {
             let next = *q + *qd * dt;
             let [lo, hi] = lim;
             if next > hi - LIMIT_MARGIN_RAD || next < lo + LIMIT_MARGIN_RAD {

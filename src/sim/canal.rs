@@ -9,7 +9,7 @@
 //!   D(s) = D_apex + taper · (L − s), closed (R = 0) beyond the length L.
 //! - A file ([`FileSpec`]) is a body of revolution along z of {F} whose diameter at distance u
 //!   from the tip is D_tip + a u + b u² (capped), the shape of the ProTaper files' variable
-//!   tapers; its tip is [`FILE_TIP_MM`](super::FILE_TIP_MM) from the origin of {F}.
+//!   tapers; its tip is [`FILE_TIP_MM`] from the origin of {F}.
 //!
 //! # Contact (solved every tick from the true pose ᴾT_F, no dynamics)
 //! - **Axial (wedge).** Where the file is wider than the canal, the interference
@@ -65,11 +65,41 @@ pub struct FileSpec {
 /// S2 0.20 mm to 1.2 mm, F1/F2/F3 0.20/0.25/0.30 mm with 7/8/9 % apical tapers decreasing
 /// coronally).
 pub const PROTAPER: [FileSpec; 5] = [
-    FileSpec { name: "S1", tip_diameter_mm: 0.17, taper: 0.02, taper_change: 0.0037, max_diameter_mm: 1.2 },
-    FileSpec { name: "S2", tip_diameter_mm: 0.20, taper: 0.04, taper_change: 0.0022, max_diameter_mm: 1.2 },
-    FileSpec { name: "F1", tip_diameter_mm: 0.20, taper: 0.07, taper_change: -0.0015, max_diameter_mm: 1.2 },
-    FileSpec { name: "F2", tip_diameter_mm: 0.25, taper: 0.08, taper_change: -0.0020, max_diameter_mm: 1.2 },
-    FileSpec { name: "F3", tip_diameter_mm: 0.30, taper: 0.09, taper_change: -0.0025, max_diameter_mm: 1.2 },
+    FileSpec {
+        name: "S1",
+        tip_diameter_mm: 0.17,
+        taper: 0.02,
+        taper_change: 0.0037,
+        max_diameter_mm: 1.2,
+    },
+    FileSpec {
+        name: "S2",
+        tip_diameter_mm: 0.20,
+        taper: 0.04,
+        taper_change: 0.0022,
+        max_diameter_mm: 1.2,
+    },
+    FileSpec {
+        name: "F1",
+        tip_diameter_mm: 0.20,
+        taper: 0.07,
+        taper_change: -0.0015,
+        max_diameter_mm: 1.2,
+    },
+    FileSpec {
+        name: "F2",
+        tip_diameter_mm: 0.25,
+        taper: 0.08,
+        taper_change: -0.0020,
+        max_diameter_mm: 1.2,
+    },
+    FileSpec {
+        name: "F3",
+        tip_diameter_mm: 0.30,
+        taper: 0.09,
+        taper_change: -0.0025,
+        max_diameter_mm: 1.2,
+    },
 ];
 
 impl FileSpec {
@@ -331,7 +361,12 @@ impl Canal {
     /// The contact for the file pose `file_in_canal` = ᴾT_F and its spin relative to the canal
     /// `rpm` (signed: > 0 forward, < 0 reversed; the handpiece's speed plus the patient's twist
     /// about the file axis).
-    pub fn contact(&mut self, file: &FileSpec, file_in_canal: &Isometry3<f64>, rpm: f64) -> Contact {
+    pub fn contact(
+        &mut self,
+        file: &FileSpec,
+        file_in_canal: &Isometry3<f64>,
+        rpm: f64,
+    ) -> Contact {
         let p = &self.params;
         let root = file_in_canal.translation.vector;
         let axis = file_in_canal.rotation * Vector3::z();
@@ -380,7 +415,11 @@ impl Canal {
                     break;
                 }
                 let next = f + g / (1.0 + beta * c * dl);
-                f = if next > lo && next < hi { next } else { 0.5 * (lo + hi) };
+                f = if next > lo && next < hi {
+                    next
+                } else {
+                    0.5 * (lo + hi)
+                };
             }
             d = d_robot - c * f;
         }

@@ -2,7 +2,7 @@
 //! simulated Meca500, patient, PTM, F/T sensor and root canal, seeded and deterministic.
 //!
 //! # Frames (all translations in mm)
-//! - {G}: robot base, gravity (0, 0, −g₀). {R}: flange, ᴳT_R = [`flange_pose`](crate::meca500::flange_pose)`(q)`.
+//! - {G}: robot base, gravity (0, 0, −g₀). {R}: flange, ᴳT_R = [`flange_pose`]`(q)`.
 //! - {F}: file frame, origin at the top of the fluted part, +z along the file toward the tip.
 //!   ᴿT_F = Trans(0, 0, [`TCP_MM`]): the file axis is the flange's z axis, 110 mm out.
 //! - {B}: PTM base. It is placed so that its origin is the file root and its +x axis points

@@ -16,6 +16,7 @@
 //! - [`Jerk`]: a sudden displacement d over a time T with a cosine profile, peak speed
 //!   π|d|/(2T), added to any motion.
 
+use std::boxed::Box;
 use std::vec::Vec;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -41,7 +42,7 @@ pub enum Motion {
         pivot_mm: Vector3<f64>,
     },
     /// Table VI's smooth random motion (module docs), built by [`Motion::random`].
-    Random(RandomPath),
+    Random(Box<RandomPath>),
 }
 
 /// A precomputed random path (arc-length table).
@@ -165,7 +166,7 @@ impl Motion {
             path.scale *= 0.5 * cube_mm / max;
         }
         path.build_arc(needed);
-        Self::Random(path)
+        Self::Random(Box::new(path))
     }
 
     /// The motion D(t) = ᴾ⁰T_P(t) at time `t_s` (module docs).
@@ -182,7 +183,11 @@ impl Motion {
                 let w = speed_mm_s / radius_mm;
                 let tilt = (depth_mm / (2.0 * radius_mm)).clamp(-1.0, 1.0).asin();
                 let (s, c) = (w * t_s).sin_cos();
-                let p = Vector3::new(radius_mm * (c - 1.0), radius_mm * s * tilt.cos(), radius_mm * s * tilt.sin());
+                let p = Vector3::new(
+                    radius_mm * (c - 1.0),
+                    radius_mm * s * tilt.cos(),
+                    radius_mm * s * tilt.sin(),
+                );
                 let a = rotation_deg.to_radians();
                 let ang = |phase: f64| a * ((w * t_s + phase).sin() - phase.sin());
                 let third = core::f64::consts::TAU / 3.0;
@@ -251,8 +256,10 @@ impl RandomPath {
             return Vector3::zeros();
         }
         let k = self.arc.partition_point(|a| *a < s);
-        let (Some(hi), Some(lo)) = (self.arc.get(k), k.checked_sub(1).and_then(|j| self.arc.get(j)))
-        else {
+        let (Some(hi), Some(lo)) = (
+            self.arc.get(k),
+            k.checked_sub(1).and_then(|j| self.arc.get(j)),
+        ) else {
             let last = self.arc.len().saturating_sub(1);
             return self.raw(last as f64 * self.du);
         };

@@ -108,7 +108,12 @@ impl PtmSensor {
     }
 
     /// The readings for the true lengths `lengths` (mm) at time `t_s`.
-    pub fn read(&mut self, lengths: &[f64; STRINGS], t_s: f64, noise: &mut Noise) -> [f64; STRINGS] {
+    pub fn read(
+        &mut self,
+        lengths: &[f64; STRINGS],
+        t_s: f64,
+        noise: &mut Noise,
+    ) -> [f64; STRINGS] {
         let c = self.config;
         let dt = (t_s - self.last_t_s).max(0.0);
         self.last_t_s = t_s;
@@ -224,8 +229,12 @@ impl FtSensor {
         let q = |x: f64, r: f64| if r > 0.0 { (x / r).round() * r } else { x };
         let f = (load.force + on_tool_s.force)
             .map(|x| q(x + c.force_noise_n * noise.normal(), c.force_resolution_n));
-        let t = (load.torque + on_tool_s.torque)
-            .map(|x| q(x + c.torque_noise_nmm * noise.normal(), c.torque_resolution_nmm));
+        let t = (load.torque + on_tool_s.torque).map(|x| {
+            q(
+                x + c.torque_noise_nmm * noise.normal(),
+                c.torque_resolution_nmm,
+            )
+        });
         self.counter = self.counter.wrapping_add(1);
         self.saturated =
             f.x.abs() > 20.0 || f.y.abs() > 20.0 || f.z.abs() > 60.0 || t.amax() > 1000.0;

@@ -3,7 +3,7 @@
 //!
 //! # Script (system.md §7)
 //! 1. Setup: the handpiece's gravity and the sensor offsets are identified from four static poses
-//!    ([`identify_gravity`](super::identify_gravity)); the controller gets that model, not the
+//!    ([`identify_gravity`]); the controller gets that model, not the
 //!    plant's.
 //! 2. Idle (HRC): the dentist's hand pulls the handpiece toward the canal entrance with a spring
 //!    (1.5 N/mm, 100 N·mm/rad) on the handpiece, which the F/T sensor measures, so the
@@ -287,7 +287,10 @@ pub struct Progress {
 enum Phase {
     /// The hand guides the file to the entrance; `aligned_since` when within tolerance;
     /// `sent` events so far.
-    Guide { aligned_since: Option<f64>, sent: u8 },
+    Guide {
+        aligned_since: Option<f64>,
+        sent: u8,
+    },
     /// The controller runs the procedure.
     Auto,
     /// Holding the handpiece out of the canal until the time.
@@ -482,7 +485,7 @@ impl Surgery {
         let every = ((every_s / DT).round() as u64).max(1);
         while !self.done() {
             self.step();
-            if self.ticks % every == 0 {
+            if self.ticks.is_multiple_of(every) {
                 progress(&self.progress());
             }
         }
@@ -543,14 +546,16 @@ impl Surgery {
                 saturated: self.ft.saturated(),
                 fault: false,
             }),
-            joints: Some(Sample { value: q_meas, at: now }),
+            joints: Some(Sample {
+                value: q_meas,
+                at: now,
+            }),
             robot_fault: false,
             event,
             estop: false,
         };
         let tick = self.controller.step(now, &inputs);
-        if event == Some(Event::Register) && self.controller.tracker().registered_pose().is_some()
-        {
+        if event == Some(Event::Register) && self.controller.tracker().registered_pose().is_some() {
             self.registered_true = Some(b_a);
         }
         // Plant.
@@ -603,7 +608,10 @@ impl Surgery {
             }
         }
         self.advance_script(t, previous);
-        if self.ticks % u64::from(self.config.record_every.max(1)) == 0 {
+        if self
+            .ticks
+            .is_multiple_of(u64::from(self.config.record_every.max(1)))
+        {
             let w = &tick.telemetry.wrench;
             let p = offset.translation.vector;
             self.records.push(Record {
@@ -664,11 +672,20 @@ impl Surgery {
     }
 
     /// The dentist's event for this tick.
-    fn script_event(&mut self, t: f64, contact: &super::canal::Contact, p_f: &Isometry3<f64>) -> Option<Event> {
+    fn script_event(
+        &mut self,
+        t: f64,
+        contact: &super::canal::Contact,
+        p_f: &Isometry3<f64>,
+    ) -> Option<Event> {
         if let Some(e) = self.pending_event.take() {
             return Some(e);
         }
-        if let Phase::Guide { aligned_since, sent } = self.phase {
+        if let Phase::Guide {
+            aligned_since,
+            sent,
+        } = self.phase
+        {
             let tilt = (p_f.rotation * Vector3::z()).z.clamp(-1.0, 1.0).acos();
             let aligned = contact.orifice_offset_mm < 0.15
                 && tilt < 1f64.to_radians()
@@ -811,7 +828,8 @@ fn hand_wrench(file_in_canal: &Isometry3<f64>, withdraw_mm: f64) -> Wrench<f64> 
 /// Newton steps on the arm's Jacobian.
 fn offset_arm(offset_mm: Vector3<f64>) -> [f64; 6] {
     let fr = frames();
-    let target = canal_at_start() * Isometry3::translation(offset_mm.x, offset_mm.y, offset_mm.z)
+    let target = canal_at_start()
+        * Isometry3::translation(offset_mm.x, offset_mm.y, offset_mm.z)
         * Isometry3::translation(0.0, 0.0, -FILE_TIP_MM);
     let mut q = Q0;
     for _ in 0..20 {
@@ -825,9 +843,9 @@ fn offset_arm(offset_mm: Vector3<f64>) -> [f64; 6] {
             e.rotation.scaled_axis().y,
             e.rotation.scaled_axis().z,
         );
-        let Ok(mapper) =
-            crate::meca500::TwistMapper::new(&crate::meca500::TwistMapperConfig::new(fr.file_in_flange))
-        else {
+        let Ok(mapper) = crate::meca500::TwistMapper::new(&crate::meca500::TwistMapperConfig::new(
+            fr.file_in_flange,
+        )) else {
             return Q0;
         };
         match mapper.joint_velocities(&q, &twist) {

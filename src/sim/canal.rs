@@ -192,7 +192,7 @@ pub struct ContactParams {
     pub axial_compliance_mm_per_n: f64,
     /// Lateral wall stiffness k_l, N/mm per mm of canal. Default 4.
     pub lateral_stiffness: f64,
-    /// Lateral mount compliance c_m (handpiece, holder, tooth), mm/N. Default 0.3.
+    /// Lateral mount compliance c_m (handpiece, holder, tooth), mm/N. Default 0.8.
     pub mount_compliance_mm_per_n: f64,
     /// Cutting-torque coefficient μ_c. Default 2.
     pub cutting_torque: f64,
@@ -215,7 +215,7 @@ impl Default for ContactParams {
             axial_ratio: 0.15,
             axial_compliance_mm_per_n: 0.2,
             lateral_stiffness: 4.0,
-            mount_compliance_mm_per_n: 0.3,
+            mount_compliance_mm_per_n: 0.8,
             cutting_torque: 2.0,
             lateral_friction: 0.3,
             cutting_rate: 0.003,

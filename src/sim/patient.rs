@@ -10,8 +10,9 @@
 //!   30° tilt); constant speed v, so the mean speed is v. Roll, pitch and yaw are sinusoids of
 //!   the given amplitude with the circle's period, phases 0, 120°, 240°.
 //! - [`Motion::Random`] (Table VI): a smooth random curve (three sinusoids per axis, seeded)
-//!   scaled into a cube of the given edge, travelled at v̄ (1 + 0.2 sin(2πt/40 s)) along its arc
-//!   length (so the mean speed is v̄ and the peak 1.2 v̄), with ±1.5° smooth random rotations
+//!   scaled into a cube of the given edge, travelled with a local speed proportional to the
+//!   square root of the raw curve's (clamped to 0.3–1.25 of its mean: the motion slows down in
+//!   tight turns), normalized so that the mean speed is v̄; with ±1.5° smooth random rotations
 //!   about the canal entrance.
 //! - [`Jerk`]: a sudden displacement d over a time T with a cosine profile, peak speed
 //!   π|d|/(2T), added to any motion.
@@ -54,7 +55,7 @@ pub struct RandomPath {
     rot_terms: [(f64, f64, f64); 3],
     scale: f64,
     du: f64,
-    /// Cumulative arc length at u = k du, mm.
+    /// Time at which the path reaches u = k du, s.
     arc: Vec<f64>,
 }
 
@@ -112,9 +113,14 @@ impl Motion {
     /// ```
     /// use endoctl::sim::{Noise, patient::Motion};
     /// let m = Motion::random(20.0, 1.8, 100.0, &mut Noise::new(1));
-    /// let (a, b) = (m.offset(10.0), m.offset(10.1));
-    /// let v = (b.translation.vector - a.translation.vector).norm() / 0.1;
-    /// assert!(v > 1.0 && v < 2.5, "{v}");
+    /// let p = |t: f64| m.offset(t).translation.vector;
+    /// let (mut sum, mut max) = (0.0_f64, 0.0_f64);
+    /// for k in 0..1000 {
+    ///     let v = (p(0.1 * (k + 1) as f64) - p(0.1 * k as f64)).norm() / 0.1;
+    ///     sum += v;
+    ///     max = max.max(v);
+    /// }
+    /// assert!((sum / 1000.0 - 1.8).abs() < 0.15 && max < 2.5, "{} {max}", sum / 1000.0);
     /// ```
     pub fn random(cube_mm: f64, mean_speed_mm_s: f64, horizon_s: f64, noise: &mut Noise) -> Self {
         let mut terms = [[(0.0, 0.0, 0.0); 3]; 3];
@@ -145,7 +151,7 @@ impl Motion {
         };
         // Scale the raw curve into the cube over the part that will be travelled (iterate: the
         // scale changes the arc length).
-        let needed = mean_speed_mm_s * horizon_s * 1.3 + 1.0;
+        let needed = mean_speed_mm_s * horizon_s * 1.5 + 1.0;
         for _ in 0..2 {
             // Table step: about 0.1 mm of arc, from the mean raw speed over a first stretch.
             let probe = 200.0;
@@ -234,24 +240,43 @@ impl RandomPath {
     }
 
     fn build_arc(&mut self, needed_mm: f64) {
-        self.arc.clear();
-        self.arc.push(0.0);
+        // Step lengths along the raw curve.
+        let mut steps = Vec::new();
         let mut total = 0.0;
         let mut prev = self.raw(0.0);
         let mut k = 1u32;
         while total < needed_mm && k < 50_000_000 {
             let p = self.raw(f64::from(k) * self.du);
-            total += (p - prev).norm();
-            self.arc.push(total);
+            let ds = (p - prev).norm();
+            total += ds;
+            steps.push(ds);
             prev = p;
             k += 1;
         }
+        // Local speed ∝ √(raw speed), clamped: the path slows down in its tight turns instead of
+        // turning sharply at full speed. Normalized so that the mean speed is v̄.
+        let mean = total / (steps.len().max(1) as f64);
+        let mut clock = Vec::with_capacity(steps.len() + 1);
+        clock.push(0.0);
+        let mut t = 0.0;
+        for ds in &steps {
+            let g = (ds / mean.max(1e-12)).sqrt().clamp(0.3, 1.25);
+            t += ds / g;
+            clock.push(t);
+        }
+        let scale = if t > 0.0 {
+            total / (self.mean_speed_mm_s * t)
+        } else {
+            1.0
+        };
+        for c in clock.iter_mut() {
+            *c *= scale;
+        }
+        self.arc = clock;
     }
 
     fn position(&self, t: f64) -> Vector3<f64> {
-        let w = core::f64::consts::TAU / 40.0;
-        let v = self.mean_speed_mm_s;
-        let s = v * t + v * 0.2 * (1.0 - (w * t).cos()) / w;
+        let s = t;
         if !(s > 0.0) {
             return Vector3::zeros();
         }

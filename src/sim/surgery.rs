@@ -816,12 +816,18 @@ impl Surgery {
 }
 
 /// The dentist's hand on the handpiece: springs pulling the file toward the canal axis with the
-/// tip `withdraw_mm` above the entrance (1.5 N/mm, 100 N·mm/rad), as the wrench on the file in
+/// tip `withdraw_mm` above the entrance (1.5 N/mm, 100 N·mm/rad, at most 1 N and 20 N·mm), as the wrench on the file in
 /// {F} about its origin.
 fn hand_wrench(file_in_canal: &Isometry3<f64>, withdraw_mm: f64) -> Wrench<f64> {
     let target = Isometry3::translation(0.0, 0.0, -FILE_TIP_MM - withdraw_mm);
     let e = file_in_canal.inverse() * target;
-    Wrench::new(e.translation.vector * 1.5, e.rotation.scaled_axis() * 100.0)
+    // A gentle hand: at most 1 N and 20 N·mm.
+    let f = e.translation.vector * 1.5;
+    let t = e.rotation.scaled_axis() * 100.0;
+    Wrench::new(
+        f * (1.0 / f.norm()).min(1.0),
+        t * (20.0 / t.norm()).min(1.0),
+    )
 }
 
 /// Joints that put the file at `offset_mm` (in {P0} axes) from the registered relation: a few

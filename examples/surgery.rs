@@ -34,6 +34,13 @@ use endoctl::sim::surgery::{AuditEntry, Record, Summary, Surgery, SurgeryConfig}
 use endoctl::workflow::State;
 use plotters::prelude::*;
 
+/// CPU time of this thread, s (Linux `schedstat`; `None` elsewhere).
+fn cpu_time_s() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
 fn arg<'a>(args: &'a [String], name: &str) -> Option<&'a str> {
     args.iter()
         .position(|a| a == name)
@@ -53,7 +60,13 @@ fn state_name(s: State) -> &'static str {
     }
 }
 
-fn json(summary: &Summary, config: &SurgeryConfig, realtime: f64, wall_s: f64) -> String {
+fn json(
+    summary: &Summary,
+    config: &SurgeryConfig,
+    realtime: f64,
+    wall_s: f64,
+    cpu_s: Option<f64>,
+) -> String {
     let mut s = String::new();
     let files: Vec<String> = summary
         .files
@@ -74,7 +87,7 @@ fn json(summary: &Summary, config: &SurgeryConfig, realtime: f64, wall_s: f64) -
 \"max_lateral_force_measured_n\":{:.4},\"max_axial_torque_measured_mnm\":{:.4},\"s2_lateral_force_n\":3.9,\"s2_axial_torque_mnm\":12.0,\
 \"max_alignment_error_mm\":{:.4},\"mean_alignment_error_mm\":{:.4},\"working_length_mm\":{:.2},\
 \"volume_before_mm3\":{:.3},\"volume_after_mm3\":{:.3},\"enlarge_ratio\":{:.3},\"length_before_mm\":{:.2},\"length_after_mm\":{:.2},\
-\"final_state\":\"{}\",\"fault\":{},\"sim_time_s\":{:.3},\"wall_time_s\":{:.4},\"realtime_factor\":{:.1},\"ticks\":{}}}",
+\"final_state\":\"{}\",\"fault\":{},\"sim_time_s\":{:.3},\"wall_time_s\":{:.4},\"realtime_factor\":{:.1},\"cpu_time_s\":{},\"realtime_factor_cpu\":{},\"ticks\":{}}}",
         summary.success,
         config.seed,
         files.join(","),
@@ -95,6 +108,11 @@ fn json(summary: &Summary, config: &SurgeryConfig, realtime: f64, wall_s: f64) -
         summary.sim_time_s,
         wall_s,
         realtime,
+        cpu_s.map_or("null".to_string(), |c| format!("{c:.4}")),
+        cpu_s.map_or("null".to_string(), |c| format!(
+            "{:.1}",
+            summary.sim_time_s / c
+        )),
         summary.ticks,
     );
     s
@@ -442,6 +460,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     std::fs::create_dir_all(&out)?;
 
     let wall = Instant::now();
+    let cpu0 = cpu_time_s();
     let mut sim = Surgery::new(config.clone())?;
     let summary = sim.run(10.0, |p| {
         if !quiet {
@@ -458,9 +477,10 @@ fn main() -> Result<(), Box<dyn Error>> {
         }
     });
     let wall_s = wall.elapsed().as_secs_f64();
+    let cpu_s = cpu_time_s().zip(cpu0).map(|(b, a)| b - a);
     let realtime = summary.sim_time_s / wall_s;
 
-    let j = json(&summary, &config, realtime, wall_s);
+    let j = json(&summary, &config, realtime, wall_s, cpu_s);
     std::fs::write(out.join("summary.json"), format!("{j}\n"))?;
     std::fs::write(out.join("telemetry.csv"), csv(sim.records()))?;
     std::fs::write(out.join("audit.log"), audit_log(sim.audit(), &config))?;
@@ -470,6 +490,12 @@ fn main() -> Result<(), Box<dyn Error>> {
         println!("{j}");
     } else {
         print!("{}", human(&summary, &config, realtime, wall_s));
+        if let Some(c) = cpu_s {
+            println!(
+                "  simulation CPU time {c:.3} s: {:.0}× real time per CPU second",
+                summary.sim_time_s / c
+            );
+        }
         println!("  audit log:");
         for line in audit_log(sim.audit(), &config).lines().skip(2) {
             println!("    {line}");

@@ -22,7 +22,7 @@
 //!   where h(s) is the dentin hardness (seeded, per 0.5 mm segment) and D the debris packed in
 //!   the flutes. D grows with the volume cut and is cleared slowly while cutting forward and
 //!   quickly while reversing: torque rises while the file binds and falls after a Reverse.
-//! - **Lateral.** At points every 0.5 mm down the inserted part and at the tip, the file axis'
+//! - **Lateral.** At points every 1 mm down the inserted part and at the tip, the file axis'
 //!   offset e from the centreline beyond the clearance R − r_file pushes the file back toward the
 //!   centreline with a wall spring (k_l per mm of canal) in series with the file's own bending
 //!   compliance at that point ([`FileSpec::compliance_mm_per_n`], the library's Eq. 25 model of
@@ -244,7 +244,8 @@ pub struct Contact {
 
 /// Grid step of the canal, mm.
 pub const CELL_MM: f64 = 0.1;
-const LATERAL_STEP_MM: f64 = 0.5;
+const LATERAL_STEP_MM: f64 = 1.0;
+const HARDNESS_STEP_MM: f64 = 0.5;
 
 /// A canal being shaped.
 #[derive(Clone, Debug)]
@@ -269,7 +270,7 @@ impl Canal {
     /// ```
     pub fn new(spec: CanalSpec, params: ContactParams, noise: &mut Noise) -> Self {
         let n = ((spec.length_mm + 3.0) / CELL_MM).ceil() as usize;
-        let per_segment = (LATERAL_STEP_MM / CELL_MM).round().max(1.0) as usize;
+        let per_segment = (HARDNESS_STEP_MM / CELL_MM).round().max(1.0) as usize;
         let mut radius0 = Vec::with_capacity(n);
         let mut hardness = Vec::with_capacity(n);
         let mut h = 1.0;
@@ -390,39 +391,33 @@ impl Canal {
         // Axial: f = β L(d_r − c f), bisection on f.
         let d_robot = out.tip_depth_mm;
         let (beta, c) = (p.axial_ratio, p.axial_compliance_mm_per_n);
-        let rigid = self.wall_load(file, d_robot);
-        let f_rigid = beta * rigid.0;
-        let (mut f, mut d, mut torque_integral) = (0.0, d_robot, rigid.2);
-        if f_rigid > 0.0 {
-            // g(f) = β L(d_r − c f) − f is decreasing; safeguarded Newton, warm-started from the
-            // previous tick's force.
-            let (mut lo, mut hi) = (0.0, f_rigid);
-            f = if self.last_axial_n > 0.0 && self.last_axial_n < f_rigid {
-                self.last_axial_n
-            } else {
-                f_rigid
-            };
-            for _ in 0..5 {
-                let (l, dl, ti) = self.wall_load(file, d_robot - c * f);
-                torque_integral = ti;
-                let g = beta * l - f;
-                if g > 0.0 {
-                    lo = f;
-                } else {
-                    hi = f;
-                }
-                if g.abs() < 1e-5 {
-                    break;
-                }
-                let next = f + g / (1.0 + beta * c * dl);
-                f = if next > lo && next < hi {
-                    next
-                } else {
-                    0.5 * (lo + hi)
-                };
+        // g(f) = β L(d_r − c f) − f is decreasing in f, g(0) ≥ 0: safeguarded Newton,
+        // warm-started from the previous tick's force (one or two passes in steady contact).
+        let mut f = self.last_axial_n.max(0.0);
+        let (mut lo, mut hi) = (0.0, f64::INFINITY);
+        let mut torque_integral = 0.0;
+        for _ in 0..8 {
+            let (l, dl, ti) = self.wall_load(file, d_robot - c * f);
+            torque_integral = ti;
+            let g = beta * l - f;
+            if g.abs() < 1e-5 {
+                break;
             }
-            d = d_robot - c * f;
+            if g > 0.0 {
+                lo = f;
+            } else {
+                hi = f;
+            }
+            let next = f + g / (1.0 + beta * c * dl);
+            f = if next > lo && next < hi {
+                next
+            } else if hi.is_finite() {
+                0.5 * (lo + hi)
+            } else {
+                lo + g.abs()
+            };
         }
+        let d = d_robot - c * f;
         self.last_axial_n = f;
         out.tip_depth_mm = d;
         out.axial_force_n = f;

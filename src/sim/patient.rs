@@ -153,7 +153,7 @@ impl Motion {
         // scale changes the arc length).
         let needed = mean_speed_mm_s * horizon_s * 1.5 + 1.0;
         for _ in 0..2 {
-            // Table step: about 0.1 mm of arc, from the mean raw speed over a first stretch.
+            // Table step: about 0.25 mm of arc, from the mean raw speed over a first stretch.
             let probe = 200.0;
             let mut length = 0.0;
             let mut prev = path.raw(0.0);
@@ -162,7 +162,7 @@ impl Motion {
                 length += (p - prev).norm();
                 prev = p;
             }
-            path.du = (0.1 * probe / length.max(1e-9)).clamp(1e-4, 1.0);
+            path.du = (0.25 * probe / length.max(1e-9)).clamp(1e-4, 1.0);
             path.build_arc(needed);
             let mut max = 1e-9_f64;
             for k in (0..path.arc.len()).step_by(10) {

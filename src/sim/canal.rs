@@ -362,6 +362,20 @@ impl Canal {
     /// The contact for the file pose `file_in_canal` = ᴾT_F and its spin relative to the canal
     /// `rpm` (signed: > 0 forward, < 0 reversed; the handpiece's speed plus the patient's twist
     /// about the file axis).
+    ///
+    /// ```
+    /// use endoctl::nalgebra::Isometry3;
+    /// use endoctl::sim::{FILE_TIP_MM, Noise, canal::{Canal, CanalSpec, ContactParams, PROTAPER}};
+    /// let mut canal = Canal::new(CanalSpec::training(), ContactParams::default(), &mut Noise::new(1));
+    /// let s1 = PROTAPER[0];
+    /// // Tip 9 mm down the canal axis: the file is wedged, the canal pushes it back (f_z < 0).
+    /// let pose = Isometry3::translation(0.0, 0.0, 9.0 - FILE_TIP_MM);
+    /// let c = canal.contact(&s1, &pose, 150.0);
+    /// assert!(c.wrench.force.z < 0.0 && c.tip_depth_mm < 9.0);
+    /// assert!(c.wrench.torque.z < 0.0); // forward spin: the wall resists
+    /// canal.cut(&s1, c.tip_depth_mm, 150.0, 1.0);
+    /// assert!(canal.volume_mm3() > canal.initial_volume_mm3());
+    /// ```
     pub fn contact(
         &mut self,
         file: &FileSpec,

@@ -65,6 +65,20 @@ pub struct WorkflowConfig<T: Real> {
     pub lateral_force_limit_n: T,
     /// S2 instant limit on |τ_z|, N·mm (> 0). Default 12 N·mm.
     pub axial_torque_limit_nmm: T,
+    /// S2 sustained tier on the lateral force magnitude, N (> 0, below
+    /// [`lateral_force_limit_n`](Self::lateral_force_limit_n)): above it for
+    /// [`sustained_samples`](Self::sustained_samples) observations in a row → Halt. Default 3.0 N.
+    pub sustained_lateral_force_n: T,
+    /// S2 sustained tier on |τ_z|, N·mm (> 0, below
+    /// [`axial_torque_limit_nmm`](Self::axial_torque_limit_nmm)): above it for
+    /// [`sustained_samples`](Self::sustained_samples) observations in a row → Halt. Default
+    /// 10 N·mm (between the 8 N·mm reverse threshold and the 12 N·mm instant limit: a reverse that
+    /// does not release the file within the window is stopped before the instant limit).
+    pub sustained_axial_torque_nmm: T,
+    /// Consecutive over-tier observations that trip a sustained limit (≥ 1). Counted per
+    /// workflow step with a valid wrench in the automated states; at 500 Hz the default 50 is
+    /// 100 ms.
+    pub sustained_samples: u32,
     /// S3 limit on the alignment (tracking) error, mm (> 0). Default 1.5 mm.
     pub tracking_error_limit_mm: T,
     /// S3 limit on the (filtered) patient speed, mm/s (> 0). Default 2.5 mm/s.
@@ -87,6 +101,9 @@ impl<T: Real> Default for WorkflowConfig<T> {
             working_length_mm: None,
             lateral_force_limit_n: lit(3.9),
             axial_torque_limit_nmm: lit(12.0),
+            sustained_lateral_force_n: lit(3.0),
+            sustained_axial_torque_nmm: lit(10.0),
+            sustained_samples: 50,
             tracking_error_limit_mm: lit(1.5),
             patient_speed_limit_mm_s: lit(2.5),
         }
@@ -181,6 +198,36 @@ impl<T: Real> WorkflowConfig<T> {
                 value: to_f32(self.reverse_torque_threshold_nmm),
             });
         }
+        positive("sustained_lateral_force_n", self.sustained_lateral_force_n)?;
+        positive(
+            "sustained_axial_torque_nmm",
+            self.sustained_axial_torque_nmm,
+        )?;
+        for (field, tier, limit) in [
+            (
+                "sustained_lateral_force_n",
+                self.sustained_lateral_force_n,
+                self.lateral_force_limit_n,
+            ),
+            (
+                "sustained_axial_torque_nmm",
+                self.sustained_axial_torque_nmm,
+                self.axial_torque_limit_nmm,
+            ),
+        ] {
+            if !(tier < limit) {
+                return Err(WorkflowError::NotOrdered {
+                    field,
+                    index: 0,
+                    value: to_f32(tier),
+                });
+            }
+        }
+        if self.sustained_samples == 0 {
+            return Err(WorkflowError::ZeroCount {
+                field: "sustained_samples",
+            });
+        }
         positive("tracking_error_limit_mm", self.tracking_error_limit_mm)?;
         positive("patient_speed_limit_mm_s", self.patient_speed_limit_mm_s)?;
         Ok(())
@@ -236,7 +283,7 @@ mod tests {
     #[test]
     fn every_scalar_field_is_checked() {
         type Set = fn(&mut WorkflowConfig<f64>, f64);
-        let fields: [(&str, Set); 13] = [
+        let fields: [(&str, Set); 15] = [
             ("insertion_force_n", |c, v| c.insertion_force_n = v),
             ("cleaning_force_steps_n", |c, v| {
                 c.cleaning_force_steps_n[0] = v
@@ -254,6 +301,12 @@ mod tests {
             ("lateral_force_limit_n", |c, v| c.lateral_force_limit_n = v),
             ("axial_torque_limit_nmm", |c, v| {
                 c.axial_torque_limit_nmm = v
+            }),
+            ("sustained_lateral_force_n", |c, v| {
+                c.sustained_lateral_force_n = v
+            }),
+            ("sustained_axial_torque_nmm", |c, v| {
+                c.sustained_axial_torque_nmm = v
             }),
             ("tracking_error_limit_mm", |c, v| {
                 c.tracking_error_limit_mm = v
@@ -317,6 +370,22 @@ mod tests {
         );
         c.reverse_torque_threshold_nmm = 11.9;
         assert!(c.validate().is_ok());
+        // The sustained tiers sit below the instant limits.
+        let mut c = ok();
+        c.sustained_lateral_force_n = 3.9;
+        assert_eq!(
+            field_of(c.validate().unwrap_err()),
+            "sustained_lateral_force_n"
+        );
+        let mut c = ok();
+        c.sustained_axial_torque_nmm = 12.5;
+        assert_eq!(
+            field_of(c.validate().unwrap_err()),
+            "sustained_axial_torque_nmm"
+        );
+        let mut c = ok();
+        c.sustained_samples = 0;
+        assert_eq!(field_of(c.validate().unwrap_err()), "sustained_samples");
     }
 
     #[test]

@@ -35,6 +35,10 @@ pub struct Workflow<T: Real, const N: usize = AUDIT_CAPACITY> {
     /// Since when |τ_z| has stayed within the reverse threshold in Cleaning & Shaping.
     within_since: Instant,
     consecutive_reverses: u8,
+    /// Consecutive automated observations above the sustained lateral-force tier.
+    over_lateral: u32,
+    /// Consecutive automated observations above the sustained axial-torque tier.
+    over_torque: u32,
     fault: Option<Reason>,
     audit: HistoryBuf<Transition, N>,
     transitions: u32,
@@ -67,6 +71,8 @@ impl<T: Real, const N: usize> Workflow<T, N> {
             force_step: 0,
             within_since: Instant::ZERO,
             consecutive_reverses: 0,
+            over_lateral: 0,
+            over_torque: 0,
             fault: None,
             audit: HistoryBuf::new(),
             transitions: 0,
@@ -306,13 +312,28 @@ impl<T: Real, const N: usize> Workflow<T, N> {
             return;
         }
         if !self.state.is_automated() {
+            self.over_lateral = 0;
+            self.over_torque = 0;
             return;
         }
         let c = &self.config;
+        let torque = obs.torque_z_nmm.abs();
+        // Sustained tier: consecutive observations above it (the counts survive the automated
+        // state changes, e.g. Cleaning & Shaping → Reverse, on purpose).
+        let count = |n: u32, over: bool| if over { n.saturating_add(1) } else { 0 };
+        self.over_lateral = count(
+            self.over_lateral,
+            obs.lateral_force_n > c.sustained_lateral_force_n,
+        );
+        self.over_torque = count(self.over_torque, torque > c.sustained_axial_torque_nmm);
         if obs.lateral_force_n > c.lateral_force_limit_n {
             self.halt(now, Reason::LateralForceLimit);
-        } else if obs.torque_z_nmm.abs() > c.axial_torque_limit_nmm {
+        } else if torque > c.axial_torque_limit_nmm {
             self.halt(now, Reason::AxialTorqueLimit);
+        } else if self.over_lateral >= c.sustained_samples {
+            self.halt(now, Reason::SustainedLateralForce);
+        } else if self.over_torque >= c.sustained_samples {
+            self.halt(now, Reason::SustainedAxialTorque);
         } else if !obs.tracking_valid {
             self.set_state(now, State::Troubleshooting, Reason::TrackingLost);
         } else if obs.patient_speed_mm_s > c.patient_speed_limit_mm_s {
@@ -659,6 +680,52 @@ mod tests {
         let mut o = quiet();
         o.lateral_force_n = 10.0;
         assert_eq!(wf.step(t(now), &o, None).state, State::Idle);
+    }
+
+    // F7: the sustained tier trips at exactly N observations in a row, not at N − 1, and a
+    // sample back below the tier restarts the count.
+    #[test]
+    fn s2_sustained_tier_at_n_minus_1_and_n_samples() {
+        let n = WorkflowConfig::<f64>::with_working_length(WL).sustained_samples;
+        assert_eq!(n, 50);
+        for (state, lateral, torque, reason) in [
+            (State::Insertion, 3.2, 0.0, Reason::SustainedLateralForce),
+            (State::Disengage, 3.2, 0.0, Reason::SustainedLateralForce),
+            // In Reverse the reversing torque is expected, but not above the tier for 100 ms.
+            (State::Reverse, 0.0, -10.5, Reason::SustainedAxialTorque),
+        ] {
+            let (mut wf, mut now) = reach(state);
+            let mut o = quiet();
+            o.lateral_force_n = lateral;
+            o.torque_z_nmm = torque;
+            // N − 1 over the tier, one below it, N − 1 again: no halt.
+            for k in 0..(2 * n - 1) {
+                let mut obs = o;
+                if k == n - 1 {
+                    obs = quiet();
+                }
+                let out = wf.step(t(now), &obs, None);
+                now += 1_000;
+                assert_eq!(out.state, state, "{state:?} sample {k}");
+            }
+            // The N-th in a row halts, in that tick.
+            let out = wf.step(t(now), &o, None);
+            assert_eq!(out.state, State::Halted, "{state:?}");
+            assert_eq!(out.fault, Some(reason));
+            assert!(!out.allow_motion && !out.handpiece.enabled);
+        }
+        // A torque above the tier in Cleaning & Shaping reverses first (one sample).
+        let (mut wf, now) = reach(State::CleaningShaping);
+        let out = wf.step(t(now), &Observation::new(1.0, -0.4, 10.5), None);
+        assert_eq!(out.state, State::Reverse);
+        // In HRC there is no count.
+        let (mut wf, mut now) = reach(State::Idle);
+        let mut o = quiet();
+        o.lateral_force_n = 3.5;
+        for _ in 0..(2 * n) {
+            assert_eq!(wf.step(t(now), &o, None).state, State::Idle);
+            now += 1_000;
+        }
     }
 
     // F8: S3 halts.

@@ -22,7 +22,9 @@
 //! 2. Observation faults, in every state but Halted: a non-finite value → Halt (F2); the wrench
 //!    flagged invalid → Halt (F6). During the automated procedure only (Insertion, Cleaning &
 //!    Shaping, Reverse, Disengage): lateral force > 3.9 N or |τ_z| > 12 N·mm → Halt in the same
-//!    tick (S2, F7); no valid PTM pose → Troubleshooting (F4); patient speed > 2.5 mm/s or
+//!    tick (S2 instant tier, F7); lateral force > 3.0 N or |τ_z| > 10 N·mm for 50 observations in
+//!    a row (100 ms at 500 Hz) → Halt (S2 sustained tier, F7; the count restarts on one
+//!    observation below the tier and is zero outside the automated states); no valid PTM pose → Troubleshooting (F4); patient speed > 2.5 mm/s or
 //!    tracking error > 1.5 mm → Halt (S3, F8). In HRC the F/T sensor reads the dentist's hand
 //!    and the PTM loop is off, so S2/S3 are not applied there. Limits are exclusive: a value
 //!    equal to the limit is allowed. A clock that goes backwards → Halt (F9).

@@ -180,6 +180,12 @@ pub enum Reason {
     LateralForceLimit,
     /// → Halted: |τ_z| beyond the S2 instant limit (F7).
     AxialTorqueLimit,
+    /// → Halted: lateral force above the S2 sustained tier for the configured number of
+    /// observations in a row (F7).
+    SustainedLateralForce,
+    /// → Halted: |τ_z| above the S2 sustained tier for the configured number of observations in
+    /// a row (F7).
+    SustainedAxialTorque,
     /// → Halted: patient speed beyond the S3 limit (F8).
     PatientSpeed,
     /// → Halted: tracking error beyond the S3 limit (F8).

@@ -6,152 +6,15 @@
     clippy::indexing_slicing
 )]
 
-use endoctl::ft::{GravityModel, Wrench};
+use endoctl::ft::Wrench;
 use endoctl::meca500::JOINT_SPEED_LIMITS_RAD_S;
-use endoctl::nalgebra::{Isometry3, Vector3};
-use endoctl::ptm::Geometry;
+use endoctl::nalgebra::Vector3;
 use endoctl::workflow::{EVENTS, Event, State};
-use endoctl::{
-    Controller, ControllerConfig, Fault, Frames, Inputs, Instant, Sample, Tick, WrenchSample,
-};
+use endoctl::{Fault, Inputs, Instant};
 use proptest::prelude::*;
 
-const Q0: [f64; 6] = [0.0, 0.3, -0.4, 0.2, 0.8, 0.1];
-const TICK_US: u64 = 2_000;
-
-fn frames() -> Frames<f64> {
-    Frames {
-        base_in_flange: Isometry3::translation(0.0, 20.0, 10.0),
-        file_in_flange: Isometry3::translation(0.0, 0.0, 60.0),
-        sensor_in_file: Isometry3::translation(0.0, 0.0, -30.0),
-    }
-}
-
-fn config(working_length_mm: f64) -> ControllerConfig<f64> {
-    let g = GravityModel::new(0.0, Vector3::zeros(), Vector3::zeros(), Vector3::zeros()).unwrap();
-    ControllerConfig::new(working_length_mm, frames(), Geometry::posterior(), g)
-}
-
-/// A scripted rig: a still robot at `Q0`, a patient at the nominal PTM pose (or moved along the
-/// file axis), a synthetic wrench in {S} (= {F} axes here, zero-mass gravity model).
-struct Rig {
-    c: Controller<f64>,
-    t: u64,
-    geometry: Geometry<f64>,
-    /// Patient displacement along z of {F}, mm (negative: toward the file).
-    patient_z: f64,
-    force: Vector3<f64>,
-    torque_z: f64,
-    q: [f64; 6],
-}
-
-impl Rig {
-    fn new(working_length_mm: f64) -> Self {
-        Self {
-            c: Controller::new(config(working_length_mm)).unwrap(),
-            t: 0,
-            geometry: Geometry::posterior(),
-            patient_z: 0.0,
-            force: Vector3::zeros(),
-            torque_z: 0.0,
-            q: Q0,
-        }
-    }
-
-    fn now(&self) -> Instant {
-        Instant::from_micros(self.t)
-    }
-
-    fn lengths(&self) -> [f64; 6] {
-        let b_f = frames().file_in_base();
-        let p = b_f
-            * Isometry3::translation(0.0, 0.0, self.patient_z)
-            * b_f.inverse()
-            * self.geometry.nominal_pose();
-        self.geometry.string_lengths(&p)
-    }
-
-    fn inputs(&self) -> Inputs<f64> {
-        let at = self.now();
-        Inputs {
-            strings: Some(Sample {
-                value: self.lengths(),
-                at,
-            }),
-            wrench: Some(WrenchSample {
-                raw: Wrench::new(self.force, Vector3::new(0.0, 0.0, self.torque_z)),
-                at,
-                saturated: false,
-                fault: false,
-            }),
-            joints: Some(Sample { value: self.q, at }),
-            robot_fault: false,
-            event: None,
-            estop: false,
-        }
-    }
-
-    /// Advances the clock by one period and steps with `inputs`.
-    fn step_with(&mut self, f: impl FnOnce(&mut Inputs<f64>, Instant)) -> Tick<f64> {
-        self.t += TICK_US;
-        let mut i = self.inputs();
-        f(&mut i, self.now());
-        let tick = self.c.step(self.now(), &i);
-        check_command(&tick);
-        tick
-    }
-
-    fn step(&mut self) -> Tick<f64> {
-        self.step_with(|_, _| {})
-    }
-
-    fn event(&mut self, e: Event) -> Tick<f64> {
-        self.step_with(|i, _| i.event = Some(e))
-    }
-
-    /// PtmConnected, Register, Start → Insertion.
-    fn start(&mut self) {
-        self.step();
-        assert_eq!(self.event(Event::PtmConnected).state, State::Idle);
-        assert_eq!(self.event(Event::Register).state, State::Idle);
-        assert!(self.c.tracker().registered_pose().is_some());
-        let t = self.event(Event::Start);
-        assert_eq!(t.state, State::Insertion, "{:?}", t.faults);
-    }
-
-    /// Insertion with a push ramping to 0.5 N → CleaningShaping; returns the tick count.
-    fn drive_to_cleaning(&mut self) -> usize {
-        self.start();
-        for k in 0..400 {
-            self.force.z = -0.5 * (f64::from(k) / 250.0).min(1.0);
-            let t = self.step();
-            if t.state == State::CleaningShaping {
-                return k as usize;
-            }
-            assert_eq!(t.state, State::Insertion);
-        }
-        panic!("never reached CleaningShaping");
-    }
-}
-
-fn zero(t: &Tick<f64>) -> bool {
-    t.joint_velocities_rad_s.iter().all(|x| *x == 0.0)
-}
-
-/// Every command: finite and within the R3 joint-speed limits.
-fn check_command(t: &Tick<f64>) {
-    for (x, l) in t
-        .joint_velocities_rad_s
-        .iter()
-        .zip(JOINT_SPEED_LIMITS_RAD_S)
-    {
-        assert!(x.is_finite() && x.abs() <= l, "{x} > {l}");
-    }
-    assert!(t.handpiece.rpm.is_finite());
-    if t.state == State::Halted {
-        assert!(zero(t) && !t.handpiece.enabled);
-    }
-}
+mod common;
+use common::rig::*;
 
 #[test]
 fn happy_path_register_start_insert_reach_cleaning_shaping() {
@@ -463,16 +326,24 @@ fn f12_working_length_disengages_with_depth_from_the_ptm() {
     let mut disengaged = false;
     for _ in 0..400 {
         r.patient_z -= 0.004; // 2 mm/s toward the file: the depth grows
+        let pose_before = r.true_pose();
         let t = r.step();
         if t.state == State::Disengage {
-            assert!(t.telemetry.depth_mm >= 1.0 && t.telemetry.depth_mm < 1.01);
+            // One tick past the working length at most (robot ≈ 16 mm/s + patient 2 mm/s).
+            let d = t.telemetry.depth_mm;
+            assert!((1.0..1.05).contains(&d), "{d}");
             assert!(t.faults.contains(Fault::F12));
             assert!((t.telemetry.force_setpoint.force.z - 0.8).abs() < 1e-12);
             disengaged = true;
             break;
         }
         assert_eq!(t.state, State::Insertion);
-        assert!((t.telemetry.depth_mm + r.patient_z).abs() < 1e-6);
+        // The PTM depth is the true one (measured before this tick's command moved the robot):
+        // the patient's approach plus the robot's own insertion.
+        let p_d = *r.c.tracker().registered_pose().unwrap();
+        let (truth, _) = r.c.depth_and_alignment(&pose_before, &p_d);
+        assert!((t.telemetry.depth_mm - truth).abs() < 1e-6);
+        assert!(t.telemetry.depth_mm >= -r.patient_z - 1e-6);
     }
     assert!(disengaged);
 }

@@ -162,3 +162,4 @@ fn around_nominal_of(n: &Isometry3<f64>, t: [f64; 3], rpy_deg: [f64; 3]) -> Isom
         d.rotation * n.rotation,
     )
 }
+pub mod rig;

@@ -74,9 +74,33 @@
 //! (the workflow's Halted output). A Hold keeps the workflow's handpiece command (the last safe
 //! setpoint) and does not step the hybrid controller, whose state is kept for the next good tick.
 //!
-//! # Not covered here
-//! F11 (following error) and the S1 Cartesian envelope of F12 are not detected by this module:
-//! the caller's driver has to send [`Event::FollowingError`] / [`Event::WorkspaceExceeded`].
+//! # Following error (F11) and the S1 envelope (F12)
+//! - **F11.** A [`FollowingMonitor`] integrates the joint velocities this controller actually
+//!   commanded (after every clip and zeroing) into a reference and compares it with each fresh
+//!   joint sample, with a latency allowance ([`FollowingConfig`]); beyond it →
+//!   [`Event::FollowingError`] → Halt in the same tick. In Halted, after a timing fault or a gap
+//!   in the joint samples the reference is re-anchored to the next measurement (there is no
+//!   command whose effect is known to compare against).
+//! - **S1.** In the automated states every valid PTM pose is checked against the
+//!   [`Envelope`] (depth, lateral offset and tilt of the file relative to the registered canal
+//!   axis); outside → [`Event::WorkspaceExceeded`] → Halt in the same tick. In HRC the dentist
+//!   guides the handpiece and no envelope applies.
+//!
+//! # Sample counters (F1)
+//! Inputs carry sample *times*, not counters: a driver whose counter did not advance reports the
+//! time of the last sample that did (the ATI codec's freshness check does this), so the age
+//! check here turns a frozen sensor into F1 after [`ControllerConfig::max_age_wrench`].
+//!
+//! # After a Hold
+//! The first good tick after a Hold resets both hybrid controllers (admittance and PD state): the
+//! robot stood still during the Hold, so resuming from the filter state of before it would
+//! command a step the plant never saw (and the PD's derivative would kick on the gap).
+
+mod envelope;
+mod following;
+
+pub use envelope::{Envelope, EnvelopeAxis, EnvelopeViolation};
+pub use following::{FollowingConfig, FollowingError, FollowingMonitor};
 
 use core::fmt;
 
@@ -158,6 +182,10 @@ pub struct ControllerConfig<T: Real> {
     pub workflow: WorkflowConfig<T>,
     /// Twist mapper configuration; `flange_to_file` is overwritten from `frames`.
     pub mapper: TwistMapperConfig<T>,
+    /// The S1 envelope checked in the automated states (F12). Default [`Envelope::s1`].
+    pub envelope: Envelope<T>,
+    /// The following-error limits (F11). Default [`FollowingConfig::default`].
+    pub following: FollowingConfig<T>,
 }
 
 impl<T: Real> ControllerConfig<T> {
@@ -188,6 +216,8 @@ impl<T: Real> ControllerConfig<T> {
             file: FileModel::protaper_s1(),
             workflow: WorkflowConfig::with_working_length(working_length_mm),
             mapper: TwistMapperConfig::new(frames.file_in_flange),
+            envelope: Envelope::s1(),
+            following: FollowingConfig::default(),
         }
     }
 
@@ -246,6 +276,21 @@ impl<T: Real> ControllerConfig<T> {
                 return Err(ConfigError::Invalid { field });
             }
         }
+        self.envelope
+            .validate()
+            .map_err(|field| ConfigError::Invalid { field })?;
+        if self
+            .workflow
+            .working_length_mm
+            .is_some_and(|wl| !(wl <= self.envelope.depth_max_mm))
+        {
+            return Err(ConfigError::Invalid {
+                field: "envelope.depth_max_mm (below the working length)",
+            });
+        }
+        self.following
+            .validate()
+            .map_err(|field| ConfigError::Invalid { field })?;
         if u64::from(self.hybrid.tick_hz).checked_mul(self.period.as_micros()) != Some(1_000_000) {
             return Err(ConfigError::Invalid {
                 field: "hybrid.tick_hz (must be 1 / period)",
@@ -361,7 +406,7 @@ pub enum Fault {
     F9,
     /// Robot link lost or robot in error.
     F10,
-    /// Robot does not follow (not detected here; see module docs).
+    /// Robot does not follow its commands.
     F11,
     /// Working length or workspace exceeded, or the arm near a singularity.
     F12,
@@ -408,6 +453,8 @@ pub struct Telemetry<T: Real> {
     pub alignment_error_mm: T,
     /// Insertion depth −e_z, mm (module docs; last valid value).
     pub depth_mm: T,
+    /// Tilt of the file axis from the registered canal axis, rad (last valid value).
+    pub tilt_rad: T,
     /// Filtered patient speed, mm/s.
     pub patient_speed_mm_s: T,
     /// The workflow's desired wrench on the file in {F}.
@@ -486,6 +533,15 @@ pub struct Controller<T: Real> {
     last_pose: Option<(Instant, Vector3<T>)>,
     speed: T,
     state: State,
+    /// ᴮT_F and its inverse (depth, alignment, tilt).
+    file_in_base: Isometry3<T>,
+    base_in_file: Isometry3<T>,
+    following: FollowingMonitor<T>,
+    /// The last command sent and when (F11).
+    last_command: Option<(Instant, [T; DOF])>,
+    /// The previous tick was a Hold.
+    held: bool,
+    tilt: T,
 }
 
 /// Why a tick holds (picks the halting event when the hold times out).
@@ -582,6 +638,12 @@ impl<T: Real> Controller<T> {
             last_pose: None,
             speed: T::zero(),
             state: State::Idle,
+            file_in_base: config.frames.file_in_base(),
+            base_in_file: config.frames.file_in_base().inverse(),
+            following: FollowingMonitor::new(config.following),
+            last_command: None,
+            held: false,
+            tilt: T::zero(),
             config,
         })
     }
@@ -609,8 +671,21 @@ impl<T: Real> Controller<T> {
     /// The depth −e_z and alignment error √(e_x² + e_y²) (mm) of a PTM pose `p_s` against the
     /// registered `p_d` (module docs).
     pub fn depth_and_alignment(&self, p_s: &Isometry3<T>, p_d: &Isometry3<T>) -> (T, T) {
-        let e = self.hybrid.pose_error(p_s, p_d);
-        (-e.z, (e.x * e.x + e.y * e.y).sqrt())
+        let (depth, align, _) = self.depth_alignment_tilt(p_s, p_d);
+        (depth, align)
+    }
+
+    /// Depth (mm), alignment error (mm) and tilt of the file axis (rad) of `p_s` against `p_d`
+    /// (module docs; the tilt as [`Envelope::tilt_rad`]).
+    pub fn depth_alignment_tilt(&self, p_s: &Isometry3<T>, p_d: &Isometry3<T>) -> (T, T, T) {
+        // M = ᶠT_B p_s p_d⁻¹ ᴮT_F (the translation equals the hybrid's pose error's).
+        let m = self.base_in_file * p_s * p_d.inverse() * self.file_in_base;
+        let t = m.translation.vector;
+        (
+            -t.z,
+            (t.x * t.x + t.y * t.y).sqrt(),
+            Envelope::tilt_rad(&m.rotation),
+        )
     }
 
     /// One control tick (module docs). Infallible, bounded, allocation-free.
@@ -672,6 +747,21 @@ impl<T: Real> Controller<T> {
         {
             faults.insert(Fault::F12);
             fault_event = Some(Event::WorkspaceExceeded);
+        }
+        // F11: the measured joints against the integral of what was commanded.
+        match (joints.as_ref(), self.last_command) {
+            (Some(q), Some((at, qd))) if state != State::Halted && !cause.timing => {
+                let dt = fresh_now.saturating_duration_since(at).as_secs_real::<T>();
+                if self.following.check(q, &qd, dt).is_err() {
+                    faults.insert(Fault::F11);
+                    fault_event = Some(Event::FollowingError);
+                }
+            }
+            (Some(q), _) => {
+                self.following.reanchor();
+                let _ = self.following.check(q, &[T::zero(); DOF], T::zero());
+            }
+            (None, _) => self.following.reanchor(),
         }
         let flange = joints.as_ref().map(flange_pose);
         if inputs.robot_fault {
@@ -794,9 +884,17 @@ impl<T: Real> Controller<T> {
         }
         match (pose, registered) {
             (Some(p_s), Some(p_d)) => {
-                let (depth, align) = self.depth_and_alignment(&p_s, &p_d);
+                let (depth, align, tilt) = self.depth_alignment_tilt(&p_s, &p_d);
                 obs.depth_mm = depth;
                 obs.tracking_error_mm = align;
+                self.tilt = tilt;
+                // S1 (F12): outside the envelope during the automated procedure → Halt.
+                if automated && self.config.envelope.check(depth, align, tilt).is_err() {
+                    faults.insert(Fault::F12);
+                    if fault_event.is_none() {
+                        fault_event = Some(Event::WorkspaceExceeded);
+                    }
+                }
                 // The anchor (patient) position in the robot base {G}: ᴳT_R ᴿT_B p_s.
                 let p_g = flange.map(|g_r| {
                     (g_r * self.config.frames.base_in_flange * p_s)
@@ -863,7 +961,11 @@ impl<T: Real> Controller<T> {
             self.timing_faults = 0;
         }
 
-        // Motion.
+        // Motion. The first good tick after a Hold starts the filters afresh (module docs).
+        if self.held && !hold {
+            self.hybrid.reset();
+            self.hrc.reset();
+        }
         let mut qd = [T::zero(); DOF];
         let mut deflection = None;
         let mut broken = false;
@@ -939,6 +1041,8 @@ impl<T: Real> Controller<T> {
         if !hold {
             self.hold_since = None;
         }
+        self.held = hold;
+        self.last_command = Some((fresh_now, qd));
         let handpiece = if out.allow_motion {
             out.handpiece
         } else {
@@ -971,6 +1075,7 @@ impl<T: Real> Controller<T> {
                 pose,
                 alignment_error_mm: obs_used.tracking_error_mm,
                 depth_mm: obs_used.depth_mm,
+                tilt_rad: self.tilt,
                 patient_speed_mm_s: self.speed,
                 force_setpoint: out.desired_wrench,
                 wrench: self.last_wrench,

@@ -474,6 +474,7 @@ proptest! {
             i.estop = s.estop;
             i.robot_fault = s.robot_fault;
             let t = r.c.step(now, &i);
+            r.apply(&t, s.dt_us.max(0) as u64);
             for (x, l) in t.joint_velocities_rad_s.iter().zip(JOINT_SPEED_LIMITS_RAD_S) {
                 prop_assert!(x.is_finite() && x.abs() <= l);
             }

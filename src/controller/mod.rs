@@ -1049,7 +1049,12 @@ impl<T: Real> Controller<T> {
             Handpiece::off()
         };
         match out.fault {
-            Some(Reason::LateralForceLimit | Reason::AxialTorqueLimit) => {
+            Some(
+                Reason::LateralForceLimit
+                | Reason::AxialTorqueLimit
+                | Reason::SustainedLateralForce
+                | Reason::SustainedAxialTorque,
+            ) => {
                 faults.insert(Fault::F7);
             }
             Some(Reason::PatientSpeed | Reason::TrackingError) => faults.insert(Fault::F8),

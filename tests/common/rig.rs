@@ -41,6 +41,8 @@ pub struct Rig {
     pub geometry: Geometry<f64>,
     /// Patient displacement along z of {F}, mm (negative: toward the file).
     pub patient_z: f64,
+    /// Patient rotation about x of {F} (through the {F} origin), rad.
+    pub patient_rx: f64,
     pub force: Vector3<f64>,
     pub torque_z: f64,
     pub q: [f64; 6],
@@ -53,6 +55,7 @@ impl Rig {
             t: 0,
             geometry: Geometry::posterior(),
             patient_z: 0.0,
+            patient_rx: 0.0,
             force: Vector3::zeros(),
             torque_z: 0.0,
             q: Q0,
@@ -76,6 +79,7 @@ impl Rig {
             * b
             * b_f
             * Isometry3::translation(0.0, 0.0, self.patient_z)
+            * Isometry3::rotation(Vector3::x() * self.patient_rx)
             * b_f.inverse()
             * self.geometry.nominal_pose();
         (flange_pose(&self.q) * b).inverse() * anchor

@@ -310,3 +310,38 @@ fn f9_stall_is_not_integrated() {
     assert!(zero(&t) && t.faults.contains(Fault::F9) && t.telemetry.hold);
     let _ = Instant::ZERO;
 }
+
+// F1: a Hold keeps the last safe setpoint. The first good tick after it restarts the filters
+// but keeps the admittance offset (the depth reached), so the command resumes where it was —
+// no step, no derivative kick — and the file never backs out while Insertion pushes on.
+// (Clearing the offset, as a full reset does, pulled the file back at k_p × depth: the first
+// command after the Hold dropped to 58 % and the depth fell.)
+#[test]
+fn after_a_hold_the_command_resumes_without_backing_out() {
+    let mut r = rig_in(State::Insertion);
+    let norm = |t: &Tick<f64>| {
+        t.joint_velocities_rad_s
+            .iter()
+            .map(|v| v * v)
+            .sum::<f64>()
+            .sqrt()
+    };
+    let mut before = r.step();
+    for _ in 0..100 {
+        before = r.step();
+    }
+    assert_eq!(before.state, State::Insertion);
+    let t = r.step_with(|i, _| i.wrench = None);
+    assert!(zero(&t) && t.telemetry.hold);
+    let after = r.step();
+    assert!(!after.telemetry.hold && after.state == State::Insertion);
+    let (b, a) = (norm(&before), norm(&after));
+    assert!(b > 0.0 && (a - b).abs() < 0.1 * b, "before {b}, first after the hold {a}");
+    let mut depth = after.telemetry.depth_mm;
+    assert!(depth >= t.telemetry.depth_mm - 1e-9);
+    for _ in 0..100 {
+        let later = r.step();
+        assert!(later.telemetry.depth_mm >= depth - 1e-9, "{later:?}");
+        depth = later.telemetry.depth_mm;
+    }
+}

@@ -301,13 +301,30 @@ impl<T: Real> Hybrid<T> {
     }
 
     /// Clears every state: filters, the held velocity, the offset, the tick phase. Call it when
-    /// the workflow (re-)enters a controlled state.
+    /// a new registration p_d starts a procedure (the offset is relative to p_d).
     pub fn reset(&mut self) {
+        self.reset_filters();
+        self.offset = Vector6::zeros();
+    }
+
+    /// Clears the dynamic state (admittance filters, the PD's derivative memory, the held
+    /// velocity, the tick phase, the deflection estimate) but **keeps the offset** p_adm: the
+    /// setpoint the admittance has reached (e.g. the insertion depth). Call it when the desired
+    /// wrench changes between automated states, or after a Hold: resetting the offset there would
+    /// move the position target back to the registered pose and pull the file out of the canal
+    /// at k_p × depth.
+    ///
+    /// ```
+    /// use endoctl::control::{Hybrid, HybridParams, Variant};
+    /// let mut h = Hybrid::<f64>::new(HybridParams::table_ii(Variant::Hybrid)).unwrap();
+    /// h.reset_filters();
+    /// h.reset();
+    /// ```
+    pub fn reset_filters(&mut self) {
         self.admittance.reset();
         self.pd.reset();
         self.tick = 0;
         self.held = Vector6::zeros();
-        self.offset = Vector6::zeros();
         self.deflection = None;
     }
 

@@ -63,7 +63,12 @@
 //! 8. **Motion.** Hybrid mode: [`Hybrid::step`] with the workflow's desired wrench (the variant is
 //!    the configured one). HRC mode (Idle, Troubleshooting): a second [`Hybrid`] with
 //!    [`Variant::AdmittanceOnly`] and zero desired wrench (the paper's HRC: the dentist's hand on
-//!    the handpiece is the measured wrench). Both are reset whenever the state changes. The
+//!    the handpiece is the measured wrench). On every state change both restart their filters
+//!    ([`Hybrid::reset_filters`]); the hybrid's admittance offset p_adm — the position target
+//!    the admittance has reached, i.e. the depth — is kept between automated states (Insertion,
+//!    Cleaning & Shaping, Reverse, Disengage) and cleared ([`Hybrid::reset`]) on any other
+//!    change, so a new registration starts from zero and a change of desired wrench deep in the
+//!    canal never snaps the target back to the entrance. The
 //!    {F} twist goes through [`TwistMapper::joint_velocities`] (Eq. 1 with the TCP offset, the
 //!    singularity guard and the joint-speed scaling). A near-singular arm → Hold.
 //! 9. **Final check.** Any non-finite or over-limit joint velocity, or a failing block, zeroes the
@@ -92,9 +97,10 @@
 //! check here turns a frozen sensor into F1 after [`ControllerConfig::max_age_wrench`].
 //!
 //! # After a Hold
-//! The first good tick after a Hold resets both hybrid controllers (admittance and PD state): the
-//! robot stood still during the Hold, so resuming from the filter state of before it would
-//! command a step the plant never saw (and the PD's derivative would kick on the gap).
+//! The first good tick after a Hold restarts both hybrid controllers' filters (admittance and PD
+//! state, [`Hybrid::reset_filters`]) and keeps the offset (the last safe setpoint): the robot
+//! stood still during the Hold, so resuming from the filter state of before it would command a
+//! step the plant never saw (and the PD's derivative would kick on the gap).
 
 mod envelope;
 mod following;
@@ -688,6 +694,19 @@ impl<T: Real> Controller<T> {
         )
     }
 
+    /// The filters restart on every state change; the admittance offset (the position target,
+    /// e.g. the depth reached) is kept between automated states and cleared otherwise (module
+    /// docs).
+    fn on_state_change(&mut self, to: State) {
+        if self.state.is_automated() && to.is_automated() {
+            self.hybrid.reset_filters();
+        } else {
+            self.hybrid.reset();
+        }
+        self.hrc.reset();
+        self.state = to;
+    }
+
     /// One control tick (module docs). Infallible, bounded, allocation-free.
     pub fn step(&mut self, now: Instant, inputs: &Inputs<T>) -> Tick<T> {
         let mut faults = Faults::NONE;
@@ -953,9 +972,7 @@ impl<T: Real> Controller<T> {
             faults.insert(Fault::F13);
         }
         if out.state != self.state {
-            self.hybrid.reset();
-            self.hrc.reset();
-            self.state = out.state;
+            self.on_state_change(out.state);
         }
         if out.state == State::Halted && wf_event == Some(Event::Reset) {
             self.timing_faults = 0;
@@ -963,8 +980,8 @@ impl<T: Real> Controller<T> {
 
         // Motion. The first good tick after a Hold starts the filters afresh (module docs).
         if self.held && !hold {
-            self.hybrid.reset();
-            self.hrc.reset();
+            self.hybrid.reset_filters();
+            self.hrc.reset_filters();
         }
         let mut qd = [T::zero(); DOF];
         let mut deflection = None;
@@ -1034,9 +1051,7 @@ impl<T: Real> Controller<T> {
             qd = [T::zero(); DOF];
         }
         if out.state != self.state {
-            self.hybrid.reset();
-            self.hrc.reset();
-            self.state = out.state;
+            self.on_state_change(out.state);
         }
         if !hold {
             self.hold_since = None;

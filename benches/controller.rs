@@ -49,7 +49,11 @@ impl<T: Real> Rig<T> {
         )
         .unwrap();
         let geometry = Geometry::<T>::posterior();
-        let config = ControllerConfig::new(lit(20.0), frames, geometry, g);
+        let mut config = ControllerConfig::new(lit(20.0), frames, geometry, g);
+        // The bench's robot does not move (a consistent plant inside the timed loop would cost
+        // more than the tick). The F11 check runs every tick at the same cost whatever its
+        // tolerance; opening it keeps the scenario in Cleaning & Shaping instead of halting.
+        config.following.tolerance_rad = lit(1.0e3);
         Self {
             c: Controller::new(config).unwrap(),
             t: 0,

@@ -433,19 +433,28 @@ fn step_strategy() -> impl Strategy<Value = Step> {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
-    // F2, F1, F9, F13: random input sequences.
+    // F2, F1, F9, F12, F13: random input sequences. Properties: commands finite and within the
+    // configured joint-speed limits; Halted absorbing; the file never rotates in Halted,
+    // Troubleshooting or Idle; insertion never continues at or past the working length; every
+    // state change is in the audit ring.
     #[test]
     fn random_sequences_keep_commands_finite_bounded_and_halt_absorbing(
         start in any::<bool>(),
+        approach in 0.0f64..0.01,
         steps in prop::collection::vec(step_strategy(), 1..120),
     ) {
-        let mut r = Rig::new(20.0);
+        // A short working length that random motion can reach.
+        const WL: f64 = 1.5;
+        let mut r = Rig::new(WL);
+        let fraction = r.c.config().mapper.speed_fraction;
         if start {
             r.start();
         }
         for s in steps {
             r.t = (r.t as i64 + s.dt_us).max(0) as u64;
+            r.patient_z -= approach; // the patient drifts toward the file (depth grows)
             let before = r.c.state();
+            let transitions = r.c.workflow().transition_count();
             let now = r.now();
             let mut i = r.inputs();
             i.wrench.as_mut().unwrap().raw =
@@ -476,8 +485,19 @@ proptest! {
             let t = r.c.step(now, &i);
             r.apply(&t, s.dt_us.max(0) as u64);
             for (x, l) in t.joint_velocities_rad_s.iter().zip(JOINT_SPEED_LIMITS_RAD_S) {
-                prop_assert!(x.is_finite() && x.abs() <= l);
+                prop_assert!(x.is_finite() && x.abs() <= l * fraction * (1.0 + 1e-12));
             }
+            if matches!(t.state, State::Halted | State::Troubleshooting | State::Idle) {
+                prop_assert!(!t.handpiece.enabled && t.handpiece.rpm == 0.0);
+            }
+            if matches!(t.state, State::Insertion | State::CleaningShaping) {
+                prop_assert!(t.telemetry.depth_mm < WL, "{:?}", t);
+            }
+            if t.state != before {
+                prop_assert!(r.c.workflow().transition_count() > transitions);
+                prop_assert_eq!(r.c.workflow().audit().last().unwrap().to, t.state);
+            }
+            prop_assert_eq!(t.state, r.c.state());
             prop_assert!(t.handpiece.rpm.is_finite());
             prop_assert!(t.telemetry.depth_mm.is_finite());
             if t.state == State::Halted {

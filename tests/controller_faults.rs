@@ -91,9 +91,12 @@ fn a_fault_in_every_state() {
         // One-tick faults hold: zero command, state kept (F2 NaN joint, F1 stale wrench, F9 a
         // clock that does not advance).
         for (name, f, inject) in [
-            ("F2", Fault::F2, (|r: &mut Rig| {
-                r.step_with(|i, _| i.joints.as_mut().unwrap().value[1] = f64::NAN)
-            }) as Inject),
+            (
+                "F2",
+                Fault::F2,
+                (|r: &mut Rig| r.step_with(|i, _| i.joints.as_mut().unwrap().value[1] = f64::NAN))
+                    as Inject,
+            ),
             ("F1", Fault::F1, |r| r.step_with(|i, _| i.wrench = None)),
             ("F9", Fault::F9, |r| {
                 let now = r.now();
@@ -227,7 +230,10 @@ fn f4_snagged_string_holds_then_troubleshooting() {
     let snag = |i: &mut endoctl::Inputs<f64>| i.strings.as_mut().unwrap().value[1] += 4.0;
     for k in 1..limit {
         let t = r.step_with(|i, _| snag(i));
-        assert!(zero(&t) && t.telemetry.hold && t.faults.contains(Fault::F4), "{t:?}");
+        assert!(
+            zero(&t) && t.telemetry.hold && t.faults.contains(Fault::F4),
+            "{t:?}"
+        );
         assert_eq!(t.state, State::CleaningShaping, "tick {k}");
         assert!(t.telemetry.pose.is_none());
     }
@@ -271,7 +277,10 @@ fn f4_ill_conditioned_pose_goes_to_troubleshooting() {
     }
     let t = seen.expect("the condition never passed the limit");
     assert_eq!(t.state, State::Troubleshooting, "{t:?}");
-    assert!(t.faults.contains(Fault::F4) && t.telemetry.pose.is_none(), "{t:?}");
+    assert!(
+        t.faults.contains(Fault::F4) && t.telemetry.pose.is_none(),
+        "{t:?}"
+    );
     assert!(!t.handpiece.enabled);
     assert_eq!(last_reason(&r), Reason::PtmFault);
     assert!(t.telemetry.depth_mm > 0.0 && t.telemetry.depth_mm < 3.0);
@@ -336,7 +345,10 @@ fn after_a_hold_the_command_resumes_without_backing_out() {
     let after = r.step();
     assert!(!after.telemetry.hold && after.state == State::Insertion);
     let (b, a) = (norm(&before), norm(&after));
-    assert!(b > 0.0 && (a - b).abs() < 0.1 * b, "before {b}, first after the hold {a}");
+    assert!(
+        b > 0.0 && (a - b).abs() < 0.1 * b,
+        "before {b}, first after the hold {a}"
+    );
     let mut depth = after.telemetry.depth_mm;
     assert!(depth >= t.telemetry.depth_mm - 1e-9);
     for _ in 0..100 {

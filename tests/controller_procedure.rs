@@ -133,7 +133,10 @@ fn register_insert_clean_reverse_working_length_disengage_idle() {
         // A change of desired wrench never snaps the target back: in Cleaning & Shaping the
         // file does not back out from where it entered the state.
         if t.state == State::CleaningShaping {
-            assert!(t.telemetry.depth_mm > entry_depth - 0.05, "{t:?} {entry_depth}");
+            assert!(
+                t.telemetry.depth_mm > entry_depth - 0.05,
+                "{t:?} {entry_depth}"
+            );
         }
         if t.state == State::CleaningShaping {
             let f = -t.telemetry.force_setpoint.force.z;
@@ -176,12 +179,11 @@ fn register_insert_clean_reverse_working_length_disengage_idle() {
         ]
     );
     // Every state change is in the audit ring, at the tick it happened.
-    let audit: Vec<(u64, State)> = r
-        .c
-        .workflow()
-        .audit()
-        .map(|t| (t.at.as_micros(), t.to))
-        .collect();
+    let audit: Vec<(u64, State)> =
+        r.c.workflow()
+            .audit()
+            .map(|t| (t.at.as_micros(), t.to))
+            .collect();
     assert_eq!(audit, states);
     // Each Reverse lasts the configured 1 s (to the tick).
     for k in [2, 4] {
@@ -192,13 +194,20 @@ fn register_insert_clean_reverse_working_length_disengage_idle() {
     // 15 s), and no 0.8 N step before the working length.
     assert_eq!(setpoints.len(), 2, "{setpoints:?}");
     assert!((setpoints[0].1 - 0.4).abs() < 1e-12 && (setpoints[1].1 - 0.6).abs() < 1e-12);
-    assert_eq!(setpoints[1].0 - states[5].0, 15_000_000, "{setpoints:?} {states:?}");
+    assert_eq!(
+        setpoints[1].0 - states[5].0,
+        15_000_000,
+        "{setpoints:?} {states:?}"
+    );
     // The procedure reached the working length and came back out.
     let t_total = (states[7].0 - states[0].0) as f64 * 1e-6;
     assert!((20.0..60.0).contains(&t_total), "{t_total} s");
     assert!(r.c.workflow().max_depth_mm() >= WL);
     // The wrench stayed inside S2 and the canal was cut to the working length.
-    assert!(max_lateral < 0.1 && max_torque < 12.0, "{max_lateral} {max_torque}");
+    assert!(
+        max_lateral < 0.1 && max_torque < 12.0,
+        "{max_lateral} {max_torque}"
+    );
     assert!(canal.front_mm > WL - 1.0, "{}", canal.front_mm);
     // In Idle (HRC, no hand on the handpiece) the robot comes to rest.
     let mut last = r.step();

@@ -271,11 +271,15 @@ mod tests {
     // F14
     #[test]
     fn validation() {
-        let mut c = FollowingConfig::<f64>::default();
-        c.tolerance_rad = f64::NAN;
+        let c = FollowingConfig::<f64> {
+            tolerance_rad: f64::NAN,
+            ..Default::default()
+        };
         assert_eq!(c.validate(), Err("following.tolerance_rad"));
-        let mut c = FollowingConfig::<f64>::default();
-        c.time_constant = Duration::ZERO;
+        let c = FollowingConfig::<f64> {
+            time_constant: Duration::ZERO,
+            ..Default::default()
+        };
         assert_eq!(c.validate(), Err("following.time_constant"));
     }
 }

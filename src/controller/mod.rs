@@ -1179,6 +1179,28 @@ mod tests {
         c.speed_filter_alpha = 0.0;
         assert!(Controller::new(c).is_err());
         let mut c = config();
+        c.envelope.tilt_max_rad = 0.0;
+        assert_eq!(
+            Controller::new(c).err(),
+            Some(ConfigError::Invalid {
+                field: "envelope.tilt_max_rad"
+            })
+        );
+        let mut c = config();
+        c.envelope.depth_max_mm = 19.0; // the working length is 20 mm
+        assert!(Controller::new(c).is_err());
+        let mut c = config();
+        c.following.tolerance_rad = -1.0;
+        assert_eq!(
+            Controller::new(c).err(),
+            Some(ConfigError::Invalid {
+                field: "following.tolerance_rad"
+            })
+        );
+        let mut c = config();
+        c.workflow.sustained_samples = 0;
+        assert!(matches!(Controller::new(c), Err(ConfigError::Workflow(_))));
+        let mut c = config();
         c.mapper.speed_fraction = f64::NAN;
         assert!(matches!(
             Controller::new(c),

@@ -14,8 +14,8 @@
 //!   with its reason), `summary.json`, `force_torque.svg` (like the paper's Fig. 20: axial force
 //!   and its setpoint, lateral force, axial torque with the thresholds, state changes marked) and
 //!   `motion.svg` (like Fig. 18: patient motion and alignment error).
-//! - `--jerk`: a sudden 5 mm patient movement at 12 mm/s peak, 30 s in (the controller must halt);
-//!   `--slack`: string s3 comes loose 30 s in (Troubleshooting); `--ptm-noise-um`: the white
+//! - `--jerk`: a sudden 5 mm patient movement at 12 mm/s peak, 20 s in (the controller must halt);
+//!   `--slack`: string s3 comes loose 20 s in (Troubleshooting); `--ptm-noise-um`: the white
 //!   string noise (default 0.2 µm; see `endoctl::sim::surgery` on the F8 speed estimate).
 
 // Fixed-size arrays indexed by constant positions; a host tool, not library code.
@@ -446,7 +446,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     }
     if args.iter().any(|a| a == "--jerk") {
         config.jerks.push(Jerk {
-            at_s: 30.0,
+            at_s: 20.0,
             duration_s: 0.65,
             displacement_mm: Vector3::new(3.0, 4.0, 0.0),
         });
@@ -454,7 +454,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     if args.iter().any(|a| a == "--slack") {
         config.slack = Some(Slack {
             string: 2,
-            at_s: 30.0,
+            at_s: 20.0,
         });
     }
     std::fs::create_dir_all(&out)?;

@@ -140,3 +140,57 @@ fn clip_speed(cmd: [f64; DOF]) -> [f64; DOF] {
         .fold(1.0_f64, f64::max);
     cmd.map(|x| x / ratio)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn latency_speed_limit_and_velocity_timeout() {
+        let config = ArmConfig {
+            latency_ticks: 2,
+            ..ArmConfig::default()
+        };
+        let mut arm = Arm::new(config, [0.0; DOF]);
+        // 10 rad/s on J1 is beyond its 150°/s limit: the whole vector is scaled down.
+        let cmd = [10.0, 1.0, 0.0, 0.0, 0.0, 0.0];
+        for _ in 0..2 {
+            arm.command(Some(cmd));
+            arm.advance(0.002);
+            assert_eq!(arm.velocities(), [0.0; DOF]); // still in the latency pipe
+        }
+        arm.command(Some(cmd));
+        arm.advance(0.002);
+        let v = arm.velocities();
+        assert!((v[0] - JOINT_SPEED_LIMITS_RAD_S[0]).abs() < 1e-12);
+        assert!((v[1] - 0.1 * JOINT_SPEED_LIMITS_RAD_S[0]).abs() < 1e-12);
+        // The driver stops sending: the last command runs until the 50 ms timeout, then stops.
+        let mut moving_ticks = 0;
+        for _ in 0..40 {
+            arm.command(None);
+            arm.advance(0.002);
+            if arm.velocities()[0] != 0.0 {
+                moving_ticks += 1;
+            }
+        }
+        assert_eq!(arm.velocities(), [0.0; DOF]);
+        // Two commands were still in the pipe, then 25 ticks of 2 ms up to the timeout.
+        assert!((26..=28).contains(&moving_ticks), "{moving_ticks}");
+    }
+
+    #[test]
+    fn joints_stop_before_their_limits_and_non_finite_commands_stop() {
+        let mut arm = Arm::new(ArmConfig::default(), [0.0; DOF]);
+        for _ in 0..2000 {
+            arm.command(Some([0.0, 2.0, 0.0, 0.0, 0.0, 0.0]));
+            arm.advance(0.002);
+        }
+        let q = arm.joints();
+        assert!(q[1] < JOINT_LIMITS_RAD[1][1] && q[1] > JOINT_LIMITS_RAD[1][1] - 0.05);
+        arm.command(Some([f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]));
+        arm.advance(0.002);
+        arm.command(Some([f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]));
+        arm.advance(0.002);
+        assert_eq!(arm.velocities(), [0.0; DOF]);
+    }
+}

@@ -177,3 +177,46 @@ pub const CALIBRATION_POSES: [[f64; 6]; 4] = [
     [0.0, 0.0, 0.3, -1.2, 0.9, 1.0],
     [0.0, -0.2, 0.2, 0.0, 0.3, 1.5],
 ];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ptm::Geometry;
+
+    #[test]
+    fn at_the_registered_pose_the_tip_is_at_the_entrance_and_the_strings_mid_stroke() {
+        let fr = frames();
+        let g_f = flange_pose(&Q0) * fr.file_in_flange;
+        let g_p = canal_at_start();
+        let tip = g_f * nalgebra::Point3::new(0.0, 0.0, FILE_TIP_MM);
+        assert!((tip.coords - g_p.translation.vector).norm() < 1e-9);
+        let p_f = g_p.inverse() * g_f;
+        assert!((p_f.rotation * Vector3::z() - Vector3::z()).norm() < 1e-12);
+        // ᴮT_A = (ᴳT_R ᴿT_B)⁻¹ ᴳT_P (ᴬT_P)⁻¹ is the geometry's nominal pose.
+        let b_a =
+            (flange_pose(&Q0) * fr.base_in_flange).inverse() * g_p * canal_in_anchor().inverse();
+        let g = Geometry::<f64>::posterior();
+        let nominal = g.nominal_pose();
+        assert!((b_a.translation.vector - nominal.translation.vector).norm() < 1e-9);
+        assert!(b_a.rotation.angle_to(&nominal.rotation) < 1e-9);
+    }
+
+    #[test]
+    fn the_identified_gravity_model_matches_the_handpiece() {
+        let truth = handpiece_load().unwrap();
+        let mut ft = sensors::FtSensor::new(sensors::FtSensorConfig::default(), truth);
+        let mut noise = Noise::new(2);
+        let m = identify_gravity(&mut ft, &CALIBRATION_POSES, 200, &mut noise).unwrap();
+        assert!(
+            (m.mass_kg() - truth.mass_kg()).abs() < 0.002,
+            "{}",
+            m.mass_kg()
+        );
+        assert!(
+            (m.com_mm() - truth.com_mm()).norm() < 1.0,
+            "{:?}",
+            m.com_mm()
+        );
+        assert!((m.force_bias_n() - truth.force_bias_n()).norm() < 0.01);
+    }
+}

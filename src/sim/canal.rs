@@ -4,7 +4,7 @@
 //! # Geometry (canal frame {P}: origin at the orifice, +z into the tooth)
 //! - The canal is a surface of revolution of radius R(s) about a centreline that is straight down
 //!   to `curve_start_mm` and then bends in the x–z plane of {P} with radius `curve_radius_mm`:
-//!   c(s) = (ρ − √(ρ² − (s − s_c)²), 0, s). R(s) is stored on a 0.1 mm grid: a funnel from the
+//!   c(s) = (ρ − √(ρ² − (s − s_c)²), 0, s). R(s) is stored on a 0.2 mm grid: a funnel from the
 //!   orifice diameter down to the canal proper over `funnel_depth_mm`, then an ISO taper
 //!   D(s) = D_apex + taper · (L − s), closed (R = 0) beyond the length L.
 //! - A file ([`FileSpec`]) is a body of revolution along z of {F} whose diameter at distance u
@@ -243,7 +243,7 @@ pub struct Contact {
 }
 
 /// Grid step of the canal, mm.
-pub const CELL_MM: f64 = 0.1;
+pub const CELL_MM: f64 = 0.2;
 const LATERAL_STEP_MM: f64 = 1.0;
 const HARDNESS_STEP_MM: f64 = 0.5;
 

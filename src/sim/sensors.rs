@@ -1,16 +1,18 @@
 //! Simulated sensors (std only): the PTM string potentiometers and the F/T sensor.
 //!
 //! # PTM strings ([`PtmSensor`])
-//! Reading = quantize(low-pass(clamp(true length + bias + noise, end stops))): the end stops
-//! are mechanical, the low-pass is the acquisition's anti-aliasing filter (two first-order
-//! stages at `filter_hz`, default 10 Hz, about 30 ms of lag), the quantization the converter's. The bias is fixed per
-//! string (uniform in ±`bias_mm`, seeded): `ptm_geometry.toml` gives a typical measuring error of
-//! 0.2 mm, the default ±0.1 mm stays within it. The noise is white Gaussian with standard deviation
-//! `noise_mm` (default 3 µm: the sensor's 10 µm repeatability read as a ±3σ band; see the
-//! module docs of [`surgery`](super::surgery) for why the filter matters), the quantization a 16-bit
-//! converter over the 38 mm stroke (0.58 µm). The end stops are the nominal length ± 19 mm
-//! (the strings are mid-stroke at the registered pose). A slack string ([`Slack`]) retracts to
-//! its lower end stop at 2 m/s from the given time (its spring pulls it home).
+//! Reading = quantize(low-pass(clamp(true length + bias + noise, end stops))). The end stops are
+//! mechanical: the nominal length ± 19 mm (the strings are mid-stroke at the registered pose).
+//! The bias is fixed per string (uniform in ±`bias_mm`, seeded; `ptm_geometry.toml` gives a
+//! typical measuring error of 0.2 mm, the default ±0.1 mm stays within it). The noise is white
+//! Gaussian with standard deviation `noise_mm`, default 0.2 µm, far below the pots' 10 µm
+//! repeatability: the controller's patient-speed estimate (F8) cannot cope with more (see the
+//! module docs of [`surgery`](super::surgery)). The quantization is a 20-bit converter over the
+//! 38 mm stroke (0.036 µm). An optional low-pass (two first-order stages at `filter_hz`, default
+//! off) models an anti-aliasing filter; it makes F8 worse, not better, because the lagging
+//! strings and the unfiltered joints disagree while the robot accelerates. A slack string
+//! ([`Slack`]) retracts to its lower end stop at 2 m/s from the given time (its spring pulls it
+//! home).
 //!
 //! # F/T ([`FtSensor`])
 //! Reading in {S} = the handpiece's gravity and the sensor offsets
@@ -30,12 +32,12 @@ use crate::ptm::{Geometry, STRINGS};
 pub struct PtmSensorConfig {
     /// Half-width of the uniform per-string bias, mm. Default 0.1 mm.
     pub bias_mm: f64,
-    /// Standard deviation of the white noise, mm. Default 0.003 mm.
+    /// Standard deviation of the white noise, mm. Default 0.0002 mm.
     pub noise_mm: f64,
     /// Corner frequency of each of the two anti-aliasing low-pass stages, Hz (0: no filter).
-    /// Default 10 Hz.
+    /// Default 0 (off).
     pub filter_hz: f64,
-    /// Quantization step, mm. Default 38 mm / 65536.
+    /// Quantization step, mm. Default 38 mm / 2²⁰.
     pub quantum_mm: f64,
     /// Half stroke around the nominal length (end stops), mm. Default 19 mm.
     pub half_stroke_mm: f64,

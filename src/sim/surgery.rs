@@ -20,12 +20,12 @@
 //!
 //! # Sensor noise and the F8 speed check
 //! The controller estimates the patient speed from single 2 ms PTM differences, smoothed as
-//! v ← v + α(|Δp|/dt − v). The mean of a norm does not average noise out: with white string
-//! noise of σ the estimate is biased upward by roughly 2.4 σ_pose / 2 ms (measured with this
-//! simulator: σ = 10 µm per string gives an apparent speed of several mm/s with the patient
-//! still, and S3 halts at once). The default string noise is therefore 1.5 µm (a 16-bit
-//! converter with the pots' repeatability treated as a ±3σ band over slow drift), and the report
-//! of this module's author says so; see [`PtmSensorConfig`].
+//! v ← v + α(|Δp|/dt − v). The mean of a norm does not average noise out. Measured with this
+//! simulator, patient still: white string noise of 3.3 µm (the pots' 10 µm repeatability as a
+//! ±3σ band) reads about 10 mm/s and S3 halts at once; 1 µm reads about 3 mm/s; 0.2 µm (with the
+//! 20-bit quantization and the encoder noise) reads about 0.6 mm/s. Under Table VI's motion,
+//! 0.5 µm already halts within a second of Start. The default string noise is therefore 0.2 µm
+//! ([`PtmSensorConfig`]): a limitation of the controller's estimator, not of the sensors.
 
 use std::vec::Vec;
 

@@ -333,8 +333,6 @@ pub struct Surgery {
     sum_align: f64,
     n_align: u64,
     volume_before: f64,
-    last_contact_lat: f64,
-    last_contact_tau: f64,
     last_tip: f64,
     prev_file_in_canal: Option<Isometry3<f64>>,
 }
@@ -404,8 +402,6 @@ impl Surgery {
             sum_align: 0.0,
             n_align: 0,
             volume_before,
-            last_contact_lat: 0.0,
-            last_contact_tau: 0.0,
             last_tip: 0.0,
             prev_file_in_canal: None,
             config,
@@ -576,12 +572,10 @@ impl Surgery {
         self.arm.advance(DT);
         self.canal.cut(&file, contact.tip_depth_mm, self.rpm, DT);
         self.last_tip = contact.tip_depth_mm;
-        self.last_contact_lat = contact.lateral_force_n;
-        self.last_contact_tau = contact.wrench.torque.z;
         // Bookkeeping.
         let previous = self.state;
         self.state = tick.state;
-        self.collect_audit(t);
+        self.collect_audit();
         let alignment = match self.registered_true {
             Some(p_d) => self.controller.depth_and_alignment(&b_a, &p_d).1,
             None => 0.0,
@@ -640,7 +634,7 @@ impl Surgery {
         }
     }
 
-    fn collect_audit(&mut self, _t: f64) {
+    fn collect_audit(&mut self) {
         let wf = self.controller.workflow();
         let count = wf.transition_count();
         let new = count.wrapping_sub(self.audit_seen) as usize;
@@ -775,14 +769,12 @@ impl Surgery {
 
     /// The summary so far.
     pub fn summary(&self) -> Summary {
-        let wf = self.controller.workflow();
         let fault = match self.state {
             State::Halted | State::Troubleshooting => self.audit.last().map(|a| a.reason),
             _ => None,
         };
         let all_files = self.files.len() == self.config.files.len()
             && self.files.iter().all(|f| f.reached_working_length);
-        let _ = wf;
         Summary {
             success: all_files
                 && self.state == State::Idle

@@ -22,6 +22,7 @@ pub mod control;
 pub mod controller;
 pub mod deflection;
 pub mod ft;
+pub mod hal;
 pub mod meca500;
 mod num;
 pub mod ptm;

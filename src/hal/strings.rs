@@ -342,6 +342,11 @@ impl<SPI: SpiDevice, T: Real> StringPots<SPI, T> {
         &self.config
     }
 
+    /// The SPI device (e.g. to drive a simulated ADC, or to reach a shared bus's other users).
+    pub fn spi_mut(&mut self) -> &mut SPI {
+        &mut self.spi
+    }
+
     /// Gives the SPI device back.
     pub fn release(self) -> SPI {
         self.spi

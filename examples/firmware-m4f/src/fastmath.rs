@@ -40,6 +40,7 @@ pub fn sin_cos(x: f32) -> (f32, f32) {
 
 /// Prints one `endoctl-firmware-profile:` line; `time` runs a closure and returns the
 /// instructions it took.
+#[inline(never)]
 pub fn profile(time: &dyn Fn(&mut dyn FnMut()) -> u64) {
     const N: u32 = 200;
     let per = |total: u64| total / u64::from(N);
@@ -83,6 +84,14 @@ pub fn profile(time: &dyn Fn(&mut dyn FnMut()) -> u64) {
         }
     }))
     .saturating_sub(empty);
+    // The trigonometry of one pass along the arm's chain: sin_cos of the six joint angles.
+    let sincos6 = per(time(&mut || {
+        for _ in 0..N {
+            for qi in black_box(&q) {
+                black_box(ComplexField::sin_cos(*qi));
+            }
+        }
+    }));
     let pose = per(time(&mut || {
         for _ in 0..N {
             black_box(flange_pose(black_box(&q)));
@@ -140,12 +149,13 @@ pub fn profile(time: &dyn Fn(&mut dyn FnMut()) -> u64) {
             .max((f64::from(lc) - cd).abs());
     }
     hprintln!(
-        "endoctl-firmware-profile: sinf={} cosf={} sqrtf={} atan2f={} fast_sin_cos={} flange_pose={} flange_pose_and_jacobian={} jacobian={} lu6_solve={} string_lengths={} tracker_update_warm={} fast_sin_cos_max_err={:e} libm_sinf_cosf_max_err={:e}",
+        "endoctl-firmware-profile: sinf={} cosf={} sqrtf={} atan2f={} fast_sin_cos={} libm_sin_cos_of_6_joints={} flange_pose={} flange_pose_and_jacobian={} jacobian={} lu6_solve={} string_lengths={} tracker_update_warm={} fast_sin_cos_max_err={:e} libm_sinf_cosf_max_err={:e}",
         sinf,
         cosf,
         sqrtf,
         atan2f,
         fast,
+        sincos6,
         pose,
         pose_jac,
         jac,

@@ -124,6 +124,7 @@ struct Check {
 }
 
 impl Check {
+    #[inline(never)]
     fn record(&mut self, k: u32, got: &Record) {
         let (Some(a), Some(b)) = (EXPECTED_F64.get(k as usize), EXPECTED_F32.get(k as usize))
         else {
@@ -195,6 +196,17 @@ const STATE_NAMES: [&str; 7] = [
     "Halted",
 ];
 
+// Kept out of line so that their locals are not part of main's frame.
+#[inline(never)]
+fn inputs(s: &mut Scenario<f32>) -> Inputs<f32> {
+    s.inputs()
+}
+
+#[inline(never)]
+fn apply(s: &mut Scenario<f32>, t: &Tick<f32>) {
+    s.apply(t)
+}
+
 #[inline(never)]
 fn step(c: &mut Controller<f32>, s: &Scenario<f32>, i: &Inputs<f32>) -> Tick<f32> {
     c.step(s.now(), i)
@@ -208,6 +220,27 @@ fn exit(ok: bool) -> ! {
     });
     #[allow(clippy::empty_loop)]
     loop {}
+}
+
+/// Builds the controller (default configuration) and the scenario (with the ADC bring-up)
+/// into statics (cortex-m's `singleton!`), out of line so that the construction's temporaries
+/// are not part of main's frame.
+#[inline(never)]
+fn build() -> Option<(&'static mut Controller<f32>, &'static mut Scenario<f32>)> {
+    let Some(c) =
+        scenario::controller::<f32>().and_then(|c| cortex_m::singleton!(: Controller<f32> = c))
+    else {
+        hprintln!("endoctl-firmware: the default configuration was refused");
+        return None;
+    };
+    let Some(s) = Scenario::<f32>::new()
+        .ok()
+        .and_then(|s| cortex_m::singleton!(: Scenario<f32> = s))
+    else {
+        hprintln!("endoctl-firmware: the simulated ADC did not come up");
+        return None;
+    };
+    Some((c, s))
 }
 
 #[entry]
@@ -231,14 +264,12 @@ fn main() -> ! {
         exit(false)
     }
 
-    let Some(mut c) = scenario::controller::<f32>() else {
-        hprintln!("endoctl-firmware: the default configuration was refused");
-        exit(false)
-    };
-    let Ok(mut s) = Scenario::<f32>::new() else {
-        hprintln!("endoctl-firmware: the simulated ADC did not come up");
-        exit(false)
-    };
+    let Some((c, s)) = build() else { exit(false) };
+
+    // The construction's peak (Controller::new, the scenario, the ADC bring-up), then repaint
+    // for the loop.
+    let init_stack = stack_top - deepest(heap_start, stack_top);
+    paint(heap_start, sp() - 64);
 
     let mut check = Check {
         mismatches: 0,
@@ -254,18 +285,23 @@ fn main() -> ! {
     let mut per_state = [(0u64, 0u32, 0u32); 7];
     let mut deepest_any = stack_top;
     let mut step_stack_max = 0usize;
+    let mut other_stack_max = 0usize;
+    let main_frame = stack_top - sp();
     for k in 0..TICKS {
-        let i = s.inputs();
+        let i = inputs(s);
         let base = sp();
         let win = base - WINDOW_BYTES;
-        deepest_any = deepest_any.min(deepest(win, base - 64));
+        let d_other = deepest(win, base - 64);
+        other_stack_max = other_stack_max.max(base - d_other);
+        deepest_any = deepest_any.min(d_other);
         paint(win, base - 64);
         let t0 = now_counts();
-        let t = step(&mut c, &s, &i);
+        let t = step(c, s, &i);
         let n = elapsed(t0, now_counts());
         let d = deepest(win, base - 64);
         deepest_any = deepest_any.min(d);
         step_stack_max = step_stack_max.max(base - d);
+        paint(win, base - 64);
         counts_max = counts_max.max(n);
         if let Some(w) = worst.iter_mut().min_by_key(|w| w.1)
             && n > w.1
@@ -279,7 +315,7 @@ fn main() -> ! {
             e.2 = e.2.max(n);
         }
         check.record(k, &Record::of(&t));
-        s.apply(&t);
+        apply(s, &t);
     }
     deepest_any = deepest_any.min(deepest(heap_start, stack_top));
 
@@ -291,13 +327,17 @@ fn main() -> ! {
         "endoctl-firmware: ticks={} instructions_per_tick={} stack_bytes={} flash_bytes={}",
         TICKS,
         instr(u64::from(counts_max)),
-        stack_top - deepest_any,
+        init_stack.max(stack_top - deepest_any),
         flash
     );
     hprintln!(
-        "endoctl-firmware-detail: instructions_mean={} step_stack_bytes={} controller_bytes={} scenario_bytes={} reference_tables_bytes={} calibration_instructions={} calibration_counts={}",
+        "endoctl-firmware-detail: instructions_mean={} init_stack_bytes={} loop_stack_bytes={} main_frame_bytes={} step_stack_bytes={} other_stack_bytes={} controller_bytes={} scenario_bytes={} reference_tables_bytes={} calibration_instructions={} calibration_counts={}",
         instr(counts_sum) / u64::from(TICKS),
+        init_stack,
+        stack_top - deepest_any,
+        main_frame,
         step_stack_max,
+        other_stack_max,
         core::mem::size_of::<Controller<f32>>(),
         core::mem::size_of::<Scenario<f32>>(),
         core::mem::size_of_val(&EXPECTED_F64) + core::mem::size_of_val(&EXPECTED_F32),

@@ -53,7 +53,10 @@ fn forward_then_reverse_then_off() {
         // The same command again writes nothing (the mocks would see an extra transaction).
         assert_eq!(m.apply(&hp(150.0, Direction::Forward, true)).unwrap(), o);
         let o = m.apply(&hp(250.0, Direction::Reverse, true)).unwrap();
-        assert_eq!((o.duty, o.direction, o.enabled), (500, Direction::Reverse, true));
+        assert_eq!(
+            (o.duty, o.direction, o.enabled),
+            (500, Direction::Reverse, true)
+        );
         let o = m.apply(&Handpiece::off()).unwrap();
         assert_eq!((o.duty, o.enabled), (0, false));
     }
@@ -88,7 +91,10 @@ fn inverted_levels() {
 #[test]
 fn refused_commands_disable_the_motor() {
     for (cmd, err) in [
-        (hp(f32::NAN, Direction::Forward, true), MotorError::NonFiniteRpm),
+        (
+            hp(f32::NAN, Direction::Forward, true),
+            MotorError::NonFiniteRpm,
+        ),
         (
             hp(f32::INFINITY, Direction::Forward, true),
             MotorError::NonFiniteRpm,
@@ -161,10 +167,7 @@ fn config_is_validated() {
         let mut dir = Pin::new(&[]);
         let mut en = Pin::new(&[]);
         let r = HandpieceMotor::new(&mut pwm, &mut dir, &mut en, MotorConfig::new(max));
-        assert_eq!(
-            r.unwrap_err(),
-            MotorError::Config { field: "max_rpm" }
-        );
+        assert_eq!(r.unwrap_err(), MotorError::Config { field: "max_rpm" });
         pwm.done();
         dir.done();
         en.done();

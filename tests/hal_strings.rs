@@ -45,7 +45,10 @@ fn null_frame(response: u16, codes: [i32; 6]) -> [Transaction<u8>; 3] {
 
 fn init_frames(id: u16, ack: u16) -> Vec<Transaction<u8>> {
     let mut v = Vec::new();
-    v.extend(frame(command_frame(rreg(reg::ID, 1), &[]), encode(0x0510, &[0; 6])));
+    v.extend(frame(
+        command_frame(rreg(reg::ID, 1), &[]),
+        encode(0x0510, &[0; 6]),
+    ));
     v.extend(frame(
         command_frame(wreg(reg::MODE, 1), &[mode::RUN]),
         encode(id, &[0; 6]),
@@ -271,7 +274,12 @@ fn f1_failed_reads_age_into_a_controller_hold() {
     }
     let mut spi = Mock::new(&ex);
     let mut p = StringPots::new(&mut spi, StringPotConfig::new(flat, 0.0, 80.0)).unwrap();
-    let events = [None, Some(Event::PtmConnected), Some(Event::Register), Some(Event::Start)];
+    let events = [
+        None,
+        Some(Event::PtmConnected),
+        Some(Event::Register),
+        Some(Event::Start),
+    ];
     for e in events {
         let now = Instant::from_micros(r.t + TICK_US);
         let s = p.read(now).unwrap();

@@ -258,9 +258,7 @@ impl<PWM: SetDutyCycle, DIR: OutputPin, EN: OutputPin, T: Real> HandpieceMotor<P
     }
 
     fn set_duty(&mut self, duty: u16) -> Result<(), MotorError> {
-        self.pwm
-            .set_duty_cycle(duty)
-            .map_err(|_| MotorError::Pwm)?;
+        self.pwm.set_duty_cycle(duty).map_err(|_| MotorError::Pwm)?;
         self.out.duty = duty;
         Ok(())
     }

@@ -253,9 +253,7 @@ impl<SPI: SpiDevice, T: Real> StringPots<SPI, T> {
     /// ```
     pub fn init(&mut self) -> Result<(), StringPotError> {
         self.frame(adc::rreg(reg::ID, 1), &[])?;
-        let id = self
-            .frame(adc::wreg(reg::MODE, 1), &[mode::RUN])?
-            .response;
+        let id = self.frame(adc::wreg(reg::MODE, 1), &[mode::RUN])?.response;
         let expected_id = (CHANNELS as u16) << 8;
         if u16::from(adc::id_channel_count(id)) << 8 != expected_id {
             return Err(StringPotError::Device {

@@ -13,9 +13,10 @@
 //!   (`subs`/`bne`, 2 instructions per turn, two lengths so the fixed overhead cancels), then
 //!   each `step` is timed with SysTick reads around it. Resolution: one count.
 //! - **Stack.** RAM from the end of `.bss` up to just below the current stack pointer is painted
-//!   with a pattern; before each `step` a 32 KiB window below the caller's stack pointer is
-//!   scanned (for the deepest use by everything else) and repainted, and scanned again after
-//!   the `step` (its own deepest use). Peak = top of the stack − deepest address touched.
+//!   with a pattern and scanned after the construction (`build`, out of line; the controller and
+//!   the scenario then live in statics). In the loop a 32 KiB window below main's stack pointer
+//!   is scanned and repainted before each `step` (the deepest use by everything else) and after
+//!   it (the `step`'s own). Peak = top of the stack − deepest address touched.
 //! - **Flash.** From cortex-m-rt's linker symbols: the image ends at the load address of
 //!   `.data` plus its size (vector table, `.text`, `.rodata`, `.data` initialisers).
 #![no_std]
@@ -37,8 +38,8 @@ use scenario::{Record, Scenario, TICKS};
 
 include!(concat!(env!("OUT_DIR"), "/expected.rs"));
 
-/// Tolerances of the comparison with the host (module docs of the README's firmware section).
-/// Joint velocities: absolute rad/s plus relative; depth mm; rpm.
+/// Tolerances of the comparison with the host's f64 and f32 runs (states, faults, hold and the
+/// handpiece flags are compared exactly). Joint velocities: rad/s plus relative; depth mm; rpm.
 const QD_ABS: f64 = 2e-4;
 const QD_REL: f64 = 1e-2;
 const DEPTH_ABS: f64 = 2e-3;

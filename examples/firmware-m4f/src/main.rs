@@ -332,7 +332,7 @@ fn main() -> ! {
         flash
     );
     hprintln!(
-        "endoctl-firmware-detail: instructions_mean={} init_stack_bytes={} loop_stack_bytes={} main_frame_bytes={} step_stack_bytes={} other_stack_bytes={} controller_bytes={} scenario_bytes={} reference_tables_bytes={} calibration_instructions={} calibration_counts={}",
+        "endoctl-firmware-detail: instructions_mean={} init_stack_bytes={} loop_stack_bytes={} main_frame_bytes={} step_stack_bytes={} other_stack_bytes={} controller_bytes={} controller_config_bytes={} scenario_bytes={} reference_tables_bytes={} calibration_instructions={} calibration_counts={}",
         instr(counts_sum) / u64::from(TICKS),
         init_stack,
         stack_top - deepest_any,
@@ -340,6 +340,7 @@ fn main() -> ! {
         step_stack_max,
         other_stack_max,
         core::mem::size_of::<Controller<f32>>(),
+        core::mem::size_of::<endoctl::ControllerConfig<f32>>(),
         core::mem::size_of::<Scenario<f32>>(),
         core::mem::size_of_val(&EXPECTED_F64) + core::mem::size_of_val(&EXPECTED_F32),
         cal_instr,

@@ -16,8 +16,8 @@ use endoctl::ptm::{Geometry, Tracker, TrackerConfig};
 
 // π/2 split so that k × each part is exact for |k| < 2^8 (Cody–Waite).
 const PIO2_1: f32 = 1.570_312_5;
-const PIO2_2: f32 = 4.837_512_969_970_703e-4;
-const PIO2_3: f32 = 7.549_789_954_891_815e-8;
+const PIO2_2: f32 = 4.837_513e-4;
+const PIO2_3: f32 = 7.549_79e-8;
 
 /// sin x and cos x in f32 for |x| ≲ 400 (joint angles): x = k π/2 + r, |r| ≤ π/4, then odd and
 /// even polynomials in r and the quadrant swap.
@@ -149,7 +149,7 @@ pub fn profile(time: &dyn Fn(&mut dyn FnMut()) -> u64) {
             .max((f64::from(lc) - cd).abs());
     }
     hprintln!(
-        "endoctl-firmware-profile: sinf={} cosf={} sqrtf={} atan2f={} fast_sin_cos={} libm_sin_cos_of_6_joints={} flange_pose={} flange_pose_and_jacobian={} jacobian={} lu6_solve={} string_lengths={} tracker_update_warm={} fast_sin_cos_max_err={:e} libm_sinf_cosf_max_err={:e}",
+        "endoctl-firmware-profile: sinf={} cosf={} sqrtf={} atan2f={} fast_sin_cos={} libm_sin_cos_of_6_joints={} flange_pose={} flange_pose_and_jacobian={} jacobian={} lu6_solve={} string_lengths={} tracker_update_warm={} fast_sin_cos_max_err={} libm_sinf_cosf_max_err={}",
         sinf,
         cosf,
         sqrtf,
@@ -162,7 +162,7 @@ pub fn profile(time: &dyn Fn(&mut dyn FnMut()) -> u64) {
         lu,
         lengths,
         update,
-        fast_err,
-        libm_err
+        crate::Sci(fast_err),
+        crate::Sci(libm_err)
     );
 }

@@ -22,6 +22,7 @@
 #![no_std]
 #![no_main]
 
+#[cfg(not(feature = "panic-link-check"))]
 mod fastmath;
 mod scenario;
 
@@ -115,6 +116,69 @@ fn deepest(from: usize, to: usize) -> usize {
     to
 }
 
+/// A float in scientific notation with 4 significant digits, formatted with integer arithmetic
+/// (so that core's float formatting, and its panic paths, are not linked: see the
+/// `panic-link-check` feature).
+struct Sci(f64);
+
+impl core::fmt::Display for Sci {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let mut x = self.0;
+        if x.is_nan() {
+            return f.write_str("NaN");
+        }
+        if x < 0.0 {
+            f.write_str("-")?;
+            x = -x;
+        }
+        if x == 0.0 {
+            return f.write_str("0");
+        }
+        if x.is_infinite() {
+            return f.write_str("inf");
+        }
+        let mut e = 0i32;
+        while x >= 10.0 {
+            x /= 10.0;
+            e += 1;
+        }
+        while x < 1.0 {
+            x *= 10.0;
+            e -= 1;
+        }
+        let mut m = (x * 1000.0 + 0.5) as u32;
+        if m >= 10_000 {
+            m /= 10;
+            e += 1;
+        }
+        write!(f, "{}.{:03}e{}", m / 1000, m % 1000, e)
+    }
+}
+
+/// A [`Record`] for the mismatch message (no float formatting, see [`Sci`]).
+struct Show<'a>(&'a Record);
+
+impl core::fmt::Display for Show<'_> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let r = self.0;
+        write!(
+            f,
+            "{:?} faults={:#06x} hold={} enabled={} reverse={} rpm={} depth={} qd=[",
+            r.state,
+            r.faults,
+            r.hold,
+            r.enabled,
+            r.reverse,
+            Sci(r.rpm),
+            Sci(r.depth)
+        )?;
+        for (i, q) in r.qd.iter().enumerate() {
+            write!(f, "{}{}", if i == 0 { "" } else { ", " }, Sci(*q))?;
+        }
+        f.write_str("]")
+    }
+}
+
 struct Check {
     mismatches: u32,
     first: Option<u32>,
@@ -157,11 +221,11 @@ impl Check {
             if !(exact && rpm_ok && qd_ok && d_err <= DEPTH_ABS) {
                 if self.first.is_none() {
                     hprintln!(
-                        "endoctl-firmware: tick {} differs from the host {}: target {:?} host {:?}",
+                        "endoctl-firmware: tick {} differs from the host {}: target {} host {}",
                         k,
                         if is64 { "f64" } else { "f32" },
-                        got,
-                        want
+                        Show(got),
+                        Show(want)
                     );
                 }
                 self.fail(k);
@@ -320,7 +384,7 @@ fn main() -> ! {
     }
     deepest_any = deepest_any.min(deepest(heap_start, stack_top));
 
-    let instr = |counts: u64| counts * cal_instr / cal_counts;
+    let instr = |counts: u64| (counts * cal_instr).checked_div(cal_counts).unwrap_or(0);
     let flash =
         addr_of!(__sidata) as usize + (addr_of!(__edata) as usize - addr_of!(__sdata) as usize);
     let ok = check.mismatches == 0;
@@ -352,7 +416,7 @@ fn main() -> ! {
                 "endoctl-firmware-state: {} ticks={} instructions_mean={} instructions_max={}",
                 name,
                 n,
-                instr(sum) / u64::from(n),
+                instr(sum).checked_div(u64::from(n)).unwrap_or(0),
                 instr(u64::from(max))
             );
         }
@@ -366,18 +430,21 @@ fn main() -> ! {
             instr(u64::from(n))
         );
     }
+    // Not in the panic-link-check variant: its nalgebra LU and PTM calls have panic paths of
+    // their own, and that variant asks about the control tick.
+    #[cfg(not(feature = "panic-link-check"))]
     fastmath::profile(&|f: &mut dyn FnMut()| {
         let t0 = now_counts();
         f();
         instr(u64::from(elapsed(t0, now_counts())))
     });
     hprintln!(
-        "endoctl-firmware-check: {} max_qd_diff_vs_host_f64={:e} max_qd_diff_vs_host_f32={:e} max_depth_diff_vs_host_f64={:e} max_depth_diff_vs_host_f32={:e} mismatched_ticks={}",
+        "endoctl-firmware-check: {} max_qd_diff_vs_host_f64={} max_qd_diff_vs_host_f32={} max_depth_diff_vs_host_f64={} max_depth_diff_vs_host_f32={} mismatched_ticks={}",
         if ok { "match" } else { "MISMATCH" },
-        check.max_qd_f64,
-        check.max_qd_f32,
-        check.max_depth_f64,
-        check.max_depth_f32,
+        Sci(check.max_qd_f64),
+        Sci(check.max_qd_f32),
+        Sci(check.max_depth_f64),
+        Sci(check.max_depth_f32),
         check.mismatches
     );
     exit(ok)

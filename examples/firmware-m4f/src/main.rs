@@ -323,7 +323,12 @@ fn main() -> ! {
     let stack_top = addr_of!(_stack_start) as usize;
     paint(heap_start, sp() - 64);
 
+    // The DWT cycle counter, for the record: QEMU does not model it (it reads 0).
+    p.DCB.enable_trace();
+    p.DWT.enable_cycle_counter();
+    let cyc0 = cortex_m::peripheral::DWT::cycle_count();
     let (cal_instr, cal_counts) = calibrate();
+    let dwt_cycles = cortex_m::peripheral::DWT::cycle_count().wrapping_sub(cyc0);
     if cal_counts == 0 {
         hprintln!("endoctl-firmware: SysTick does not count (is -icount set?)");
         exit(false)
@@ -396,7 +401,7 @@ fn main() -> ! {
         flash
     );
     hprintln!(
-        "endoctl-firmware-detail: instructions_mean={} init_stack_bytes={} loop_stack_bytes={} main_frame_bytes={} step_stack_bytes={} other_stack_bytes={} controller_bytes={} controller_config_bytes={} scenario_bytes={} reference_tables_bytes={} calibration_instructions={} calibration_counts={}",
+        "endoctl-firmware-detail: instructions_mean={} init_stack_bytes={} loop_stack_bytes={} main_frame_bytes={} step_stack_bytes={} other_stack_bytes={} controller_bytes={} controller_config_bytes={} scenario_bytes={} reference_tables_bytes={} calibration_instructions={} calibration_counts={} dwt_cycles_during_calibration={}",
         instr(counts_sum) / u64::from(TICKS),
         init_stack,
         stack_top - deepest_any,
@@ -408,7 +413,8 @@ fn main() -> ! {
         core::mem::size_of::<Scenario<f32>>(),
         core::mem::size_of_val(&EXPECTED_F64) + core::mem::size_of_val(&EXPECTED_F32),
         cal_instr,
-        cal_counts
+        cal_counts,
+        dwt_cycles
     );
     for (name, (sum, n, max)) in STATE_NAMES.iter().zip(per_state) {
         if n > 0 {

@@ -120,3 +120,18 @@ fn the_same_seed_gives_identical_telemetry() {
     c.seed = 10;
     assert_ne!(a.1, run(&c).1);
 }
+
+// F11 against the simulated arm: a joint that seizes during Cleaning & Shaping.
+#[test]
+fn a_seized_joint_is_a_following_error_and_halts() {
+    let mut c = short(6);
+    c.working_length_mm = 9.5;
+    c.arm.stall = Some((0, 1500)); // J1 seizes 3 s in
+    let mut sim = Surgery::new(c).unwrap();
+    let s = sim.run(1e9, |_| {});
+    assert_eq!(s.final_state, State::Halted, "{:?}", sim.audit());
+    let halt = sim.audit().iter().find(|a| a.to == State::Halted).unwrap();
+    assert_eq!(halt.reason, Reason::FollowingError, "{halt:?}");
+    assert!(halt.t_s > 3.0 && halt.t_s < 8.0, "{halt:?}");
+    assert_eq!(sim.rpm(), 0.0);
+}

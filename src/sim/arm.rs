@@ -4,7 +4,8 @@
 //! when a joint would exceed its R3 speed limit, and stopped when no command has arrived for the
 //! velocity timeout (the robot's own `SetVelTimeout` watchdog, default 50 ms). Like the robot's
 //! velocity mode, a joint stops 0.5° before its limit instead of passing it. The measured joints
-//! are the true joints plus Gaussian encoder noise.
+//! are the true joints plus Gaussian encoder noise. Optionally a joint seizes after a number of
+//! ticks ([`ArmConfig::stall`]).
 
 use std::collections::VecDeque;
 
@@ -20,6 +21,9 @@ pub struct ArmConfig {
     pub encoder_noise_rad: f64,
     /// Velocity timeout, s: with no command for longer, the joints stop. Default 0.050 s.
     pub velocity_timeout_s: f64,
+    /// A joint that seizes (index, after this many ticks): it stops moving whatever the
+    /// command, as a blocked or faulty axis would (the F11 scenario). Default none.
+    pub stall: Option<(usize, u64)>,
 }
 
 impl Default for ArmConfig {
@@ -28,6 +32,7 @@ impl Default for ArmConfig {
             latency_ticks: 1,
             encoder_noise_rad: 1e-7,
             velocity_timeout_s: 0.050,
+            stall: None,
         }
     }
 }
@@ -40,6 +45,7 @@ pub struct Arm {
     qd: [f64; DOF],
     pipe: VecDeque<Option<[f64; DOF]>>,
     since_command_s: f64,
+    ticks: u64,
 }
 
 const LIMIT_MARGIN_RAD: f64 = 0.5 * core::f64::consts::PI / 180.0;
@@ -67,6 +73,7 @@ impl Arm {
             qd: [0.0; DOF],
             pipe,
             since_command_s: 0.0,
+            ticks: 0,
         }
     }
 
@@ -89,6 +96,13 @@ impl Arm {
                     self.qd = [0.0; DOF];
                 }
             }
+        }
+        self.ticks = self.ticks.saturating_add(1);
+        if let Some((joint, after)) = self.config.stall
+            && self.ticks > after
+            && let Some(v) = self.qd.get_mut(joint)
+        {
+            *v = 0.0;
         }
         for ((q, qd), lim) in self
             .q

@@ -1,11 +1,40 @@
-//! Force/torque conditioning: the [`Wrench`] type, its change of frame (Eq. 3), and gravity and
-//! bias compensation of the handpiece (Vougioukas 2001).
+//! Force/torque conditioning: the [`Wrench`] type, its change of frame (Eq. 3), gravity and
+//! bias compensation of the handpiece (Vougioukas 2001), and the ATI sensor codecs: the EtherCAT
+//! F/T process images ([`AtiInputs`], [`AtiOutputs`], [`AtiStatus`], [`AtiScaling`],
+//! [`AtiDecoder`], [`BiasSequencer`]) and the Net F/T UDP records ([`NetFtRecord`],
+//! [`NetFtDecoder`]). Both decoders produce an [`FtSample`] that converts into the controller's
+//! [`WrenchSample`](crate::WrenchSample) input.
 
+mod ati_decoder;
+mod ati_pdo;
+mod ati_scaling;
+mod ati_status;
+mod bias;
 mod gravity;
+mod netft;
+mod sample;
+mod sequence;
 mod wrench;
 
+pub use ati_decoder::{AtiDecoder, MaxCountsError};
+pub use ati_pdo::{
+    AtiInputs, AtiOutputs, CONTROL1_BIAS, CONTROL1_CALIBRATION_SHIFT, INPUT_LEN, MAX_CALIBRATION,
+    OUTPUT_LEN, PdoError,
+};
+pub use ati_scaling::{AtiScaling, CalibrationLayout, ForceUnit, ScalingError, TorqueUnit};
+pub use ati_status::{
+    AtiStatus, STATUS_CHECKSUM, STATUS_FAULT, STATUS_PRODUCT_MASK, STATUS_SATURATION,
+    STATUS_SIMULATED,
+};
+pub use bias::{BiasCyclesError, BiasSequencer, DEFAULT_BIAS_CYCLES};
 pub use gravity::{
     DEFAULT_MAX_COM_MM, DEFAULT_MIN_EXCITATION, GravityConfig, GravityError, GravityIdentification,
     GravityModel, MIN_POSES, STANDARD_GRAVITY,
 };
+pub use netft::{
+    NETFT_DEFAULT_COUNTS, NETFT_HEADER, NETFT_PORT, NETFT_RECORD_LEN, NETFT_REQUEST_LEN,
+    NetFtCommand, NetFtDecoder, NetFtError, NetFtRecord, NetFtRequest,
+};
+pub use sample::{FtFault, FtSample, NMM_PER_NM};
+pub use sequence::{SampleSequence, SequenceError};
 pub use wrench::Wrench;

@@ -3,13 +3,16 @@
 //! F/T process images ([`AtiInputs`], [`AtiOutputs`], [`AtiStatus`], [`AtiScaling`],
 //! [`AtiDecoder`], [`BiasSequencer`]) and the Net F/T UDP records ([`NetFtRecord`],
 //! [`NetFtDecoder`]). Both decoders produce an [`FtSample`] that converts into the controller's
-//! [`WrenchSample`](crate::WrenchSample) input.
+//! [`WrenchSample`](crate::WrenchSample) input. With `std`, [`ethercat`] drives the sensor over
+//! EtherCAT with ethercrab.
 
 mod ati_decoder;
 mod ati_pdo;
 mod ati_scaling;
 mod ati_status;
 mod bias;
+#[cfg(feature = "std")]
+pub mod ethercat;
 mod gravity;
 mod netft;
 mod sample;

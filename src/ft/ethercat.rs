@@ -51,9 +51,8 @@ use std::vec::Vec;
 use ethercrab::error::{Error as BusError, MailboxError, TimeoutError};
 use ethercrab::subdevice_group::Op;
 use ethercrab::{
-    DefaultLock, EtherCrabWireReadSized, MainDevice, MainDeviceConfig, PduRx,
-    PduStorage, PduTx, RetryBehaviour, SubDevice, SubDeviceGroup, SubDeviceRef, SubDeviceState,
-    Timeouts,
+    DefaultLock, EtherCrabWireReadSized, MainDevice, MainDeviceConfig, PduRx, PduStorage, PduTx,
+    RetryBehaviour, SubDevice, SubDeviceGroup, SubDeviceRef, SubDeviceState, Timeouts,
 };
 use futures_lite::future::block_on;
 
@@ -194,7 +193,10 @@ impl fmt::Display for EthercatError {
                 index,
                 sub_index,
                 error,
-            } => write!(f, "SDO upload {index:#06x}:{sub_index:#04x} failed: {error}"),
+            } => write!(
+                f,
+                "SDO upload {index:#06x}:{sub_index:#04x} failed: {error}"
+            ),
             Self::Scaling(e) => write!(f, "F/T calibration: {e}"),
             Self::MaxCounts(e) => write!(f, "F/T calibration: {e}"),
             Self::Config(ConfigFault::Calibration(e)) => write!(f, "F/T driver config: {e}"),
@@ -594,6 +596,7 @@ impl<T: Real> EthercatFt<T> {
         let guard = StopGuard {
             stop: Arc::clone(&stop),
             thread,
+            armed: true,
         };
         let outputs = AtiOutputs::new(config.calibration)
             .map_err(|e| EthercatError::Config(ConfigFault::Calibration(e)))?;
@@ -607,12 +610,11 @@ impl<T: Real> EthercatFt<T> {
             if group.is_empty() {
                 return Err(EthercatError::NoSubDevices);
             }
-            let position = group
-                .iter(maindevice)
-                .position(|sd| is_ati(&sd))
-                .ok_or(EthercatError::NotFound {
+            let position = group.iter(maindevice).position(|sd| is_ati(&sd)).ok_or(
+                EthercatError::NotFound {
                     subdevices: group.len(),
-                })?;
+                },
+            )?;
             let sd = group
                 .subdevice(maindevice, position)
                 .map_err(EthercatError::from_bus)?;
@@ -722,19 +724,24 @@ impl<T: Real> EthercatFt<T> {
         }
         let response =
             block_on(self.group.tx_rx(self.maindevice)).map_err(EthercatError::from_bus)?;
+        // The state first: a sensor out of OP also shortens the working counter, and the state
+        // is the more useful diagnosis.
+        match response.subdevice_states.get(self.position) {
+            Some(SubDeviceState::Op) => {}
+            Some(state) => {
+                return Err(EthercatError::NotOperational {
+                    al_state: u8::from(*state),
+                });
+            }
+            None => return Err(EthercatError::NotOperational { al_state: 0 }),
+        }
         if response.working_counter != self.expected_wkc {
             return Err(EthercatError::WorkingCounter {
                 expected: self.expected_wkc,
                 received: response.working_counter,
             });
         }
-        match response.subdevice_states.get(self.position) {
-            Some(SubDeviceState::Op) => Ok(()),
-            Some(state) => Err(EthercatError::NotOperational {
-                al_state: u8::from(*state),
-            }),
-            None => Err(EthercatError::NotOperational { al_state: 0 }),
-        }
+        Ok(())
     }
 
     /// Starts a bias (tare) pulse: the bias bit is set for [`EthercatConfig::bias_cycles`]
@@ -769,20 +776,25 @@ impl<T: Real> EthercatFt<T> {
     }
 }
 
+/// Stops endoctl's TX/RX thread on a failed bring-up; [`StopGuard::disarm`] hands the thread on.
 struct StopGuard {
     stop: Arc<AtomicBool>,
     thread: Option<JoinHandle<()>>,
+    armed: bool,
 }
 
 impl StopGuard {
     fn disarm(mut self) -> Option<JoinHandle<()>> {
+        self.armed = false;
         self.thread.take()
     }
 }
 
 impl Drop for StopGuard {
     fn drop(&mut self) {
-        stop_thread(&self.stop, self.thread.take());
+        if self.armed {
+            stop_thread(&self.stop, self.thread.take());
+        }
     }
 }
 

@@ -1,0 +1,417 @@
+//! The EtherCAT F/T driver against an in-process fake ATI sub-device (no hardware, no root):
+//! bring-up, scaling from SDO values, a scripted wrench arriving in SI units, bias, calibration
+//! select, saturation and fault bits (F6), a frozen sample counter, a lost reply, a short
+//! working counter and a sub-device leaving OP (F1), the 0x2021 fallback, refused identities,
+//! unit codes and SDO timeouts.
+#![cfg(feature = "std")]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::indexing_slicing
+)]
+
+#[path = "common/fake_ati/mod.rs"]
+mod fake_ati;
+
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant as StdInstant};
+
+use endoctl::Instant;
+use endoctl::ft::ethercat::{
+    ABORT_OBJECT_DOES_NOT_EXIST, EthercatConfig, EthercatError, EthercatFt,
+};
+use endoctl::ft::{CalibrationLayout, ForceUnit, FtFault, FtSample, SequenceError, TorqueUnit};
+use fake_ati::{FakeAti, FakeConfig, FakeLink, esc};
+
+const LBF: f64 = 4.448_221_615_260_5;
+
+fn config() -> EthercatConfig {
+    let mut c = EthercatConfig::new();
+    // Generous on a shared CI machine; the dropped-reply test measures the timeout it sets.
+    c.pdu_timeout = Duration::from_millis(200);
+    c.sdo_timeout = Duration::from_millis(300);
+    c.state_timeout = Duration::from_secs(3);
+    c
+}
+
+fn start(fake: FakeConfig, config: EthercatConfig) -> (EthercatFt<f64>, Arc<Mutex<FakeAti>>) {
+    let (link, fake) = FakeLink::new(FakeAti::new(fake));
+    let ft = EthercatFt::<f64>::with_transport(link, config).expect("bring-up");
+    (ft, fake)
+}
+
+fn try_start(fake: FakeConfig, config: EthercatConfig) -> Result<EthercatFt<f64>, EthercatError> {
+    let (link, _fake) = FakeLink::new(FakeAti::new(fake));
+    EthercatFt::<f64>::with_transport(link, config)
+}
+
+struct Clock(u64);
+
+impl Clock {
+    fn tick(&mut self) -> Instant {
+        self.0 += 2_000;
+        Instant::from_micros(self.0)
+    }
+}
+
+fn set_load(fake: &Arc<Mutex<FakeAti>>, force: [f64; 3], torque: [f64; 3]) {
+    let mut f = fake.lock().unwrap();
+    f.force = force;
+    f.torque = torque;
+}
+
+/// One count of the Mini40 fake: 1 lbf / 453 592 in N, 1 N·mm / 1000 in N·mm.
+const COUNT_N: f64 = LBF / 453_592.0;
+const COUNT_NMM: f64 = 0.001;
+
+fn assert_wrench(sample: &FtSample<f64>, force: [f64; 3], torque_nm: [f64; 3]) {
+    let w = sample
+        .valid_wrench()
+        .unwrap_or_else(|| panic!("invalid: {sample:?}"));
+    for i in 0..3 {
+        assert!(
+            (w.force[i] - force[i]).abs() <= COUNT_N,
+            "f[{i}] = {}",
+            w.force[i]
+        );
+        let nmm = torque_nm[i] * 1_000.0;
+        assert!(
+            (w.torque[i] - nmm).abs() <= COUNT_NMM,
+            "t[{i}] = {}",
+            w.torque[i]
+        );
+    }
+}
+
+#[test]
+fn bring_up_reads_identity_and_calibration_by_sdo() {
+    let (ft, fake) = start(FakeConfig::mini40(), config());
+    let info = *ft.info();
+    assert_eq!((info.vendor_id, info.product_code), (0x732, 0x2648_3052));
+    assert_eq!(info.revision, 0x0001_0111);
+    assert_eq!(info.layout, CalibrationLayout::Ati2040);
+    assert_eq!((info.force_unit_code, info.torque_unit_code), (1, 4));
+    assert_eq!(
+        (info.counts_per_force, info.counts_per_torque),
+        (453_592, 1_000)
+    );
+    assert_eq!(info.max_counts, FakeConfig::mini40().max_counts);
+    assert_eq!(info.serial_string, Some(*b"FT24077\0")); // a normal (non-expedited) upload
+    assert_eq!(ft.scaling().force_unit(), ForceUnit::PoundForce);
+    assert_eq!(ft.scaling().torque_unit(), TorqueUnit::NewtonMillimetre);
+    // The sensor alone: LRW read (+1) and write (+2).
+    assert_eq!(ft.expected_working_counter(), 3);
+    let f = fake.lock().unwrap();
+    assert_eq!(f.esc.al_state(), esc::OP);
+    assert!(f.sdo_log.iter().any(|r| r.index == 0x2040 && r.sub == 0x31));
+    assert!(f.sdo_log.iter().all(|r| r.index != 0x2021));
+    // ethercrab read the PDO assignment by SDO too.
+    assert!(f.sdo_log.iter().any(|r| r.index == 0x1C13));
+    // Every addressing mode the bring-up uses reached the fake.
+    for cmd in [0x02, 0x04, 0x05, 0x07, 0x08] {
+        assert!(
+            f.esc.commands_seen[cmd] > 0,
+            "command {cmd:#04x} never seen"
+        );
+    }
+}
+
+#[test]
+fn scripted_wrench_arrives_in_si_units() {
+    let (mut ft, fake) = start(FakeConfig::mini40(), config());
+    let mut clock = Clock(0);
+    let script = [
+        ([0.0, 0.0, 0.0], [0.0, 0.0, 0.0]),
+        ([0.25, -0.1, -1.5], [0.002, 0.0, -0.0005]),
+        ([-3.9, 2.0, 12.0], [-0.012, 0.3, 0.1]),
+        ([19.0, -19.0, -59.0], [0.9, -0.9, 0.5]),
+    ];
+    for (force, torque) in script {
+        set_load(&fake, force, torque);
+        let now = clock.tick();
+        let sample = ft.cycle(now);
+        assert_eq!(sample.at, now);
+        assert_wrench(&sample, force, torque);
+        let input = sample.to_controller_input().unwrap();
+        assert!(!input.saturated && !input.fault);
+        assert_eq!(input.at, now);
+    }
+    assert_eq!(ft.last_error(), None);
+}
+
+#[test]
+fn bias_pulse_reaches_the_sensor_and_tares_it() {
+    let mut c = config();
+    c.calibration = 3;
+    let (mut ft, fake) = start(FakeConfig::mini40(), c);
+    let mut clock = Clock(0);
+    // The handpiece's weight and the sensor's offset: 1.2 N on z, 4 N·mm about x.
+    set_load(&fake, [0.0, 0.0, -1.2], [0.004, 0.0, 0.0]);
+    assert_wrench(&ft.cycle(clock.tick()), [0.0, 0.0, -1.2], [0.004, 0.0, 0.0]);
+    ft.request_bias();
+    assert!(ft.bias_active());
+    for _ in 0..15 {
+        assert!(ft.cycle(clock.tick()).is_valid());
+    }
+    assert!(!ft.bias_active());
+    let seen = fake.lock().unwrap().control_seen.clone();
+    assert_eq!(seen.len(), 16);
+    let high: Vec<bool> = seen.iter().map(|c| c & 1 != 0).collect();
+    assert_eq!(high.iter().filter(|b| **b).count(), 10);
+    assert!(!high[0] && high[1..11].iter().all(|b| *b) && !high[11]);
+    // The calibration select rides along every cycle.
+    assert!(seen.iter().all(|c| (c >> 8) & 0x0f == 3));
+    // Tared: the load reads zero; a contact adds on top of it.
+    assert_wrench(&ft.cycle(clock.tick()), [0.0; 3], [0.0; 3]);
+    set_load(&fake, [0.3, 0.0, -1.6], [0.004, 0.0, 0.0]);
+    assert_wrench(&ft.cycle(clock.tick()), [0.3, 0.0, -0.4], [0.0; 3]);
+}
+
+// F6
+#[test]
+fn saturation_and_fault_bits_give_invalid_samples_never_clipped() {
+    let (mut ft, fake) = start(FakeConfig::mini40(), config());
+    let mut clock = Clock(0);
+    set_load(&fake, [0.0, 0.0, -30.0], [0.0; 3]);
+    fake.lock().unwrap().status = 1 << 30;
+    let s = ft.cycle(clock.tick());
+    assert_eq!(s.fault, Some(FtFault::Saturated { status: 1 << 30 }));
+    assert!((s.wrench.unwrap().force.z - -30.0).abs() <= COUNT_N); // as read, not a "max force"
+    assert!(s.valid_wrench().is_none());
+    let input = s.to_controller_input().unwrap();
+    assert!(input.saturated && !input.fault);
+
+    fake.lock().unwrap().status = (1 << 31) | 0x02; // fault + supply out of range
+    let s = ft.cycle(clock.tick());
+    assert_eq!(
+        s.fault,
+        Some(FtFault::Fault {
+            status: (1 << 31) | 2
+        })
+    );
+    assert_eq!(s.status.unwrap().product_bits(), 2);
+    assert!(s.to_controller_input().unwrap().fault);
+
+    fake.lock().unwrap().status = 1 << 29; // calibration checksum
+    assert!(ft.cycle(clock.tick()).to_controller_input().unwrap().fault);
+
+    // A channel at its max counts without the status bit: still full scale.
+    fake.lock().unwrap().status = 0;
+    set_load(&fake, [0.0, 0.0, -61.0], [0.0; 3]);
+    let s = ft.cycle(clock.tick());
+    assert!(
+        matches!(s.fault, Some(FtFault::FullScale { axis: 2, .. })),
+        "{s:?}"
+    );
+    assert!(s.to_controller_input().unwrap().saturated);
+
+    set_load(&fake, [0.0, 0.0, -1.0], [0.0; 3]);
+    assert_wrench(&ft.cycle(clock.tick()), [0.0, 0.0, -1.0], [0.0; 3]);
+}
+
+// F1
+#[test]
+fn frozen_sample_counter_is_stale() {
+    let (mut ft, fake) = start(FakeConfig::mini40(), config());
+    let mut clock = Clock(0);
+    assert!(ft.cycle(clock.tick()).is_valid());
+    fake.lock().unwrap().frozen = true;
+    let counter = fake.lock().unwrap().counter;
+    for _ in 0..3 {
+        let s = ft.cycle(clock.tick());
+        assert_eq!(
+            s.fault,
+            Some(FtFault::Stale(SequenceError::Stuck { counter }))
+        );
+        assert_eq!(s.to_controller_input(), None);
+    }
+    fake.lock().unwrap().frozen = false;
+    assert!(ft.cycle(clock.tick()).is_valid());
+}
+
+// F1
+#[test]
+fn lost_reply_times_out_and_the_next_cycle_recovers() {
+    let mut c = config();
+    c.pdu_timeout = Duration::from_millis(20);
+    let (mut ft, fake) = start(FakeConfig::mini40(), c);
+    let mut clock = Clock(0);
+    assert!(ft.cycle(clock.tick()).is_valid());
+    fake.lock().unwrap().drop_cyclic_replies = 1;
+    let t0 = StdInstant::now();
+    let s = ft.cycle(clock.tick());
+    let waited = t0.elapsed();
+    assert_eq!(s.fault, Some(FtFault::Timeout));
+    assert_eq!(s.wrench, None);
+    assert_eq!(ft.last_error(), Some(EthercatError::Timeout));
+    assert!(waited >= Duration::from_millis(20), "{waited:?}");
+    assert!(waited < Duration::from_secs(2), "{waited:?}");
+    set_load(&fake, [1.0, 0.0, 0.0], [0.0; 3]);
+    assert_wrench(&ft.cycle(clock.tick()), [1.0, 0.0, 0.0], [0.0; 3]);
+    assert_eq!(ft.last_error(), None);
+}
+
+// F1
+#[test]
+fn short_working_counter_is_reported_not_decoded() {
+    let (mut ft, fake) = start(FakeConfig::mini40(), config());
+    let mut clock = Clock(0);
+    assert!(ft.cycle(clock.tick()).is_valid());
+    fake.lock().unwrap().skip_cyclic = 2;
+    for _ in 0..2 {
+        let s = ft.cycle(clock.tick());
+        assert_eq!(
+            s.fault,
+            Some(FtFault::WorkingCounter {
+                expected: 3,
+                received: 0
+            })
+        );
+        assert_eq!(s.wrench, None);
+        assert_eq!(s.to_controller_input(), None);
+    }
+    assert!(ft.cycle(clock.tick()).is_valid());
+}
+
+// F1
+#[test]
+fn sensor_leaving_op_is_reported() {
+    let (mut ft, fake) = start(FakeConfig::mini40(), config());
+    let mut clock = Clock(0);
+    assert!(ft.cycle(clock.tick()).is_valid());
+    // The sensor's sync manager watchdog drops it to SAFE-OP with an error.
+    fake.lock()
+        .unwrap()
+        .esc
+        .force_state(esc::SAFE_OP, Some(0x001B));
+    for _ in 0..3 {
+        let s = ft.cycle(clock.tick());
+        assert_eq!(s.fault, Some(FtFault::NotOperational { al_state: 4 }));
+        assert_eq!(s.to_controller_input(), None);
+    }
+    assert_eq!(
+        ft.last_error(),
+        Some(EthercatError::NotOperational { al_state: 4 })
+    );
+}
+
+#[test]
+fn axia_layout_is_read_after_0x2040_does_not_exist() {
+    let (mut ft, fake) = start(FakeConfig::axia(), config());
+    let info = *ft.info();
+    assert_eq!(info.layout, CalibrationLayout::Axia2021);
+    assert_eq!((info.force_unit_code, info.torque_unit_code), (1, 2));
+    assert_eq!(ft.scaling().force_unit(), ForceUnit::Newton);
+    assert_eq!(ft.scaling().torque_unit(), TorqueUnit::NewtonMetre);
+    assert_eq!(info.serial_string, None);
+    {
+        let f = fake.lock().unwrap();
+        let cal: Vec<_> = f
+            .sdo_log
+            .iter()
+            .filter(|r| r.index == 0x2040 || r.index == 0x2021)
+            .collect();
+        assert_eq!((cal[0].index, cal[0].sub), (0x2040, 0x29));
+        assert_eq!((cal[1].index, cal[1].sub), (0x2021, 0x2F));
+        assert_eq!(cal.iter().filter(|r| r.index == 0x2040).count(), 1);
+    }
+    set_load(&fake, [0.5, -2.0, 40.0], [0.25, -1.5, 0.0]);
+    let s = ft.cycle(Instant::from_micros(2_000));
+    let w = s.valid_wrench().unwrap();
+    assert!((w.force.z - 40.0).abs() < 1e-6);
+    assert!((w.torque.y - -1_500.0).abs() < 1e-3); // N·m → N·mm
+}
+
+#[test]
+fn a_sub_device_that_is_not_the_ati_sensor_is_refused() {
+    let mut other = FakeConfig::mini40();
+    other.vendor = 0x0000_0002; // Beckhoff's demo slave reuses ATI's product code
+    assert_eq!(
+        try_start(other, config()).unwrap_err(),
+        EthercatError::NotFound { subdevices: 1 }
+    );
+}
+
+#[test]
+fn unknown_unit_codes_are_refused() {
+    let mut bad = FakeConfig::mini40();
+    bad.force_code = 9;
+    let err = try_start(bad, config()).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            EthercatError::Scaling(endoctl::ft::ScalingError::UnknownForceUnit { code: 9, .. })
+        ),
+        "{err:?}"
+    );
+    let mut bad = FakeConfig::mini40();
+    bad.counts_per_torque = 0;
+    assert!(matches!(
+        try_start(bad, config()).unwrap_err(),
+        EthercatError::Scaling(endoctl::ft::ScalingError::CountsPerTorque { value: 0 })
+    ));
+}
+
+#[test]
+fn sdo_abort_and_timeout_are_typed() {
+    // An object the sensor does not have: abort code, index and sub-index are kept.
+    let (link, fake) = FakeLink::new(FakeAti::new(FakeConfig::mini40()));
+    {
+        let mut f = fake.lock().unwrap();
+        f.dict.remove_object(0x2040);
+        f.dict.remove_object(0x2021);
+    }
+    assert_eq!(
+        EthercatFt::<f64>::with_transport(link, config()).unwrap_err(),
+        EthercatError::SdoAbort {
+            index: 0x2021,
+            sub_index: 0x2F,
+            code: ABORT_OBJECT_DOES_NOT_EXIST
+        }
+    );
+    // A sensor that never answers the calibration upload.
+    let (link, fake) = FakeLink::new(FakeAti::new(FakeConfig::mini40()));
+    fake.lock().unwrap().silent_index = Some(0x2040);
+    let t0 = StdInstant::now();
+    let err = EthercatFt::<f64>::with_transport(link, config()).unwrap_err();
+    assert_eq!(
+        err,
+        EthercatError::SdoTimeout {
+            index: 0x2040,
+            sub_index: 0x29
+        }
+    );
+    assert!(t0.elapsed() < Duration::from_secs(3));
+}
+
+#[test]
+fn invalid_driver_config_is_refused_before_touching_the_bus() {
+    let mut c = config();
+    c.calibration = 16;
+    assert!(matches!(
+        try_start(FakeConfig::mini40(), c).unwrap_err(),
+        EthercatError::Config(_)
+    ));
+    let mut c = config();
+    c.bias_cycles = 0;
+    assert!(matches!(
+        try_start(FakeConfig::mini40(), c).unwrap_err(),
+        EthercatError::Config(_)
+    ));
+}
+
+#[cfg(unix)]
+#[test]
+fn opening_a_missing_interface_fails_with_a_typed_error() {
+    let err = EthercatFt::<f64>::open("endoctl-none0", config()).unwrap_err();
+    // Without CAP_NET_RAW the socket is refused first; with it, the interface does not exist.
+    assert!(
+        matches!(
+            err,
+            EthercatError::RawSocketPermission | EthercatError::Interface { .. }
+        ),
+        "{err:?}"
+    );
+    assert!(!err.to_string().is_empty());
+}

@@ -245,10 +245,12 @@ impl core::error::Error for ScalingError {}
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct AtiScaling<T: Real> {
-    /// Newtons per count (= force unit in N / CPF), > 0.
-    newtons_per_count: T,
-    /// Newton metres per count (= torque unit in N·m / CPT), > 0.
-    newton_metres_per_count: T,
+    /// CPF and CPT as scalars, > 0.
+    cpf: T,
+    cpt: T,
+    /// N per force unit, N·m per torque unit.
+    force_si: T,
+    torque_si: T,
     counts_per_force: i32,
     counts_per_torque: i32,
     force_unit: ForceUnit,
@@ -283,10 +285,10 @@ impl<T: Real> AtiScaling<T> {
             });
         }
         Ok(Self {
-            newtons_per_count: lit::<T>(force_unit.newtons() / f64::from(counts_per_force)),
-            newton_metres_per_count: lit::<T>(
-                torque_unit.newton_metres() / f64::from(counts_per_torque),
-            ),
+            cpf: lit::<T>(f64::from(counts_per_force)),
+            cpt: lit::<T>(f64::from(counts_per_torque)),
+            force_si: lit::<T>(force_unit.newtons()),
+            torque_si: lit::<T>(torque_unit.newton_metres()),
             counts_per_force,
             counts_per_torque,
             force_unit,
@@ -319,12 +321,14 @@ impl<T: Real> AtiScaling<T> {
         )
     }
 
-    /// Counts → (force in N, torque in N·m), each in the sensor's frame and sign convention.
+    /// Counts → (force in N, torque in N·m), each in the sensor's frame and sign convention:
+    /// (counts / CPF) × N per unit, (counts / CPT) × N·m per unit (dividing first keeps
+    /// 1,000,000-count units exact to the last bit where the decimal value allows).
     pub fn to_si(&self, counts: &[i32; 6]) -> ([T; 3], [T; 3]) {
         let [fx, fy, fz, tx, ty, tz] = counts.map(|c| lit::<T>(f64::from(c)));
-        let n = self.newtons_per_count;
-        let nm = self.newton_metres_per_count;
-        ([fx * n, fy * n, fz * n], [tx * nm, ty * nm, tz * nm])
+        let f = |c: T| c / self.cpf * self.force_si;
+        let t = |c: T| c / self.cpt * self.torque_si;
+        ([f(fx), f(fy), f(fz)], [t(tx), t(ty), t(tz)])
     }
 
     /// Counts per force unit, as read.

@@ -4,7 +4,7 @@
 //! [`AtiDecoder`], [`BiasSequencer`]) and the Net F/T UDP records ([`NetFtRecord`],
 //! [`NetFtDecoder`]). Both decoders produce an [`FtSample`] that converts into the controller's
 //! [`WrenchSample`](crate::WrenchSample) input. With `std`, [`ethercat`] drives the sensor over
-//! EtherCAT with ethercrab.
+//! EtherCAT with ethercrab and [`netft_udp`] over UDP.
 
 mod ati_decoder;
 mod ati_pdo;
@@ -15,6 +15,8 @@ mod bias;
 pub mod ethercat;
 mod gravity;
 mod netft;
+#[cfg(feature = "std")]
+pub mod netft_udp;
 mod sample;
 mod sequence;
 mod wrench;

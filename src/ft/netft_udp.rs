@@ -1,0 +1,171 @@
+//! std only: a blocking ATI Net F/T driver over UDP (port 49152) on the [`NetFtDecoder`] codec.
+//!
+//! [`NetFtUdp::connect`] sends "start streaming" (endless); each [`NetFtUdp::read`] waits up to
+//! the read timeout for a record, then takes every further record already queued and decodes the
+//! newest (a sensor streaming faster than the host loop never builds up latency). No record in
+//! time is an invalid sample ([`FtFault::Timeout`]), never a repeated old value. Dropping the
+//! driver sends "stop streaming".
+
+use std::fmt;
+use std::io;
+use std::net::{SocketAddr, UdpSocket};
+use std::time::Duration as StdDuration;
+
+use super::{
+    AtiScaling, FtFault, FtSample, NETFT_RECORD_LEN, NetFtCommand, NetFtDecoder, NetFtRequest,
+};
+use crate::Real;
+use crate::time::Instant;
+
+/// At most this many queued records are drained per [`NetFtUdp::read`].
+pub const MAX_DRAIN: usize = 64;
+
+/// A Net F/T transport failure.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NetFtUdpError {
+    /// No record before the read timeout.
+    Timeout,
+    /// The socket failed.
+    Io {
+        /// The operating system's error kind.
+        kind: io::ErrorKind,
+    },
+}
+
+impl fmt::Display for NetFtUdpError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Timeout => f.write_str("Net F/T: no record before the read timeout"),
+            Self::Io { kind } => write!(f, "Net F/T socket: {kind}"),
+        }
+    }
+}
+
+impl std::error::Error for NetFtUdpError {}
+
+impl From<io::Error> for NetFtUdpError {
+    fn from(e: io::Error) -> Self {
+        match e.kind() {
+            io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut => Self::Timeout,
+            kind => Self::Io { kind },
+        }
+    }
+}
+
+/// A Net F/T sensor streaming records to this host.
+#[derive(Debug)]
+pub struct NetFtUdp<T: Real> {
+    socket: UdpSocket,
+    decoder: NetFtDecoder<T>,
+    last_error: Option<NetFtUdpError>,
+}
+
+impl<T: Real> NetFtUdp<T> {
+    /// Binds an ephemeral local port, connects to `sensor` (normally port 49152) and starts
+    /// endless streaming. `scaling`: counts per N and per N·m from the sensor's `netftapi2.xml`
+    /// (default 1,000,000 each); `read_timeout` > 0 bounds every [`NetFtUdp::read`].
+    ///
+    /// ```no_run
+    /// use endoctl::ft::netft_udp::NetFtUdp;
+    /// use endoctl::ft::{AtiScaling, ForceUnit, TorqueUnit};
+    /// let s = AtiScaling::<f64>::new(1_000_000, 1_000_000, ForceUnit::Newton, TorqueUnit::NewtonMetre).unwrap();
+    /// let mut ft = NetFtUdp::connect("192.168.1.1:49152".parse().unwrap(), s, std::time::Duration::from_millis(2))?;
+    /// let sample = ft.read(endoctl::Instant::ZERO);
+    /// # let _ = sample; Ok::<(), endoctl::ft::netft_udp::NetFtUdpError>(())
+    /// ```
+    pub fn connect(
+        sensor: SocketAddr,
+        scaling: AtiScaling<T>,
+        read_timeout: StdDuration,
+    ) -> Result<Self, NetFtUdpError> {
+        let local: SocketAddr = if sensor.is_ipv4() {
+            ([0, 0, 0, 0], 0).into()
+        } else {
+            ([0u16; 8], 0).into()
+        };
+        let socket = UdpSocket::bind(local)?;
+        socket.connect(sensor)?;
+        // A zero timeout would mean "block forever" to the OS.
+        socket.set_read_timeout(Some(read_timeout.max(StdDuration::from_micros(1))))?;
+        let driver = Self {
+            socket,
+            decoder: NetFtDecoder::new(scaling),
+            last_error: None,
+        };
+        driver.send(NetFtCommand::StartStreaming)?;
+        Ok(driver)
+    }
+
+    fn send(&self, command: NetFtCommand) -> Result<(), NetFtUdpError> {
+        let request = NetFtRequest {
+            command,
+            sample_count: 0,
+        };
+        self.socket.send(&request.encode())?;
+        Ok(())
+    }
+
+    /// Asks the sensor for a software bias (tare).
+    pub fn bias(&mut self) -> Result<(), NetFtUdpError> {
+        self.send(NetFtCommand::Bias)
+    }
+
+    /// The newest record received by `now`'s cycle, decoded; blocks for at most the read timeout.
+    ///
+    /// ```no_run
+    /// # fn tick(ft: &mut endoctl::ft::netft_udp::NetFtUdp<f64>, now: endoctl::Instant) {
+    /// let input = ft.read(now).to_controller_input(); // None = F1 (timeout or stale)
+    /// # let _ = input; }
+    /// ```
+    pub fn read(&mut self, now: Instant) -> FtSample<T> {
+        // One byte more than a record, so that an oversized datagram is seen as such.
+        let mut buf = [0u8; NETFT_RECORD_LEN + 1];
+        let mut len = match self.socket.recv(&mut buf) {
+            Ok(n) => n,
+            Err(e) => return self.fail(now, e.into()),
+        };
+        let mut newest = buf;
+        if self.socket.set_nonblocking(true).is_ok() {
+            for _ in 0..MAX_DRAIN {
+                match self.socket.recv(&mut buf) {
+                    Ok(n) => {
+                        len = n;
+                        newest = buf;
+                    }
+                    Err(_) => break,
+                }
+            }
+            if let Err(e) = self.socket.set_nonblocking(false) {
+                return self.fail(now, e.into());
+            }
+        }
+        self.last_error = None;
+        self.decoder
+            .decode(now, newest.get(..len).unwrap_or(&newest))
+    }
+
+    fn fail(&mut self, now: Instant, e: NetFtUdpError) -> FtSample<T> {
+        self.last_error = Some(e);
+        let fault = match e {
+            NetFtUdpError::Timeout => FtFault::Timeout,
+            NetFtUdpError::Io { .. } => FtFault::Link,
+        };
+        FtSample::link_fault(now, fault)
+    }
+
+    /// The last read's transport error; `None` after a record was received.
+    pub fn last_error(&self) -> Option<NetFtUdpError> {
+        self.last_error
+    }
+
+    /// The local address the sensor streams to.
+    pub fn local_addr(&self) -> Result<SocketAddr, NetFtUdpError> {
+        Ok(self.socket.local_addr()?)
+    }
+}
+
+impl<T: Real> Drop for NetFtUdp<T> {
+    fn drop(&mut self) {
+        let _ = self.send(NetFtCommand::Stop);
+    }
+}

@@ -1,0 +1,197 @@
+//! The Net F/T UDP driver against a fake sensor on loopback (127.0.0.1, ephemeral ports): the
+//! start request, records in SI units, bias, a repeated record (F1), a status error (F6), a
+//! malformed datagram, silence (timeout, F1) and the stop request on drop. Every wait is bounded.
+#![cfg(feature = "std")]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::indexing_slicing
+)]
+
+use std::net::UdpSocket;
+use std::time::{Duration, Instant as StdInstant};
+
+use endoctl::Instant;
+use endoctl::ft::netft_udp::{NetFtUdp, NetFtUdpError};
+use endoctl::ft::{
+    AtiScaling, ForceUnit, FtFault, NETFT_DEFAULT_COUNTS, NetFtCommand, NetFtError, NetFtRecord,
+    NetFtRequest, SequenceError, TorqueUnit,
+};
+
+/// The fake sensor: a loopback socket the test drives datagram by datagram.
+struct FakeNetFt {
+    socket: UdpSocket,
+    client: Option<std::net::SocketAddr>,
+}
+
+impl FakeNetFt {
+    fn new() -> Self {
+        let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
+        socket
+            .set_read_timeout(Some(Duration::from_secs(2)))
+            .unwrap();
+        Self {
+            socket,
+            client: None,
+        }
+    }
+
+    fn expect_request(&mut self) -> NetFtRequest {
+        let mut buf = [0u8; 64];
+        let (n, from) = self.socket.recv_from(&mut buf).expect("request in time");
+        self.client = Some(from);
+        NetFtRequest::decode(&buf[..n]).unwrap()
+    }
+
+    fn send_raw(&self, bytes: &[u8]) {
+        self.socket.send_to(bytes, self.client.unwrap()).unwrap();
+    }
+
+    fn send(&self, record: &NetFtRecord) {
+        self.send_raw(&record.encode());
+    }
+}
+
+fn scaling() -> AtiScaling<f64> {
+    AtiScaling::new(
+        NETFT_DEFAULT_COUNTS,
+        NETFT_DEFAULT_COUNTS,
+        ForceUnit::Newton,
+        TorqueUnit::NewtonMetre,
+    )
+    .unwrap()
+}
+
+fn connect(fake: &mut FakeNetFt, timeout: Duration) -> NetFtUdp<f64> {
+    let ft = NetFtUdp::connect(fake.socket.local_addr().unwrap(), scaling(), timeout).unwrap();
+    assert_eq!(
+        fake.expect_request(),
+        NetFtRequest {
+            command: NetFtCommand::StartStreaming,
+            sample_count: 0
+        }
+    );
+    ft
+}
+
+fn record(seq: u32, counts: [i32; 6]) -> NetFtRecord {
+    NetFtRecord {
+        rdt_sequence: seq,
+        ft_sequence: seq * 4,
+        status: 0,
+        counts,
+    }
+}
+
+#[test]
+fn records_arrive_in_si_units_and_bias_is_sent() {
+    let mut fake = FakeNetFt::new();
+    let mut ft = connect(&mut fake, Duration::from_secs(2));
+    fake.send(&record(1, [250_000, -100_000, -1_500_000, 2_000, 0, -500]));
+    let s = ft.read(Instant::from_micros(2_000));
+    let w = s.valid_wrench().unwrap();
+    assert_eq!((w.force.x, w.force.y, w.force.z), (0.25, -0.1, -1.5));
+    assert!((w.torque.x - 2.0).abs() < 1e-12); // 0.002 N·m = 2 N·mm
+    assert!((w.torque.z - -0.5).abs() < 1e-12);
+    assert_eq!(s.counter, Some(1));
+    ft.bias().unwrap();
+    assert_eq!(fake.expect_request().command, NetFtCommand::Bias);
+    drop(ft);
+    assert_eq!(fake.expect_request().command, NetFtCommand::Stop);
+}
+
+#[test]
+fn the_newest_queued_record_is_used() {
+    let mut fake = FakeNetFt::new();
+    let mut ft = connect(&mut fake, Duration::from_secs(2));
+    for seq in 1..=5 {
+        fake.send(&record(
+            seq,
+            [i32::try_from(seq).unwrap() * 1_000_000, 0, 0, 0, 0, 0],
+        ));
+    }
+    // All five are on loopback before the read; bounded wait until the last is queued.
+    std::thread::sleep(Duration::from_millis(20));
+    let s = ft.read(Instant::ZERO);
+    assert_eq!(s.counter, Some(5));
+    assert_eq!(s.valid_wrench().unwrap().force.x, 5.0);
+}
+
+// F1
+#[test]
+fn repeated_record_is_stale() {
+    let mut fake = FakeNetFt::new();
+    let mut ft = connect(&mut fake, Duration::from_secs(2));
+    let rec = record(7, [0; 6]);
+    fake.send(&rec);
+    assert!(ft.read(Instant::ZERO).is_valid());
+    fake.send(&rec);
+    let s = ft.read(Instant::ZERO);
+    assert_eq!(
+        s.fault,
+        Some(FtFault::Stale(SequenceError::Stuck { counter: 7 }))
+    );
+    assert_eq!(s.to_controller_input(), None);
+}
+
+// F6
+#[test]
+fn status_error_is_a_sensor_fault() {
+    let mut fake = FakeNetFt::new();
+    let mut ft = connect(&mut fake, Duration::from_secs(2));
+    let mut rec = record(1, [80_000_000, 0, 0, 0, 0, 0]);
+    rec.status = 0x8001_0000;
+    fake.send(&rec);
+    let s = ft.read(Instant::ZERO);
+    assert_eq!(
+        s.fault,
+        Some(FtFault::Fault {
+            status: 0x8001_0000
+        })
+    );
+    assert_eq!(s.wrench.unwrap().force.x, 80.0); // kept as read, not clipped
+    assert!(s.to_controller_input().unwrap().fault);
+}
+
+#[test]
+fn malformed_datagrams_are_refused() {
+    let mut fake = FakeNetFt::new();
+    let mut ft = connect(&mut fake, Duration::from_secs(2));
+    fake.send_raw(&[0u8; 35]);
+    assert_eq!(
+        ft.read(Instant::ZERO).fault,
+        Some(FtFault::NetFt(NetFtError::Length {
+            expected: 36,
+            got: 35
+        }))
+    );
+    fake.send_raw(&[0u8; 40]);
+    assert_eq!(
+        ft.read(Instant::ZERO).fault,
+        Some(FtFault::NetFt(NetFtError::Length {
+            expected: 36,
+            got: 37
+        }))
+    );
+}
+
+// F1
+#[test]
+fn silence_times_out_within_the_read_timeout() {
+    let mut fake = FakeNetFt::new();
+    let mut ft = connect(&mut fake, Duration::from_millis(20));
+    let t0 = StdInstant::now();
+    let s = ft.read(Instant::ZERO);
+    let waited = t0.elapsed();
+    assert_eq!(s.fault, Some(FtFault::Timeout));
+    assert_eq!(s.wrench, None);
+    assert_eq!(ft.last_error(), Some(NetFtUdpError::Timeout));
+    assert!(
+        waited >= Duration::from_millis(15) && waited < Duration::from_secs(2),
+        "{waited:?}"
+    );
+    fake.send(&record(1, [0; 6]));
+    assert!(ft.read(Instant::ZERO).is_valid());
+    assert_eq!(ft.last_error(), None);
+}

@@ -89,6 +89,8 @@ pub enum EthercatError {
     Interface {
         /// The operating system's error kind.
         kind: io::ErrorKind,
+        /// The operating system's error number, if any (e.g. 19, no such device).
+        os_error: Option<i32>,
     },
     /// The bus answered with no sub-device.
     NoSubDevices,
@@ -171,7 +173,17 @@ impl fmt::Display for EthercatError {
                 "opening the EtherCAT raw socket was refused: the process needs CAP_NET_RAW \
                  (run as root, or `setcap cap_net_raw,cap_net_admin=eip` on the binary)",
             ),
-            Self::Interface { kind } => write!(f, "cannot open the network interface: {kind}"),
+            Self::Interface {
+                os_error: Some(code),
+                ..
+            } => write!(
+                f,
+                "cannot open the network interface: {}",
+                io::Error::from_raw_os_error(*code)
+            ),
+            Self::Interface { kind, .. } => {
+                write!(f, "cannot open the network interface: {kind}")
+            }
             Self::NoSubDevices => f.write_str("no EtherCAT sub-device answered"),
             Self::NotFound { subdevices } => write!(
                 f,
@@ -546,7 +558,12 @@ impl<T: Real> EthercatFt<T> {
             Ok(Err(e)) if e.kind() == io::ErrorKind::PermissionDenied => {
                 return Err(EthercatError::RawSocketPermission);
             }
-            Ok(Err(e)) => return Err(EthercatError::Interface { kind: e.kind() }),
+            Ok(Err(e)) => {
+                return Err(EthercatError::Interface {
+                    kind: e.kind(),
+                    os_error: e.raw_os_error(),
+                });
+            }
             Err(_) => return Err(EthercatError::Thread),
         }
         Self::bring_up(maindevice, config, Arc::new(AtomicBool::new(false)), None)

@@ -1,0 +1,153 @@
+//! Reads a real ATI F/T sensor at 500 Hz and prints the wrench (std only).
+//!
+//! EtherCAT (needs `CAP_NET_RAW`, e.g. `sudo`):
+//! `cargo run --release --example ft_sensor -- --ethercat eth0 [--seconds 10] [--bias] [--calibration 0]`
+//! Net F/T over UDP:
+//! `cargo run --release --example ft_sensor -- --netft 192.168.1.1:49152 [--seconds 10] [--bias]`
+//!
+//! Prints the identity and calibration read at bring-up (EtherCAT), then every 0.1 s one line
+//! with the force (N) and torque (N·mm) in the sensor frame, and at the end the number of valid
+//! and invalid cycles by fault.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::indexing_slicing
+)]
+
+use std::collections::BTreeMap;
+use std::process::ExitCode;
+use std::time::{Duration, Instant as StdInstant};
+
+use endoctl::Instant;
+use endoctl::ft::ethercat::{EthercatConfig, EthercatFt};
+use endoctl::ft::netft_udp::NetFtUdp;
+use endoctl::ft::{AtiScaling, ForceUnit, FtSample, NETFT_DEFAULT_COUNTS, TorqueUnit};
+
+const PERIOD: Duration = Duration::from_millis(2);
+
+fn usage() -> ExitCode {
+    eprintln!(
+        "usage: ft_sensor (--ethercat IFACE | --netft ADDR:PORT) [--seconds N] [--bias] [--calibration K]"
+    );
+    ExitCode::from(2)
+}
+
+enum Source {
+    Ethercat(Box<EthercatFt<f64>>),
+    NetFt(NetFtUdp<f64>),
+}
+
+impl Source {
+    fn read(&mut self, now: Instant) -> FtSample<f64> {
+        match self {
+            Self::Ethercat(ft) => ft.cycle(now),
+            Self::NetFt(ft) => ft.read(now),
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let (mut ethercat, mut netft) = (None, None);
+    let (mut seconds, mut bias, mut calibration) = (10u64, false, 0u8);
+    let mut args = std::env::args().skip(1);
+    while let Some(arg) = args.next() {
+        match arg.as_str() {
+            "--ethercat" => ethercat = args.next(),
+            "--netft" => netft = args.next().and_then(|a| a.parse().ok()),
+            "--seconds" => match args.next().and_then(|a| a.parse().ok()) {
+                Some(s) => seconds = s,
+                None => return usage(),
+            },
+            "--calibration" => match args.next().and_then(|a| a.parse().ok()) {
+                Some(k) => calibration = k,
+                None => return usage(),
+            },
+            "--bias" => bias = true,
+            _ => return usage(),
+        }
+    }
+    let mut source = match (ethercat, netft) {
+        (Some(interface), None) => {
+            let mut config = EthercatConfig::new();
+            config.calibration = calibration;
+            match EthercatFt::<f64>::open(&interface, config) {
+                Ok(mut ft) => {
+                    println!("{:#x?}", ft.info());
+                    if bias {
+                        ft.request_bias();
+                    }
+                    Source::Ethercat(Box::new(ft))
+                }
+                Err(e) => {
+                    eprintln!("ft_sensor: {e}");
+                    return ExitCode::FAILURE;
+                }
+            }
+        }
+        (None, Some(addr)) => {
+            let scaling = AtiScaling::new(
+                NETFT_DEFAULT_COUNTS,
+                NETFT_DEFAULT_COUNTS,
+                ForceUnit::Newton,
+                TorqueUnit::NewtonMetre,
+            )
+            .unwrap();
+            match NetFtUdp::connect(addr, scaling, PERIOD) {
+                Ok(mut ft) => {
+                    if bias && let Err(e) = ft.bias() {
+                        eprintln!("ft_sensor: bias: {e}");
+                    }
+                    Source::NetFt(ft)
+                }
+                Err(e) => {
+                    eprintln!("ft_sensor: {e}");
+                    return ExitCode::FAILURE;
+                }
+            }
+        }
+        _ => return usage(),
+    };
+    let start = StdInstant::now();
+    let mut next = start;
+    let mut valid = 0u64;
+    let mut faults: BTreeMap<String, u64> = BTreeMap::new();
+    let cycles = seconds * 500;
+    for k in 0..cycles {
+        let now = Instant::from_micros(start.elapsed().as_micros() as u64);
+        let sample = source.read(now);
+        match sample.fault {
+            None => valid += 1,
+            Some(f) => *faults.entry(format!("{f}")).or_default() += 1,
+        }
+        if k % 50 == 0 {
+            match sample.wrench {
+                Some(w) => println!(
+                    "t={:8.3}s f=[{:8.4} {:8.4} {:8.4}] N  tau=[{:9.3} {:9.3} {:9.3}] N·mm  {}",
+                    now.as_micros() as f64 * 1e-6,
+                    w.force.x,
+                    w.force.y,
+                    w.force.z,
+                    w.torque.x,
+                    w.torque.y,
+                    w.torque.z,
+                    sample.fault.map_or("valid".into(), |f| f.to_string()),
+                ),
+                None => println!(
+                    "t={:8.3}s no reading: {:?}",
+                    now.as_micros() as f64 * 1e-6,
+                    sample.fault
+                ),
+            }
+        }
+        next += PERIOD;
+        if let Some(wait) = next.checked_duration_since(StdInstant::now()) {
+            std::thread::sleep(wait);
+        }
+    }
+    println!("{valid} valid of {cycles} cycles");
+    for (fault, n) in faults {
+        println!("{n:8} × {fault}");
+    }
+    ExitCode::SUCCESS
+}

@@ -31,7 +31,8 @@
 //! dropped. With [`EthercatFt::open`] it is ethercrab's raw-socket task, which ethercrab lets stop
 //! only through an `unsafe` call that endoctl does not make: it runs until the process exits.
 //! ethercrab needs its PDU storage and `MainDevice` for `'static`; each driver leaks one of each
-//! (about 20 KiB), so open a driver once per process, not per cycle.
+//! (19,168 bytes with ethercrab 0.7.1 on x86-64), so open a driver once per process, not per
+//! cycle.
 //!
 //! # Permissions
 //! A raw socket needs `CAP_NET_RAW` (root, or `setcap cap_net_raw,cap_net_admin=eip` on the
@@ -826,5 +827,43 @@ fn stop_thread(stop: &AtomicBool, thread: Option<JoinHandle<()>>) {
 impl<T: Real> Drop for EthercatFt<T> {
     fn drop(&mut self) {
         stop_thread(&self.stop, self.thread.take());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The module docs promise what a driver leaks: its PDU storage and `MainDevice`.
+    #[test]
+    fn leaked_memory_is_bounded() {
+        let leaked = core::mem::size_of::<Storage>() + core::mem::size_of::<MainDevice<'static>>();
+        println!("leaked per driver: {leaked} bytes");
+        assert!(leaked <= 20 * 1024, "{leaked}");
+    }
+
+    #[test]
+    fn errors_map_to_sample_faults() {
+        let wkc = EthercatError::from_bus(BusError::WorkingCounter {
+            expected: 3,
+            received: 1,
+        });
+        assert_eq!(
+            wkc.to_fault(),
+            FtFault::WorkingCounter {
+                expected: 3,
+                received: 1
+            }
+        );
+        assert_eq!(
+            EthercatError::from_bus(BusError::Timeout(TimeoutError::Pdu)).to_fault(),
+            FtFault::Timeout
+        );
+        assert_eq!(EthercatError::RawSocketPermission.to_fault(), FtFault::Link);
+        assert!(
+            EthercatError::RawSocketPermission
+                .to_string()
+                .contains("CAP_NET_RAW")
+        );
     }
 }

@@ -415,3 +415,81 @@ fn opening_a_missing_interface_fails_with_a_typed_error() {
     );
     assert!(!err.to_string().is_empty());
 }
+
+/// The fake itself: working counters and addressing as an ESC counts them, checked datagram by
+/// datagram on the register image the bring-up configured (so a test passing against the fake
+/// means something).
+#[test]
+fn fake_esc_counts_working_counters_like_an_esc() {
+    let (ft, fake) = start(FakeConfig::mini40(), config());
+    let mut f = fake.lock().unwrap();
+    let e = &mut f.esc;
+    let station = e.get16(esc::REG_STATION);
+    let mut buf = [0u8; 2];
+    // APRD: addressed at position 0 only; every sub-device increments the position.
+    let mut adp = 0u16;
+    assert_eq!(
+        e.datagram(0x01, &mut adp, esc::REG_AL_STATUS, &mut buf, 0),
+        1
+    );
+    assert_eq!((adp, buf[0] & 0x0f), (1, esc::OP));
+    let mut adp = 0xFFFF; // position 1: not this sub-device
+    assert_eq!(
+        e.datagram(0x01, &mut adp, esc::REG_AL_STATUS, &mut buf, 0),
+        0
+    );
+    assert_eq!(adp, 0);
+    // FPRD / FPWR: configured address only.
+    let mut adp = station;
+    assert_eq!(e.datagram(0x04, &mut adp, 0x0012, &mut buf, 0), 1);
+    let mut adp = station.wrapping_add(1);
+    assert_eq!(e.datagram(0x05, &mut adp, 0x0F80, &mut [1, 2], 0), 0);
+    let mut adp = station;
+    assert_eq!(e.datagram(0x05, &mut adp, 0x0F80, &mut [1, 2], 0), 1);
+    assert_eq!(e.get16(0x0F80), 0x0201);
+    // FPRW: +1 read +2 write, the old value comes back.
+    let mut rw = [7u8, 0];
+    assert_eq!(e.datagram(0x06, &mut adp, 0x0F80, &mut rw, 0), 3);
+    assert_eq!((rw, e.get16(0x0F80)), ([1, 2], 7));
+    // Broadcast read/write; the DC registers do not exist on this ESC and never count.
+    let mut adp = 0;
+    assert_eq!(e.datagram(0x07, &mut adp, 0x0000, &mut buf, 0), 1);
+    let mut adp = 0;
+    assert_eq!(e.datagram(0x08, &mut adp, 0x0900, &mut [0; 4], 0), 0);
+    let mut adp = 0;
+    assert_eq!(e.datagram(0x09, &mut adp, 0x0F82, &mut [0; 2], 5), 5 + 3);
+    // Logical addressing through the FMMUs ethercrab configured: inputs first, then outputs.
+    let fmmu = |e: &esc::Esc, n: u16| {
+        let base = (esc::REG_FMMU + 16 * n) as usize;
+        (
+            u32::from_le_bytes(e.mem[base..base + 4].try_into().unwrap()),
+            u16::from_le_bytes([e.mem[base + 4], e.mem[base + 5]]),
+        )
+    };
+    let (in_log, in_len) = fmmu(e, 1);
+    let (out_log, out_len) = fmmu(e, 0);
+    assert_eq!((in_log, in_len, out_log, out_len), (0, 32, 32, 8));
+    let split = |l: u32| ((l & 0xFFFF) as u16, (l >> 16) as u16);
+    let (mut adp, ado) = split(in_log);
+    let mut inputs = [0u8; 32];
+    assert_eq!(e.datagram(0x0A, &mut adp, ado, &mut inputs, 0), 1); // LRD
+    assert_eq!(inputs[..], e.mem[0x1C00..0x1C20]);
+    let (mut adp, ado) = split(out_log);
+    assert_eq!(
+        e.datagram(0x0B, &mut adp, ado, &mut [0x01, 0, 0, 0, 0, 0, 0, 0], 0),
+        1
+    ); // LWR
+    assert_eq!(e.mem[0x1800], 0x01);
+    let (mut adp, ado) = split(in_log);
+    let mut all = [0u8; 40];
+    assert_eq!(e.datagram(0x0C, &mut adp, ado, &mut all, 0), 3); // LRW: read + write
+    // An LRW outside every FMMU touches nothing.
+    let mut adp = 0x1000;
+    assert_eq!(e.datagram(0x0C, &mut adp, 0, &mut [0; 8], 0), 0);
+    // In SAFE-OP the outputs are not taken: the LRW counts only its read.
+    e.force_state(esc::SAFE_OP, None);
+    let (mut adp, ado) = split(in_log);
+    assert_eq!(e.datagram(0x0C, &mut adp, ado, &mut all, 0), 1);
+    drop(f);
+    drop(ft);
+}

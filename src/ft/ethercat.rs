@@ -21,7 +21,8 @@
 //! its read + 2 for its write) and that the sensor is still in OP, then decodes the 32 input
 //! bytes with [`AtiDecoder`]. Every failure comes back as an [`FtSample`] with a fault and no
 //! wrench — never invented data — and the typed cause stays available in
-//! [`EthercatFt::last_error`].
+//! [`EthercatFt::last_error`]. Nothing is retried or re-initialized behind the caller's back: a
+//! sensor that left OP stays invalid until the application opens the driver again.
 //!
 //! # Threads, timing, resources
 //! ethercrab's TX/RX loop runs on its own thread; [`EthercatFt::cycle`] blocks the caller until
@@ -840,6 +841,13 @@ mod tests {
         let leaked = core::mem::size_of::<Storage>() + core::mem::size_of::<MainDevice<'static>>();
         println!("leaked per driver: {leaked} bytes");
         assert!(leaked <= 20 * 1024, "{leaked}");
+    }
+
+    #[test]
+    fn the_driver_can_move_to_the_control_thread() {
+        fn send<S: Send>() {}
+        send::<EthercatFt<f64>>();
+        send::<EthercatError>();
     }
 
     #[test]

@@ -86,6 +86,21 @@ proptest! {
         }
     }
 
+    // F2: integer counts, CPF/CPT >= 1 and the listed units bound |F| by 2^31 x 4448.2 N and the
+    // smallest non-zero value by 0.001 / 2^31: every result is finite and zero or normal, in f32
+    // too, so no NaN, infinity or subnormal can leave the codec.
+    #[test]
+    fn scaled_values_are_finite_and_never_subnormal(counts in any::<[i32; 6]>(), cpf in 1i32.., cpt in 1i32.., fcode in 1u8..=5, tcode in 1u8..=6) {
+        let (f, t) = scaling::<f32>(cpf, cpt, fcode, tcode).to_si(&counts);
+        for x in f.iter().chain(t.iter()) {
+            prop_assert!(x.is_finite() && (*x == 0.0 || x.is_normal()), "{x}");
+        }
+        let (f, t) = scaling::<f64>(cpf, cpt, fcode, tcode).to_si(&counts);
+        for x in f.iter().chain(t.iter()) {
+            prop_assert!(x.is_finite() && (*x == 0.0 || x.is_normal()), "{x}");
+        }
+    }
+
     #[test]
     fn counter_advances_modulo_2_32(start in any::<u32>(), advance in 1u32..=u32::MAX / 2) {
         let mut seq = SampleSequence::new();

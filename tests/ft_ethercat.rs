@@ -274,7 +274,7 @@ fn short_working_counter_is_reported_not_decoded() {
     assert!(ft.cycle(clock.tick()).is_valid());
 }
 
-// F1
+// F1, F10: a lost link is reported every cycle and never repaired behind the caller's back.
 #[test]
 fn sensor_leaving_op_is_reported() {
     let (mut ft, fake) = start(FakeConfig::mini40(), config());
@@ -294,6 +294,8 @@ fn sensor_leaving_op_is_reported() {
         ft.last_error(),
         Some(EthercatError::NotOperational { al_state: 4 })
     );
+    // The driver did not request OP again: the sensor is still where its watchdog left it.
+    assert_eq!(fake.lock().unwrap().esc.al_state(), esc::SAFE_OP);
 }
 
 #[test]

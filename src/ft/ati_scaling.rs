@@ -324,6 +324,10 @@ impl<T: Real> AtiScaling<T> {
     /// Counts → (force in N, torque in N·m), each in the sensor's frame and sign convention:
     /// (counts / CPF) × N per unit, (counts / CPT) × N·m per unit (dividing first keeps
     /// 1,000,000-count units exact to the last bit where the decimal value allows).
+    ///
+    /// Never NaN, infinite or subnormal (F2), in f32 too: |counts| ≤ 2³¹, CPF and CPT ≥ 1 and
+    /// the largest unit (4 448.2 N, 1000 N·m) bound every result by 9.6·10¹², and the smallest
+    /// non-zero one is at least 0.001 / 2³¹ ≈ 4.7·10⁻¹³.
     pub fn to_si(&self, counts: &[i32; 6]) -> ([T; 3], [T; 3]) {
         let [fx, fy, fz, tx, ty, tz] = counts.map(|c| lit::<T>(f64::from(c)));
         let f = |c: T| c / self.cpf * self.force_si;

@@ -237,6 +237,17 @@ impl fmt::Display for EthercatError {
 impl std::error::Error for EthercatError {}
 
 impl EthercatError {
+    /// Opening the raw socket failed: EPERM/EACCES means the capability is missing.
+    fn from_open(e: &io::Error) -> Self {
+        match e.kind() {
+            io::ErrorKind::PermissionDenied => Self::RawSocketPermission,
+            kind => Self::Interface {
+                kind,
+                os_error: e.raw_os_error(),
+            },
+        }
+    }
+
     fn from_bus(e: BusError) -> Self {
         match e {
             BusError::WorkingCounter { expected, received } => {
@@ -557,15 +568,7 @@ impl<T: Real> EthercatFt<T> {
             .map_err(|_| EthercatError::Thread)?;
         match ready_rx.recv() {
             Ok(Ok(())) => {}
-            Ok(Err(e)) if e.kind() == io::ErrorKind::PermissionDenied => {
-                return Err(EthercatError::RawSocketPermission);
-            }
-            Ok(Err(e)) => {
-                return Err(EthercatError::Interface {
-                    kind: e.kind(),
-                    os_error: e.raw_os_error(),
-                });
-            }
+            Ok(Err(e)) => return Err(EthercatError::from_open(&e)),
             Err(_) => return Err(EthercatError::Thread),
         }
         Self::bring_up(maindevice, config, Arc::new(AtomicBool::new(false)), None)
@@ -868,6 +871,18 @@ mod tests {
             FtFault::Timeout
         );
         assert_eq!(EthercatError::RawSocketPermission.to_fault(), FtFault::Link);
+        // EPERM from socket(AF_PACKET, ...) without CAP_NET_RAW.
+        assert_eq!(
+            EthercatError::from_open(&io::Error::from_raw_os_error(1)),
+            EthercatError::RawSocketPermission
+        );
+        assert_eq!(
+            EthercatError::from_open(&io::Error::from_raw_os_error(19)),
+            EthercatError::Interface {
+                kind: io::Error::from_raw_os_error(19).kind(),
+                os_error: Some(19)
+            }
+        );
         assert!(
             EthercatError::RawSocketPermission
                 .to_string()

@@ -114,6 +114,15 @@ impl<T: Real> AtiDecoder<T> {
     }
 
     /// As [`AtiDecoder::decode`], from an already decoded image.
+    ///
+    /// ```
+    /// use endoctl::ft::{AtiDecoder, AtiInputs, AtiScaling, AtiStatus, FtFault, ForceUnit, TorqueUnit};
+    /// let s = AtiScaling::<f64>::new(1, 1, ForceUnit::Newton, TorqueUnit::NewtonMetre)?;
+    /// let inputs = AtiInputs { counts: [0; 6], status: AtiStatus::from_raw(1 << 31), sample_counter: 1 };
+    /// let sample = AtiDecoder::new(s).decode_inputs(endoctl::Instant::ZERO, &inputs);
+    /// assert_eq!(sample.fault, Some(FtFault::Fault { status: 1 << 31 })); // F6
+    /// # Ok::<(), endoctl::ft::ScalingError>(())
+    /// ```
     pub fn decode_inputs(&mut self, now: Instant, inputs: &AtiInputs) -> FtSample<T> {
         let fresh = self.sequence.observe(inputs.sample_counter);
         let status = inputs.status;

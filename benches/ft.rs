@@ -60,6 +60,18 @@ fn bench(c: &mut Criterion) {
             .encode()
         })
         .collect();
+    // What is timed is right (checked once, outside the timing; `cargo bench -- --test` runs it).
+    let mut check = AtiDecoder::<f64>::new(scaling());
+    for (i, img) in imgs.iter().enumerate() {
+        let w = check.decode(Instant::ZERO, img).valid_wrench().unwrap();
+        assert!((w.force.z - (0.4 + i as f64 * 1e-6)).abs() < 1e-12);
+    }
+    let mut check = NetFtDecoder::<f64>::new(scaling());
+    assert!(
+        records
+            .iter()
+            .all(|r| check.decode(Instant::ZERO, r).is_valid())
+    );
     let mut g = c.benchmark_group("ft");
     g.throughput(Throughput::Elements(N as u64));
     g.bench_function("baseline_le_scale_f64", |b| {

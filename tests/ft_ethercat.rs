@@ -87,7 +87,7 @@ fn assert_wrench(sample: &FtSample<f64>, force: [f64; 3], torque_nm: [f64; 3]) {
 #[test]
 fn bring_up_reads_identity_and_calibration_by_sdo() {
     let (ft, fake) = start(FakeConfig::mini40(), config());
-    let info = *ft.info();
+    let info = ft.info().clone();
     assert_eq!((info.vendor_id, info.product_code), (0x732, 0x2648_3052));
     assert_eq!(info.revision, 0x0001_0111);
     assert_eq!(info.layout, CalibrationLayout::Ati2040);
@@ -97,7 +97,8 @@ fn bring_up_reads_identity_and_calibration_by_sdo() {
         (453_592, 1_000)
     );
     assert_eq!(info.max_counts, FakeConfig::mini40().max_counts);
-    assert_eq!(info.serial_string, Some(*b"FT24077\0")); // a normal (non-expedited) upload
+    // A normal (non-expedited) upload, NUL padding removed.
+    assert_eq!(info.serial_string.as_deref(), Some(&b"FT24077"[..]));
     assert_eq!(ft.scaling().force_unit(), ForceUnit::PoundForce);
     assert_eq!(ft.scaling().torque_unit(), TorqueUnit::NewtonMillimetre);
     // The sensor alone: LRW read (+1) and write (+2).
@@ -301,7 +302,7 @@ fn sensor_leaving_op_is_reported() {
 #[test]
 fn axia_layout_is_read_after_0x2040_does_not_exist() {
     let (mut ft, fake) = start(FakeConfig::axia(), config());
-    let info = *ft.info();
+    let info = ft.info().clone();
     assert_eq!(info.layout, CalibrationLayout::Axia2021);
     assert_eq!((info.force_unit_code, info.torque_unit_code), (1, 2));
     assert_eq!(ft.scaling().force_unit(), ForceUnit::Newton);
@@ -323,6 +324,30 @@ fn axia_layout_is_read_after_0x2040_does_not_exist() {
     let w = s.valid_wrench().unwrap();
     assert!((w.force.z - 40.0).abs() < 1e-6);
     assert!((w.torque.y - -1_500.0).abs() < 1e-3); // N·m → N·mm
+}
+
+#[test]
+fn integer_objects_of_any_declared_width_are_read() {
+    // Max counts served as 16-bit objects (an UNVERIFIED detail of the real sensor).
+    let mut narrow = FakeConfig::mini40();
+    narrow.max_counts = [20_000, 20_000, 60_000, 1_000, 1_000, 1_000];
+    narrow.max_counts_width = 2;
+    let (ft, _fake) = start(narrow, config());
+    assert_eq!(
+        ft.info().max_counts,
+        [20_000, 20_000, 60_000, 1_000, 1_000, 1_000]
+    );
+    // A 3-byte integer is no integer type: refused with its length.
+    let mut odd = FakeConfig::mini40();
+    odd.max_counts_width = 3;
+    assert_eq!(
+        try_start(odd, config()).unwrap_err(),
+        EthercatError::SdoSize {
+            index: 0x2040,
+            sub_index: 0x2B,
+            len: 3
+        }
+    );
 }
 
 #[test]

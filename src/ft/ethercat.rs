@@ -10,8 +10,9 @@
 //!    the sensor (Beckhoff's demo slave reuses the product code, so both are checked);
 //! 3. the calibration is read by SDO, one sub-index at a time, in PRE-OP: object 0x2040
 //!    (EtherCAT F/T), or 0x2021 (Axia) when 0x2040 aborts with 0x0602_0000 "object does not
-//!    exist": unit codes, counts per force and torque, max counts per axis, and (0x2040 only) the
-//!    serial string 0x2040:01;
+//!    exist": unit codes, counts per force and torque, max counts per axis (integers at whatever
+//!    width the sensor declares them: 1, 2 or 4 bytes), and (0x2040 only) the serial string
+//!    0x2040:01;
 //! 4. the group goes to SAFE-OP and OP; the process images must be 32 input and 8 output bytes.
 //!
 //! # Every cycle
@@ -126,6 +127,24 @@ pub enum EthercatError {
         /// ethercrab's error.
         error: BusError,
     },
+    /// An integer object came back with a length other than 1, 2 or 4 bytes.
+    SdoSize {
+        /// Object index.
+        index: u16,
+        /// Sub-index.
+        sub_index: u8,
+        /// Bytes received.
+        len: usize,
+    },
+    /// An integer object holds a value out of range for what it means (e.g. a unit code > 255).
+    SdoValue {
+        /// Object index.
+        index: u16,
+        /// Sub-index.
+        sub_index: u8,
+        /// The value read.
+        value: i64,
+    },
     /// The calibration values read cannot be used.
     Scaling(ScalingError),
     /// The max counts read cannot be used.
@@ -210,6 +229,22 @@ impl fmt::Display for EthercatError {
             } => write!(
                 f,
                 "SDO upload {index:#06x}:{sub_index:#04x} failed: {error}"
+            ),
+            Self::SdoSize {
+                index,
+                sub_index,
+                len,
+            } => write!(
+                f,
+                "SDO upload {index:#06x}:{sub_index:#04x} returned {len} bytes, expected 1, 2 or 4"
+            ),
+            Self::SdoValue {
+                index,
+                sub_index,
+                value,
+            } => write!(
+                f,
+                "SDO upload {index:#06x}:{sub_index:#04x}: value {value} out of range"
             ),
             Self::Scaling(e) => write!(f, "F/T calibration: {e}"),
             Self::MaxCounts(e) => write!(f, "F/T calibration: {e}"),
@@ -335,8 +370,11 @@ impl EthercatConfig {
     }
 }
 
+/// The serial string of the calibration object, as bytes (up to 32).
+pub type SerialString = heapless::Vec<u8, 32>;
+
 /// What the bring-up read from the sensor.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
 pub struct SensorInfo {
     /// Vendor ID from the SII EEPROM.
@@ -359,8 +397,9 @@ pub struct SensorInfo {
     pub counts_per_torque: i32,
     /// Max counts per axis (Fx … Tz).
     pub max_counts: [i32; 6],
-    /// 0x2040:01, the sensor's serial string (`None` on the 0x2021 layout or if not served).
-    pub serial_string: Option<[u8; 8]>,
+    /// 0x2040:01, the sensor's serial string as bytes, NUL padding removed (`None` on the
+    /// 0x2021 layout or if not served).
+    pub serial_string: Option<SerialString>,
     /// Position of the sensor among the sub-devices.
     pub position: usize,
 }
@@ -485,30 +524,77 @@ async fn sdo<V: EtherCrabWireReadSized>(
         .map_err(|e| EthercatError::sdo(index, sub_index, e))
 }
 
+/// Reads an integer object of whatever width the sensor declares it with (1, 2 or 4 bytes, as
+/// the SDO upload says): 1- and 2-byte values are taken as unsigned, 4-byte values as i32. Every
+/// quantity read this way (unit codes, counts per unit, max counts) is positive on a working
+/// sensor, so a narrower signed object reads the same, and a negative 4-byte value is refused
+/// later by the scaling.
+async fn sdo_int(sd: &PreOpRef<'_>, index: u16, sub_index: u8) -> Result<i64, EthercatError> {
+    let raw: heapless08::Vec<u8, 4> = sdo(sd, index, sub_index).await?;
+    match *raw.as_slice() {
+        [a] => Ok(i64::from(a)),
+        [a, b] => Ok(i64::from(u16::from_le_bytes([a, b]))),
+        [a, b, c, d] => Ok(i64::from(i32::from_le_bytes([a, b, c, d]))),
+        _ => Err(EthercatError::SdoSize {
+            index,
+            sub_index,
+            len: raw.len(),
+        }),
+    }
+}
+
+async fn sdo_u8(sd: &PreOpRef<'_>, index: u16, sub_index: u8) -> Result<u8, EthercatError> {
+    let value = sdo_int(sd, index, sub_index).await?;
+    u8::try_from(value).map_err(|_| EthercatError::SdoValue {
+        index,
+        sub_index,
+        value,
+    })
+}
+
+async fn sdo_i32(sd: &PreOpRef<'_>, index: u16, sub_index: u8) -> Result<i32, EthercatError> {
+    let value = sdo_int(sd, index, sub_index).await?;
+    i32::try_from(value).map_err(|_| EthercatError::SdoValue {
+        index,
+        sub_index,
+        value,
+    })
+}
+
 async fn read_calibration(sd: &PreOpRef<'_>) -> Result<SensorInfoPart, EthercatError> {
     let mut layout = CalibrationLayout::Ati2040;
-    let force_unit_code = match sdo::<u8>(sd, layout.index(), layout.force_unit_sub()).await {
+    let force_unit_code = match sdo_u8(sd, layout.index(), layout.force_unit_sub()).await {
         Ok(code) => code,
         Err(EthercatError::SdoAbort {
             code: ABORT_OBJECT_DOES_NOT_EXIST,
             ..
         }) => {
             layout = CalibrationLayout::Axia2021;
-            sdo::<u8>(sd, layout.index(), layout.force_unit_sub()).await?
+            sdo_u8(sd, layout.index(), layout.force_unit_sub()).await?
         }
         Err(e) => return Err(e),
     };
     let index = layout.index();
-    let torque_unit_code = sdo::<u8>(sd, index, layout.torque_unit_sub()).await?;
-    let counts_per_force = sdo::<i32>(sd, index, layout.counts_per_force_sub()).await?;
-    let counts_per_torque = sdo::<i32>(sd, index, layout.counts_per_torque_sub()).await?;
+    let torque_unit_code = sdo_u8(sd, index, layout.torque_unit_sub()).await?;
+    let counts_per_force = sdo_i32(sd, index, layout.counts_per_force_sub()).await?;
+    let counts_per_torque = sdo_i32(sd, index, layout.counts_per_torque_sub()).await?;
     let mut max_counts = [0i32; 6];
     for (sub, slot) in (layout.max_counts_sub()..).zip(max_counts.iter_mut()) {
-        *slot = sdo::<i32>(sd, index, sub).await?;
+        *slot = sdo_i32(sd, index, sub).await?;
     }
     let serial_string = match layout {
-        // Informational only: a sensor that does not serve it still works.
-        CalibrationLayout::Ati2040 => sdo::<[u8; 8]>(sd, index, 0x01).await.ok(),
+        // Informational only (a sensor that does not serve it still works); up to 32 bytes,
+        // NUL padding dropped.
+        CalibrationLayout::Ati2040 => sdo::<heapless08::Vec<u8, 32>>(sd, index, 0x01)
+            .await
+            .ok()
+            .map(|raw| {
+                let mut s = SerialString::default();
+                for &b in raw.iter().filter(|b| **b != 0) {
+                    let _ = s.push(b);
+                }
+                s
+            }),
         CalibrationLayout::Axia2021 => None,
     };
     Ok(SensorInfoPart {
@@ -529,7 +615,7 @@ struct SensorInfoPart {
     counts_per_force: i32,
     counts_per_torque: i32,
     max_counts: [i32; 6],
-    serial_string: Option<[u8; 8]>,
+    serial_string: Option<SerialString>,
 }
 
 fn is_ati(sd: &PreOpRef<'_>) -> bool {

@@ -46,6 +46,9 @@ pub struct FakeConfig {
     pub counts_per_force: i32,
     pub counts_per_torque: i32,
     pub max_counts: [i32; 6],
+    /// Bytes each max-counts entry is served with (4 = DINT; 2 = a 16-bit object; the spec does
+    /// not say which the real sensor uses).
+    pub max_counts_width: usize,
     pub serial: [u8; 8],
 }
 
@@ -67,6 +70,7 @@ impl FakeConfig {
             max_counts: [
                 2_039_510, 2_039_510, 6_118_530, 1_000_000, 1_000_000, 1_000_000,
             ],
+            max_counts_width: 4,
             serial: *b"FT24077\0",
         }
     }
@@ -163,7 +167,8 @@ impl FakeAti {
         dict.set(index, units, &[config.force_code]);
         dict.set(index, units + 1, &[config.torque_code]);
         for (i, m) in config.max_counts.iter().enumerate() {
-            dict.set(index, max + i as u8, &m.to_le_bytes());
+            let width = config.max_counts_width;
+            dict.set(index, max + i as u8, &m.to_le_bytes()[..width]);
         }
         dict.set(index, cpf, &config.counts_per_force.to_le_bytes());
         dict.set(index, cpf + 1, &config.counts_per_torque.to_le_bytes());

@@ -520,3 +520,76 @@ fn fake_esc_counts_working_counters_like_an_esc() {
     drop(f);
     drop(ft);
 }
+
+/// 3000 cycles with a random load and random one-cycle faults (saturation, fault bit, frozen
+/// counter, skipped datagram, a few lost replies): every sample is either valid and equal to the
+/// load, or invalid with exactly the injected cause; the driver never reports an old value.
+#[test]
+fn soak_random_loads_and_faults() {
+    let mut c = config();
+    c.pdu_timeout = Duration::from_millis(20);
+    let (mut ft, fake) = start(FakeConfig::mini40(), c);
+    let mut clock = Clock(0);
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let (mut lost, mut counts) = (0, [0usize; 7]);
+    for _ in 0..3000 {
+        let r = next();
+        let unit = |k: u64| ((r >> k) & 0xFFFF) as f64 / 65_535.0 - 0.5;
+        // Up to ±25 N on x, y (range ±20 N), ±75 N on z (±60 N), ±1.25 N·m (±1 N·m).
+        let force = [50.0 * unit(0), 50.0 * unit(16), 150.0 * unit(32)];
+        let torque = [2.5 * unit(8), 2.5 * unit(24), 2.5 * unit(40)];
+        let kind = (r >> 56) % 20;
+        let beyond;
+        {
+            let mut f = fake.lock().unwrap();
+            f.force = force;
+            f.torque = torque;
+            let max = f.config.max_counts;
+            beyond = f
+                .raw_counts()
+                .iter()
+                .zip(max)
+                .any(|(c, m)| c.unsigned_abs() >= u64::from(m.unsigned_abs()));
+            f.status = 0;
+            f.frozen = false;
+            match kind {
+                0 => f.status = 1 << 30,
+                1 => f.status = 1 << 31,
+                2 => f.frozen = true,
+                3 => f.skip_cyclic = 1,
+                4 if lost < 5 => {
+                    f.drop_cyclic_replies = 1;
+                    lost += 1;
+                }
+                _ => {}
+            }
+        }
+        let s = ft.cycle(clock.tick());
+        match (kind, s.fault) {
+            (0, Some(FtFault::Saturated { .. })) => counts[0] += 1,
+            (1, Some(FtFault::Fault { .. })) => counts[1] += 1,
+            (2, Some(FtFault::Stale(_))) => counts[2] += 1,
+            (3, Some(FtFault::WorkingCounter { .. })) => counts[3] += 1,
+            (4, Some(FtFault::Timeout)) => counts[4] += 1,
+            (_, Some(FtFault::FullScale { .. })) => {
+                assert!(beyond, "{force:?}");
+                counts[6] += 1;
+            }
+            (_, None) => {
+                assert!(!beyond);
+                assert_wrench(&s, force, torque);
+                counts[5] += 1;
+            }
+            other => panic!("kind {kind}: {other:?}"),
+        }
+    }
+    // Every kind happened; most cycles were valid.
+    assert!(counts.iter().all(|n| *n > 0), "{counts:?}");
+    assert!(counts[5] > 500, "{counts:?}");
+}

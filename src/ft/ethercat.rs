@@ -853,8 +853,7 @@ impl<T: Real> EthercatFt<T> {
     }
 
     /// Starts a bias (tare) pulse: the bias bit is set for [`EthercatConfig::bias_cycles`]
-    /// cycles from the next [`EthercatFt::cycle`] on (a cycle whose frame is lost still counts;
-    /// the sensor tares on the bit's rising edge).
+    /// cycles from the next [`EthercatFt::cycle`] on (a cycle whose frame is lost still counts).
     pub fn request_bias(&mut self) {
         self.bias.request();
     }

@@ -451,7 +451,11 @@ fn run_transport(
                 break;
             }
         }
-        while let Ok(Some(reply)) = transport.recv() {
+        // Bounded, so that a flooding link cannot keep the loop from seeing `stop`.
+        for _ in 0..4 * MAX_FRAMES {
+            let Ok(Some(reply)) = transport.recv() else {
+                break;
+            };
             busy = true;
             // A frame ethercrab does not recognize (e.g. a reply after its timeout) is ignored.
             let _ = rx.receive_frame(&reply);

@@ -65,6 +65,7 @@ fn scaling() -> AtiScaling<f64> {
 
 fn connect(fake: &mut FakeNetFt, timeout: Duration) -> NetFtUdp<f64> {
     let ft = NetFtUdp::connect(fake.socket.local_addr().unwrap(), scaling(), timeout).unwrap();
+    assert!(ft.local_addr().unwrap().ip().is_loopback());
     assert_eq!(
         fake.expect_request(),
         NetFtRequest {

@@ -78,10 +78,12 @@ impl<T: Real> NetFtUdp<T> {
         scaling: AtiScaling<T>,
         read_timeout: StdDuration,
     ) -> Result<Self, NetFtUdpError> {
-        let local: SocketAddr = if sensor.is_ipv4() {
-            ([0, 0, 0, 0], 0).into()
-        } else {
-            ([0u16; 8], 0).into()
+        // A sensor on loopback (a simulator) is reached from loopback only.
+        let local: SocketAddr = match (sensor.is_ipv4(), sensor.ip().is_loopback()) {
+            (true, true) => ([127, 0, 0, 1], 0).into(),
+            (true, false) => ([0, 0, 0, 0], 0).into(),
+            (false, true) => ([0, 0, 0, 0, 0, 0, 0, 1], 0).into(),
+            (false, false) => ([0u16; 8], 0).into(),
         };
         let socket = UdpSocket::bind(local)?;
         socket.connect(sensor)?;

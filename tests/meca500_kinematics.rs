@@ -337,8 +337,12 @@ fn eq1_checks<T: Real>(
     let w = Vector3::new(mm.m32 - mm.m23, mm.m13 - mm.m31, mm.m21 - mm.m12) / lit::<T>(4.0 * dt);
     let v_expect = tw.fixed_rows::<3>(0) * s;
     let w_expect = tw.fixed_rows::<3>(3) * s;
-    let ev = f((dp - v_expect).norm()) / f(v_expect.norm()).max(1e-3);
-    let ew = f((w - w_expect).norm()) / f(w_expect.norm()).max(1e-3);
+    // Relative to the whole twist on the 100 mm length scale: a pure rotation has v = 0, and the
+    // central difference's O(dt²) translation error must be measured against L·|ω|, not 0.
+    const L: f64 = 100.0;
+    let (vn, wn) = (f(v_expect.norm()), f(w_expect.norm()));
+    let ev = f((dp - v_expect).norm()) / vn.max(L * wn).max(1e-3);
+    let ew = f((w - w_expect).norm()) / wn.max(vn / L).max(1e-5);
     prop_assert!(
         ev < tol_motion,
         "file origin velocity: relative {ev} (dt {dt})"

@@ -21,6 +21,7 @@ extern crate std;
 pub mod control;
 pub mod controller;
 pub mod deflection;
+pub mod fastmath;
 pub mod ft;
 pub mod hal;
 pub mod meca500;

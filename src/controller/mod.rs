@@ -3,7 +3,7 @@
 //! faults F1–F13 of faults.md.
 //!
 //! # Frame chain
-//! - {G}: robot base. {R}: Meca500 flange, ᴳT_R = [`flange_pose`]`(q)`.
+//! - {G}: robot base. {R}: Meca500 flange, ᴳT_R = [`flange_pose`](crate::meca500::flange_pose)`(q)`.
 //! - {B}: PTM base, fixed to the flange: ᴿT_B = [`Frames::base_in_flange`].
 //! - {F}: file frame (TCP; origin at the top of the fluted part, +z along the file toward the
 //!   tip): ᴿT_F = [`Frames::file_in_flange`]. Hence ᴮT_F = (ᴿT_B)⁻¹ ᴿT_F, which the constructor
@@ -51,7 +51,7 @@
 //!    automated procedure send [`Event::PtmFault`] → Troubleshooting (HRC).
 //! 4. **F/T (F6).** Status saturation or fault → [`Event::SensorFault`] → Halt, in every state.
 //! 5. **Robot (F10, F12).** The robot-fault input → [`Event::RobotFault`]; measured joints
-//!    outside the limits ([`check_joints`]) → [`Event::WorkspaceExceeded`]; both Halt.
+//!    outside the limits ([`check_joints`](crate::meca500::check_joints)) → [`Event::WorkspaceExceeded`]; both Halt.
 //! 6. **E-stop** → [`Event::Stop`] → Halt. Event priority when several apply in one tick:
 //!    e-stop or the operator's Stop, then the controller's own fault events, then the operator
 //!    event (dropped when a fault event takes its place: the fault halts or goes to HRC anyway).
@@ -116,9 +116,7 @@ use crate::Real;
 use crate::control::{ControlError, Hybrid, HybridInput, HybridParams, Variant};
 use crate::deflection::{Deflection, FileModel};
 use crate::ft::{GravityModel, STANDARD_GRAVITY, Wrench};
-use crate::meca500::{
-    DOF, KinematicsError, TwistMapper, TwistMapperConfig, check_joints, flange_pose,
-};
+use crate::meca500::{Chain, DOF, KinematicsError, TwistMapper, TwistMapperConfig};
 use crate::num::{all_finite, lit};
 use crate::ptm::{Geometry, PtmError, STRINGS, Tracker, TrackerConfig};
 use crate::time::{Duration, Instant};
@@ -762,7 +760,7 @@ impl<T: Real> Controller<T> {
             cause.joints = true;
         }
         if let Some(q) = joints.as_ref()
-            && let Err(KinematicsError::JointLimit { .. }) = check_joints(q)
+            && let Err(KinematicsError::JointLimit { .. }) = self.mapper.check_joints(q)
         {
             faults.insert(Fault::F12);
             fault_event = Some(Event::WorkspaceExceeded);
@@ -782,7 +780,9 @@ impl<T: Real> Controller<T> {
             }
             (None, _) => self.following.reanchor(),
         }
-        let flange = joints.as_ref().map(flange_pose);
+        // The arm's chain once per tick: the flange pose here, the Jacobian solve below.
+        let chain = joints.as_ref().map(|q| self.mapper.chain(q));
+        let flange = chain.as_ref().map(Chain::flange_pose);
         if inputs.robot_fault {
             faults.insert(Fault::F10);
             fault_event = Some(Event::RobotFault);
@@ -988,7 +988,7 @@ impl<T: Real> Controller<T> {
         let mut broken = false;
         if out.allow_motion
             && !hold
-            && let (Some(q), Some(w)) = (joints.as_ref(), wrench.as_ref())
+            && let (Some(chain), Some(w)) = (chain.as_ref(), wrench.as_ref())
         {
             {
                 let zero = Wrench::zero();
@@ -1010,7 +1010,7 @@ impl<T: Real> Controller<T> {
                         // singularity hold for a robot that is not asked to move).
                         let still = h.command.iter().all(|x| *x == T::zero());
                         if !still {
-                            match self.mapper.joint_velocities(q, &h.command) {
+                            match self.mapper.joint_velocities_on(chain, &h.command) {
                                 Ok(j) => qd = j.qd_rad_s,
                                 Err(KinematicsError::NearSingular { .. }) => {
                                     faults.insert(Fault::F12);

@@ -313,6 +313,7 @@ pub fn check_joints<T: Real>(q: &[T; DOF]) -> Result<(), KinematicsError> {
 
 /// Joint axes z_i, frame origins p_i (i = 1..=6, both in the base frame, mm) and the flange
 /// rotation R_06 (= frame 6), computed in one pass along the chain.
+#[derive(Clone, Copy, Debug)]
 pub(crate) struct Frames<T: Real> {
     pub(crate) z: [Vector3<T>; DOF],
     pub(crate) p: [Vector3<T>; DOF],
@@ -335,6 +336,67 @@ impl<T: Real> Frames<T> {
     }
 }
 
+/// [`LINKS`] converted to `T` once (a per-call conversion costs a soft-float call per constant on
+/// an FPU without double precision).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub(crate) struct LinkTable<T: Real> {
+    /// Per link: cos α, sin α, a, d, cos offset, sin offset.
+    links: [[T; 6]; DOF],
+    /// [`JOINT_LIMITS_RAD`] in `T`.
+    pub(crate) limits: [[T; 2]; DOF],
+}
+
+impl<T: Real> LinkTable<T> {
+    pub(crate) fn new() -> Self {
+        Self {
+            links: LINKS.map(|l| {
+                [
+                    l.cos_alpha,
+                    l.sin_alpha,
+                    l.a_mm,
+                    l.d_mm,
+                    l.cos_offset,
+                    l.sin_offset,
+                ]
+                .map(lit)
+            }),
+            limits: JOINT_LIMITS_RAD.map(|[lo, hi]| [lit(lo), lit(hi)]),
+        }
+    }
+}
+
+/// The arm's chain at one joint configuration, computed once and shared by the flange pose and
+/// the Jacobian solve of a tick ([`TwistMapper::chain`](super::TwistMapper::chain),
+/// [`TwistMapper::joint_velocities_on`](super::TwistMapper::joint_velocities_on)).
+///
+/// ```
+/// use endoctl::meca500::{flange_pose, TwistMapper, TwistMapperConfig};
+/// use endoctl::nalgebra::Isometry3;
+/// let m = TwistMapper::new(&TwistMapperConfig::<f64>::new(Isometry3::identity())).unwrap();
+/// let q = [0.1, 0.2, -0.3, 0.4, 0.5, 0.6];
+/// let chain = m.chain(&q);
+/// assert!((chain.flange_pose().translation.vector - flange_pose(&q).translation.vector).norm() < 1e-12);
+/// ```
+#[derive(Clone, Copy, Debug)]
+pub struct Chain<T: Real> {
+    pub(crate) frames: Frames<T>,
+    /// The first non-finite joint, if any.
+    pub(crate) non_finite: Option<u8>,
+}
+
+impl<T: Real> Chain<T> {
+    /// The flange pose in the base frame (translation mm), as [`flange_pose`].
+    pub fn flange_pose(&self) -> Isometry3<T> {
+        isometry(&self.frames.r_flange, &self.frames.p_flange())
+    }
+
+    /// The geometric Jacobian, as [`jacobian`].
+    pub fn jacobian(&self) -> Matrix6<T> {
+        jacobian_from_frames(&self.frames)
+    }
+}
+
 /// Runs the MDH chain for joint angles `q` (rad).
 ///
 /// The rotation is kept as its three columns (x, y, z axes of the current frame, base axes), and
@@ -342,19 +404,25 @@ impl<T: Real> Frames<T> {
 /// y and z with the exact (cos α, sin α); RotZ(θ) mixes x and y; TransZ(d) moves by d · z.
 #[inline]
 pub(crate) fn frames<T: Real>(q: &[T; DOF]) -> Frames<T> {
+    frames_with(&LinkTable::new(), q)
+}
+
+/// [`frames`] with a converted table.
+#[inline]
+pub(crate) fn frames_with<T: Real>(table: &LinkTable<T>, q: &[T; DOF]) -> Frames<T> {
     let (mut x, mut y, mut z) = (Vector3::<T>::x(), Vector3::<T>::y(), Vector3::<T>::z());
     let mut p = Vector3::<T>::zeros();
     let mut zs = [Vector3::<T>::zeros(); DOF];
     let mut ps = [Vector3::<T>::zeros(); DOF];
-    for (((link, qi), zi), pi) in LINKS.iter().zip(q).zip(zs.iter_mut()).zip(ps.iter_mut()) {
-        let (ca, sa): (T, T) = (lit(link.cos_alpha), lit(link.sin_alpha));
-        let (co, so): (T, T) = (lit(link.cos_offset), lit(link.sin_offset));
-        let (st, ct) = qi.sin_cos();
+    let links = table.links.iter();
+    for (((link, qi), zi), pi) in links.zip(q).zip(zs.iter_mut()).zip(ps.iter_mut()) {
+        let [ca, sa, a_mm, d_mm, co, so] = *link;
+        let (st, ct) = crate::fastmath::sin_cos(*qi);
         // θ + offset by the angle-sum identities (offsets are exact multiples of 90°).
         let c = ct * co - st * so;
         let s = st * co + ct * so;
         // TransX(a_{i−1}) along the previous x.
-        p += x * lit::<T>(link.a_mm);
+        p += x * a_mm;
         // RotX(α_{i−1}): R · Rx(α) has columns (x, ca·y + sa·z, ca·z − sa·y).
         let y1 = y * ca + z * sa;
         z = z * ca - y * sa;
@@ -363,7 +431,7 @@ pub(crate) fn frames<T: Real>(q: &[T; DOF]) -> Frames<T> {
         y = y1 * c - x * s;
         x = x2;
         // TransZ(d_i) along the new z (the joint axis).
-        p += z * lit::<T>(link.d_mm);
+        p += z * d_mm;
         *zi = z;
         *pi = p;
     }

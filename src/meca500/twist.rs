@@ -67,7 +67,8 @@
 use nalgebra::{Isometry3, Matrix3, Vector3, Vector6};
 
 use super::kinematics::{
-    DOF, Frames, JOINT_SPEED_LIMITS_RAD_S, KinematicsError, check_finite_joints, frames,
+    Chain, DOF, Frames, JOINT_SPEED_LIMITS_RAD_S, KinematicsError, LinkTable, check_finite_joints,
+    frames, frames_with,
 };
 use crate::Real;
 use crate::num::{lit, to_f32};
@@ -187,6 +188,7 @@ pub struct TwistMapper<T: Real> {
     min_singularity: T,
     qd_max: [T; DOF],
     inv_qd_max: [T; DOF],
+    table: LinkTable<T>,
 }
 
 impl<T: Real> TwistMapper<T> {
@@ -211,7 +213,38 @@ impl<T: Real> TwistMapper<T> {
             min_singularity: config.min_singularity,
             qd_max,
             inv_qd_max: qd_max.map(|x| T::one() / x),
+            table: LinkTable::new(),
         })
+    }
+
+    /// The arm's chain at joints `q` (rad), with this mapper's converted constants: compute it
+    /// once per tick and use it for the flange pose ([`Chain::flange_pose`]) and the solve
+    /// ([`joint_velocities_on`](Self::joint_velocities_on)).
+    pub fn chain(&self, q: &[T; DOF]) -> Chain<T> {
+        Chain {
+            frames: frames_with(&self.table, q),
+            non_finite: q.iter().position(|x| !x.is_finite()).map(|i| i as u8),
+        }
+    }
+
+    /// [`check_joints`](super::check_joints) with this mapper's converted limits (same result).
+    pub fn check_joints(&self, q: &[T; DOF]) -> Result<(), KinematicsError> {
+        check_finite_joints(q)?;
+        for (i, (x, [lo, hi])) in q.iter().zip(&self.table.limits).enumerate() {
+            if !(*x >= *lo && *x <= *hi) {
+                // The error path builds the detailed error (degrees) from the f64 table.
+                return Err(match super::check_joints(q) {
+                    Err(e) => e,
+                    Ok(()) => KinematicsError::JointLimit {
+                        joint: i as u8,
+                        value_deg: to_f32(*x).to_degrees(),
+                        min_deg: to_f32(*lo).to_degrees(),
+                        max_deg: to_f32(*hi).to_degrees(),
+                    },
+                });
+            }
+        }
+        Ok(())
     }
 
     /// The joint speed limits in use (R3 limits × `speed_fraction`), rad/s.
@@ -281,8 +314,37 @@ impl<T: Real> TwistMapper<T> {
         twist_f: &Vector6<T>,
     ) -> Result<JointVelocities<T>, KinematicsError> {
         check_inputs(q, twist_f)?;
-        let f = frames(q);
-        let blocks = Blocks::new(&f);
+        self.joint_velocities_on(&self.chain(q), twist_f)
+    }
+
+    /// [`joint_velocities`](Self::joint_velocities) on a chain computed earlier in the tick
+    /// ([`chain`](Self::chain)); the same result, without running the chain twice.
+    ///
+    /// ```
+    /// use endoctl::meca500::{TwistMapper, TwistMapperConfig};
+    /// use endoctl::nalgebra::{Isometry3, Vector6};
+    /// let m = TwistMapper::new(&TwistMapperConfig::new(Isometry3::translation(0.0, 0.0, 60.0)))?;
+    /// let q = [0.0_f64, 0.3, -0.4, 0.2, 0.8, 0.1];
+    /// let xi = Vector6::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0);
+    /// assert_eq!(m.joint_velocities_on(&m.chain(&q), &xi)?, m.joint_velocities(&q, &xi)?);
+    /// # Ok::<(), endoctl::meca500::KinematicsError>(())
+    /// ```
+    pub fn joint_velocities_on(
+        &self,
+        chain: &Chain<T>,
+        twist_f: &Vector6<T>,
+    ) -> Result<JointVelocities<T>, KinematicsError> {
+        if let Some(index) = chain.non_finite {
+            return Err(KinematicsError::NonFiniteInput { input: "q", index });
+        }
+        if let Some(i) = twist_f.iter().position(|x| !x.is_finite()) {
+            return Err(KinematicsError::NonFiniteInput {
+                input: "twist",
+                index: i as u8,
+            });
+        }
+        let f = &chain.frames;
+        let blocks = Blocks::new(f);
         let singularity = blocks.measure(self.inv_length);
         if !(singularity >= self.min_singularity) {
             return Err(KinematicsError::NearSingular {
@@ -291,7 +353,7 @@ impl<T: Real> TwistMapper<T> {
             });
         }
         let xi = self.flange_twist_at(&f.r_flange, twist_f);
-        let qd = blocks.solve(&f, &xi);
+        let qd = blocks.solve(f, &xi);
         if let Some(i) = qd.iter().position(|x| !x.is_finite()) {
             return Err(KinematicsError::NonFiniteOutput { joint: i as u8 });
         }

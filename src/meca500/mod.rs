@@ -17,7 +17,8 @@ pub use euler::{
 };
 pub use kinematics::{
     Chain, DOF, JOINT_LIMITS_DEG, JOINT_LIMITS_RAD, JOINT_SPEED_LIMITS_DEG_S,
-    JOINT_SPEED_LIMITS_RAD_S, KinematicsError, MDH_R3, MdhRow, check_joints, flange_pose, flange_pose_and_jacobian, jacobian,
+    JOINT_SPEED_LIMITS_RAD_S, KinematicsError, MDH_R3, MdhRow, check_joints, flange_pose,
+    flange_pose_and_jacobian, jacobian,
 };
 pub use protocol::{Command, Message, MessageParser, Payload, RobotStatus};
 pub use twist::{JointVelocities, TwistMapper, TwistMapperConfig, singularity_measure};

@@ -1,42 +1,16 @@
 //! Where the tick's budget goes: the instruction cost, on this target, of the pieces the tick is
 //! made of (libm's f32 sine, cosine and square root, the arm kinematics, a 6×6 LU solve, the
-//! PTM string lengths and a warm-started PTM update), and of a candidate replacement for libm's
-//! `sinf`/`cosf`: [`sin_cos`], f32-only with a Cody–Waite range reduction and Cephes-style
-//! minimax polynomials, whose error against f64 is measured here too. It is not used by the
-//! controller (the core calls `ComplexField::sin`, i.e. libm); the profile line reports what it
-//! would save.
+//! PTM string lengths and a warm-started PTM update), and of the core's f32 sine/cosine
+//! (`endoctl::fastmath::sin_cos_f32`, which the arm's chain uses in f32), whose error against
+//! f64 is measured here too, beside libm's.
 
-use core::f32::consts::FRAC_2_PI;
 use core::hint::black_box;
 
 use cortex_m_semihosting::hprintln;
+use endoctl::fastmath::sin_cos_f32 as sin_cos;
 use endoctl::meca500::{flange_pose, flange_pose_and_jacobian, jacobian};
 use endoctl::nalgebra::{ComplexField, Matrix6, RealField, Vector6};
 use endoctl::ptm::{Geometry, Tracker, TrackerConfig};
-
-// π/2 split so that k × each part is exact for |k| < 2^8 (Cody–Waite).
-const PIO2_1: f32 = 1.570_312_5;
-const PIO2_2: f32 = 4.837_513e-4;
-const PIO2_3: f32 = 7.549_79e-8;
-
-/// sin x and cos x in f32 for |x| ≲ 400 (joint angles): x = k π/2 + r, |r| ≤ π/4, then odd and
-/// even polynomials in r and the quadrant swap.
-#[inline]
-pub fn sin_cos(x: f32) -> (f32, f32) {
-    let half = if x >= 0.0 { 0.5 } else { -0.5 };
-    let k = (x * FRAC_2_PI + half) as i32;
-    let kf = k as f32;
-    let r = ((x - kf * PIO2_1) - kf * PIO2_2) - kf * PIO2_3;
-    let z = r * r;
-    let s = r + r * z * (-1.666_665_5e-1 + z * (8.332_161e-3 + z * -1.951_529_6e-4));
-    let c = 1.0 - 0.5 * z + z * z * (4.166_664_6e-2 + z * (-1.388_731_6e-3 + z * 2.443_315_7e-5));
-    match k & 3 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
-}
 
 /// Prints one `endoctl-firmware-profile:` line; `time` runs a closure and returns the
 /// instructions it took.

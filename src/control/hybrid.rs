@@ -431,7 +431,13 @@ impl<T: Real> Hybrid<T> {
             }
             self.held = v;
         }
-        self.tick = self.tick.wrapping_add(1) % self.divider;
+        // `checked_rem`: the constructor guarantees divider ≥ 1, but the compiler cannot see it,
+        // and a `%` would leave a panic path in the tick (F15).
+        self.tick = self
+            .tick
+            .wrapping_add(1)
+            .checked_rem(self.divider)
+            .unwrap_or(0);
 
         // 3. Inner loop or pass-through.
         let (command, pose_error) = match poses {

@@ -27,6 +27,7 @@
 pub mod algorithm1;
 mod error;
 mod geometry;
+mod inverse;
 pub mod kinematics;
 mod solver;
 mod tracker;

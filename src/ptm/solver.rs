@@ -249,7 +249,7 @@ fn linearize<T: Real>(g: &Geometry<T>, pose: &Isometry3<T>) -> Result<Linearizat
         condition: f32::INFINITY,
         limit: f32::INFINITY,
     };
-    let inverse = j.try_inverse().ok_or(singular)?;
+    let inverse = super::inverse::invert6(&j).ok_or(singular)?;
     let condition = kinematics::condition_number_1(g, &j, &inverse);
     if !condition.is_finite() {
         return Err(singular);

@@ -27,6 +27,8 @@ pub mod hal;
 pub mod meca500;
 mod num;
 pub mod ptm;
+#[cfg(feature = "std")]
+pub mod sim;
 pub mod time;
 pub mod workflow;
 

@@ -16,7 +16,7 @@
 //!   `motion.svg` (like Fig. 18: patient motion and alignment error).
 //! - `--jerk`: a sudden 5 mm patient movement at 12 mm/s peak, 20 s in (the controller must halt);
 //!   `--slack`: string s3 comes loose 20 s in (Troubleshooting); `--ptm-noise-um`: the white
-//!   string noise (default 0.2 µm; see `endoctl::sim::surgery` on the F8 speed estimate).
+//!   string noise (default 3.3 µm; see `endoctl::sim::surgery` on the F8 speed estimate).
 
 // Fixed-size arrays indexed by constant positions; a host tool, not library code.
 #![allow(clippy::indexing_slicing)]

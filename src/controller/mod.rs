@@ -26,10 +26,13 @@
 //! the depth is the last valid one and the observation is flagged `tracking_valid = false`.
 //!
 //! # Patient speed (F8)
-//! The anchor position in the robot base, ᴳT_R(q) · ᴿT_B · p_s, differentiated between valid PTM
-//! samples and smoothed by v ← v + α (|Δp|/dt − v) ([`ControllerConfig::speed_filter_alpha`]):
+//! The anchor position in the robot base, ᴳT_R(q) · ᴿT_B · p_s, differenced over a window of
+//! valid PTM samples ([`ControllerConfig::speed_window`], 50 ms) and smoothed by
+//! v ← v + α (v_window − v) ([`ControllerConfig::speed_filter_alpha`]) — a [`SpeedEstimator`]:
 //! the robot base is fixed to the ground, so the robot's own motion does not count as patient
-//! motion. A PTM sample lost resets the difference (no speed is computed across a gap).
+//! motion, and the window keeps the PTM's noise from reading as speed (a single-sample difference
+//! read 10 mm/s for a still patient at the sensor's noise). A PTM sample lost restarts the window
+//! (no speed is computed across a gap).
 //!
 //! # Tick order ([`Controller::step`])
 //! 1. **Time (F9).** dt = now − previous good tick. dt = 0, a clock that went backwards, or
@@ -104,9 +107,11 @@
 
 mod envelope;
 mod following;
+mod speed;
 
 pub use envelope::{Envelope, EnvelopeAxis, EnvelopeViolation};
 pub use following::{FollowingConfig, FollowingError, FollowingMonitor};
+pub use speed::{SPEED_WINDOW_CAPACITY, SpeedEstimator};
 
 use core::fmt;
 
@@ -164,9 +169,12 @@ pub struct ControllerConfig<T: Real> {
     /// Consecutive PTM rejections in the automated procedure that send [`Event::PtmFault`]
     /// (≥ 1). Default 3.
     pub ptm_reject_limit: u32,
-    /// Smoothing factor α ∈ (0, 1] of the patient-speed filter v ← v + α (|Δp|/dt − v).
+    /// Smoothing factor α ∈ (0, 1] of the patient-speed filter v ← v + α (v_window − v).
     /// Default 0.1.
     pub speed_filter_alpha: T,
+    /// Window of the patient-speed difference (F8): at least one period, at most
+    /// [`SPEED_WINDOW_CAPACITY`] − 1 periods. Default 50 ms.
+    pub speed_window: Duration,
     /// Gravity in the robot base {G}, m/s². Default (0, 0, −g₀).
     pub gravity_base: Vector3<T>,
     /// The fixed frames.
@@ -211,6 +219,7 @@ impl<T: Real> ControllerConfig<T> {
             overrun_factor: 3,
             ptm_reject_limit: 3,
             speed_filter_alpha: lit(0.1),
+            speed_window: Duration::from_millis(50),
             gravity_base: Vector3::new(T::zero(), T::zero(), -lit::<T>(STANDARD_GRAVITY)),
             frames,
             gravity,
@@ -258,6 +267,12 @@ impl<T: Real> ControllerConfig<T> {
         if self.ptm_reject_limit == 0 {
             return Err(ConfigError::Invalid {
                 field: "ptm_reject_limit",
+            });
+        }
+        let n = SpeedEstimator::<T>::samples_for(self.speed_window, self.period);
+        if self.speed_window < self.period || n >= SPEED_WINDOW_CAPACITY {
+            return Err(ConfigError::Invalid {
+                field: "speed_window",
             });
         }
         let a = self.speed_filter_alpha;
@@ -534,8 +549,7 @@ pub struct Controller<T: Real> {
     last_obs: Observation<T>,
     last_wrench: Wrench<T>,
     /// Time and position of the patient anchor in {G} at the last valid pose (speed filter).
-    last_pose: Option<(Instant, Vector3<T>)>,
-    speed: T,
+    speed: SpeedEstimator<T>,
     state: State,
     /// ᴮT_F and its inverse (depth, alignment, tilt).
     file_in_base: Isometry3<T>,
@@ -639,8 +653,13 @@ impl<T: Real> Controller<T> {
             ptm_rejects: 0,
             last_obs,
             last_wrench: Wrench::zero(),
-            last_pose: None,
-            speed: T::zero(),
+            speed: SpeedEstimator::new(
+                SpeedEstimator::<T>::samples_for(config.speed_window, config.period),
+                config.speed_filter_alpha,
+            )
+            .ok_or(ConfigError::Invalid {
+                field: "speed_window",
+            })?,
             state: State::Idle,
             file_in_base: config.frames.file_in_base(),
             base_in_file: config.frames.file_in_base().inverse(),
@@ -920,28 +939,24 @@ impl<T: Real> Controller<T> {
                         .translation
                         .vector
                 });
-                if let (Some((t0, p0)), Some(p_g)) = (self.last_pose, p_g)
-                    && let Some(dt) = fresh_now.checked_duration_since(t0)
-                    && dt.as_micros() > 0
-                {
-                    let v = (p_g - p0).norm() / dt.as_secs_real::<T>();
-                    if v.is_finite() {
-                        self.speed += self.config.speed_filter_alpha * (v - self.speed);
+                match p_g {
+                    Some(p) => {
+                        self.speed.update(fresh_now, &p);
                     }
+                    None => self.speed.reset(),
                 }
-                self.last_pose = p_g.map(|p| (fresh_now, p));
-                obs.patient_speed_mm_s = self.speed;
+                obs.patient_speed_mm_s = self.speed.speed();
                 obs.tracking_valid = true;
             }
             (None, _) if automated => {
                 // Hold (or PtmFault) this tick: keep the last tracking values, never a jump to
                 // "tracking lost" on one missing sample.
-                self.last_pose = None;
+                self.speed.reset();
             }
             _ => {
                 obs.tracking_valid = false;
                 if pose.is_none() {
-                    self.last_pose = None;
+                    self.speed.reset();
                 }
             }
         }
@@ -1096,7 +1111,7 @@ impl<T: Real> Controller<T> {
                 alignment_error_mm: obs_used.tracking_error_mm,
                 depth_mm: obs_used.depth_mm,
                 tilt_rad: self.tilt,
-                patient_speed_mm_s: self.speed,
+                patient_speed_mm_s: self.speed.speed(),
                 force_setpoint: out.desired_wrench,
                 wrench: self.last_wrench,
                 deflection,

@@ -5,9 +5,9 @@
 //! mechanical: the nominal length ± 19 mm (the strings are mid-stroke at the registered pose).
 //! The bias is fixed per string (uniform in ±`bias_mm`, seeded; `ptm_geometry.toml` gives a
 //! typical measuring error of 0.2 mm, the default ±0.1 mm stays within it). The noise is white
-//! Gaussian with standard deviation `noise_mm`, default 0.2 µm, far below the pots' 10 µm
-//! repeatability: the controller's patient-speed estimate (F8) cannot cope with more (see the
-//! module docs of [`surgery`](super::surgery)). The quantization is a 20-bit converter over the
+//! Gaussian with standard deviation `noise_mm`, default 3.3 µm (the pots' 10 µm repeatability
+//! taken as a ±3σ band; see the module docs of [`surgery`](super::surgery) on the F8 speed
+//! estimate). The quantization is a 20-bit converter over the
 //! 38 mm stroke (0.036 µm). An optional low-pass (two first-order stages at `filter_hz`, default
 //! off) models an anti-aliasing filter; it makes F8 worse, not better, because the lagging
 //! strings and the unfiltered joints disagree while the robot accelerates. A slack string
@@ -47,7 +47,7 @@ impl Default for PtmSensorConfig {
     fn default() -> Self {
         Self {
             bias_mm: 0.1,
-            noise_mm: 0.0002,
+            noise_mm: 0.0033,
             filter_hz: 0.0,
             quantum_mm: 38.0 / 1_048_576.0,
             half_stroke_mm: 19.0,

@@ -19,13 +19,13 @@
 //!    stop), or at `max_time_s`.
 //!
 //! # Sensor noise and the F8 speed check
-//! The controller estimates the patient speed from single 2 ms PTM differences, smoothed as
-//! v ← v + α(|Δp|/dt − v). The mean of a norm does not average noise out. Measured with this
+//! The controller first estimated the patient speed from single 2 ms PTM differences, smoothed as
+//! v ← v + α(|Δp|/dt − v); the mean of a norm does not average noise out. Measured with this
 //! simulator, patient still: white string noise of 3.3 µm (the pots' 10 µm repeatability as a
-//! ±3σ band) reads about 10 mm/s and S3 halts at once; 1 µm reads about 3 mm/s; 0.2 µm (with the
-//! 20-bit quantization and the encoder noise) reads about 0.6 mm/s. Under Table VI's motion,
-//! 0.5 µm already halts within a second of Start. The default string noise is therefore 0.2 µm
-//! ([`PtmSensorConfig`]): a limitation of the controller's estimator, not of the sensors.
+//! ±3σ band) read about 10 mm/s and S3 halted at once; 1 µm read about 3 mm/s. The controller
+//! now differences over a 50 ms window ([`SpeedEstimator`](crate::controller::SpeedEstimator)),
+//! and the default string noise here is the realistic 3.3 µm ([`PtmSensorConfig`]): seeds run
+//! the whole procedure with it (`--ptm-noise-um 5` still halts on S3).
 
 use std::vec::Vec;
 

@@ -1,0 +1,192 @@
+//! The patient-speed estimate of F8: the anchor position in the robot base differenced over a
+//! window of samples, then smoothed.
+//!
+//! A difference between consecutive 2 ms samples turns the PTM's position noise into speed:
+//! with σ per coordinate, |Δp|/dt has a mean of about 1.6 √2 σ / dt, so the sensor's 3.3 µm
+//! (10 µm repeatability taken as ±3σ) read about 10 mm/s for a still patient in the closed-loop
+//! simulation and halted every procedure (S3 limit 2.5 mm/s). Differencing over a window of n
+//! samples divides that by n: over the default 50 ms (25 samples at 500 Hz) the same noise reads
+//! about 0.4 mm/s, and a real 2.5 mm/s motion shows after the window and the smoothing
+//! (about 50 + 20 ms). The estimate then goes through v ← v + α (v_window − v).
+
+use nalgebra::Vector3;
+
+use crate::Real;
+use crate::time::{Duration, Instant};
+
+/// Largest window, in samples (the ring's capacity).
+pub const SPEED_WINDOW_CAPACITY: usize = 32;
+
+/// The estimator's state: a ring of (time, position) and the smoothed speed.
+///
+/// ```
+/// use endoctl::controller::SpeedEstimator;
+/// use endoctl::nalgebra::Vector3;
+/// use endoctl::Instant;
+/// let mut s = SpeedEstimator::<f64>::new(25, 1.0).unwrap();
+/// for k in 0..100u64 {
+///     // 2 mm/s along x, sampled at 500 Hz.
+///     s.update(Instant::from_micros(2_000 * k), &Vector3::new(0.004 * k as f64, 0.0, 0.0));
+/// }
+/// assert!((s.speed() - 2.0).abs() < 1e-9);
+/// ```
+#[derive(Clone, Copy, Debug)]
+pub struct SpeedEstimator<T: Real> {
+    window: usize,
+    alpha: T,
+    ring: [(Instant, Vector3<T>); SPEED_WINDOW_CAPACITY],
+    /// Next slot to write.
+    head: usize,
+    /// Samples in the ring since the last reset (saturates at the window + 1).
+    count: usize,
+    speed: T,
+}
+
+impl<T: Real> SpeedEstimator<T> {
+    /// A window of `window` sample intervals (1 ≤ window < [`SPEED_WINDOW_CAPACITY`]) and the
+    /// smoothing factor `alpha` ∈ (0, 1]; `None` outside those ranges.
+    pub fn new(window: usize, alpha: T) -> Option<Self> {
+        let ok =
+            (1..SPEED_WINDOW_CAPACITY).contains(&window) && alpha > T::zero() && alpha <= T::one();
+        ok.then(|| Self {
+            window,
+            alpha,
+            ring: [(Instant::ZERO, Vector3::zeros()); SPEED_WINDOW_CAPACITY],
+            head: 0,
+            count: 0,
+            speed: T::zero(),
+        })
+    }
+
+    /// The window in samples for a time `window` at tick `period` (rounded down, at least 1).
+    pub fn samples_for(window: Duration, period: Duration) -> usize {
+        let p = period.as_micros().max(1);
+        usize::try_from(window.as_micros() / p)
+            .unwrap_or(usize::MAX)
+            .max(1)
+    }
+
+    /// Forgets the positions (a gap in the PTM samples: no speed across it); keeps the speed.
+    pub fn reset(&mut self) {
+        self.count = 0;
+    }
+
+    /// The smoothed speed, mm/s.
+    pub fn speed(&self) -> T {
+        self.speed
+    }
+
+    /// Adds the position `p` (mm) sampled at `now` and returns the smoothed speed (mm/s). Until
+    /// the window has filled since the last reset the speed is unchanged. A non-finite position
+    /// resets the window.
+    pub fn update(&mut self, now: Instant, p: &Vector3<T>) -> T {
+        if !p.iter().all(|x| x.is_finite()) {
+            self.reset();
+            return self.speed;
+        }
+        if let Some(slot) = self.ring.get_mut(self.head) {
+            *slot = (now, *p);
+        }
+        let newest = self.head;
+        self.head = (self.head + 1)
+            .checked_rem(SPEED_WINDOW_CAPACITY)
+            .unwrap_or(0);
+        self.count = (self.count + 1).min(self.window + 1);
+        if self.count > self.window {
+            let oldest = (newest + SPEED_WINDOW_CAPACITY - self.window)
+                .checked_rem(SPEED_WINDOW_CAPACITY)
+                .unwrap_or(0);
+            if let Some((t0, p0)) = self.ring.get(oldest)
+                && let Some(dt) = now.checked_duration_since(*t0)
+                && dt.as_micros() > 0
+            {
+                let v = (p - p0).norm() / dt.as_secs_real::<T>();
+                if v.is_finite() {
+                    self.speed += self.alpha * (v - self.speed);
+                }
+            }
+        }
+        self.speed
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn t(k: u64) -> Instant {
+        Instant::from_micros(2_000 * k)
+    }
+
+    // F8: a still patient with 3.3 µm noise per coordinate reads well below the 2.5 mm/s limit
+    // with the window; a single-interval difference (window 1) reads several mm/s.
+    #[test]
+    fn noise_is_not_speed() {
+        let mut rng = 0x1234_5678_9abc_def0u64;
+        let mut gauss = || {
+            // Sum of 12 uniforms − 6: unit variance.
+            let mut s = 0.0;
+            for _ in 0..12 {
+                rng ^= rng >> 12;
+                rng ^= rng << 25;
+                rng ^= rng >> 27;
+                s += (rng.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
+            }
+            s - 6.0
+        };
+        let sigma = 0.0033;
+        let mut windowed = SpeedEstimator::<f64>::new(25, 0.1).unwrap();
+        let mut single = SpeedEstimator::<f64>::new(1, 0.1).unwrap();
+        let (mut max_w, mut max_s) = (0.0f64, 0.0f64);
+        for k in 0..5_000 {
+            let p = Vector3::new(gauss(), gauss(), gauss()) * sigma;
+            let w = windowed.update(t(k), &p);
+            let s = single.update(t(k), &p);
+            if k > 200 {
+                max_w = max_w.max(w);
+                max_s = max_s.max(s);
+            }
+        }
+        assert!(max_w < 0.8, "windowed {max_w} mm/s");
+        assert!(max_s > 4.0, "single-interval {max_s} mm/s");
+    }
+
+    // F8: a real motion just above the limit is seen within the window plus the smoothing.
+    #[test]
+    fn real_motion_is_seen() {
+        let mut s = SpeedEstimator::<f64>::new(25, 0.1).unwrap();
+        let mut first_over = None;
+        for k in 0..500u64 {
+            let v = s.update(t(k), &Vector3::new(0.0, 0.006 * k as f64, 0.0)); // 3 mm/s
+            if v > 2.5 && first_over.is_none() {
+                first_over = Some(k);
+            }
+        }
+        let k = first_over.unwrap();
+        // 25 samples to fill the window, then the filter: (1 − 0.1)^n < 1 − 2.5/3 → n ≥ 18.
+        assert!((40..=50).contains(&k), "{k}");
+    }
+
+    #[test]
+    fn gaps_and_bad_input_reset_the_window() {
+        let mut s = SpeedEstimator::<f32>::new(5, 1.0).unwrap();
+        for k in 0..10 {
+            s.update(t(k), &Vector3::new(0.004 * k as f32, 0.0, 0.0));
+        }
+        assert!((s.speed() - 2.0).abs() < 1e-3);
+        s.reset();
+        // A jump across the gap is never differenced.
+        for k in 10..14 {
+            assert!((s.update(t(k), &Vector3::new(100.0, 0.0, 0.0)) - 2.0).abs() < 1e-3);
+        }
+        s.update(t(14), &Vector3::new(f32::NAN, 0.0, 0.0));
+        assert!((s.speed() - 2.0).abs() < 1e-3);
+        assert!(SpeedEstimator::<f64>::new(0, 0.1).is_none());
+        assert!(SpeedEstimator::<f64>::new(32, 0.1).is_none());
+        assert!(SpeedEstimator::<f64>::new(5, 0.0).is_none());
+        assert_eq!(
+            SpeedEstimator::<f64>::samples_for(Duration::from_millis(50), Duration::from_millis(2)),
+            25
+        );
+    }
+}

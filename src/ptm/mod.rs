@@ -6,6 +6,8 @@
 //! - [`kinematics`]: the analytic Jacobian of the lengths and its conditioning.
 //! - [`Solver`]: Newton–Raphson forward kinematics on the rotation group.
 //! - [`Tracker`]: the per-tick block: validation, warm start, fault detection (F2–F5).
+//! - `design` (std only): anchor optimization, Monte Carlo error analysis, workspace and
+//!   interference (the paper's §4 analyses).
 //! - [`algorithm1`]: the paper's Algorithm 1 as published (finite differences over Euler angles),
 //!   kept as a baseline and cross-check.
 //!
@@ -25,6 +27,8 @@
 //! ```
 
 pub mod algorithm1;
+#[cfg(feature = "std")]
+pub mod design;
 mod error;
 mod geometry;
 pub mod kinematics;

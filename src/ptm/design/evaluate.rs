@@ -913,6 +913,24 @@ pub(crate) fn segment_distance(
     (r + d1 * s - d2 * t).norm()
 }
 
+/// Distance between the segments p1–q1 and p2–q2, mm (exposed for tests).
+///
+/// ```
+/// use endoctl::nalgebra::Vector3;
+/// use endoctl::ptm::design::evaluate::segment_distance_mm;
+/// let d = segment_distance_mm(&Vector3::zeros(), &Vector3::x(), &Vector3::new(0.5, 2.0, 0.0), &Vector3::new(0.5, 3.0, 0.0));
+/// assert!((d - 2.0).abs() < 1e-12);
+/// ```
+pub fn segment_distance_mm(
+    p1: &Vector3<f64>,
+    q1: &Vector3<f64>,
+    p2: &Vector3<f64>,
+    q2: &Vector3<f64>,
+) -> f64 {
+    let (d1, d2) = (q1 - p1, q2 - p2);
+    segment_distance(p1, &d1, d1.norm_squared(), p2, &d2, d2.norm_squared())
+}
+
 /// Row-major copy of a nalgebra matrix (tests and the bench compare against nalgebra).
 pub fn to_rows(m: &Matrix6<f64>) -> [[f64; 6]; 6] {
     let mut out = [[0.0; 6]; 6];

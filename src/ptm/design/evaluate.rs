@@ -64,29 +64,32 @@ impl core::fmt::Display for Pair {
 const SS: [(usize, usize); 6] = [(0, 1), (0, 2), (1, 2), (3, 4), (3, 5), (4, 5)];
 
 /// The 24 pairs, in the order of [`PoseEval::pair_distances_mm`].
-pub const PAIRS: [Pair; 24] = {
-    let mut out = [Pair::Strings(0, 0); 24];
-    let mut k = 0;
-    while k < 6 {
-        let (a, b) = SS[k];
-        out[k] = Pair::Strings(a as u8, b as u8);
-        k += 1;
-    }
-    let mut s = 0;
-    while s < 6 {
-        let mut e = 0;
-        while e < 3 {
-            let edge = if s < 3 { e } else { e + 3 };
-            out[6 + 3 * s + e] = Pair::Edge {
-                string: s as u8,
-                edge: edge as u8,
-            };
-            e += 1;
-        }
-        s += 1;
-    }
-    out
-};
+pub const PAIRS: [Pair; 24] = [
+    Pair::Strings(0, 1),
+    Pair::Strings(0, 2),
+    Pair::Strings(1, 2),
+    Pair::Strings(3, 4),
+    Pair::Strings(3, 5),
+    Pair::Strings(4, 5),
+    Pair::Edge { string: 0, edge: 0 },
+    Pair::Edge { string: 0, edge: 1 },
+    Pair::Edge { string: 0, edge: 2 },
+    Pair::Edge { string: 1, edge: 0 },
+    Pair::Edge { string: 1, edge: 1 },
+    Pair::Edge { string: 1, edge: 2 },
+    Pair::Edge { string: 2, edge: 0 },
+    Pair::Edge { string: 2, edge: 1 },
+    Pair::Edge { string: 2, edge: 2 },
+    Pair::Edge { string: 3, edge: 3 },
+    Pair::Edge { string: 3, edge: 4 },
+    Pair::Edge { string: 3, edge: 5 },
+    Pair::Edge { string: 4, edge: 3 },
+    Pair::Edge { string: 4, edge: 4 },
+    Pair::Edge { string: 4, edge: 5 },
+    Pair::Edge { string: 5, edge: 3 },
+    Pair::Edge { string: 5, edge: 4 },
+    Pair::Edge { string: 5, edge: 5 },
+];
 
 /// The handpiece as a hexagonal prism fixed in {B}, dimensions as parameters (the paper gives
 /// none).

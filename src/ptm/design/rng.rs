@@ -67,7 +67,6 @@ mod tests {
         let mut r = SplitMix64::new(1, 0);
         let mean = (0..100_000).map(|_| r.unit()).sum::<f64>() / 100_000.0;
         assert!((mean - 0.5).abs() < 0.01, "{mean}");
-        let u = (0..1000).map(|_| r.range(0.0, 0.4));
-        assert!(u.clone().all(|x| (0.0..0.4).contains(&x)));
+        assert!((0..1000).all(|_| (0.0..0.4).contains(&r.range(0.0, 0.4))));
     }
 }

@@ -407,10 +407,10 @@ pub fn search(
     bar.finish_and_clear();
     let mut best: Option<(usize, f64)> = None;
     for (i, r) in results.iter().enumerate() {
-        if let Some(l) = r.loss() {
-            if best.is_none_or(|(_, b)| l < b) {
-                best = Some((i, l));
-            }
+        if let Some(l) = r.loss()
+            && best.is_none_or(|(_, b)| l < b)
+        {
+            best = Some((i, l));
         }
     }
     let evaluations = results.iter().map(|r| r.evaluations).sum();

@@ -184,11 +184,15 @@ fn main() -> Result<(), Box<dyn Error>> {
             "   paper's optimum θ = {:?} rad; nearest candidate in this set: {}",
             PAPER_THETA,
             nearest(&report, &PAPER_THETA)
-                .map(|(r, rank)| format!(
-                    "θ = {} (loss rank {rank} of {})",
-                    fmt3(&r.candidate.theta_rad),
-                    report.valid_count()
-                ))
+                .map(|(r, rank)| if rank == 0 {
+                    format!("θ = {} (invalid)", fmt3(&r.candidate.theta_rad))
+                } else {
+                    format!(
+                        "θ = {} (loss rank {rank} of {})",
+                        fmt3(&r.candidate.theta_rad),
+                        report.valid_count()
+                    )
+                })
                 .unwrap_or_else(|| "none".into())
         ));
         plot_loss(&report, &paper, &format!("{}/loss.svg", a.out))?;
@@ -268,8 +272,8 @@ fn main() -> Result<(), Box<dyn Error>> {
     })?;
     let si = mc_id.subset(0.2, 1.0);
     say(format!(
-        "   at ᴮT_A = identity instead: {} below 0.2 mm, {} above 1 mm ({{A}} origin), max {:.3} mm; {} solver failures",
-        si.count, si.origin_above, si.origin_max_mm, mc_id.failures
+        "   at ᴮT_A = identity instead: {} below 0.2 mm; {{A}} origin: {} above 1 mm, max {:.3} mm; file tip: {} above 1 mm, max {:.3} mm; {} solver failures",
+        si.count, si.origin_above, si.origin_max_mm, si.tip_above, si.tip_max_mm, mc_id.failures
     ));
     put("mc_identity_below_0_2mm", si.count.to_string());
     put(
@@ -279,6 +283,14 @@ fn main() -> Result<(), Box<dyn Error>> {
     put(
         "mc_identity_max_error_mm_of_those",
         format!("{:.4}", si.origin_max_mm),
+    );
+    put(
+        "mc_identity_tip_above_1mm_of_those",
+        si.tip_above.to_string(),
+    );
+    put(
+        "mc_identity_tip_max_error_mm_of_those",
+        format!("{:.4}", si.tip_max_mm),
     );
     put("mc_identity_failures", mc_id.failures.to_string());
     plot_mc(&mc, &format!("{}/mc_errors.svg", a.out))?;

@@ -7,8 +7,9 @@
 //! - `ptm_design_eval/svd_2norm_baseline`: the same pose with the condition number by nalgebra's SVD.
 //! - `ptm_design_cond/lu_1norm`, `ptm_design_cond/nalgebra_inverse_1norm`,
 //!   `ptm_design_cond/svd_2norm`: the condition number alone, from the same matrices.
-//! - `ptm_design_search/candidate_per_pose`: one whole candidate over a 9,975-pose set (screening,
-//!   pruned distances, early exits) — the time per pose is this median / 9,975.
+//! - `ptm_design_search/candidate_27195_poses`: the Table I layout over the S1 set at 2 mm / 2.5°
+//!   (555 positions × 49 tilts = 27,195 poses; screening, pruned distances, early exits): the time
+//!   per pose evaluation is this median / 27,195.
 #![allow(
     clippy::unwrap_used,
     clippy::expect_used,
@@ -92,7 +93,8 @@ fn eval(c: &mut Criterion) {
 }
 
 fn candidate(c: &mut Criterion) {
-    let set = PoseSet::new(PoseSetSpec::s1(1.0, 2.5), Placement::table_i()).unwrap();
+    let set = PoseSet::new(PoseSetSpec::s1(2.0, 2.5), Placement::table_i()).unwrap();
+    assert_eq!(set.len(), 27_195);
     let cand = Candidate::new(19.0, [1.15, 1.23, 2.67], CosineSign::TableI);
     let cfg = SearchConfig::default();
     let n = set.len();
@@ -100,11 +102,14 @@ fn candidate(c: &mut Criterion) {
     assert!(r.loss().is_some(), "{r:?}");
     let mut g = c.benchmark_group("ptm_design_search");
     g.sample_size(10);
-    g.bench_function("candidate_per_pose", |b| {
+    g.bench_function("candidate_27195_poses", |b| {
         b.iter(|| black_box(evaluate_candidate(black_box(&cand), &set, &cfg).unwrap()))
     });
     g.finish();
-    eprintln!("ptm_design_search/candidate_per_pose: {n} poses per iteration");
+    eprintln!(
+        "ptm_design_search/candidate_27195_poses: {n} poses, {} evaluations per iteration",
+        r.evaluations
+    );
 }
 
 criterion_group!(benches, eval, candidate);

@@ -293,6 +293,23 @@ fn main() -> Result<(), Box<dyn Error>> {
         format!("{:.4}", si.tip_max_mm),
     );
     put("mc_identity_failures", mc_id.failures.to_string());
+    // Sensitivity: the same draws' magnitudes with random signs (not the paper's stated model).
+    let mc_sign = monte_carlo(&geometry, &{
+        let mut s = mc_spec;
+        s.random_sign = true;
+        s
+    })?;
+    let ss = mc_sign.subset(0.2, 1.0);
+    say(format!(
+        "   with random signs (errors in ±[0, 0.4) mm, not the paper's model): {} below 0.2 mm; {{A}} origin: {} above 1 mm, max {:.3} mm; {} solver failures",
+        ss.count, ss.origin_above, ss.origin_max_mm, mc_sign.failures
+    ));
+    put("mc_signed_below_0_2mm", ss.count.to_string());
+    put("mc_signed_above_1mm_of_those", ss.origin_above.to_string());
+    put(
+        "mc_signed_max_error_mm_of_those",
+        format!("{:.4}", ss.origin_max_mm),
+    );
     plot_mc(&mc, &format!("{}/mc_errors.svg", a.out))?;
 
     // ---- 3. Workspace (Fig. 7a) ----

@@ -498,3 +498,25 @@ fn table_i_anchor_is_valid_and_its_registered_pose_is_nominal() {
             < 1e-12
     );
 }
+
+#[test]
+fn monte_carlo_random_signs_bin_by_magnitude() {
+    let g = Geometry::<f64>::posterior();
+    let p = Placement::table_i();
+    let mut spec = MonteCarloSpec::paper(g.nominal_pose(), p.tip_in_base_mm());
+    spec.draws = 300;
+    spec.random_sign = true;
+    let r = monte_carlo(&g, &spec).unwrap();
+    assert!(
+        r.draws
+            .iter()
+            .any(|d| d.string_errors_mm.iter().any(|e| *e < 0.0))
+    );
+    for d in &r.draws {
+        let m = d
+            .string_errors_mm
+            .iter()
+            .fold(0.0f64, |a, e| a.max(e.abs()));
+        assert_eq!(d.max_string_error_mm, m);
+    }
+}

@@ -174,6 +174,13 @@ impl Candidate {
 
     /// A candidate from arbitrary anchor points (e.g. Table I as printed); θ is recovered from
     /// a_1..a_3 with the Table I sign and the radius is the RMS anchor radius.
+    ///
+    /// ```
+    /// use endoctl::ptm::Geometry;
+    /// use endoctl::ptm::design::Candidate;
+    /// let c = Candidate::from_anchors(*Geometry::<f64>::posterior().anchors());
+    /// assert!((c.theta_rad[2] - 2.67).abs() < 0.01 && (c.radius_mm - 19.0).abs() < 0.01);
+    /// ```
     pub fn from_anchors(anchors: [Vector3<f64>; STRINGS]) -> Self {
         let theta = |a: &Vector3<f64>| a.y.atan2(-a.z);
         let r2 = anchors.iter().map(|a| a.norm_squared()).sum::<f64>() / STRINGS as f64;

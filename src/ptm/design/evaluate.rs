@@ -138,6 +138,13 @@ impl Handpiece {
     }
 
     /// A prism from its axis ends (mm in {B}), circumradius (mm) and rotation (rad).
+    ///
+    /// ```
+    /// use endoctl::nalgebra::Vector3;
+    /// use endoctl::ptm::design::Handpiece;
+    /// let h = Handpiece::new(Vector3::zeros(), Vector3::new(30.0, 0.0, 0.0), 8.0, 0.0);
+    /// assert!(h.edges().iter().all(|(a, _)| (a.norm() - 8.0).abs() < 1e-12));
+    /// ```
     pub fn new(
         axis_start_mm: Vector3<f64>,
         axis_end_mm: Vector3<f64>,

@@ -36,6 +36,9 @@ pub struct MonteCarloSpec {
     pub error_min_mm: f64,
     /// Largest string error, mm (> min, or = min for a fixed error). Paper: 0.4.
     pub error_max_mm: f64,
+    /// Give each error a random sign (errors then uniform in ±[min, max)); the largest string
+    /// error is the largest magnitude. Paper: false (errors in [0, 0.4) mm as stated).
+    pub random_sign: bool,
     /// Distance of the initial guess from the true position, mm. Paper: 20.
     pub guess_distance_mm: f64,
     /// The true pose ᴮT_A.
@@ -69,6 +72,7 @@ impl MonteCarloSpec {
             draws: 50_000,
             error_min_mm: 0.0,
             error_max_mm: 0.4,
+            random_sign: false,
             guess_distance_mm: 20.0,
             truth,
             tip_in_base_mm,
@@ -103,7 +107,7 @@ impl MonteCarloSpec {
 /// One draw.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Draw {
-    /// The six string errors, mm.
+    /// The six string errors (added to the true lengths), mm.
     pub string_errors_mm: [f64; STRINGS],
     /// The largest of them, mm.
     pub max_string_error_mm: f64,
@@ -126,7 +130,7 @@ pub struct Bin {
     pub hi_mm: f64,
     /// Converged draws in the bin.
     pub count: usize,
-    /// Mean / max origin error, mm.
+    /// Mean origin error, mm.
     pub origin_mean_mm: f64,
     /// Largest origin error, mm.
     pub origin_max_mm: f64,
@@ -235,8 +239,11 @@ pub fn monte_carlo(
                 let mut max_e: f64 = 0.0;
                 for (ei, li) in e.iter_mut().zip(l.iter_mut()) {
                     *ei = rng.range(spec.error_min_mm, spec.error_max_mm);
+                    if spec.random_sign && rng.unit() < 0.5 {
+                        *ei = -*ei;
+                    }
                     *li += *ei;
-                    max_e = max_e.max(*ei);
+                    max_e = max_e.max(ei.abs());
                 }
                 let guess = Isometry3::from_parts(
                     Translation3::from(

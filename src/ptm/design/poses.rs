@@ -429,8 +429,8 @@ mod tests {
         let tilted = set
             .placement()
             .anchor_pose(&Vector3::new(1.0, 2.0, 9.0), 0.1, -0.15);
-        let tip_in_a = set.placement().canal_in_anchor * Vector3::new(1.0, 2.0, 9.0);
-        let tip_b = tilted * nalgebra::Point3::from(tip_in_a);
+        let tip_in_a = set.placement().canal_in_anchor * nalgebra::Point3::new(1.0, 2.0, 9.0);
+        let tip_b = tilted * tip_in_a;
         assert!((tip_b.coords - set.placement().tip_in_base_mm()).norm() < 1e-12);
     }
 

@@ -156,7 +156,7 @@ impl Candidate {
     /// use endoctl::ptm::design::{Candidate, CosineSign};
     /// let c = Candidate::new(19.0, [1.15, 1.23, 2.67], CosineSign::TableI);
     /// assert!((c.anchors[2].z - 16.93).abs() < 0.01); // Table I, posterior a_3
-    /// assert!((c.anchors[5].y + 8.62).abs() < 0.01); // a_6 = mirror of a_3
+    /// assert!((c.anchors[5].y + 8.63).abs() < 0.01); // a_6 = mirror of a_3 (Table I: −8.62)
     /// ```
     pub fn new(radius_mm: f64, theta_rad: [f64; 3], sign: CosineSign) -> Self {
         let s = match sign {

@@ -463,8 +463,8 @@ impl DesignModel {
     }
 
     /// Updates the running minimum distance with pruning (module docs of
-    /// [`search`](super::search)): `step` bounds how far any string point moved since the last
-    /// call (mm; ∞ resets). Returns `true` when a string touches the handpiece (within
+    /// [`search`](super::search)): `step` is the length of the common translation of all anchor
+    /// points since the last call, with the rotation unchanged (mm; ∞ resets). Returns `true` when a string touches the handpiece (within
     /// `contact_mm` of an edge of its side, or through the prism).
     #[inline(always)]
     pub(crate) fn update_distances(
@@ -475,8 +475,10 @@ impl DesignModel {
         min: &mut MinDistance,
         contact_mm: f64,
     ) -> bool {
+        // Both anchor ends move by the same δt: P(s) + s δt and Q(u) + u δt with s, u ∈ [0, 1]
+        // stay at least d − |s − u| |δt| ≥ d − |δt| apart.
         for (lb, &(i, j)) in bounds.string_pairs.iter_mut().zip(&SS) {
-            *lb -= step + step;
+            *lb -= step;
             if *lb > min.mm {
                 continue;
             }

@@ -15,7 +15,8 @@
 //! specialized LU for the 1-norm condition; the distances with pruning. Pruning is exact: within
 //! one tilt consecutive poses differ by a translation of length δ, every point of a string moves
 //! by at most δ (its base is fixed), so a distance known at one pose is at least d − δ at the next
-//! (d − 2δ for two strings). A pair is recomputed only when that lower bound falls to the running
+//! (also for two strings: their points move by s δt and u δt with s, u ∈ [0, 1], so they get at
+//! most |s − u| δ ≤ δ closer). A pair is recomputed only when that lower bound falls to the running
 //! minimum (or the contact distance); a string/edge triple is skipped while the string is farther
 //! than the running minimum plus the circumradius from the prism axis. Candidates are screened
 //! first on the extremes of the pose set ([`PoseSet`]), where violations happen; an invalid

@@ -7,8 +7,9 @@
 //! cargo run --release --example ptm_design [-- --quick] [--json] [--out DIR] [--threads N]
 //!                                          [--search-sample K] [--skip-search]
 //! ```
-//! - `--quick`: a small search (120 candidates over 3 mm / 5° poses) and a 500 s trajectory, for
-//!   CI; the Monte Carlo (50,000 draws) and the workspace (81³ points) keep the paper's sizes.
+//! - `--quick`: a small search (120 candidates over 27,195 poses at 2 mm / 2.5°) and a 500 s
+//!   trajectory, for CI; the Monte Carlo (50,000 draws) and the workspace (81³ points) keep the
+//!   paper's sizes.
 //! - default (full): the paper's sizes everywhere: 4,060 candidates × 1,259,441 poses, 50,000
 //!   draws, 40 mm cube at 0.5 mm, 5000 s at 100 Hz.
 //! - `--search-sample K`: search only every K-th candidate of the set and extrapolate the time.
@@ -106,7 +107,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let (cand_spec, pose_spec) = if a.quick {
         (
             CandidateSpec::spread(19.0, 3f64.to_radians(), 177f64.to_radians(), 10)?,
-            PoseSetSpec::s1(3.0, 5.0),
+            PoseSetSpec::s1(2.0, 2.5),
         )
     } else {
         (CandidateSpec::paper(), PoseSetSpec::paper())
@@ -196,6 +197,9 @@ fn main() -> Result<(), Box<dyn Error>> {
                 .unwrap_or_else(|| "none".into())
         ));
         plot_loss(&report, &paper, &format!("{}/loss.svg", a.out))?;
+    }
+    if a.skip_search {
+        put("evals_per_s_per_core", "null".into());
     }
     print_outcome(&say, "Table I layout", &paper);
     put_outcome(&mut put, "table_i", &paper);

@@ -80,7 +80,8 @@
 //!
 //! A Hold or Halt tick commands exactly zero joint velocity; a Halt also turns the handpiece off
 //! (the workflow's Halted output). A Hold keeps the workflow's handpiece command (the last safe
-//! setpoint) and does not step the hybrid controller, whose state is kept for the next good tick.
+//! setpoint) and does not step the hybrid controller; its offset (the position target) is kept and
+//! its filters restart on the next good tick (below).
 //!
 //! # Following error (F11) and the S1 envelope (F12)
 //! - **F11.** A [`FollowingMonitor`] integrates the joint velocities this controller actually

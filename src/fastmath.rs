@@ -15,7 +15,7 @@
 
 use nalgebra::ComplexField;
 
-use crate::Real;
+use crate::num::Real;
 
 // π/2 in three parts: PIO2_1 has 8 significant bits, so k · PIO2_1 is exact for |k| < 2^16, and
 // the reduction x − k·(PIO2_1 + PIO2_2 + PIO2_3) keeps about 24 + 11 + … bits.

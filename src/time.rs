@@ -169,7 +169,7 @@ impl Duration {
     /// let dt: f64 = Duration::from_micros(2_500).as_secs_real();
     /// assert!((dt - 0.0025).abs() < 1e-15);
     /// ```
-    pub fn as_secs_real<T: crate::Real>(self) -> T {
+    pub fn as_secs_real<T: crate::num::Real>(self) -> T {
         // Split to keep f32 exact for spans up to 2^24 s.
         let secs = self.micros / 1_000_000;
         let rem = self.micros % 1_000_000;

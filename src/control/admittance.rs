@@ -19,7 +19,7 @@ use nalgebra::Vector6;
 
 use super::error::{ControlError, check_axes, check_finite, check_rate, clamp_finite};
 use super::params::{K_A_TO_INTERNAL, TABLE_II};
-use crate::Real;
+use crate::num::Real;
 use crate::num::lit;
 
 /// Admittance parameters per axis (x, y, z, φ, ψ, θ of {F}), internal units.

@@ -59,7 +59,7 @@ impl fmt::Display for ControlError {
 impl core::error::Error for ControlError {}
 
 /// Checks that every component of a 6-vector input is finite.
-pub(crate) fn check_finite<T: crate::Real>(
+pub(crate) fn check_finite<T: crate::num::Real>(
     v: &nalgebra::Vector6<T>,
     input: &'static str,
 ) -> Result<(), ControlError> {
@@ -75,7 +75,7 @@ pub(crate) fn check_finite<T: crate::Real>(
 /// Clamps each component to ±limit. Only for finite inputs (checked by the caller): with NaN,
 /// `max`/`min` would silently return the limit (faults.md F2).
 #[inline]
-pub(crate) fn clamp_finite<T: crate::Real>(
+pub(crate) fn clamp_finite<T: crate::num::Real>(
     v: &nalgebra::Vector6<T>,
     limit: &nalgebra::Vector6<T>,
 ) -> nalgebra::Vector6<T> {
@@ -83,7 +83,7 @@ pub(crate) fn clamp_finite<T: crate::Real>(
 }
 
 /// Checks one per-axis parameter array: every value finite and > 0 (or ≥ 0 with `allow_zero`).
-pub(crate) fn check_axes<T: crate::Real>(
+pub(crate) fn check_axes<T: crate::num::Real>(
     name: &'static str,
     xs: &[T; 6],
     allow_zero: bool,
@@ -101,7 +101,10 @@ pub(crate) fn check_axes<T: crate::Real>(
 }
 
 /// Checks a sample rate (finite, > 0) and returns it.
-pub(crate) fn check_rate<T: crate::Real>(name: &'static str, hz: T) -> Result<T, ControlError> {
+pub(crate) fn check_rate<T: crate::num::Real>(
+    name: &'static str,
+    hz: T,
+) -> Result<T, ControlError> {
     if hz.is_finite() && hz > T::zero() {
         Ok(hz)
     } else {

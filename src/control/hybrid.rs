@@ -41,9 +41,9 @@ use nalgebra::{Isometry3, Vector6};
 use super::error::{ControlError, check_finite};
 use super::params::TABLE_II;
 use super::{Admittance, AdmittanceParams, Pd, PdParams};
-use crate::Real;
 use crate::deflection::{Deflection, FileModel};
 use crate::ft::Wrench;
+use crate::num::Real;
 use crate::num::{lit, to_f32};
 
 /// Which of the paper's controllers runs (Table V).

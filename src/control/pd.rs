@@ -12,7 +12,7 @@ use nalgebra::Vector6;
 
 use super::error::{ControlError, check_axes, check_finite, check_rate, clamp_finite};
 use super::params::TABLE_II;
-use crate::Real;
+use crate::num::Real;
 use crate::num::{lit, to_f32};
 
 /// PD gains per axis (x, y, z, φ, ψ, θ of {F}).

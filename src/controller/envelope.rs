@@ -5,7 +5,7 @@ use core::fmt;
 
 use nalgebra::UnitQuaternion;
 
-use crate::Real;
+use crate::num::Real;
 use crate::num::{lit, to_f32};
 
 /// The S1 workspace around the canal, in the registered file frame: a cylinder about the

@@ -16,8 +16,8 @@
 
 use core::fmt;
 
-use crate::Real;
 use crate::meca500::DOF;
+use crate::num::Real;
 use crate::num::{lit, to_f32};
 use crate::time::Duration;
 

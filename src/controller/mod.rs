@@ -118,11 +118,11 @@ use core::fmt;
 
 use nalgebra::{Isometry3, Vector3};
 
-use crate::Real;
 use crate::control::{ControlError, Hybrid, HybridInput, HybridParams, Variant};
 use crate::deflection::{Deflection, FileModel};
 use crate::ft::{GravityModel, STANDARD_GRAVITY, Wrench};
 use crate::meca500::{Chain, DOF, KinematicsError, TwistMapper, TwistMapperConfig};
+use crate::num::Real;
 use crate::num::{all_finite, lit};
 use crate::ptm::{Geometry, PtmError, STRINGS, Tracker, TrackerConfig};
 use crate::time::{Duration, Instant};

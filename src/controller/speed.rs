@@ -11,7 +11,7 @@
 
 use nalgebra::Vector3;
 
-use crate::Real;
+use crate::num::Real;
 use crate::time::{Duration, Instant};
 
 /// Largest window, in samples (the ring's capacity).

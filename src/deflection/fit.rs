@@ -28,7 +28,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::{DeflectionError, FileModel, compliance_raw};
-use crate::Real;
+use crate::num::Real;
 use crate::num::{lit, to_f32};
 
 /// Largest number of damping increases (μ × 10) tried in one iteration before the run stops as

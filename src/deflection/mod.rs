@@ -77,8 +77,8 @@ pub use fit::{
 
 use nalgebra::Vector2;
 
-use crate::Real;
 use crate::ft::Wrench;
+use crate::num::Real;
 use crate::num::{lit, to_f32};
 
 /// Default activation threshold of the uninserted-length estimate (Eq. 15), N: the estimate is

@@ -7,7 +7,7 @@ use super::ati_pdo::AtiInputs;
 use super::ati_scaling::AtiScaling;
 use super::sample::{FtFault, FtSample};
 use super::sequence::SampleSequence;
-use crate::Real;
+use crate::num::Real;
 use crate::time::Instant;
 
 /// Max counts that cannot be used (must be > 0 on every axis).

@@ -6,7 +6,7 @@
 
 use core::fmt;
 
-use crate::Real;
+use crate::num::Real;
 use crate::num::lit;
 
 /// A force unit of the calibration object.

@@ -64,7 +64,7 @@ use super::{
     DEFAULT_BIAS_CYCLES, FtFault, FtSample, INPUT_LEN, MaxCountsError, OUTPUT_LEN, PdoError,
     ScalingError,
 };
-use crate::Real;
+use crate::num::Real;
 use crate::time::Instant;
 
 /// ATI's EtherCAT vendor ID.

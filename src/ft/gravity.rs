@@ -88,7 +88,7 @@ use nalgebra::linalg::{Cholesky, SymmetricEigen};
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 use super::Wrench;
-use crate::Real;
+use crate::num::Real;
 use crate::num::{all_finite, lit, to_f32};
 
 /// Standard gravity g₀, m/s² (the magnitude of g_base for a level base; also the scale of the

@@ -11,7 +11,7 @@ use super::ati_scaling::AtiScaling;
 use super::ati_status::AtiStatus;
 use super::sample::{FtFault, FtSample};
 use super::sequence::SampleSequence;
-use crate::Real;
+use crate::num::Real;
 use crate::time::Instant;
 
 /// The Net F/T UDP port.

@@ -14,7 +14,7 @@ use std::time::Duration as StdDuration;
 use super::{
     AtiScaling, FtFault, FtSample, NETFT_RECORD_LEN, NetFtCommand, NetFtDecoder, NetFtRequest,
 };
-use crate::Real;
+use crate::num::Real;
 use crate::time::Instant;
 
 /// At most this many queued records are drained per [`NetFtUdp::read`].

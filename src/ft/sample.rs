@@ -10,8 +10,8 @@ use super::ati_status::AtiStatus;
 use super::netft::NetFtError;
 use super::sequence::SequenceError;
 use super::wrench::Wrench;
-use crate::Real;
 use crate::controller::WrenchSample;
+use crate::num::Real;
 use crate::num::lit;
 use crate::time::Instant;
 

@@ -2,7 +2,7 @@
 
 use nalgebra::{Isometry3, Vector3, Vector6};
 
-use crate::Real;
+use crate::num::Real;
 
 /// A force and a torque acting at the origin of some frame, expressed in that frame.
 ///

@@ -5,8 +5,8 @@ use core::fmt;
 
 use embedded_hal::digital::InputPin;
 
-use crate::Real;
 use crate::controller::Inputs;
+use crate::num::Real;
 
 /// The pin level at which the e-stop is pressed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -13,7 +13,7 @@ use core::fmt;
 use embedded_hal::digital::OutputPin;
 use embedded_hal::pwm::SetDutyCycle;
 
-use crate::Real;
+use crate::num::Real;
 use crate::num::to_f32;
 use crate::workflow::{Direction, Handpiece};
 

@@ -12,10 +12,10 @@ use super::ads131m06::{
     self as adc, CHANNELS, CODE_MAX, CODE_MIN, FRAME_BYTES, command, mode, reg, status,
 };
 use crate::controller::{Fault, Sample};
+use crate::num::{Real, all_finite};
 use crate::num::{lit, to_f32};
 use crate::ptm::STRINGS;
 use crate::time::{Duration, Instant};
-use crate::{Real, num::all_finite};
 
 /// One channel's calibration: `length_mm = offset_mm + mm_per_count × code`.
 #[derive(Clone, Copy, Debug, PartialEq)]

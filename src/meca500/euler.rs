@@ -23,7 +23,7 @@
 
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
-use crate::Real;
+use crate::num::Real;
 use crate::num::lit;
 
 /// cos β below which the extraction reports α = 0 (module docs): √ε of `T`.

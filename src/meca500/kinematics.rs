@@ -32,7 +32,7 @@ use core::fmt;
 
 use nalgebra::{Isometry3, Matrix3, Matrix6, Rotation3, Translation3, UnitQuaternion, Vector3};
 
-use crate::Real;
+use crate::num::Real;
 use crate::num::{lit, to_f32};
 
 /// Number of joints of the Meca500.

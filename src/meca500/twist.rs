@@ -70,7 +70,7 @@ use super::kinematics::{
     Chain, DOF, Frames, JOINT_SPEED_LIMITS_RAD_S, KinematicsError, LinkTable, check_finite_joints,
     frames, frames_with,
 };
-use crate::Real;
+use crate::num::Real;
 use crate::num::{lit, to_f32};
 
 /// Configuration of a [`TwistMapper`]; build with [`TwistMapperConfig::new`], adjust the public

@@ -9,7 +9,7 @@
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector6};
 
 use super::{Geometry, PtmError, STRINGS, Solution, kinematics};
-use crate::Real;
+use crate::num::Real;
 use crate::num::{lit, to_f32};
 
 fn pose_of<T: Real>(p: &Vector6<T>) -> Isometry3<T> {

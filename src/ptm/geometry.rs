@@ -5,7 +5,7 @@ use nalgebra::{Isometry3, Vector3, Vector6};
 
 use super::PtmError;
 use super::error::PointSet;
-use crate::Real;
+use crate::num::Real;
 use crate::num::lit;
 
 /// Number of strings of the PTM ("1-1-1-1-1-1" layout: each string has its own anchor hole and its

@@ -10,7 +10,7 @@
 
 use nalgebra::Matrix6;
 
-use crate::Real;
+use crate::num::Real;
 
 const N: usize = 6;
 

@@ -22,7 +22,7 @@
 use nalgebra::{Isometry3, Matrix6};
 
 use super::{Geometry, STRINGS};
-use crate::Real;
+use crate::num::Real;
 
 /// The analytic Jacobian ∂l/∂(t, ω) at `pose` (see the module docs for the column convention).
 ///

@@ -30,7 +30,7 @@
 use nalgebra::{Isometry3, Matrix6, Quaternion, Translation3, UnitQuaternion, Vector3, Vector6};
 
 use super::{Geometry, PtmError, STRINGS, kinematics};
-use crate::Real;
+use crate::num::Real;
 use crate::num::{lit, to_f32};
 
 /// A linearization is reused while the iterate is within this distance of the pose it was

@@ -9,7 +9,7 @@
 use nalgebra::Isometry3;
 
 use super::{Geometry, PtmError, STRINGS, Solver};
-use crate::Real;
+use crate::num::Real;
 use crate::num::{lit, to_f32};
 
 /// Tracker settings. Build with [`TrackerConfig::default`] (the paper's values) and adjust fields;

@@ -1,7 +1,7 @@
 //! The workflow's configuration: Fig. 12's numbers and the S2/S3 limits, validated (F14).
 
 use super::WorkflowError;
-use crate::Real;
+use crate::num::Real;
 use crate::num::{lit, to_f32};
 use crate::time::Duration;
 

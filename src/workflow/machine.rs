@@ -7,8 +7,8 @@ use super::{
     Direction, Event, Handpiece, Observation, Output, Reason, State, Transition, WorkflowConfig,
     WorkflowError,
 };
-use crate::Real;
 use crate::ft::Wrench;
+use crate::num::Real;
 use crate::time::Instant;
 
 /// Default capacity of the audit ring.

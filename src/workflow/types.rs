@@ -1,7 +1,7 @@
 //! The workflow's vocabulary: states, events, reasons, per-tick observations and outputs.
 
-use crate::Real;
 use crate::ft::Wrench;
+use crate::num::Real;
 use crate::time::Instant;
 
 /// A state of Fig. 12.

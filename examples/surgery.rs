@@ -1,4 +1,4 @@
-//! The main job: the whole autonomous root-canal procedure of system.md §7 on a host — the real
+//! The main job: the whole autonomous root-canal procedure of docs/system.md §7 on a host — the real
 //! `endoctl::Controller` closed around the simulated Meca500, patient, PTM, F/T sensor and canal
 //! (`endoctl::sim`), under Table VI's random patient motion, with files S1, S2 and F1.
 //!

@@ -1,4 +1,4 @@
-//! Fault-injection, scenario and property tests of `endoctl::Controller` (faults.md F1–F14).
+//! Fault-injection, scenario and property tests of `endoctl::Controller` (docs/faults.md F1–F14).
 #![allow(
     clippy::unwrap_used,
     clippy::expect_used,

@@ -137,7 +137,7 @@ fn embedded_rows_equal_the_data_file() {
 
 #[test]
 fn table_iv_itself() {
-    // The paper's own estimates are within 0.13 mm (system.md §5); the stds are small.
+    // The paper's own estimates are within 0.13 mm (docs/system.md §5); the stds are small.
     let paper_max = TABLE_IV
         .iter()
         .map(|r| (r.est_mm - r.gt_mm).abs())

@@ -1,4 +1,4 @@
-//! Meca500 kinematics against the recorded robot readings of `meca500.md`, the Jacobian against
+//! Meca500 kinematics against the recorded robot readings of `docs/meca500.md`, the Jacobian against
 //! finite differences of the forward kinematics, Mecademic Euler round trips, and the Eq. 1 twist
 //! mapping (round trip, first-order motion of the file frame, speed scaling, singularity guard,
 //! fault inputs), for both scalars.
@@ -44,7 +44,7 @@ fn deg_to_rad<T: Real>(q_deg: &[f64; 6]) -> [T; 6] {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Recorded joint → pose pairs (meca500.md) and the zero pose.
+// Recorded joint → pose pairs (docs/meca500.md) and the zero pose.
 
 /// (joints deg, position mm, Mecademic Euler deg).
 const REFERENCE: [([f64; 6], [f64; 3], [f64; 3]); 4] = [

@@ -1,5 +1,5 @@
 //! The Meca500 driver against the protocol simulator on loopback (std only): normal flow and
-//! each F10 fault (faults.md). Every test starts its own simulator on a free port.
+//! each F10 fault (docs/faults.md). Every test starts its own simulator on a free port.
 #![allow(
     clippy::unwrap_used,
     clippy::expect_used,
@@ -378,7 +378,7 @@ fn feed_on_the_control_port_has_every_code_with_exact_fields() {
             _ => {}
         }
         if let (2201, Payload::TimedPose { pose, .. }) = (m.code, &m.payload) {
-            // meca500.md reference pair for q = (10, 0, 15, 0, -20, -50).
+            // docs/meca500.md reference pair for q = (10, 0, 15, 0, -20, -50).
             let expected = [192.51, 33.945, 281.748, -63.26, 78.831, 13.697];
             for (a, b) in pose.iter().zip(expected) {
                 assert!((a - b).abs() < 0.01, "{pose:?}");

@@ -1,7 +1,7 @@
 //! Property tests of the Meca500 text codec: encode → parse round trips for every command and
 //! payload kind (decimals within the 1e-6 formatting resolution, the second encoding identical
 //! to the first), and arbitrary byte streams in arbitrary chunks never panic the parsers nor
-//! make them drop a well-formed frame that follows a terminator (faults.md F10: a lost error
+//! make them drop a well-formed frame that follows a terminator (docs/faults.md F10: a lost error
 //! message would hide a robot fault).
 #![allow(
     clippy::unwrap_used,

@@ -1,5 +1,5 @@
 //! Every `PtmError` variant triggered through the public API, with the fault ids of
-//! `faults.md` (F2–F5). After each refused sample the tracker must keep its last good pose and
+//! `docs/faults.md` (F2–F5). After each refused sample the tracker must keep its last good pose and
 //! recover on the next good one.
 #![allow(
     clippy::unwrap_used,

@@ -1,4 +1,4 @@
-//! The paper's PTM trajectory test (system.md §4): 5000 s sampled every 10 ms, the anchor moving
+//! The paper's PTM trajectory test (docs/system.md §4): 5000 s sampled every 10 ms, the anchor moving
 //! at up to 2.5 mm/s through the 13 × 28 mm cylinder with ±10° roll/pitch, each solve warm-started
 //! from the previous estimate. No failure is allowed; the f64 error must stay at or below 1e-9 mm.
 #![allow(

@@ -73,7 +73,7 @@ pub(crate) fn check_finite<T: crate::num::Real>(
 }
 
 /// Clamps each component to ±limit. Only for finite inputs (checked by the caller): with NaN,
-/// `max`/`min` would silently return the limit (faults.md F2).
+/// `max`/`min` would silently return the limit (docs/faults.md F2).
 #[inline]
 pub(crate) fn clamp_finite<T: crate::num::Real>(
     v: &nalgebra::Vector6<T>,

@@ -349,7 +349,7 @@ impl<T: Real> Hybrid<T> {
 
     /// The S2 check of a wrench on the file (N, N·mm) against the configured limits.
     pub fn check_limits(&self, wrench: &Wrench<T>) -> LimitCheck<T> {
-        let lateral = (wrench.force.x * wrench.force.x + wrench.force.y * wrench.force.y).sqrt();
+        let lateral = wrench.lateral_force();
         let axial = wrench.torque.z.abs();
         LimitCheck {
             lateral_force_n: lateral,

@@ -6,7 +6,7 @@
 //! toward the tip, φ, ψ rotations about x and y, θ about the file axis.
 //!
 //! # How Table II maps into them (a documented decision)
-//! The paper never states Table II's units, and its two uses of k_a disagree (system.md §6):
+//! The paper never states Table II's units, and its two uses of k_a disagree (docs/system.md §6):
 //!
 //! - **Controller defaults (Table V behaviour).** Read k_a as SI — m/s per N on the translational
 //!   axes and rad/s per N·m on the rotary ones — with m_a, b_a as printed. Then the steady

@@ -1,4 +1,4 @@
-//! The S1 Cartesian envelope (system.md §2, faults.md F12): where the file may be, relative to
+//! The S1 Cartesian envelope (docs/system.md §2, docs/faults.md F12): where the file may be, relative to
 //! the registered canal axis, during the automated procedure.
 
 use core::fmt;
@@ -42,7 +42,7 @@ pub struct Envelope<T: Real> {
 }
 
 impl<T: Real> Envelope<T> {
-    /// The S1 envelope of system.md §2: 13 mm diameter, depth −3 … 28 mm, tilt ≤ 10°.
+    /// The S1 envelope of docs/system.md §2: 13 mm diameter, depth −3 … 28 mm, tilt ≤ 10°.
     pub fn s1() -> Self {
         Self {
             radius_mm: lit(6.5),

@@ -1,4 +1,4 @@
-//! Following-error monitor (faults.md F11): does the robot go where the commands send it?
+//! Following-error monitor (docs/faults.md F11): does the robot go where the commands send it?
 //!
 //! The reference q_ref integrates the joint velocities actually commanded (after every clip and
 //! zeroing, so a limit clip is never a following error) and is relaxed toward the measurement

@@ -1,6 +1,6 @@
 //! [`Controller`]: the one infallible call per control tick that composes the blocks (PTM
 //! tracker, F/T conditioning, workflow, hybrid controller, Eq. 1 twist mapping) and answers the
-//! faults F1–F13 of faults.md.
+//! faults F1–F13 of docs/faults.md.
 //!
 //! # Frame chain
 //! - {G}: robot base. {R}: Meca500 flange, ᴳT_R = [`flange_pose`](crate::meca500::flange_pose)`(q)`.
@@ -401,7 +401,7 @@ pub struct Inputs<T: Real> {
     pub estop: bool,
 }
 
-/// A fault of faults.md (F1–F13).
+/// A fault of docs/faults.md (F1–F13).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[repr(u8)]
@@ -914,7 +914,7 @@ impl<T: Real> Controller<T> {
         let registered = self.tracker.registered_pose().copied();
         let mut obs = self.last_obs;
         if let Some(w) = wrench {
-            let lateral = (w.force.x * w.force.x + w.force.y * w.force.y).sqrt();
+            let lateral = w.lateral_force();
             obs.force_z_n = w.force.z;
             obs.torque_z_nmm = w.torque.z;
             obs.lateral_force_n = lateral;

@@ -1,4 +1,4 @@
-//! File flexibility: the NiTi file as a tapered cantilever beam (system.md §5), the uninserted
+//! File flexibility: the NiTi file as a tapered cantilever beam (docs/system.md §5), the uninserted
 //! length estimate from the wrench (Eq. 15), the lateral deflection (Eq. 25), its identification
 //! from measured deflections ([`fit`]), and the ProTaper S1 preset.
 //!
@@ -18,7 +18,7 @@
 //! The compliance at the contact is k_defl(l) = λ + φ l³/(l_vta − l), mm/N (Eq. 25), and the
 //! deflection per lateral axis is δ_x = f_x k_defl(l_unin), δ_y = f_y k_defl(l_unin), mm.
 //! **δ has the sign of the force acting on the file**: the file bends the way it is pushed. The
-//! flexibility compensator (system.md §6, Eq. 24) moves the robot by +k_f δ, i.e. with the push,
+//! flexibility compensator (docs/system.md §6, Eq. 24) moves the robot by +k_f δ, i.e. with the push,
 //! which straightens the file over the canal entrance.
 //!
 //! ```
@@ -41,7 +41,7 @@
 //! l_unin = 0..14 mm but prints no numbers; we do not have those measurements. The only S1 data
 //! are the 16 ground-truth deflections of Table IV (l_unin = 10..13 mm, 0.3..1.0 N).
 //!
-//! - `l_ata` = 15 mm: ProTaper's fluted length, given by the paper (system.md §5, Table IV).
+//! - `l_ata` = 15 mm: ProTaper's fluted length, given by the paper (docs/system.md §5, Table IV).
 //! - threshold 0.03 N: the paper's activation threshold of Eq. 15.
 //! - φ and l_vta: **fitted** by [`fit`] (bounded Levenberg–Marquardt, least squares) to the
 //!   Table IV ground-truth column, with λ held at the chosen value.
@@ -156,7 +156,7 @@ impl<T: Real> FileModel<T> {
                 value: to_f32(value),
             })
         };
-        // `!(x >= 0)` also refuses NaN (faults.md F2).
+        // `!(x >= 0)` also refuses NaN (docs/faults.md F2).
         if !(lambda_mm_per_n.is_finite() && lambda_mm_per_n >= T::zero()) {
             return bad("lambda_mm_per_n", lambda_mm_per_n);
         }

@@ -40,6 +40,19 @@ impl<T: Real> Wrench<T> {
         }
     }
 
+    /// The lateral force √(f_x² + f_y²), N: the force across the frame's z axis. In {F} this is
+    /// the force across the file, the quantity S2 limits to 3.9 N (docs/faults.md F7).
+    ///
+    /// ```
+    /// use endoctl::ft::Wrench;
+    /// use endoctl::nalgebra::Vector3;
+    /// let w = Wrench::new(Vector3::new(3.0, -4.0, -0.4), Vector3::zeros());
+    /// assert_eq!(w.lateral_force(), 5.0);
+    /// ```
+    pub fn lateral_force(&self) -> T {
+        (self.force.x * self.force.x + self.force.y * self.force.y).sqrt()
+    }
+
     /// `(f_x, f_y, f_z, τ_x, τ_y, τ_z)` in N and N·mm.
     pub fn to_vector(&self) -> Vector6<T> {
         Vector6::new(

@@ -143,7 +143,7 @@ pub enum StringPotError {
 }
 
 impl StringPotError {
-    /// The fault of faults.md this error is (F1: no trusted data; F3: a length out of range);
+    /// The fault of docs/faults.md this error is (F1: no trusted data; F3: a length out of range);
     /// `None` for a refused configuration (F14, not a tick fault).
     pub fn fault(&self) -> Option<Fault> {
         match self {

@@ -32,7 +32,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
-//! Faults (faults.md F10) become a typed [`DriverError`]: socket error, timeout (no reply, or the
+//! Faults (docs/faults.md F10) become a typed [`DriverError`]: socket error, timeout (no reply, or the
 //! feed silent for [`DriverConfig::feed_timeout`]), command refused (1xxx with the code), motion
 //! error 3005, E-stop 3070, safe stop 308x, malformed frame. The first fault is latched: every
 //! later call returns it, nothing is retried, and the host simply stops streaming, so the robot's
@@ -136,7 +136,7 @@ impl DriverConfig {
     }
 }
 
-/// Why the driver stopped (faults.md F10). Small and `Copy`; carries the robot's code where there
+/// Why the driver stopped (docs/faults.md F10). Small and `Copy`; carries the robot's code where there
 /// is one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
@@ -186,7 +186,7 @@ pub enum DriverError {
         /// Why.
         error: ParseError,
     },
-    /// A command could not be encoded (for example a non-finite velocity, faults.md F2).
+    /// A command could not be encoded (for example a non-finite velocity, docs/faults.md F2).
     Encode {
         /// Why.
         error: EncodeError,

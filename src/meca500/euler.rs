@@ -1,4 +1,4 @@
-//! Mecademic Euler angles: mobile XYZ, R = Rx(α) · Ry(β) · Rz(γ) (`meca500.md`, "Kinematics").
+//! Mecademic Euler angles: mobile XYZ, R = Rx(α) · Ry(β) · Rz(γ) (`docs/meca500.md`, "Kinematics").
 //!
 //! This is the convention of the robot's `GetPose`, `MovePose` and real-time pose data: a pose is
 //! (x, y, z) in mm and (α, β, γ) in degrees. Each rotation is about an axis of the frame moved by

@@ -1,4 +1,4 @@
-//! Meca500 R3 forward kinematics, geometric Jacobian and joint limits (`meca500.md`,
+//! Meca500 R3 forward kinematics, geometric Jacobian and joint limits (`docs/meca500.md`,
 //! "Kinematics" and "Useful commands").
 //!
 //! # Model
@@ -24,7 +24,7 @@
 //!
 //! # Non-finite input
 //! [`flange_pose`] and [`jacobian`] are plain maths: a NaN joint gives a NaN result. Callers at a
-//! boundary check their input first ([`check_joints`], faults.md F2) or use
+//! boundary check their input first ([`check_joints`], docs/faults.md F2) or use
 //! [`TwistMapper`](super::TwistMapper), which refuses non-finite input with a typed error.
 
 use core::f64::consts::PI;
@@ -38,7 +38,7 @@ use crate::num::{lit, to_f32};
 /// Number of joints of the Meca500.
 pub const DOF: usize = 6;
 
-/// One row of the modified DH table (Craig convention), as printed in `meca500.md`.
+/// One row of the modified DH table (Craig convention), as printed in `docs/meca500.md`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct MdhRow {
@@ -176,7 +176,7 @@ pub const JOINT_LIMITS_RAD: [[f64; 2]; DOF] = [
     [-36000.0 * DEG, 36000.0 * DEG],
 ];
 
-/// Maximum joint speeds of the R3, °/s (`meca500.md`, "Useful commands").
+/// Maximum joint speeds of the R3, °/s (`docs/meca500.md`, "Useful commands").
 pub const JOINT_SPEED_LIMITS_DEG_S: [f64; DOF] = [150.0, 150.0, 180.0, 300.0, 300.0, 500.0];
 
 /// [`JOINT_SPEED_LIMITS_DEG_S`] in rad/s.
@@ -197,14 +197,14 @@ pub const JOINT_SPEED_LIMITS_RAD_S: [f64; DOF] = [
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum KinematicsError {
-    /// An input is NaN or infinite (faults.md F2).
+    /// An input is NaN or infinite (docs/faults.md F2).
     NonFiniteInput {
         /// Which input (`"q"`, `"twist"`).
         input: &'static str,
         /// Component index within it.
         index: u8,
     },
-    /// A joint lies outside its limit [`JOINT_LIMITS_DEG`] (faults.md F12).
+    /// A joint lies outside its limit [`JOINT_LIMITS_DEG`] (docs/faults.md F12).
     JointLimit {
         /// Joint index (0..=5).
         joint: u8,
@@ -229,7 +229,7 @@ pub enum KinematicsError {
         /// Joint index (0..=5).
         joint: u8,
     },
-    /// A configuration value is out of its domain (faults.md F14).
+    /// A configuration value is out of its domain (docs/faults.md F14).
     InvalidConfig {
         /// The field name.
         field: &'static str,

@@ -4,7 +4,7 @@
 //! client accepts.
 //!
 //! Facts about the robot (DH table, joint limits, protocol codes) are collected in the project's
-//! `meca500.md` specification; each file cites what it uses.
+//! `docs/meca500.md` specification; each file cites what it uses.
 
 pub mod euler;
 pub mod kinematics;

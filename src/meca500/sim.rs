@@ -1,7 +1,7 @@
 //! std only: a Meca500 R3 protocol simulator server that Mecademic's official client accepts.
 //!
 //! [`Simulator::start`] binds a loopback TCP port and serves the control protocol of firmware
-//! 9.3 (`meca500.md`): the welcome `[3000]`, the exchange mecademicpy's `Connect()` needs, the
+//! 9.3 (`docs/meca500.md`): the welcome `[3000]`, the exchange mecademicpy's `Connect()` needs, the
 //! real-time feed on the control port after `SetCtrlPortMonitoring(1)` (2200, 2201, 2230 always,
 //! 2210/2211 when enabled, every monitoring interval, integer µs timestamps), activation, homing,
 //! velocity mode (`MoveJointsVel`, `MoveLinVelWrf`, `MoveLinVelTrf`) with the velocity timeout,

@@ -48,7 +48,7 @@
 //! [`KinematicsError::NearSingular`] and produces no velocity. Damped least squares was rejected
 //! on purpose: near a singularity it changes the direction of the motion, and a file inside a
 //! root canal must never move in a direction nobody commanded; the caller answers the error with
-//! a Hold/Halt instead (faults.md). The default threshold 0.02 is reached at q5 ≈ 2° (wrist) or
+//! a Hold/Halt instead (docs/faults.md). The default threshold 0.02 is reached at q5 ≈ 2° (wrist) or
 //! about 2.2° of J3 from the elbow singularity, at a typical working configuration (measured in
 //! the tests).
 
@@ -120,7 +120,7 @@ impl<T: Real> TwistMapperConfig<T> {
     }
 
     /// Checks every field (see the fields for the domains); [`KinematicsError::InvalidConfig`]
-    /// names the first bad one (faults.md F14).
+    /// names the first bad one (docs/faults.md F14).
     ///
     /// ```
     /// use endoctl::meca500::TwistMapperConfig;

@@ -19,7 +19,7 @@ pub const MIN_POINT_SEPARATION_MM: f64 = 0.1;
 
 /// Posterior anchor of Table I, mm in {A}. The rows follow a_i = (0, r sin θ_i, −r cos θ_i) with
 /// r = 19 mm and θ = 1.15, 1.23, 2.67 rad, θ_{4..6} = −θ_{1..3}, rounded to 0.01 mm by the paper.
-/// (system.md writes Eq. 4 with +r cos θ; the table's z has the opposite sign, and the table is what
+/// (docs/system.md writes Eq. 4 with +r cos θ; the table's z has the opposite sign, and the table is what
 /// the paper's results were computed with, so the table is kept as printed.)
 const POSTERIOR_ANCHORS: [[f64; 3]; STRINGS] = [
     [0.00, 17.37, -7.70],

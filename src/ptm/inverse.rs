@@ -1,7 +1,7 @@
 //! A 6 × 6 inverse by Gauss–Jordan elimination with partial pivoting, for the solver's
 //! linearization.
 //!
-//! Hand-written instead of nalgebra's `try_inverse` for two measured reasons (faults.md F15):
+//! Hand-written instead of nalgebra's `try_inverse` for two measured reasons (docs/faults.md F15):
 //! nalgebra's generic LU leaves index-check panic paths in the control tick (found in the
 //! Cortex-M4F disassembly), and its cost there varied between 3,100 and about 17,000
 //! instructions with the compiler's inlining decisions in the same firmware. This version works

@@ -1,7 +1,7 @@
 //! The whole autonomous procedure on a host (std only): the real [`Controller`] against the
 //! simulated arm, patient, sensors and canal, with a scripted dentist.
 //!
-//! # Script (system.md §7)
+//! # Script (docs/system.md §7)
 //! 1. Setup: the handpiece's gravity and the sensor offsets are identified from four static poses
 //!    ([`identify_gravity`]); the controller gets that model, not the
 //!    plant's.
@@ -584,9 +584,7 @@ impl Surgery {
             let w = &tick.telemetry.wrench;
             self.max_lat = self.max_lat.max(contact.lateral_force_n);
             self.max_tau = self.max_tau.max(contact.wrench.torque.z.abs());
-            self.max_lat_meas = self
-                .max_lat_meas
-                .max((w.force.x * w.force.x + w.force.y * w.force.y).sqrt());
+            self.max_lat_meas = self.max_lat_meas.max(w.lateral_force());
             self.max_tau_meas = self.max_tau_meas.max(w.torque.z.abs());
             self.max_align = self.max_align.max(alignment);
             self.sum_align += alignment;
@@ -616,7 +614,7 @@ impl Surgery {
                 tip_depth_mm: contact.tip_depth_mm,
                 setpoint_z_n: tick.telemetry.force_setpoint.force.z,
                 force_z_n: w.force.z,
-                lateral_force_n: (w.force.x * w.force.x + w.force.y * w.force.y).sqrt(),
+                lateral_force_n: w.lateral_force(),
                 torque_z_nmm: w.torque.z,
                 true_lateral_force_n: contact.lateral_force_n,
                 true_torque_z_nmm: contact.wrench.torque.z,

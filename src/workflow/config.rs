@@ -8,7 +8,7 @@ use crate::time::Duration;
 /// Number of desired-force steps in Cleaning & Shaping (0.4 → 0.6 → 0.8 → 1.0 N).
 pub const FORCE_STEPS: usize = 4;
 
-/// Workflow settings. [`WorkflowConfig::default`] holds the paper's values (system.md §7, §2 and
+/// Workflow settings. [`WorkflowConfig::default`] holds the paper's values (docs/system.md §7, §2 and
 /// `control_params.toml` `[workflow]`, `[limits]`) but **no working length**, which comes from
 /// the patient's CBCT: set it (or use [`WorkflowConfig::with_working_length`]) or the workflow
 /// refuses to build.

@@ -3,7 +3,7 @@
 use core::fmt;
 
 /// Why a workflow configuration was refused. A workflow with a bad configuration is never built,
-/// so it can never leave Idle (faults.md F14). Numbers are `f32` diagnostics.
+/// so it can never leave Idle (docs/faults.md F14). Numbers are `f32` diagnostics.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]

@@ -1,4 +1,4 @@
-//! The surgical workflow of Fig. 12 (system.md §7) as a pure, tick-driven state machine with an
+//! The surgical workflow of Fig. 12 (docs/system.md §7) as a pure, tick-driven state machine with an
 //! audit ring.
 //!
 //! [`Workflow::step`] takes the tick's time, an [`Observation`] computed by the caller (depth,
@@ -58,7 +58,7 @@
 //!   the threshold with the count at the limit (i.e. again right after a reverse) →
 //!   Troubleshooting (F7 "beyond it again after reversing → HRC"). During Reverse itself only the
 //!   S2 limit applies (reversing torque is expected).
-//! - **S3** (patient too fast, tracking error too large) halts: system.md §2 "faster patient
+//! - **S3** (patient too fast, tracking error too large) halts: docs/system.md §2 "faster patient
 //!   motion → the robot halts for manual intervention". Filtering out one-sample glitches is the
 //!   caller's (F8).
 //! - **PtmFault** goes to Troubleshooting (HRC), as §7 says for a loose string or the stroke

@@ -1,4 +1,4 @@
-//! Client → robot commands: `Name` or `Name(arg1,arg2,...)`, NUL terminated (meca500.md,
+//! Client → robot commands: `Name` or `Name(arg1,arg2,...)`, NUL terminated (docs/meca500.md,
 //! "Framing").
 
 use heapless::{String, Vec};

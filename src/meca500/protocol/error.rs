@@ -51,7 +51,7 @@ pub enum ParseError {
         /// Index of the field or argument.
         field: u8,
     },
-    /// A decimal field or argument is NaN or infinite (faults.md F2).
+    /// A decimal field or argument is NaN or infinite (docs/faults.md F2).
     NonFinite {
         /// Index of the field or argument.
         field: u8,
@@ -118,7 +118,7 @@ pub enum EncodeError {
         /// Bytes the complete encoding needs.
         needed: usize,
     },
-    /// A decimal value is NaN or infinite (faults.md F2: a non-finite value never reaches the
+    /// A decimal value is NaN or infinite (docs/faults.md F2: a non-finite value never reaches the
     /// robot).
     NonFinite {
         /// Index of the value among the encoded numbers.

@@ -44,7 +44,7 @@ impl<const N: usize> FrameBuffer<N> {
         }
     }
 
-    /// Also treat `\n` as a terminator (the client → robot direction: meca500.md accepts it).
+    /// Also treat `\n` as a terminator (the client → robot direction: docs/meca500.md accepts it).
     ///
     /// ```
     /// use endoctl::meca500::protocol::FrameBuffer;

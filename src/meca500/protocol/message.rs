@@ -1,4 +1,4 @@
-//! Robot → client messages: `[NNNN][payload]`, NUL terminated (meca500.md, "Framing" and
+//! Robot → client messages: `[NNNN][payload]`, NUL terminated (docs/meca500.md, "Framing" and
 //! "Real-time feed codes").
 
 use heapless::{String, Vec};

@@ -1,4 +1,4 @@
-//! The Meca500 text protocol, both directions, `no_std` and allocation-free (meca500.md,
+//! The Meca500 text protocol, both directions, `no_std` and allocation-free (docs/meca500.md,
 //! "Framing", "What mecademicpy's Connect() needs").
 //!
 //! - Client → robot: [`Command::encode`] writes `Name(a,b,...)\0`; the simulator side reads
@@ -12,7 +12,7 @@
 //!
 //! Decimals are written in fixed point with up to six decimals (trailing zeros trimmed:
 //! `10`, `-20.5`, `0.000001`); NaN, ±inf and |x| > [`MAX_ABS`] are refused in both
-//! directions (faults.md F2). Codes, ids and timestamps are integers.
+//! directions (docs/faults.md F2). Codes, ids and timestamps are integers.
 //!
 //! ```
 //! use endoctl::meca500::protocol::{Command, Message, MessageParser, Payload};

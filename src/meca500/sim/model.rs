@@ -4,7 +4,7 @@
 //! elapsed time, and it answers with [`Out`] events and its [`RobotStatus`]. Tests can drive it
 //! deterministically with [`RobotModel::step`].
 //!
-//! Behaviour (`meca500.md`): motion commands are refused with 1005 (not activated), 1006 (not
+//! Behaviour (`docs/meca500.md`): motion commands are refused with 1005 (not activated), 1006 (not
 //! homed) or 1011 (in error); `MoveJointsVel` is queued, clamped to the R3 joint speed limits
 //! (the whole vector is scaled so the direction is kept), and followed for the velocity timeout
 //! (default 0.050 s) after which the joints ramp to zero; each joint halts
@@ -45,7 +45,7 @@ pub enum Out {
     Number(u16, u32),
 }
 
-/// Cartesian speed limits of the R3 (`meca500.md`): linear mm/s, angular deg/s.
+/// Cartesian speed limits of the R3 (`docs/meca500.md`): linear mm/s, angular deg/s.
 pub const CART_SPEED_LIMITS: (f64, f64) = (1000.0, 300.0);
 
 /// A velocity command.
@@ -402,7 +402,7 @@ impl RobotModel {
         }
     }
 
-    /// The control client went away: pause with a safety stop (`meca500.md`), queue discarded.
+    /// The control client went away: pause with a safety stop (`docs/meca500.md`), queue discarded.
     pub fn connection_dropped(&mut self) {
         let was_moving = self.is_moving() || self.cmd_left_s > 0.0;
         self.queue.clear();

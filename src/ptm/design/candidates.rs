@@ -5,7 +5,7 @@
 //! distinct angles from a grid, θ₁ < θ₂ < θ₃: string s1 (the lowest base point of Table I) gets the
 //! smallest angle, so the strings of one side never cross. Each unordered set is one candidate.
 //!
-//! The sign of the cosine: system.md writes Eq. 4 with +r cos θ, while Table I's anchors (the
+//! The sign of the cosine: docs/system.md writes Eq. 4 with +r cos θ, while Table I's anchors (the
 //! layout the paper's results were computed with) follow −r cos θ. [`CosineSign::TableI`] is the
 //! default so that the paper's optimum θ = (1.15, 1.23, 2.67) rad reproduces Table I's posterior
 //! anchor.
@@ -28,7 +28,7 @@ use crate::ptm::STRINGS;
 pub enum CosineSign {
     /// a_i = (0, r sin θ, −r cos θ): Table I's rows (the default).
     TableI,
-    /// a_i = (0, r sin θ, +r cos θ): Eq. 4 as printed in system.md.
+    /// a_i = (0, r sin θ, +r cos θ): Eq. 4 as printed in docs/system.md.
     Eq4,
 }
 

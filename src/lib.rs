@@ -26,6 +26,8 @@ pub mod ft;
 pub mod hal;
 pub mod meca500;
 mod num;
+pub mod prelude;
+pub mod preset;
 pub mod ptm;
 #[cfg(feature = "std")]
 pub mod sim;
@@ -38,3 +40,4 @@ pub use controller::{
 };
 pub use num::Real;
 pub use time::{Duration, Instant};
+pub use workflow::{Event, State};

@@ -316,6 +316,23 @@ impl<T: Real> GravityModel<T> {
         })
     }
 
+    /// The model of no load and no offsets: compensation leaves a reading unchanged. Valid by
+    /// construction.
+    ///
+    /// ```
+    /// use endoctl::ft::GravityModel;
+    /// assert_eq!(GravityModel::<f64>::zero().mass_kg(), 0.0);
+    /// ```
+    pub fn zero() -> Self {
+        Self {
+            mass_kg: T::zero(),
+            com_mm: Vector3::zeros(),
+            force_bias_n: Vector3::zeros(),
+            torque_bias_nmm: Vector3::zeros(),
+            first_moment: Vector3::zeros(),
+        }
+    }
+
     /// Mass of the load, kg (≥ 0).
     pub fn mass_kg(&self) -> T {
         self.mass_kg

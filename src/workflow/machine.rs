@@ -439,10 +439,30 @@ impl<T: Real, const N: usize> Workflow<T, N> {
         if self.state.is_automated() {
             self.progress(now, obs);
         }
-        self.output(ignored)
+        let at_working_length =
+            self.state == State::Disengage && obs.depth_mm >= self.working_length_mm;
+        self.output(ignored, at_working_length)
     }
 
-    fn output(&self, ignored: Option<(State, Event)>) -> Output<T> {
+    /// A fault found outside the workflow after this tick's [`step`](Self::step) — a control
+    /// block that failed, or a Hold that timed out while the command was computed — enters
+    /// here: Halt with `reason` through the same choke point (the audit ring records `reason`),
+    /// unless already Halted. `now` is the tick's time, as given to `step`.
+    ///
+    /// ```
+    /// use endoctl::time::Instant;
+    /// use endoctl::workflow::{Reason, State, Workflow, WorkflowConfig};
+    /// let mut wf = Workflow::<f64>::new(WorkflowConfig::with_working_length(20.0)).unwrap();
+    /// let out = wf.fault(Instant::from_micros(2_000), Reason::InvalidCommand);
+    /// assert_eq!(out.state, State::Halted);
+    /// assert_eq!(wf.audit().last().map(|t| t.reason), Some(Reason::InvalidCommand));
+    /// ```
+    pub fn fault(&mut self, now: Instant, reason: Reason) -> Output<T> {
+        self.halt(now, reason);
+        self.output(None, false)
+    }
+
+    fn output(&self, ignored: Option<(State, Event)>, at_working_length: bool) -> Output<T> {
         let c = &self.config;
         let z = |fz: T| Wrench::new(Vector3::new(T::zero(), T::zero(), fz), Vector3::zeros());
         let forward = Handpiece {
@@ -479,6 +499,7 @@ impl<T: Real, const N: usize> Workflow<T, N> {
             allow_motion: self.state != State::Halted,
             ignored,
             fault: self.fault,
+            at_working_length,
         }
     }
 }

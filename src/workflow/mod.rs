@@ -83,6 +83,6 @@ pub use config::{FORCE_STEPS, WorkflowConfig};
 pub use error::WorkflowError;
 pub use machine::{AUDIT_CAPACITY, Workflow};
 pub use types::{
-    Direction, EVENTS, Event, Handpiece, Mode, Observation, Output, Reason, STATES, State,
+    Direction, EVENTS, Event, Handpiece, Mode, Observation, Output, REASONS, Reason, STATES, State,
     Transition,
 };

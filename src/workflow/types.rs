@@ -1,5 +1,7 @@
 //! The workflow's vocabulary: states, events, reasons, per-tick observations and outputs.
 
+use core::fmt;
+
 use crate::ft::Wrench;
 use crate::num::Real;
 use crate::time::Instant;
@@ -39,6 +41,25 @@ pub const STATES: [State; 7] = [
 ];
 
 impl State {
+    /// The state's name as the paper's Fig. 12 writes it (also its [`Display`](fmt::Display)).
+    ///
+    /// ```
+    /// use endoctl::State;
+    /// assert_eq!(State::CleaningShaping.name(), "Cleaning & Shaping");
+    /// assert_eq!(State::Halted.to_string(), "Halted");
+    /// ```
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Idle => "Idle",
+            Self::Insertion => "Insertion",
+            Self::CleaningShaping => "Cleaning & Shaping",
+            Self::Reverse => "Reverse",
+            Self::Disengage => "Disengage",
+            Self::Troubleshooting => "Troubleshooting",
+            Self::Halted => "Halted",
+        }
+    }
+
     /// Whether the robot runs the automated (hybrid position/force) procedure in this state.
     pub const fn is_automated(self) -> bool {
         matches!(
@@ -78,8 +99,9 @@ pub enum Mode {
 pub enum Event {
     /// The PTM strings are attached and delivering poses.
     PtmConnected,
-    /// The caller registered p_d (the relative pose at the canal entrance). Accepted in Idle with
-    /// the PTM connected.
+    /// Register p_d, the relative pose at the canal entrance: on this event the
+    /// [`Controller`](crate::Controller) registers the tracker with the tick's fresh strings
+    /// (and drops the event if it cannot). Accepted in Idle with the PTM connected.
     Register,
     /// The dentist starts the automated procedure.
     Start,
@@ -192,6 +214,9 @@ pub enum Reason {
     TrackingError,
     /// → Halted: a non-finite observation (F2).
     NonFiniteObservation,
+    /// → Halted: a control block failed, or its command was non-finite or beyond the joint-speed
+    /// limits (F2), reported through [`Workflow::fault`](super::Workflow::fault).
+    InvalidCommand,
     /// → Halted: the observation's wrench is flagged invalid (F6).
     InvalidWrench,
     /// → Troubleshooting: no valid PTM pose during the automated procedure (F4).
@@ -210,6 +235,91 @@ pub enum Reason {
     FollowingError,
     /// → Halted on [`Event::WorkspaceExceeded`] (F12).
     WorkspaceExceeded,
+}
+
+/// All reasons, in declaration order (for tables and tests).
+pub const REASONS: [Reason; 28] = [
+    Reason::Start,
+    Reason::InsertionForceReached,
+    Reason::PreviousDepthMatched,
+    Reason::TorqueThreshold,
+    Reason::ReverseDone,
+    Reason::TorqueDespiteReverse,
+    Reason::WorkingLength,
+    Reason::Flush,
+    Reason::Withdrawn,
+    Reason::OperatorStop,
+    Reason::OperatorReset,
+    Reason::LateralForceLimit,
+    Reason::AxialTorqueLimit,
+    Reason::SustainedLateralForce,
+    Reason::SustainedAxialTorque,
+    Reason::PatientSpeed,
+    Reason::TrackingError,
+    Reason::NonFiniteObservation,
+    Reason::InvalidCommand,
+    Reason::InvalidWrench,
+    Reason::TrackingLost,
+    Reason::ClockFault,
+    Reason::PtmFault,
+    Reason::SensorFault,
+    Reason::RobotFault,
+    Reason::Overrun,
+    Reason::FollowingError,
+    Reason::WorkspaceExceeded,
+];
+
+impl Reason {
+    /// A short description (also the [`Display`](fmt::Display)).
+    ///
+    /// ```
+    /// use endoctl::workflow::Reason;
+    /// assert_eq!(Reason::LateralForceLimit.to_string(), "lateral force beyond the S2 limit");
+    /// ```
+    pub const fn description(self) -> &'static str {
+        match self {
+            Self::Start => "start",
+            Self::InsertionForceReached => "insertion force reached",
+            Self::PreviousDepthMatched => "previous depth matched",
+            Self::TorqueThreshold => "torque beyond the reverse threshold",
+            Self::ReverseDone => "reverse done",
+            Self::TorqueDespiteReverse => "torque beyond the threshold despite reversing",
+            Self::WorkingLength => "working length reached",
+            Self::Flush => "flush requested",
+            Self::Withdrawn => "file withdrawn",
+            Self::OperatorStop => "operator stop",
+            Self::OperatorReset => "operator reset",
+            Self::LateralForceLimit => "lateral force beyond the S2 limit",
+            Self::AxialTorqueLimit => "axial torque beyond the S2 limit",
+            Self::SustainedLateralForce => "lateral force above the sustained S2 tier",
+            Self::SustainedAxialTorque => "axial torque above the sustained S2 tier",
+            Self::PatientSpeed => "patient speed beyond the S3 limit",
+            Self::TrackingError => "tracking error beyond the S3 limit",
+            Self::NonFiniteObservation => "non-finite observation",
+            Self::InvalidCommand => "invalid command from a control block",
+            Self::InvalidWrench => "invalid wrench",
+            Self::TrackingLost => "tracking lost",
+            Self::ClockFault => "clock went backwards",
+            Self::PtmFault => "PTM fault",
+            Self::SensorFault => "F/T sensor fault",
+            Self::RobotFault => "robot fault",
+            Self::Overrun => "timing overrun",
+            Self::FollowingError => "robot does not follow",
+            Self::WorkspaceExceeded => "workspace exceeded",
+        }
+    }
+}
+
+impl fmt::Display for State {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl fmt::Display for Reason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.description())
+    }
 }
 
 /// One audit-ring entry: a state change.
@@ -351,4 +461,7 @@ pub struct Output<T: Real> {
     pub ignored: Option<(State, Event)>,
     /// The fault that put the workflow into Halted or Troubleshooting, latched while there.
     pub fault: Option<Reason>,
+    /// Disengaging with this tick's depth at or beyond the working length: the F12 answer
+    /// (docs/faults.md) is under way.
+    pub at_working_length: bool,
 }

@@ -1,0 +1,334 @@
+//! The controller's configuration: the fixed frames of the chain, every threshold and period of
+//! the tick, the blocks' own configurations, and their validation (F14, docs/faults.md). This
+//! file owns [`Frames`], [`ControllerConfig`] and [`ConfigError`]; it uses the blocks below the
+//! controller (ptm, ft, deflection, meca500, control, workflow) and nothing above.
+
+use core::fmt;
+
+use nalgebra::{Isometry3, Vector3};
+
+use super::envelope::Envelope;
+use super::following::FollowingConfig;
+use super::speed::{SPEED_WINDOW_CAPACITY, SpeedEstimator};
+use crate::control::{ControlError, HybridParams, Variant};
+use crate::deflection::FileModel;
+use crate::ft::{GravityModel, STANDARD_GRAVITY};
+use crate::meca500::{KinematicsError, TwistMapperConfig};
+use crate::num::{Real, all_finite, lit};
+use crate::ptm::{Geometry, PtmError, TrackerConfig};
+use crate::time::Duration;
+use crate::workflow::{WorkflowConfig, WorkflowError};
+
+/// The fixed frames of the chain (module docs), translations in mm.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Frames<T: Real> {
+    /// ᴿT_B: the PTM base {B} in the flange {R}.
+    pub base_in_flange: Isometry3<T>,
+    /// ᴿT_F: the file frame {F} (TCP) in the flange {R}.
+    pub file_in_flange: Isometry3<T>,
+    /// ᶠT_S: the F/T sensor frame {S} in {F}.
+    pub sensor_in_file: Isometry3<T>,
+}
+
+impl<T: Real> Frames<T> {
+    /// ᴮT_F = (ᴿT_B)⁻¹ ᴿT_F.
+    pub fn file_in_base(&self) -> Isometry3<T> {
+        self.base_in_flange.inverse() * self.file_in_flange
+    }
+}
+
+/// Configuration of a [`Controller`]. Build with [`ControllerConfig::new`], adjust the public
+/// fields, then [`Controller::new`] validates everything (F14).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub struct ControllerConfig<T: Real> {
+    /// Tick period; must equal 1 / [`HybridParams::tick_hz`]. Default 2 ms (500 Hz).
+    pub period: Duration,
+    /// Max age of a string-length sample. Default 2 ms.
+    pub max_age_strings: Duration,
+    /// Max age of an F/T sample. Default 2 ms.
+    pub max_age_wrench: Duration,
+    /// Max age of a joint sample. Default 4 ms.
+    pub max_age_joints: Duration,
+    /// Longest Hold before Halt (≥ period). Default 20 ms.
+    pub hold_time: Duration,
+    /// dt > `overrun_factor` × period is an overrun (F9); ≥ 2. Default 3.
+    pub overrun_factor: u32,
+    /// Consecutive PTM rejections in the automated procedure that send [`Event::PtmFault`]
+    /// (≥ 1). Default 3.
+    pub ptm_reject_limit: u32,
+    /// Smoothing factor α ∈ (0, 1] of the patient-speed filter v ← v + α (v_window − v).
+    /// Default 0.1.
+    pub speed_filter_alpha: T,
+    /// Window of the patient-speed difference (F8): at least one period, at most
+    /// [`SPEED_WINDOW_CAPACITY`] − 1 periods. Default 50 ms.
+    pub speed_window: Duration,
+    /// Gravity in the robot base {G}, m/s². Default (0, 0, −g₀).
+    pub gravity_base: Vector3<T>,
+    /// The fixed frames.
+    pub frames: Frames<T>,
+    /// The F/T gravity and bias model (in {S}).
+    pub gravity: GravityModel<T>,
+    /// PTM geometry.
+    pub geometry: Geometry<T>,
+    /// PTM tracker configuration.
+    pub tracker: TrackerConfig<T>,
+    /// Hybrid controller parameters (variant per configuration); `file_in_base` is overwritten
+    /// from `frames`.
+    pub hybrid: HybridParams<T>,
+    /// The file's deflection model.
+    pub file: FileModel<T>,
+    /// Workflow configuration (holds the working length).
+    pub workflow: WorkflowConfig<T>,
+    /// Twist mapper configuration; `flange_to_file` is overwritten from `frames`.
+    pub mapper: TwistMapperConfig<T>,
+    /// The S1 envelope checked in the automated states (F12). Default [`Envelope::s1`].
+    pub envelope: Envelope<T>,
+    /// The following-error limits (F11). Default [`FollowingConfig::default`].
+    pub following: FollowingConfig<T>,
+}
+
+impl<T: Real> ControllerConfig<T> {
+    /// The defaults above, Table II hybrid variant (c), the ProTaper S1 file, the paper's
+    /// workflow, with what has no default: the working length (mm), the frames, the PTM geometry
+    /// and the F/T gravity model.
+    pub fn new(
+        working_length_mm: T,
+        frames: Frames<T>,
+        geometry: Geometry<T>,
+        gravity: GravityModel<T>,
+    ) -> Self {
+        Self {
+            period: Duration::from_millis(2),
+            max_age_strings: Duration::from_millis(2),
+            max_age_wrench: Duration::from_millis(2),
+            max_age_joints: Duration::from_millis(4),
+            hold_time: Duration::from_millis(20),
+            overrun_factor: 3,
+            ptm_reject_limit: 3,
+            speed_filter_alpha: lit(0.1),
+            speed_window: Duration::from_millis(50),
+            gravity_base: Vector3::new(T::zero(), T::zero(), -lit::<T>(STANDARD_GRAVITY)),
+            frames,
+            gravity,
+            geometry,
+            tracker: TrackerConfig::default(),
+            hybrid: HybridParams::table_ii(Variant::Hybrid),
+            file: FileModel::protaper_s1(),
+            workflow: WorkflowConfig::with_working_length(working_length_mm),
+            mapper: TwistMapperConfig::new(frames.file_in_flange),
+            envelope: Envelope::s1(),
+            following: FollowingConfig::default(),
+        }
+    }
+
+    /// Checks the controller's own fields (periods, ages, factors, frames, gravity, the rate
+    /// match with the hybrid); [`Controller::new`] also validates every block's configuration.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        for (field, d) in [
+            ("period", self.period),
+            ("max_age_strings", self.max_age_strings),
+            ("max_age_wrench", self.max_age_wrench),
+            ("max_age_joints", self.max_age_joints),
+        ] {
+            if d.as_micros() == 0 {
+                return Err(ConfigError::ZeroPeriod { field });
+            }
+        }
+        if self.hold_time < self.period {
+            return Err(ConfigError::Invalid { field: "hold_time" });
+        }
+        if self.overrun_factor < 2 {
+            return Err(ConfigError::Invalid {
+                field: "overrun_factor",
+            });
+        }
+        if self
+            .period
+            .checked_mul(u64::from(self.overrun_factor))
+            .is_none()
+        {
+            return Err(ConfigError::Invalid {
+                field: "overrun_factor",
+            });
+        }
+        if self.ptm_reject_limit == 0 {
+            return Err(ConfigError::Invalid {
+                field: "ptm_reject_limit",
+            });
+        }
+        let n = SpeedEstimator::<T>::samples_for(self.speed_window, self.period);
+        if self.speed_window < self.period || n >= SPEED_WINDOW_CAPACITY {
+            return Err(ConfigError::Invalid {
+                field: "speed_window",
+            });
+        }
+        let a = self.speed_filter_alpha;
+        if !(a > T::zero() && a <= T::one()) {
+            return Err(ConfigError::Invalid {
+                field: "speed_filter_alpha",
+            });
+        }
+        if !all_finite(self.gravity_base.iter()) {
+            return Err(ConfigError::Invalid {
+                field: "gravity_base",
+            });
+        }
+        for (field, p) in [
+            ("frames.base_in_flange", &self.frames.base_in_flange),
+            ("frames.file_in_flange", &self.frames.file_in_flange),
+            ("frames.sensor_in_file", &self.frames.sensor_in_file),
+        ] {
+            if !pose_finite(p) {
+                return Err(ConfigError::Invalid { field });
+            }
+        }
+        self.envelope
+            .validate()
+            .map_err(|field| ConfigError::Invalid { field })?;
+        if self
+            .workflow
+            .working_length_mm
+            .is_some_and(|wl| !(wl <= self.envelope.depth_max_mm))
+        {
+            return Err(ConfigError::Invalid {
+                field: "envelope.depth_max_mm (below the working length)",
+            });
+        }
+        self.following
+            .validate()
+            .map_err(|field| ConfigError::Invalid { field })?;
+        if u64::from(self.hybrid.tick_hz).checked_mul(self.period.as_micros()) != Some(1_000_000) {
+            return Err(ConfigError::Invalid {
+                field: "hybrid.tick_hz (must be 1 / period)",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Why [`Controller::new`] refused a configuration (F14).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum ConfigError {
+    /// A period or max age is zero.
+    ZeroPeriod {
+        /// The field.
+        field: &'static str,
+    },
+    /// A field is out of range, non-finite or inconsistent.
+    Invalid {
+        /// The field.
+        field: &'static str,
+    },
+    /// The tracker configuration or the geometry.
+    Ptm(PtmError),
+    /// The hybrid parameters.
+    Control(ControlError),
+    /// The workflow configuration.
+    Workflow(WorkflowError),
+    /// The twist mapper configuration.
+    Kinematics(KinematicsError),
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::ZeroPeriod { field } => write!(f, "controller config: {field} is zero"),
+            Self::Invalid { field } => write!(f, "controller config: invalid {field}"),
+            Self::Ptm(e) => write!(f, "controller config: tracker: {e}"),
+            Self::Control(e) => write!(f, "controller config: hybrid: {e}"),
+            Self::Workflow(e) => write!(f, "controller config: workflow: {e}"),
+            Self::Kinematics(e) => write!(f, "controller config: twist mapper: {e}"),
+        }
+    }
+}
+
+impl core::error::Error for ConfigError {}
+
+fn pose_finite<T: Real>(p: &Isometry3<T>) -> bool {
+    all_finite(p.translation.vector.iter()) && all_finite(p.rotation.coords.iter())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::controller::Controller;
+
+    fn frames() -> Frames<f64> {
+        Frames {
+            base_in_flange: Isometry3::translation(0.0, 20.0, 10.0),
+            file_in_flange: Isometry3::translation(0.0, 0.0, 60.0),
+            sensor_in_file: Isometry3::translation(0.0, 0.0, -30.0),
+        }
+    }
+
+    fn config() -> ControllerConfig<f64> {
+        let g =
+            GravityModel::new(0.0, Vector3::zeros(), Vector3::zeros(), Vector3::zeros()).unwrap();
+        ControllerConfig::new(20.0, frames(), Geometry::posterior(), g)
+    }
+
+    // F14
+    #[test]
+    fn config_validation_refuses_bad_values() {
+        assert!(Controller::new(config()).is_ok());
+        let mut c = config();
+        c.period = Duration::ZERO;
+        assert!(matches!(
+            Controller::new(c),
+            Err(ConfigError::ZeroPeriod { .. })
+        ));
+        let mut c = config();
+        c.hold_time = Duration::from_micros(100);
+        assert!(Controller::new(c).is_err());
+        let mut c = config();
+        c.overrun_factor = 1;
+        assert!(Controller::new(c).is_err());
+        let mut c = config();
+        c.frames.file_in_flange.translation.vector.x = f64::NAN;
+        assert!(Controller::new(c).is_err());
+        let mut c = config();
+        c.period = Duration::from_millis(1); // 1 kHz but the hybrid runs at 500 Hz
+        assert!(Controller::new(c).is_err());
+        let mut c = config();
+        c.workflow.working_length_mm = None;
+        assert!(matches!(Controller::new(c), Err(ConfigError::Workflow(_))));
+        let mut c = config();
+        c.tracker.tolerance = f64::NAN;
+        assert!(matches!(Controller::new(c), Err(ConfigError::Ptm(_))));
+        let mut c = config();
+        c.speed_filter_alpha = 0.0;
+        assert!(Controller::new(c).is_err());
+        let mut c = config();
+        c.envelope.tilt_max_rad = 0.0;
+        assert_eq!(
+            Controller::new(c).err(),
+            Some(ConfigError::Invalid {
+                field: "envelope.tilt_max_rad"
+            })
+        );
+        let mut c = config();
+        c.envelope.depth_max_mm = 19.0; // the working length is 20 mm
+        assert!(Controller::new(c).is_err());
+        let mut c = config();
+        c.following.tolerance_rad = -1.0;
+        assert_eq!(
+            Controller::new(c).err(),
+            Some(ConfigError::Invalid {
+                field: "following.tolerance_rad"
+            })
+        );
+        let mut c = config();
+        c.workflow.sustained_samples = 0;
+        assert!(matches!(Controller::new(c), Err(ConfigError::Workflow(_))));
+        let mut c = config();
+        c.mapper.speed_fraction = f64::NAN;
+        assert!(matches!(
+            Controller::new(c),
+            Err(ConfigError::Kinematics(_))
+        ));
+    }
+}

@@ -1,0 +1,777 @@
+//! [`Controller`] and its tick: `step` is a pipeline of five named phases — clock → sense →
+//! estimate → decide → act — each a method with explicit inputs and outputs, and a short
+//! report that assembles the [`Tick`]. The workflow is stepped exactly once per tick (decide);
+//! a control block that fails afterwards (act) reaches it through
+//! [`Workflow::fault`], the same choke point. The module docs of [`controller`](super) give
+//! the order and the responses; docs/faults.md the fault table.
+
+use nalgebra::{Isometry3, Vector3};
+
+use super::config::{ConfigError, ControllerConfig};
+use super::envelope::Envelope;
+use super::fault::{Fault, Faults};
+use super::following::FollowingMonitor;
+use super::hold::{HoldCause, HoldTimer};
+use super::io::{Inputs, Telemetry, Tick, WrenchSample};
+use super::speed::SpeedEstimator;
+use crate::control::{Hybrid, HybridInput, Variant};
+use crate::deflection::Deflection;
+use crate::ft::Wrench;
+use crate::meca500::{Chain, DOF, KinematicsError, TwistMapper};
+use crate::num::{Real, lit};
+use crate::ptm::{PtmError, Tracker};
+use crate::time::{Duration, Instant};
+use crate::workflow::{Event, Handpiece, Mode, Observation, Output, Reason, State, Workflow};
+
+/// The control tick (module docs).
+///
+/// ```
+/// use endoctl::ft::{GravityModel, Wrench};
+/// use endoctl::nalgebra::{Isometry3, Vector3};
+/// use endoctl::ptm::Geometry;
+/// use endoctl::workflow::State;
+/// use endoctl::{Controller, ControllerConfig, Frames, Inputs, Instant, Sample, WrenchSample};
+/// let frames = Frames {
+///     base_in_flange: Isometry3::translation(0.0, 20.0, 10.0),
+///     file_in_flange: Isometry3::translation(0.0, 0.0, 60.0),
+///     sensor_in_file: Isometry3::translation(0.0, 0.0, -30.0),
+/// };
+/// let gravity = GravityModel::new(0.0, Vector3::zeros(), Vector3::zeros(), Vector3::zeros())?;
+/// let geometry = Geometry::<f64>::posterior();
+/// let mut c = Controller::new(ControllerConfig::new(20.0, frames, geometry, gravity)).unwrap();
+/// let at = Instant::from_micros(2_000);
+/// let inputs = Inputs {
+///     strings: Some(Sample { value: geometry.string_lengths(&geometry.nominal_pose()), at }),
+///     wrench: Some(WrenchSample { raw: Wrench::zero(), at, saturated: false, fault: false }),
+///     joints: Some(Sample { value: [0.0, 0.3, -0.4, 0.2, 0.8, 0.1], at }),
+///     robot_fault: false,
+///     event: None,
+///     estop: true,
+/// };
+/// let tick = c.step(at, &inputs);
+/// assert_eq!(tick.state, State::Halted);
+/// assert!(tick.joint_velocities_rad_s.iter().all(|x| *x == 0.0) && !tick.handpiece.enabled);
+/// # Ok::<(), endoctl::ft::GravityError>(())
+/// ```
+#[derive(Clone, Debug)]
+pub struct Controller<T: Real> {
+    config: ControllerConfig<T>,
+    tracker: Tracker<T>,
+    /// The configured variant, driving the automated states.
+    hybrid: Hybrid<T>,
+    /// Admittance only with zero desired wrench: the HRC mode of Idle and Troubleshooting.
+    hrc: Hybrid<T>,
+    workflow: Workflow<T>,
+    mapper: TwistMapper<T>,
+    /// ᶠT_S.
+    file_in_sensor: Isometry3<T>,
+    /// ᴮT_F and its inverse (depth, alignment, tilt).
+    file_in_base: Isometry3<T>,
+    base_in_file: Isometry3<T>,
+    /// `overrun_factor` × period.
+    overrun_limit: Duration,
+    /// The time of the last tick with a valid clock.
+    last_good: Option<Instant>,
+    /// Timing faults in a row (F9).
+    timing_faults: u32,
+    hold: HoldTimer,
+    /// The previous tick was a Hold.
+    held: bool,
+    /// PTM rejections in a row during the automated procedure.
+    ptm_rejects: u32,
+    /// The last observation; its fields keep their last valid values.
+    last_obs: Observation<T>,
+    /// The last valid compensated wrench in {F}.
+    last_wrench: Wrench<T>,
+    /// The last valid tilt of the file axis, rad.
+    tilt: T,
+    /// Patient speed from the anchor's position in {G} (F8).
+    speed: SpeedEstimator<T>,
+    /// F11: the integral of the commands against the measured joints.
+    following: FollowingMonitor<T>,
+    /// The last command sent and when (F11).
+    last_command: Option<(Instant, [T; DOF])>,
+}
+
+/// Faults noted so far in a tick, the controller's own fault event, and why the tick holds.
+#[derive(Clone, Copy, Default)]
+struct Findings {
+    faults: Faults,
+    /// The fault event sent to the workflow; a later [`raise`](Self::raise) replaces an earlier
+    /// one, [`raise_if_none`](Self::raise_if_none) never does.
+    event: Option<Event>,
+    cause: HoldCause,
+}
+
+impl Findings {
+    fn note(&mut self, fault: Fault) {
+        self.faults.insert(fault);
+    }
+
+    fn raise(&mut self, fault: Fault, event: Event) {
+        self.faults.insert(fault);
+        self.event = Some(event);
+    }
+
+    fn raise_if_none(&mut self, event: Event) {
+        if self.event.is_none() {
+            self.event = Some(event);
+        }
+    }
+}
+
+/// The robot's side of the tick (sense phase).
+struct Robot<T: Real> {
+    /// The arm's chain at the measured joints (flange pose and Jacobian factors).
+    chain: Option<Chain<T>>,
+    /// ᴳT_R at the measured joints.
+    flange: Option<Isometry3<T>>,
+}
+
+/// What the act phase produced.
+struct Act<T: Real> {
+    qd: [T; DOF],
+    out: Output<T>,
+    deflection: Option<Deflection<T>>,
+    hold: bool,
+}
+
+/// Finite and not subnormal (F2).
+fn usable<'a, T: Real>(xs: impl IntoIterator<Item = &'a T>) -> bool {
+    // The smallest normal number of T (f32 or f64).
+    let min_normal: T = if T::default_epsilon() > lit(1e-10) {
+        lit(f64::from(f32::MIN_POSITIVE))
+    } else {
+        lit(f64::MIN_POSITIVE)
+    };
+    xs.into_iter()
+        .all(|x| x.is_finite() && (*x == T::zero() || x.abs() >= min_normal))
+}
+
+/// A sample is fresh when it is not from the future and not older than `max_age`.
+fn fresh(at: Instant, now: Instant, max_age: Duration) -> bool {
+    now.checked_duration_since(at)
+        .is_some_and(|age| age <= max_age)
+}
+
+impl<T: Real> Controller<T> {
+    /// Validates the whole configuration (F14) and builds every block.
+    ///
+    /// ```
+    /// use endoctl::{Controller, ControllerConfig, preset};
+    /// let config = ControllerConfig::<f64>::new(
+    ///     preset::WORKING_LENGTH_MM,
+    ///     preset::frames(),
+    ///     endoctl::ptm::Geometry::posterior(),
+    ///     preset::gravity(),
+    /// );
+    /// let c = Controller::new(config)?;
+    /// assert_eq!(c.state(), endoctl::State::Idle);
+    /// # Ok::<(), endoctl::ConfigError>(())
+    /// ```
+    pub fn new(config: ControllerConfig<T>) -> Result<Self, ConfigError> {
+        config.validate()?;
+        let mut hybrid_params = config.hybrid;
+        hybrid_params.file_in_base = config.frames.file_in_base();
+        let hybrid = Hybrid::new(hybrid_params).map_err(ConfigError::Control)?;
+        let mut hrc_params = hybrid_params;
+        hrc_params.variant = Variant::AdmittanceOnly;
+        let hrc = Hybrid::new(hrc_params).map_err(ConfigError::Control)?;
+        let mut mapper_config = config.mapper;
+        mapper_config.flange_to_file = config.frames.file_in_flange;
+        let mapper = TwistMapper::new(&mapper_config).map_err(ConfigError::Kinematics)?;
+        let workflow = Workflow::new(config.workflow).map_err(ConfigError::Workflow)?;
+        let tracker = Tracker::try_new(
+            config.geometry,
+            config.tracker,
+            config.geometry.nominal_pose(),
+        )
+        .map_err(ConfigError::Ptm)?;
+        let overrun_limit = config
+            .period
+            .checked_mul(u64::from(config.overrun_factor))
+            .ok_or(ConfigError::Invalid {
+                field: "overrun_factor",
+            })?;
+        let speed = SpeedEstimator::new(
+            SpeedEstimator::<T>::samples_for(config.speed_window, config.period),
+            config.speed_filter_alpha,
+        )
+        .ok_or(ConfigError::Invalid {
+            field: "speed_window",
+        })?;
+        let mut last_obs = Observation::new(T::zero(), T::zero(), T::zero());
+        last_obs.tracking_valid = false;
+        Ok(Self {
+            tracker,
+            hybrid,
+            hrc,
+            workflow,
+            mapper,
+            file_in_sensor: config.frames.sensor_in_file,
+            file_in_base: config.frames.file_in_base(),
+            base_in_file: config.frames.file_in_base().inverse(),
+            overrun_limit,
+            last_good: None,
+            timing_faults: 0,
+            hold: HoldTimer::default(),
+            held: false,
+            ptm_rejects: 0,
+            last_obs,
+            last_wrench: Wrench::zero(),
+            tilt: T::zero(),
+            speed,
+            following: FollowingMonitor::new(config.following),
+            last_command: None,
+            config,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ControllerConfig<T> {
+        &self.config
+    }
+
+    /// The workflow (state, audit ring).
+    pub fn workflow(&self) -> &Workflow<T> {
+        &self.workflow
+    }
+
+    /// The PTM tracker (registration, last estimate).
+    pub fn tracker(&self) -> &Tracker<T> {
+        &self.tracker
+    }
+
+    /// The workflow state.
+    pub fn state(&self) -> State {
+        self.workflow.state()
+    }
+
+    /// The depth −e_z and alignment error √(e_x² + e_y²) (mm) of a PTM pose `p_s` against the
+    /// registered `p_d` (module docs).
+    pub fn depth_and_alignment(&self, p_s: &Isometry3<T>, p_d: &Isometry3<T>) -> (T, T) {
+        let (depth, align, _) = self.depth_alignment_tilt(p_s, p_d);
+        (depth, align)
+    }
+
+    /// Depth (mm), alignment error (mm) and tilt of the file axis (rad) of `p_s` against `p_d`
+    /// (module docs; the tilt as [`Envelope::tilt_rad`]).
+    pub fn depth_alignment_tilt(&self, p_s: &Isometry3<T>, p_d: &Isometry3<T>) -> (T, T, T) {
+        // M = ᶠT_B p_s p_d⁻¹ ᴮT_F (the translation equals the hybrid's pose error's).
+        let m = self.base_in_file * p_s * p_d.inverse() * self.file_in_base;
+        let t = m.translation.vector;
+        (
+            -t.z,
+            (t.x * t.x + t.y * t.y).sqrt(),
+            Envelope::tilt_rad(&m.rotation),
+        )
+    }
+
+    /// One control tick (module docs). Infallible, bounded, allocation-free: the command is
+    /// finite and within the joint-speed limits, and exactly zero whenever the robot may not
+    /// move.
+    ///
+    /// `now` is the controller's clock; every sample's `at` is on the same clock.
+    ///
+    /// ```
+    /// use endoctl::{Controller, Event, Inputs, Instant, State, preset};
+    /// let mut c = Controller::<f64>::new(preset::config())?;
+    /// let at = Instant::from_micros(2_000);
+    /// let inputs = Inputs { event: Some(Event::PtmConnected), ..preset::inputs_at(at) };
+    /// let tick = c.step(at, &inputs);
+    /// assert_eq!((tick.state, tick.faults.is_empty()), (State::Idle, true));
+    /// # Ok::<(), endoctl::ConfigError>(())
+    /// ```
+    pub fn step(&mut self, now: Instant, inputs: &Inputs<T>) -> Tick<T> {
+        let before = self.workflow.state();
+        let mut found = Findings::default();
+
+        // 1. Clock (F9): the time this tick works with.
+        let now = self.clock(now, &mut found);
+
+        // 2. Sense: each input checked for age and finiteness, then conditioned (F1–F6, F10–F12).
+        let robot = self.sense_robot(now, inputs, before, &mut found);
+        let wrench = self.sense_wrench(now, inputs.wrench, robot.flange.as_ref(), &mut found);
+        let (pose, event) = self.sense_ptm(now, inputs, before, &mut found);
+
+        // 3. Estimate: this tick's observation (depth, alignment, tilt, patient speed; S1).
+        let obs = self.estimate(
+            now,
+            pose.as_ref(),
+            wrench.as_ref(),
+            &robot,
+            before,
+            &mut found,
+        );
+
+        // 4. Decide: the Hold, the event priority, the one workflow step.
+        let out = self.decide(now, inputs.estop, event, &obs, before, &mut found);
+
+        // 5. Act: the hybrid controller, Eq. 1, the final check of the command.
+        let act = self.act(now, out, &robot, wrench.as_ref(), pose.as_ref(), &mut found);
+
+        // Report: the workflow's latched fault and the working-length answer join the faults.
+        let mut faults = found.faults;
+        if let Some(fault) = act.out.fault.and_then(Fault::of_reason) {
+            faults.insert(fault);
+        }
+        if act.out.at_working_length {
+            faults.insert(Fault::F12);
+        }
+        Tick {
+            joint_velocities_rad_s: act.qd,
+            handpiece: if act.out.allow_motion {
+                act.out.handpiece
+            } else {
+                Handpiece::off()
+            },
+            state: act.out.state,
+            faults,
+            telemetry: Telemetry {
+                pose,
+                alignment_error_mm: obs.tracking_error_mm,
+                depth_mm: obs.depth_mm,
+                tilt_rad: self.tilt,
+                patient_speed_mm_s: self.speed.speed(),
+                force_setpoint: act.out.desired_wrench,
+                wrench: self.last_wrench,
+                deflection: act.deflection,
+                hold: act.hold,
+            },
+        }
+    }
+
+    /// Clock (F9). dt = now − the last good time: within (0, overrun limit] is good; an overrun
+    /// holds this tick but takes `now`; dt = 0 or a backwards clock holds and keeps the last
+    /// good time, which it returns as the tick's time. Two timing faults in a row raise
+    /// [`Event::Overrun`].
+    fn clock(&mut self, now: Instant, found: &mut Findings) -> Instant {
+        let mut tick_now = now;
+        match self.last_good {
+            None => self.last_good = Some(now),
+            Some(prev) => match now.checked_duration_since(prev) {
+                Some(dt) if dt.as_micros() > 0 && dt <= self.overrun_limit => {
+                    self.timing_faults = 0;
+                    self.last_good = Some(now);
+                }
+                Some(dt) if dt.as_micros() > 0 => {
+                    // Overrun: the time is valid, but nothing integrates this tick.
+                    found.cause.timing = true;
+                    self.last_good = Some(now);
+                }
+                _ => {
+                    found.cause.timing = true;
+                    tick_now = prev;
+                }
+            },
+        }
+        if found.cause.timing {
+            found.note(Fault::F9);
+            self.timing_faults = self.timing_faults.saturating_add(1);
+            if self.timing_faults >= 2 {
+                found.raise(Fault::F9, Event::Overrun);
+            }
+        }
+        tick_now
+    }
+
+    /// Sense, robot: the joint sample (F1, F2), the joint limits (F12), the following check
+    /// (F11), the arm's chain once per tick, and the robot-fault input (F10).
+    fn sense_robot(
+        &mut self,
+        now: Instant,
+        inputs: &Inputs<T>,
+        before: State,
+        found: &mut Findings,
+    ) -> Robot<T> {
+        let joints = match inputs.joints {
+            Some(s) if fresh(s.at, now, self.config.max_age_joints) => {
+                if usable(s.value.iter()) {
+                    Some(s.value)
+                } else {
+                    found.note(Fault::F2);
+                    None
+                }
+            }
+            _ => None,
+        };
+        if joints.is_none() {
+            found.note(Fault::F1);
+            found.cause.joints = true;
+        }
+        if let Some(q) = joints.as_ref()
+            && let Err(KinematicsError::JointLimit { .. }) = self.mapper.check_joints(q)
+        {
+            found.raise(Fault::F12, Event::WorkspaceExceeded);
+        }
+        // F11: the measured joints against the integral of what was commanded.
+        match (joints.as_ref(), self.last_command) {
+            (Some(q), Some((at, qd))) if before != State::Halted && !found.cause.timing => {
+                let dt = now.saturating_duration_since(at).as_secs_real::<T>();
+                if self.following.check(q, &qd, dt).is_err() {
+                    found.raise(Fault::F11, Event::FollowingError);
+                }
+            }
+            (Some(q), _) => {
+                self.following.reanchor();
+                let _ = self.following.check(q, &[T::zero(); DOF], T::zero());
+            }
+            (None, _) => self.following.reanchor(),
+        }
+        if inputs.robot_fault {
+            found.raise(Fault::F10, Event::RobotFault);
+        }
+        let chain = joints.as_ref().map(|q| self.mapper.chain(q));
+        let flange = chain.as_ref().map(Chain::flange_pose);
+        Robot { chain, flange }
+    }
+
+    /// Sense, F/T: the status (F6 → [`Event::SensorFault`]), age (F1), finiteness (F2), then
+    /// gravity and bias compensation with the measured orientation and the change to {F}
+    /// (Eq. 3). `None` when no usable wrench came out (the tick holds).
+    fn sense_wrench(
+        &self,
+        now: Instant,
+        sample: Option<WrenchSample<T>>,
+        flange: Option<&Isometry3<T>>,
+        found: &mut Findings,
+    ) -> Option<Wrench<T>> {
+        let mut wrench = None;
+        match sample {
+            Some(w) if w.saturated || w.fault => found.raise(Fault::F6, Event::SensorFault),
+            Some(w) if fresh(w.at, now, self.config.max_age_wrench) => {
+                if !(usable(w.raw.force.iter()) && usable(w.raw.torque.iter())) {
+                    found.note(Fault::F2);
+                } else if let Some(g_r) = flange {
+                    let r_gs = g_r.rotation
+                        * self.config.frames.file_in_flange.rotation
+                        * self.file_in_sensor.rotation;
+                    match self.config.gravity.compensate_oriented(
+                        &w.raw,
+                        &r_gs,
+                        &self.config.gravity_base,
+                    ) {
+                        Ok(ext) => {
+                            let in_f = ext.to_frame(&self.file_in_sensor);
+                            if in_f.is_finite() {
+                                wrench = Some(in_f);
+                            } else {
+                                found.note(Fault::F2);
+                            }
+                        }
+                        Err(_) => found.note(Fault::F2),
+                    }
+                }
+            }
+            _ => found.note(Fault::F1),
+        }
+        if wrench.is_none() {
+            found.cause.sensor = true;
+        }
+        wrench
+    }
+
+    /// Sense, PTM: update the tracker with fresh strings, or register it on
+    /// [`Event::Register`] in Idle (a registration that cannot happen drops the event, which is
+    /// returned). A refusal is mapped by [`Fault::of_ptm`]; in the automated states a missing
+    /// pose holds, and an ill-conditioned solution or too many refusals in a row raise
+    /// [`Event::PtmFault`].
+    fn sense_ptm(
+        &mut self,
+        now: Instant,
+        inputs: &Inputs<T>,
+        before: State,
+        found: &mut Findings,
+    ) -> (Option<Isometry3<T>>, Option<Event>) {
+        let automated = before.is_automated();
+        let registering = inputs.event == Some(Event::Register) && before == State::Idle;
+        let mut event = inputs.event;
+        let mut pose = None;
+        let mut snagged = false;
+        match inputs.strings {
+            Some(s) if fresh(s.at, now, self.config.max_age_strings) => {
+                let result = if registering {
+                    self.tracker.register(&s.value)
+                } else {
+                    self.tracker.update(&s.value)
+                };
+                match result {
+                    Ok(est) => {
+                        pose = Some(est.pose);
+                        self.ptm_rejects = 0;
+                    }
+                    Err(e) => {
+                        if registering {
+                            event = None;
+                        }
+                        self.ptm_rejects = self.ptm_rejects.saturating_add(1);
+                        found.note(Fault::of_ptm(&e));
+                        snagged = matches!(e, PtmError::IllConditioned { .. });
+                    }
+                }
+            }
+            _ => {
+                if registering {
+                    // No fresh strings to register: the event is dropped.
+                    found.note(Fault::F1);
+                    event = None;
+                }
+                if automated {
+                    found.note(Fault::F1);
+                }
+            }
+        }
+        if automated {
+            if pose.is_none() {
+                found.cause.sensor = true;
+            }
+            if snagged || self.ptm_rejects >= self.config.ptm_reject_limit {
+                found.raise_if_none(Event::PtmFault);
+                self.ptm_rejects = 0;
+            }
+        }
+        (pose, event)
+    }
+
+    /// Estimate: the observation the workflow decides on. Each field comes from this tick's
+    /// sample when it is valid, else keeps its last valid value. With a pose and a registration:
+    /// depth, alignment and tilt, the S1 envelope in the automated states (F12), and the
+    /// patient's speed from the anchor's position in {G} (F8).
+    fn estimate(
+        &mut self,
+        now: Instant,
+        pose: Option<&Isometry3<T>>,
+        wrench: Option<&Wrench<T>>,
+        robot: &Robot<T>,
+        before: State,
+        found: &mut Findings,
+    ) -> Observation<T> {
+        let automated = before.is_automated();
+        let mut obs = self.last_obs;
+        if let Some(w) = wrench {
+            obs.force_z_n = w.force.z;
+            obs.torque_z_nmm = w.torque.z;
+            obs.lateral_force_n = w.lateral_force();
+            obs.wrench_valid = true;
+            self.last_wrench = *w;
+        }
+        match (pose, self.tracker.registered_pose().copied()) {
+            (Some(p_s), Some(p_d)) => {
+                let (depth, align, tilt) = self.depth_alignment_tilt(p_s, &p_d);
+                obs.depth_mm = depth;
+                obs.tracking_error_mm = align;
+                self.tilt = tilt;
+                if automated && self.config.envelope.check(depth, align, tilt).is_err() {
+                    found.note(Fault::F12);
+                    found.raise_if_none(Event::WorkspaceExceeded);
+                }
+                // The anchor (patient) position in the robot base {G}: ᴳT_R ᴿT_B p_s.
+                match robot.flange.as_ref() {
+                    Some(g_r) => {
+                        let p_g: Vector3<T> = (g_r * self.config.frames.base_in_flange * p_s)
+                            .translation
+                            .vector;
+                        self.speed.update(now, &p_g);
+                    }
+                    None => self.speed.reset(),
+                }
+                obs.patient_speed_mm_s = self.speed.speed();
+                obs.tracking_valid = true;
+            }
+            // A Hold (or PtmFault) tick keeps the last tracking values: one missing sample is
+            // never "tracking lost".
+            (None, _) if automated => self.speed.reset(),
+            (pose, _) => {
+                obs.tracking_valid = false;
+                if pose.is_none() {
+                    self.speed.reset();
+                }
+            }
+        }
+        self.last_obs = obs;
+        obs
+    }
+
+    /// Decide: a Hold that lasted longer than the hold time raises its cause's event; then the
+    /// event priority — e-stop or the operator's Stop, the controller's fault event, the
+    /// operator's event — and the one workflow step of the tick (S2, S3, working length and
+    /// illegal events, F7/F8/F12/F13, are answered there).
+    fn decide(
+        &mut self,
+        now: Instant,
+        estop: bool,
+        event: Option<Event>,
+        obs: &Observation<T>,
+        before: State,
+        found: &mut Findings,
+    ) -> Output<T> {
+        if found.cause.any()
+            && before != State::Halted
+            && self.hold.hold(now, self.config.hold_time)
+        {
+            found.raise_if_none(found.cause.event());
+        }
+        let event = if estop || event == Some(Event::Stop) {
+            Some(Event::Stop)
+        } else {
+            found.event.or(event)
+        };
+        let out = self.workflow.step(now, obs, event);
+        if out.ignored.is_some() {
+            found.note(Fault::F13);
+        }
+        self.on_state_change(before, out.state);
+        if out.state == State::Halted && event == Some(Event::Reset) {
+            self.timing_faults = 0;
+        }
+        out
+    }
+
+    /// Act: the hybrid controller (HRC's admittance-only one in Idle and Troubleshooting) and
+    /// Eq. 1, unless the tick holds or the workflow forbids motion. A near-singular arm holds
+    /// (F12; too long → [`Reason::WorkspaceExceeded`]); a failing block or a command that is
+    /// non-finite or beyond the joint-speed limits halts ([`Reason::InvalidCommand`], F2), both
+    /// through [`Workflow::fault`]. The command is zero unless the robot may move.
+    fn act(
+        &mut self,
+        now: Instant,
+        mut out: Output<T>,
+        robot: &Robot<T>,
+        wrench: Option<&Wrench<T>>,
+        pose: Option<&Isometry3<T>>,
+        found: &mut Findings,
+    ) -> Act<T> {
+        let mut hold = found.cause.any();
+        // The first good tick after a Hold starts the filters afresh (module docs).
+        if self.held && !hold {
+            self.hybrid.reset_filters();
+            self.hrc.reset_filters();
+        }
+        let decided = out.state;
+        let mut qd = [T::zero(); DOF];
+        let mut deflection = None;
+        let mut failed = false;
+        if out.allow_motion
+            && !hold
+            && let (Some(chain), Some(w)) = (robot.chain.as_ref(), wrench)
+        {
+            let zero = Wrench::zero();
+            let registered = self.tracker.registered_pose().copied();
+            let (block, desired) = match out.mode {
+                Mode::Hybrid => (&mut self.hybrid, &out.desired_wrench),
+                _ => (&mut self.hrc, &zero),
+            };
+            let input = HybridInput {
+                pose,
+                registered: registered.as_ref(),
+                wrench: w,
+                desired,
+                file: &self.config.file,
+            };
+            match block.step(&input) {
+                // A zero twist is zero joint velocity at any configuration (no singularity
+                // hold for a robot that is not asked to move).
+                Ok(h) if h.command.iter().all(|x| *x == T::zero()) => deflection = h.deflection,
+                Ok(h) => {
+                    deflection = h.deflection;
+                    match self.mapper.joint_velocities_on(chain, &h.command) {
+                        Ok(j) => qd = j.qd_rad_s,
+                        Err(KinematicsError::NearSingular { .. }) => {
+                            found.note(Fault::F12);
+                            hold = true;
+                            if self.hold.hold(now, self.config.hold_time) {
+                                out = self.workflow.fault(now, Reason::WorkspaceExceeded);
+                            }
+                        }
+                        Err(_) => failed = true,
+                    }
+                }
+                Err(_) => failed = true,
+            }
+        }
+        let limits = self.mapper.speed_limits_rad_s();
+        let over = qd
+            .iter()
+            .zip(limits.iter())
+            .any(|(x, l)| !(x.is_finite() && x.abs() <= *l));
+        if failed || over {
+            found.note(Fault::F2);
+            out = self.workflow.fault(now, Reason::InvalidCommand);
+        }
+        if failed || over || hold || !out.allow_motion {
+            qd = [T::zero(); DOF];
+        }
+        self.on_state_change(decided, out.state);
+        if !hold {
+            self.hold.release();
+        }
+        self.held = hold;
+        self.last_command = Some((now, qd));
+        Act {
+            qd,
+            out,
+            deflection,
+            hold,
+        }
+    }
+
+    /// The filters restart on every state change; the admittance offset (the position target,
+    /// e.g. the depth reached) is kept between automated states and cleared otherwise (module
+    /// docs).
+    fn on_state_change(&mut self, from: State, to: State) {
+        if from == to {
+            return;
+        }
+        if from.is_automated() && to.is_automated() {
+            self.hybrid.reset_filters();
+        } else {
+            self.hybrid.reset();
+        }
+        self.hrc.reset();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::controller::Frames;
+    use crate::ft::GravityModel;
+    use crate::ptm::Geometry;
+
+    fn frames() -> Frames<f64> {
+        Frames {
+            base_in_flange: Isometry3::translation(0.0, 20.0, 10.0),
+            file_in_flange: Isometry3::translation(0.0, 0.0, 60.0),
+            sensor_in_file: Isometry3::translation(0.0, 0.0, -30.0),
+        }
+    }
+
+    fn config() -> ControllerConfig<f64> {
+        let g =
+            GravityModel::new(0.0, Vector3::zeros(), Vector3::zeros(), Vector3::zeros()).unwrap();
+        ControllerConfig::new(20.0, frames(), Geometry::posterior(), g)
+    }
+
+    // F12: depth definition.
+    #[test]
+    fn depth_grows_when_the_patient_moves_toward_the_file() {
+        let c = Controller::new(config()).unwrap();
+        let b_f = frames().file_in_base();
+        let p_d = Geometry::<f64>::posterior().nominal_pose();
+        let d = 1.5;
+        // The patient moves by −d along z of {F}.
+        let p_s = b_f * Isometry3::translation(0.0, 0.0, -d) * b_f.inverse() * p_d;
+        let (depth, align) = c.depth_and_alignment(&p_s, &p_d);
+        assert!((depth - d).abs() < 1e-9, "{depth}");
+        assert!(align < 1e-9);
+        // Pushing the file by d along +z of {F} into a still patient: {F} moves to F·Trans(+d),
+        // so ᴮT_A becomes (ᴮT_F Trans(d) ᶠT_B)⁻¹ p_d.
+        let p_s = (b_f * Isometry3::translation(0.0, 0.0, d) * b_f.inverse()).inverse() * p_d;
+        let (depth, _) = c.depth_and_alignment(&p_s, &p_d);
+        assert!((depth - d).abs() < 1e-9, "{depth}");
+        // A lateral move is an alignment error, not depth.
+        let p_s = b_f * Isometry3::translation(0.3, 0.4, 0.0) * b_f.inverse() * p_d;
+        let (depth, align) = c.depth_and_alignment(&p_s, &p_d);
+        assert!(depth.abs() < 1e-9 && (align - 0.5).abs() < 1e-9);
+    }
+}

@@ -1,4 +1,5 @@
-//! Single-precision sine and cosine without double-precision arithmetic.
+//! Single-precision sine and cosine without double-precision arithmetic, layer 1: this module
+//! owns [`sin_cos_f32`] and uses nothing of the crate but `num` (and nalgebra's maths as a fallback).
 //!
 //! Hand-written because no well-kept `no_std` crate offers it: `libm::sinf`/`cosf` evaluate in
 //! `f64` internally, which a Cortex-M4F has no hardware for (about 1,200 instructions per call

@@ -1,4 +1,6 @@
-//! The one numeric trait of the crate and small scalar helpers.
+//! The one numeric trait of the crate and small scalar helpers, layer 1 (the bottom): this module
+//! owns `Real` (the scalar bound of every numeric block), literals in the scalar type and
+//! finiteness checks; it uses nothing of the crate, only nalgebra.
 //!
 //! Every numeric block is generic over `T: Real`, which is `nalgebra::RealField + Copy`
 //! (implemented for `f32` and `f64`). On `no_std` nalgebra computes `sqrt`, `sin`, ... through

@@ -1,4 +1,6 @@
-//! Monotonic time as integer microseconds.
+//! Monotonic time as integer microseconds, layer 1: this module owns [`Instant`] and
+//! [`Duration`] and their overflow-explicit arithmetic, and uses nothing of the crate but the
+//! `num` helpers (to turn a duration into seconds of the scalar type).
 //!
 //! The caller passes time in (smoltcp's shape): blocks never read a clock. [`Instant`] is a
 //! point on the application's monotonic clock and [`Duration`] a span, both `u64` microseconds,

@@ -1,5 +1,9 @@
-//! The control laws of Fig. 10: per-axis admittance (outer force loop), the PD position loop, and
-//! their hybrid composition with the file-flexibility compensator.
+//! The control laws of Fig. 10, layer 3 (docs/system.md §6): this module owns Table II and its
+//! unit mapping ([`params`]), the per-axis admittance of the outer force loop, the PD position
+//! loop and their hybrid composition with the file-flexibility compensator in the paper's three
+//! variants. It uses layer 1 (`num`), nalgebra, and from layer 2 the [`Wrench`](crate::ft::Wrench)
+//! and the file model of [`deflection`](crate::deflection); it knows nothing of the workflow or
+//! the robot.
 //!
 //! Every block follows params → validate → build → (coefficients, state) → step: all
 //! rate-dependent maths happens in the constructor, and `step` is O(1) and allocation-free.

@@ -1,6 +1,8 @@
-//! File flexibility: the NiTi file as a tapered cantilever beam (docs/system.md §5), the uninserted
-//! length estimate from the wrench (Eq. 15), the lateral deflection (Eq. 25), its identification
-//! from measured deflections ([`fit`]), and the ProTaper S1 preset.
+//! File flexibility, layer 2: the NiTi file as a tapered cantilever beam (docs/system.md §5). This
+//! module owns the file model ([`FileModel`]: the uninserted length estimated from the wrench,
+//! Eq. 15, and the lateral deflection, Eq. 25), its identification from measured deflections
+//! ([`fit`], bounded Levenberg–Marquardt with fixed-size normal equations) and the ProTaper S1
+//! preset. It uses layer 1 (`num`), nalgebra and the [`Wrench`](crate::ft::Wrench) type of `ft`.
 //!
 //! # Frame, lengths and signs
 //!

@@ -1,5 +1,11 @@
-//! Force/torque conditioning: the [`Wrench`] type, its change of frame (Eq. 3), gravity and
-//! bias compensation of the handpiece (Vougioukas 2001), and the ATI sensor codecs: the EtherCAT
+//! Force/torque conditioning, layer 2: this module owns the [`Wrench`] type (force N, torque
+//! N·mm, the wrench the environment applies to the tool) and its change of frame (Eq. 3), the
+//! gravity and bias identification and compensation of the handpiece (Vougioukas 2001), and the
+//! `no_std` byte codecs of the ATI sensors with their validity checks (F1 stale, F6 invalid). It
+//! uses layer 1 (`num`, `time`) and nalgebra; the one exception still present is
+//! [`FtSample::to_controller_input`], which builds the controller's input type.
+//!
+//! The ATI codecs: the EtherCAT
 //! F/T process images ([`AtiInputs`], [`AtiOutputs`], [`AtiStatus`], [`AtiScaling`],
 //! [`AtiDecoder`], [`BiasSequencer`]) and the Net F/T UDP records ([`NetFtRecord`],
 //! [`NetFtDecoder`]). Both decoders produce an [`FtSample`] that converts into the controller's

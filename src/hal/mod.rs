@@ -1,5 +1,9 @@
-//! embedded-hal 1.0 adapters (`no_std`): the hardware glue between an MCU's peripherals and
-//! [`Controller::step`](crate::Controller::step).
+//! embedded-hal 1.0 adapters (`no_std`), layer 5: the edge between an MCU's peripherals and
+//! [`Controller::step`](crate::Controller::step). This module owns the drivers that fill the
+//! controller's [`Inputs`](crate::Inputs) (string lengths with their sample time, the e-stop)
+//! and execute its [`Handpiece`](crate::workflow::Handpiece) command; it may use every core layer
+//! below it (`num`, `time`, `ptm`, `workflow`, `controller`) and embedded-hal, and holds no
+//! control logic.
 //!
 //! - [`StringPots`]: the six PTM string potentiometers through a TI ADS131M06 on an
 //!   [`SpiDevice`](embedded_hal::spi::SpiDevice) ([`ads131m06`] holds the register-level

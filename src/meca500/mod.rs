@@ -1,7 +1,9 @@
-//! The Mecademic Meca500 R3 arm: kinematics (modified DH, geometric Jacobian, the twist → joint
-//! velocity mapping of Eq. 1) and the text protocol codec, both `no_std`; with the `std` feature,
-//! the blocking TCP [`driver`] and the protocol simulator [`sim`] that Mecademic's own Python
-//! client accepts.
+//! The Mecademic Meca500 R3 arm, layer 2: this module owns the arm's kinematics (modified DH
+//! model, flange pose, geometric Jacobian, joint and speed limits, Mecademic Euler angles), the
+//! twist → joint-velocity mapping of Eq. 1 ([`TwistMapper`]) and the `no_std` text protocol codec
+//! ([`protocol`]). It uses layer 1 (`num`, `fastmath`), nalgebra and heapless. With the `std`
+//! feature it also holds, for now, the blocking TCP `driver` and the protocol simulator `sim`
+//! (host-only code, moving to the host layer).
 //!
 //! Facts about the robot (DH table, joint limits, protocol codes) are collected in the project's
 //! `docs/meca500.md` specification; each file cites what it uses.

@@ -1,5 +1,9 @@
-//! The Patient Tracking Module (PTM): six string potentiometers between the robot's PTM base {B}
-//! and a bite-block anchor {A} on the patient's teeth measure the pose of {A} in {B}.
+//! The Patient Tracking Module (PTM), layer 2: six string potentiometers between the PTM base {B}
+//! on the robot flange and a bite-block anchor {A} on the patient's teeth give the pose of {A} in
+//! {B}. This module owns the PTM's geometry, its kinematics (lengths of a pose, Jacobian,
+//! conditioning), the forward-kinematics solver and the per-tick tracker with its typed refusals
+//! ([`PtmError`], faults F2–F5); it uses only layer 1 (`num`, `time`) and nalgebra, and knows
+//! nothing of the controller, the robot or the workflow.
 //!
 //! - [`Geometry`]: the anchor and base points (Table I presets) and the string lengths of a pose
 //!   (inverse kinematics, Eq. 5).

@@ -1,5 +1,9 @@
-//! The surgical workflow of Fig. 12 (docs/system.md §7) as a pure, tick-driven state machine with an
-//! audit ring.
+//! The surgical workflow of Fig. 12 (docs/system.md §7), layer 3: a pure, tick-driven state
+//! machine. This module owns the states, events and reasons, the validated workflow
+//! configuration (the paper's numbers, the S2/S3 limits, the working length), the per-tick
+//! decision and the audit ring of every state change. It uses layer 1 (`num`, `time`) and the
+//! [`Wrench`](crate::ft::Wrench) type; it computes nothing from sensors itself (the caller passes
+//! an [`Observation`]) and commands no motion.
 //!
 //! [`Workflow::step`] takes the tick's time, an [`Observation`] computed by the caller (depth,
 //! axial force and torque, lateral force, tracking error, patient speed, validity flags) and at

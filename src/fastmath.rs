@@ -1,5 +1,6 @@
 //! Single-precision sine and cosine without double-precision arithmetic, layer 1: this module
-//! owns [`sin_cos_f32`] and uses nothing of the crate but `num` (and nalgebra's maths as a fallback).
+//! owns [`sin_cos_f32`] and uses nothing of the crate but `num` (with nalgebra's maths as the
+//! fallback).
 //!
 //! Hand-written because no well-kept `no_std` crate offers it: `libm::sinf`/`cosf` evaluate in
 //! `f64` internally, which a Cortex-M4F has no hardware for (about 1,200 instructions per call

@@ -2,7 +2,7 @@
 //! module owns the file model ([`FileModel`]: the uninserted length estimated from the wrench,
 //! Eq. 15, and the lateral deflection, Eq. 25), its identification from measured deflections
 //! ([`fit`], bounded Levenberg–Marquardt with fixed-size normal equations) and the ProTaper S1
-//! preset. It uses layer 1 (`num`), nalgebra and the [`Wrench`](crate::ft::Wrench) type of `ft`.
+//! preset. It uses layer 1 (`num`), nalgebra and the [`Wrench`] type of `ft`.
 //!
 //! # Frame, lengths and signs
 //!

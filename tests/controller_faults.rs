@@ -357,3 +357,54 @@ fn after_a_hold_the_command_resumes_without_backing_out() {
         depth = later.telemetry.depth_mm;
     }
 }
+
+// F6, F7, F10, F12: after a halt, every following tick carries the latched workflow fault (the
+// reason's fault) until the operator's Reset, even once the trigger is gone; an operator Stop
+// is not a fault.
+#[test]
+fn the_latched_fault_is_carried_until_reset() {
+    type Inject = fn(&mut Rig) -> Tick<f64>;
+    let cases: [(Inject, Reason, Option<Fault>); 4] = [
+        (
+            |r| r.step_with(|i, _| i.wrench.as_mut().unwrap().saturated = true),
+            Reason::SensorFault,
+            Some(Fault::F6),
+        ),
+        (
+            |r| r.step_with(|i, _| i.robot_fault = true),
+            Reason::RobotFault,
+            Some(Fault::F10),
+        ),
+        (
+            |r| {
+                r.force.x = 4.5; // lateral force beyond the 3.9 N S2 limit
+                let t = r.step();
+                r.force.x = 0.0;
+                t
+            },
+            Reason::LateralForceLimit,
+            Some(Fault::F7),
+        ),
+        (|r| r.event(Event::Stop), Reason::OperatorStop, None),
+    ];
+    for (inject, reason, fault) in cases {
+        let mut r = rig_in(State::CleaningShaping);
+        let t = inject(&mut r);
+        halted_same_tick(&t);
+        assert_eq!(last_reason(&r), reason);
+        for _ in 0..20 {
+            let t = r.step();
+            assert_eq!(t.state, State::Halted);
+            match fault {
+                Some(f) => {
+                    assert!(t.faults.contains(f), "{reason:?}: {}", t.faults);
+                    assert_eq!(t.faults.len(), 1, "{reason:?}: {}", t.faults);
+                }
+                None => assert!(t.faults.is_empty(), "{reason:?}: {}", t.faults),
+            }
+        }
+        let t = r.event(Event::Reset);
+        assert_eq!(t.state, State::Idle);
+        assert!(t.faults.is_empty(), "{reason:?} after Reset: {}", t.faults);
+    }
+}

@@ -1,23 +1,22 @@
 //! The controller's configuration: the fixed frames of the chain, every threshold and period of
 //! the tick, the blocks' own configurations, and their validation (F14, docs/faults.md). This
-//! file owns [`Frames`], [`ControllerConfig`] and [`ConfigError`]; it uses the blocks below the
+//! file owns [`Frames`] and [`ControllerConfig`]; it uses the blocks below the
 //! controller (ptm, ft, deflection, meca500, control, workflow) and nothing above.
-
-use core::fmt;
 
 use nalgebra::{Isometry3, Vector3};
 
 use super::envelope::Envelope;
+use super::error::ConfigError;
 use super::following::FollowingConfig;
 use super::speed::{SPEED_WINDOW_CAPACITY, SpeedEstimator};
-use crate::control::{ControlError, HybridParams, Variant};
+use crate::control::{HybridParams, Variant};
 use crate::deflection::FileModel;
 use crate::ft::{GravityModel, STANDARD_GRAVITY};
-use crate::meca500::{KinematicsError, TwistMapperConfig};
+use crate::meca500::TwistMapperConfig;
 use crate::num::{Real, all_finite, lit};
-use crate::ptm::{Geometry, PtmError, TrackerConfig};
+use crate::ptm::{Geometry, TrackerConfig};
 use crate::time::Duration;
-use crate::workflow::{WorkflowConfig, WorkflowError};
+use crate::workflow::WorkflowConfig;
 
 /// The fixed frames of the chain (module docs), translations in mm.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -185,9 +184,7 @@ impl<T: Real> ControllerConfig<T> {
                 return Err(ConfigError::Invalid { field });
             }
         }
-        self.envelope
-            .validate()
-            .map_err(|field| ConfigError::Invalid { field })?;
+        self.envelope.validate()?;
         if self
             .workflow
             .working_length_mm
@@ -197,9 +194,7 @@ impl<T: Real> ControllerConfig<T> {
                 field: "envelope.depth_max_mm (below the working length)",
             });
         }
-        self.following
-            .validate()
-            .map_err(|field| ConfigError::Invalid { field })?;
+        self.following.validate()?;
         if u64::from(self.hybrid.tick_hz).checked_mul(self.period.as_micros()) != Some(1_000_000) {
             return Err(ConfigError::Invalid {
                 field: "hybrid.tick_hz (must be 1 / period)",
@@ -208,45 +203,6 @@ impl<T: Real> ControllerConfig<T> {
         Ok(())
     }
 }
-
-/// Why [`Controller::new`] refused a configuration (F14).
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub enum ConfigError {
-    /// A period or max age is zero.
-    ZeroPeriod {
-        /// The field.
-        field: &'static str,
-    },
-    /// A field is out of range, non-finite or inconsistent.
-    Invalid {
-        /// The field.
-        field: &'static str,
-    },
-    /// The tracker configuration or the geometry.
-    Ptm(PtmError),
-    /// The hybrid parameters.
-    Control(ControlError),
-    /// The workflow configuration.
-    Workflow(WorkflowError),
-    /// The twist mapper configuration.
-    Kinematics(KinematicsError),
-}
-
-impl fmt::Display for ConfigError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::ZeroPeriod { field } => write!(f, "controller config: {field} is zero"),
-            Self::Invalid { field } => write!(f, "controller config: invalid {field}"),
-            Self::Ptm(e) => write!(f, "controller config: tracker: {e}"),
-            Self::Control(e) => write!(f, "controller config: hybrid: {e}"),
-            Self::Workflow(e) => write!(f, "controller config: workflow: {e}"),
-            Self::Kinematics(e) => write!(f, "controller config: twist mapper: {e}"),
-        }
-    }
-}
-
-impl core::error::Error for ConfigError {}
 
 fn pose_finite<T: Real>(p: &Isometry3<T>) -> bool {
     all_finite(p.translation.vector.iter()) && all_finite(p.rotation.coords.iter())

@@ -5,6 +5,7 @@ use core::fmt;
 
 use nalgebra::UnitQuaternion;
 
+use super::error::ConfigError;
 use crate::num::Real;
 use crate::num::{lit, to_f32};
 
@@ -53,19 +54,27 @@ impl<T: Real> Envelope<T> {
     }
 
     /// Checks the limits (F14): finite, radius > 0, depth_min < 0 < depth_max, tilt in (0, π).
-    /// Returns the name of the first bad field.
-    pub fn validate(&self) -> Result<(), &'static str> {
+    /// Names the first bad field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         if !(self.radius_mm.is_finite() && self.radius_mm > T::zero()) {
-            return Err("envelope.radius_mm");
+            return Err(ConfigError::Invalid {
+                field: "envelope.radius_mm",
+            });
         }
         if !(self.depth_min_mm.is_finite() && self.depth_min_mm < T::zero()) {
-            return Err("envelope.depth_min_mm");
+            return Err(ConfigError::Invalid {
+                field: "envelope.depth_min_mm",
+            });
         }
         if !(self.depth_max_mm.is_finite() && self.depth_max_mm > T::zero()) {
-            return Err("envelope.depth_max_mm");
+            return Err(ConfigError::Invalid {
+                field: "envelope.depth_max_mm",
+            });
         }
         if !(self.tilt_max_rad > T::zero() && self.tilt_max_rad < T::pi()) {
-            return Err("envelope.tilt_max_rad");
+            return Err(ConfigError::Invalid {
+                field: "envelope.tilt_max_rad",
+            });
         }
         Ok(())
     }
@@ -196,15 +205,35 @@ mod tests {
         assert!(Envelope::<f64>::s1().validate().is_ok());
         let mut e = Envelope::<f64>::s1();
         e.radius_mm = 0.0;
-        assert_eq!(e.validate(), Err("envelope.radius_mm"));
+        assert_eq!(
+            e.validate(),
+            Err(ConfigError::Invalid {
+                field: "envelope.radius_mm"
+            })
+        );
         let mut e = Envelope::<f64>::s1();
         e.depth_min_mm = 0.5;
-        assert_eq!(e.validate(), Err("envelope.depth_min_mm"));
+        assert_eq!(
+            e.validate(),
+            Err(ConfigError::Invalid {
+                field: "envelope.depth_min_mm"
+            })
+        );
         let mut e = Envelope::<f64>::s1();
         e.depth_max_mm = f64::NAN;
-        assert_eq!(e.validate(), Err("envelope.depth_max_mm"));
+        assert_eq!(
+            e.validate(),
+            Err(ConfigError::Invalid {
+                field: "envelope.depth_max_mm"
+            })
+        );
         let mut e = Envelope::<f64>::s1();
         e.tilt_max_rad = 4.0;
-        assert_eq!(e.validate(), Err("envelope.tilt_max_rad"));
+        assert_eq!(
+            e.validate(),
+            Err(ConfigError::Invalid {
+                field: "envelope.tilt_max_rad"
+            })
+        );
     }
 }

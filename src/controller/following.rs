@@ -16,6 +16,7 @@
 
 use core::fmt;
 
+use super::error::ConfigError;
 use crate::meca500::DOF;
 use crate::num::Real;
 use crate::num::{lit, to_f32};
@@ -52,13 +53,17 @@ impl<T: Real> Default for FollowingConfig<T> {
 }
 
 impl<T: Real> FollowingConfig<T> {
-    /// Checks the limits (F14); returns the first bad field.
-    pub fn validate(&self) -> Result<(), &'static str> {
+    /// Checks the limits (F14); names the first bad field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         if !(self.tolerance_rad.is_finite() && self.tolerance_rad > T::zero()) {
-            return Err("following.tolerance_rad");
+            return Err(ConfigError::Invalid {
+                field: "following.tolerance_rad",
+            });
         }
         if self.time_constant.as_micros() == 0 {
-            return Err("following.time_constant");
+            return Err(ConfigError::Invalid {
+                field: "following.time_constant",
+            });
         }
         Ok(())
     }
@@ -275,11 +280,21 @@ mod tests {
             tolerance_rad: f64::NAN,
             ..Default::default()
         };
-        assert_eq!(c.validate(), Err("following.tolerance_rad"));
+        assert_eq!(
+            c.validate(),
+            Err(ConfigError::Invalid {
+                field: "following.tolerance_rad"
+            })
+        );
         let c = FollowingConfig::<f64> {
             time_constant: Duration::ZERO,
             ..Default::default()
         };
-        assert_eq!(c.validate(), Err("following.time_constant"));
+        assert_eq!(
+            c.validate(),
+            Err(ConfigError::Invalid {
+                field: "following.time_constant"
+            })
+        );
     }
 }

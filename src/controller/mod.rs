@@ -128,6 +128,7 @@
 
 mod config;
 mod envelope;
+mod error;
 mod fault;
 mod following;
 mod hold;
@@ -135,8 +136,9 @@ mod io;
 mod speed;
 mod tick;
 
-pub use config::{ConfigError, ControllerConfig, Frames};
+pub use config::{ControllerConfig, Frames};
 pub use envelope::{Envelope, EnvelopeAxis, EnvelopeViolation};
+pub use error::ConfigError;
 pub use fault::{FAULTS, Fault, Faults};
 pub use following::{FollowingConfig, FollowingError, FollowingMonitor};
 pub use io::{Inputs, Sample, Telemetry, Tick, WrenchSample};

@@ -7,8 +7,9 @@
 
 use nalgebra::{Isometry3, Vector3};
 
-use super::config::{ConfigError, ControllerConfig};
+use super::config::ControllerConfig;
 use super::envelope::Envelope;
+use super::error::ConfigError;
 use super::fault::{Fault, Faults};
 use super::following::FollowingMonitor;
 use super::hold::{HoldCause, HoldTimer};

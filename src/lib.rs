@@ -30,6 +30,7 @@ pub mod deflection;
 pub mod fastmath;
 pub mod ft;
 pub mod hal;
+pub mod linalg;
 pub mod meca500;
 mod num;
 pub mod prelude;

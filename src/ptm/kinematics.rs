@@ -22,6 +22,7 @@
 use nalgebra::{Isometry3, Matrix6};
 
 use super::{Geometry, STRINGS};
+use crate::linalg::one_norm;
 use crate::num::Real;
 
 /// The analytic Jacobian ∂l/∂(t, ω) at `pose` (see the module docs for the column convention).
@@ -121,18 +122,6 @@ fn scaled<T: Real>(geometry: &Geometry<T>, jacobian: &Matrix6<T>) -> Matrix6<T> 
     j
 }
 
-/// Largest absolute column sum. NaN-safe: a NaN entry makes the result NaN, never a silent max.
-fn one_norm<T: Real>(m: &Matrix6<T>) -> T {
-    let mut best = T::zero();
-    for col in m.column_iter() {
-        let s = col.iter().fold(T::zero(), |acc, x| acc + x.abs());
-        if !(s <= best) {
-            best = s;
-        }
-    }
-    best
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -192,6 +181,48 @@ mod tests {
     #[test]
     fn analytic_jacobian_matches_central_differences_f32() {
         check_against_finite_differences::<f32>(1e-2, 2e-2);
+    }
+
+    /// The solver's linearization inverts this Jacobian with `linalg::Lu6`: equal to nalgebra's
+    /// LU inverse to rounding along a spread of poses (moved from the former Gauss–Jordan
+    /// inverse's tests).
+    fn lu_inverse_matches_nalgebra<T: Real>(tol: f64) {
+        use crate::linalg::Lu6;
+        use crate::num::{lit, to_f32};
+        let g = Geometry::<T>::posterior();
+        for k in 0..50 {
+            let x = f64::from(k);
+            let pose = Isometry3::new(
+                Vector3::new(
+                    lit((0.3 * x).sin() * 8.0),
+                    lit((0.7 * x).cos() * 8.0),
+                    lit(0.2 * x - 5.0),
+                ),
+                Vector3::new(
+                    lit((1.1 * x).sin() * 0.1),
+                    lit((0.5 * x).cos() * 0.1),
+                    lit(0.05),
+                ),
+            ) * g.nominal_pose();
+            let (_, j) = lengths_and_jacobian(&g, &pose);
+            let ours = Lu6::new(&j).unwrap().inverse().unwrap();
+            let lu = j.try_inverse().unwrap();
+            let scale = f64::from(to_f32(lu.amax()));
+            let diff = f64::from(to_f32((ours - lu).amax()));
+            assert!(diff <= tol * scale, "pose {k}: {diff} vs {scale}");
+            let id = f64::from(to_f32((j * ours - Matrix6::identity()).amax()));
+            assert!(id <= tol * 10.0, "pose {k}: {id}");
+        }
+    }
+
+    #[test]
+    fn lu_inverse_of_the_jacobian_matches_nalgebra_f64() {
+        lu_inverse_matches_nalgebra::<f64>(1e-12);
+    }
+
+    #[test]
+    fn lu_inverse_of_the_jacobian_matches_nalgebra_f32() {
+        lu_inverse_matches_nalgebra::<f32>(2e-5);
     }
 
     #[test]

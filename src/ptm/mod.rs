@@ -2,7 +2,7 @@
 //! on the robot flange and a bite-block anchor {A} on the patient's teeth give the pose of {A} in
 //! {B}. This module owns the PTM's geometry, its kinematics (lengths of a pose, Jacobian,
 //! conditioning), the forward-kinematics solver and the per-tick tracker with its typed refusals
-//! ([`PtmError`], faults F2–F5); it uses only layer 1 (`num`, `time`) and nalgebra, and knows
+//! ([`PtmError`], faults F2–F5); it uses only layer 1 (`num`, `time`, `linalg`) and nalgebra, and knows
 //! nothing of the controller, the robot or the workflow.
 //!
 //! - [`Geometry`]: the anchor and base points (Table I presets) and the string lengths of a pose
@@ -35,7 +35,6 @@ pub mod algorithm1;
 pub mod design;
 mod error;
 mod geometry;
-mod inverse;
 pub mod kinematics;
 mod solver;
 mod tracker;

@@ -30,6 +30,7 @@
 use nalgebra::{Isometry3, Matrix6, Quaternion, Translation3, UnitQuaternion, Vector3, Vector6};
 
 use super::{Geometry, PtmError, STRINGS, kinematics};
+use crate::linalg::Lu6;
 use crate::num::Real;
 use crate::num::{lit, to_f32};
 
@@ -249,7 +250,9 @@ fn linearize<T: Real>(g: &Geometry<T>, pose: &Isometry3<T>) -> Result<Linearizat
         condition: f32::INFINITY,
         limit: f32::INFINITY,
     };
-    let inverse = super::inverse::invert6(&j).ok_or(singular)?;
+    let inverse = Lu6::new(&j)
+        .and_then(|lu| lu.inverse())
+        .map_err(|_| singular)?;
     let condition = kinematics::condition_number_1(g, &j, &inverse);
     if !condition.is_finite() {
         return Err(singular);

@@ -1,4 +1,10 @@
 //! The 6 × 6 LU factorization with partial pivoting.
+//!
+//! Shape of the code: the matrix is kept by rows (a row swap is one swap of two arrays) and each
+//! elimination step and each unit-vector solve is a function of a const column index, called
+//! once per column. Every loop then has constant bounds and every `get` a constant index, so the
+//! optimizer lays the factorization out as straight-line code without index checks (measured on
+//! the Cortex-M4F: a loop form with run-time bounds cost twice as many instructions).
 
 use nalgebra::{ArrayStorage, Matrix6, Vector6};
 
@@ -8,24 +14,24 @@ use crate::num::{Real, lit};
 /// The dimension: every matrix of this module is `N × N`.
 pub const N: usize = 6;
 
-/// Columns of a 6 × 6 matrix (column-major, nalgebra's layout: `a[j]` is column j).
-type Cols<T> = [[T; N]; N];
+/// A 6 × 6 matrix by rows: `a[i]` is row i.
+type Rows<T> = [[T; N]; N];
 
 /// The LU factorization P A = L U of a 6 × 6 matrix with partial pivoting (at each column, the
 /// row with the first largest |entry| on or below the diagonal; ties keep the upper row).
 ///
 /// L is unit lower triangular and stored below the diagonal, U on and above it, in one matrix;
 /// P is kept as the permutation of row indices. The reciprocals of U's diagonal are kept, so a
-/// solve does no division. Factoring costs 6 reciprocals and 55 multiply-adds
-/// (straight-line for the compiler: every loop has constant bounds), a solve 36, the inverse or
-/// the exact 1-norm of the inverse 6 solves for unit vectors (skipping their leading zeros).
+/// solve does no division. Factoring costs 6 reciprocals and 55 multiply-subtracts, a solve 36
+/// multiply-adds, the inverse or the exact 1-norm of the inverse 6 solves for unit vectors
+/// (skipping their leading zeros: 125 multiply-adds).
 ///
 /// The elimination is the textbook right-looking order (l_ik = a_ik · (1/a_kk), then
 /// a_ij −= l_ik · a_kj), and the substitutions sum their products left to right.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lu6<T: Real> {
-    /// L below the diagonal, U on and above, column-major.
-    lu: Cols<T>,
+    /// L below the diagonal, U on and above, by rows.
+    lu: Rows<T>,
     /// 1 / u_kk.
     inv_diag: [T; N],
     /// Row k of P A is row `perm[k]` of A.
@@ -40,6 +46,15 @@ fn swap_entries<X>(s: &mut [X; N], k: usize, p: usize) {
     {
         core::mem::swap(a, b);
     }
+}
+
+/// Entry (i, j) of a row-major matrix (zero if out of range, which the constant loops exclude).
+#[inline(always)]
+fn at<T: Real>(a: &Rows<T>, i: usize, j: usize) -> T {
+    a.get(i)
+        .and_then(|row| row.get(j))
+        .copied()
+        .unwrap_or_else(T::zero)
 }
 
 impl<T: Real> Lu6<T> {
@@ -87,75 +102,95 @@ impl<T: Real> Lu6<T> {
     /// ```
     #[inline]
     pub fn with_pivot_tolerance(m: &Matrix6<T>, tolerance: T) -> Result<Self, LinalgError> {
-        let mut a: Cols<T> = m.data.0;
+        // nalgebra stores by columns: the columns of mᵀ are the rows of m.
+        Self::from_rows(&m.transpose().data.0, tolerance)
+    }
+
+    /// Factors the matrix whose row i is `rows[i]`, like [`with_pivot_tolerance`](Self::with_pivot_tolerance)
+    /// (for callers that build a matrix by rows).
+    ///
+    /// ```
+    /// use endoctl::linalg::Lu6;
+    /// let rows = [[2.0, 0.0, 0.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+    ///     [0.0, 0.0, 1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
+    ///     [0.0, 0.0, 0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 1.0]];
+    /// let inv = Lu6::from_rows(&rows, 1e-12).unwrap().inverse().unwrap();
+    /// assert_eq!(inv[(0, 5)], -0.5);
+    /// ```
+    #[inline]
+    pub fn from_rows(rows: &[[T; N]; N], tolerance: T) -> Result<Self, LinalgError> {
         let mut scale = T::zero();
-        for x in a.iter().flatten() {
-            if !x.is_finite() {
-                return Err(LinalgError::NonFinite);
-            }
-            let v = x.abs();
-            if v > scale {
-                scale = v;
+        for row in rows {
+            for x in row {
+                if !x.is_finite() {
+                    return Err(LinalgError::NonFinite);
+                }
+                let v = x.abs();
+                if v > scale {
+                    scale = v;
+                }
             }
         }
         let threshold = scale * tolerance;
-        let mut perm = [0u8, 1, 2, 3, 4, 5];
-        let mut inv_diag = [T::zero(); N];
-        for k in 0..N {
-            let singular = LinalgError::Singular { column: k as u8 };
-            // Pivot: the first largest |a_ik|, i ≥ k.
-            let Some(col) = a.get(k) else {
-                return Err(singular);
+        let mut f = Self {
+            lu: *rows,
+            inv_diag: [T::zero(); N],
+            perm: [0, 1, 2, 3, 4, 5],
+        };
+        f.eliminate::<0>(threshold)?;
+        f.eliminate::<1>(threshold)?;
+        f.eliminate::<2>(threshold)?;
+        f.eliminate::<3>(threshold)?;
+        f.eliminate::<4>(threshold)?;
+        f.eliminate::<5>(threshold)?;
+        Ok(f)
+    }
+
+    /// Elimination step K: pivot search in column K, row swap, multipliers, update of the
+    /// trailing rows.
+    #[inline(always)]
+    fn eliminate<const K: usize>(&mut self, threshold: T) -> Result<(), LinalgError> {
+        let singular = LinalgError::Singular { column: K as u8 };
+        // Pivot: the first largest |a_iK|, i ≥ K.
+        let mut p = K;
+        let mut best = at(&self.lu, K, K).abs();
+        for i in K + 1..N {
+            let v = at(&self.lu, i, K).abs();
+            if v > best {
+                best = v;
+                p = i;
+            }
+        }
+        if !(best > threshold && best.is_finite()) {
+            return Err(singular);
+        }
+        if p != K {
+            // Whole rows, L part included (LAPACK's convention).
+            swap_entries(&mut self.lu, K, p);
+            swap_entries(&mut self.perm, K, p);
+        }
+        let Some((top, rest)) = self.lu.split_at_mut_checked(K + 1) else {
+            return Err(singular);
+        };
+        let (Some(pivot_row), Some(slot)) = (top.last(), self.inv_diag.get_mut(K)) else {
+            return Err(singular);
+        };
+        let d = T::one() / pivot_row.get(K).copied().unwrap_or_else(T::one);
+        *slot = d;
+        for row in rest.iter_mut() {
+            // l_iK = a_iK · (1/a_KK), stored in place; then a_ij −= l_iK · a_Kj for j > K.
+            let Some(x) = row.get_mut(K) else {
+                continue;
             };
-            let mut p = k;
-            let mut best = col.get(k).map_or(T::zero(), |x| x.abs());
-            for (i, x) in col.iter().enumerate().skip(k + 1) {
-                let v = x.abs();
-                if v > best {
-                    best = v;
-                    p = i;
-                }
-            }
-            if !(best > threshold && best.is_finite()) {
-                return Err(singular);
-            }
-            if p != k {
-                // Whole rows, L part included (LAPACK's convention).
-                for c in a.iter_mut() {
-                    swap_entries(c, k, p);
-                }
-                swap_entries(&mut perm, k, p);
-            }
-            let Some((left, right)) = a.split_at_mut_checked(k + 1) else {
-                return Err(singular);
-            };
-            let Some(ck) = left.last_mut() else {
-                return Err(singular);
-            };
-            let Some(pivot) = ck.get(k) else {
-                return Err(singular);
-            };
-            let d = T::one() / *pivot;
-            if let Some(slot) = inv_diag.get_mut(k) {
-                *slot = d;
-            }
-            // l_ik = a_ik / a_kk, stored in place.
-            for x in ck.iter_mut().skip(k + 1) {
-                *x *= d;
-            }
-            // a_ij −= l_ik · a_kj for i, j > k.
-            for cj in right.iter_mut() {
-                let ukj = cj.get(k).copied().unwrap_or_else(T::zero);
-                for (x, l) in cj.iter_mut().zip(ck.iter()).skip(k + 1) {
-                    *x -= *l * ukj;
+            let l = *x * d;
+            *x = l;
+            for j in K + 1..N {
+                if let (Some(x), Some(u)) = (row.get_mut(j), pivot_row.get(j)) {
+                    *x -= l * *u;
                 }
             }
         }
-        Ok(Self {
-            lu: a,
-            inv_diag,
-            perm,
-        })
+        Ok(())
     }
 
     /// The row permutation: row k of P A is row `permutation()[k]` of A.
@@ -163,14 +198,17 @@ impl<T: Real> Lu6<T> {
         self.perm
     }
 
-    /// Solves L U y = x in place, where `x[i] = 0` for `i < first` (those products are skipped).
+    /// Solves L U y = x, where `x[i] = 0` for `i < FIRST` (those products are skipped).
     #[inline(always)]
-    fn substitute(&self, mut x: [T; N], first: usize) -> [T; N] {
-        // Forward: y_i = x_i − Σ_{first ≤ j < i} l_ij y_j (L has a unit diagonal).
-        for i in first + 1..N {
+    fn substitute<const FIRST: usize>(&self, mut x: [T; N]) -> [T; N] {
+        // Forward: y_i = x_i − Σ_{FIRST ≤ j < i} l_ij y_j (L has a unit diagonal). Constant
+        // bounds with a guard instead of `FIRST..i`, so both loops unroll.
+        for i in FIRST + 1..N {
             let mut s = T::zero();
-            for (cj, xj) in self.lu.iter().zip(x.iter()).take(i).skip(first) {
-                s += cj.get(i).copied().unwrap_or_else(T::zero) * *xj;
+            for j in FIRST..N {
+                if j < i {
+                    s += at(&self.lu, i, j) * x.get(j).copied().unwrap_or_else(T::zero);
+                }
             }
             if let Some(xi) = x.get_mut(i) {
                 *xi -= s;
@@ -179,8 +217,10 @@ impl<T: Real> Lu6<T> {
         // Back: y_i = (x_i − Σ_{j > i} u_ij y_j) / u_ii.
         for i in (0..N).rev() {
             let mut s = T::zero();
-            for (cj, xj) in self.lu.iter().zip(x.iter()).skip(i + 1) {
-                s += cj.get(i).copied().unwrap_or_else(T::zero) * *xj;
+            for j in 1..N {
+                if j > i {
+                    s += at(&self.lu, i, j) * x.get(j).copied().unwrap_or_else(T::zero);
+                }
             }
             let d = self.inv_diag.get(i).copied().unwrap_or_else(T::zero);
             if let Some(xi) = x.get_mut(i) {
@@ -190,14 +230,27 @@ impl<T: Real> Lu6<T> {
         x
     }
 
-    /// Column k of U⁻¹ L⁻¹ (the solution of L U y = e_k).
+    /// Column K of U⁻¹ L⁻¹ (the solution of L U y = e_K).
     #[inline(always)]
-    fn unit_solution(&self, k: usize) -> [T; N] {
+    fn unit_solution<const K: usize>(&self) -> [T; N] {
         let mut e = [T::zero(); N];
-        if let Some(one) = e.get_mut(k) {
+        if let Some(one) = e.get_mut(K) {
             *one = T::one();
         }
-        self.substitute(e, k)
+        self.substitute::<K>(e)
+    }
+
+    /// The six columns of U⁻¹ L⁻¹.
+    #[inline(always)]
+    fn unit_solutions(&self) -> [[T; N]; N] {
+        [
+            self.unit_solution::<0>(),
+            self.unit_solution::<1>(),
+            self.unit_solution::<2>(),
+            self.unit_solution::<3>(),
+            self.unit_solution::<4>(),
+            self.unit_solution::<5>(),
+        ]
     }
 
     /// The solution x of A x = `b`, or [`LinalgError::NonFinite`] if it overflowed (or `b` is not
@@ -217,7 +270,7 @@ impl<T: Real> Lu6<T> {
         for (xk, pk) in x.iter_mut().zip(self.perm) {
             *xk = b.get(usize::from(pk)).copied().unwrap_or_else(T::zero);
         }
-        let y = self.substitute(x, 0);
+        let y = self.substitute::<0>(x);
         if y.iter().all(|v| v.is_finite()) {
             Ok(Vector6::from(y))
         } else {
@@ -236,14 +289,14 @@ impl<T: Real> Lu6<T> {
     /// ```
     #[inline]
     pub fn inverse(&self) -> Result<Matrix6<T>, LinalgError> {
-        let mut out: Cols<T> = [[T::zero(); N]; N];
+        let y = self.unit_solutions();
+        let mut out = [[T::zero(); N]; N];
         let mut finite = true;
-        for (k, pk) in self.perm.iter().enumerate() {
-            // Column k of U⁻¹ L⁻¹ is column perm[k] of U⁻¹ L⁻¹ P.
-            let y = self.unit_solution(k);
-            finite &= y.iter().all(|v| v.is_finite());
-            if let Some(col) = out.get_mut(usize::from(*pk)) {
-                *col = y;
+        // Column k of U⁻¹ L⁻¹ is column perm[k] of U⁻¹ L⁻¹ P (nalgebra stores by columns).
+        for (yk, pk) in y.iter().zip(self.perm) {
+            finite &= yk.iter().all(|v| v.is_finite());
+            if let Some(col) = out.get_mut(usize::from(pk)) {
+                *col = *yk;
             }
         }
         if finite {
@@ -268,8 +321,7 @@ impl<T: Real> Lu6<T> {
     #[inline]
     pub fn inverse_one_norm(&self) -> Result<T, LinalgError> {
         let mut best = T::zero();
-        for k in 0..N {
-            let y = self.unit_solution(k);
+        for y in self.unit_solutions() {
             let s = y.iter().fold(T::zero(), |acc, v| acc + v.abs());
             // NaN-sticky maximum: a NaN sum is kept, never replaced by a later finite one.
             if !(s <= best) && best >= T::zero() {
@@ -361,7 +413,7 @@ mod tests {
         let mut rng = Rng(7);
         let (m, _) = well_conditioned::<f64>(&mut rng, 1e4);
         let lu = Lu6::new(&m).unwrap();
-        let full = Matrix6::from_data(ArrayStorage(lu.lu));
+        let full = Matrix6::from_fn(|i, j| lu.lu[i][j]);
         let l = Matrix6::from_fn(|i, j| match i.cmp(&j) {
             core::cmp::Ordering::Greater => full[(i, j)],
             core::cmp::Ordering::Equal => 1.0,

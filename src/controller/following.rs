@@ -99,12 +99,13 @@ impl core::error::Error for FollowingError {}
 ///
 /// ```
 /// use endoctl::controller::{FollowingConfig, FollowingMonitor};
-/// let mut m = FollowingMonitor::<f64>::new(FollowingConfig::default());
+/// let mut m = FollowingMonitor::<f64>::new(FollowingConfig::default())?;
 /// let q = [0.0; 6];
 /// assert!(m.check(&q, &[0.0; 6], 0.002).is_ok()); // the first sample anchors the reference
 /// // Commanded at 1 rad/s on joint 1 for 0.1 s but still at 0: not following.
 /// let qd = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
 /// assert!((0..50).any(|_| m.check(&q, &qd, 0.002).is_err()));
+/// # Ok::<(), endoctl::ConfigError>(())
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -117,17 +118,25 @@ pub struct FollowingMonitor<T: Real> {
 }
 
 impl<T: Real> FollowingMonitor<T> {
-    /// A monitor with no reference yet (the first measurement anchors it). `config` should be
-    /// validated ([`FollowingConfig::validate`]); [`Controller::new`](super::Controller::new)
-    /// does.
-    pub fn new(config: FollowingConfig<T>) -> Self {
-        Self {
+    /// A monitor with no reference yet (the first measurement anchors it); refuses a
+    /// configuration that [`FollowingConfig::validate`] refuses (F14).
+    ///
+    /// ```
+    /// use endoctl::controller::{FollowingConfig, FollowingMonitor};
+    /// assert!(FollowingMonitor::<f64>::new(FollowingConfig::default()).is_ok());
+    /// let mut bad = FollowingConfig::<f64>::default();
+    /// bad.tolerance_rad = f64::NAN;
+    /// assert!(FollowingMonitor::new(bad).is_err());
+    /// ```
+    pub fn new(config: FollowingConfig<T>) -> Result<Self, ConfigError> {
+        config.validate()?;
+        Ok(Self {
             tolerance: config.tolerance_rad,
             latency_s: config.latency.as_secs_real(),
             tau_s: config.time_constant.as_secs_real(),
             reference: None,
             previous: [T::zero(); DOF],
-        }
+        })
     }
 
     /// Forgets the reference: the next measurement anchors it (no command to follow, e.g. while
@@ -190,7 +199,7 @@ mod tests {
     use super::*;
 
     fn monitor<T: Real>() -> FollowingMonitor<T> {
-        FollowingMonitor::new(FollowingConfig::default())
+        FollowingMonitor::new(FollowingConfig::default()).unwrap()
     }
 
     // F11: a robot that follows (with a 2-tick latency and quantization) never trips.

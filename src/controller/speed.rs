@@ -11,6 +11,7 @@
 
 use nalgebra::Vector3;
 
+use super::error::ConfigError;
 use crate::num::Real;
 use crate::time::{Duration, Instant};
 
@@ -44,11 +45,20 @@ pub struct SpeedEstimator<T: Real> {
 
 impl<T: Real> SpeedEstimator<T> {
     /// A window of `window` sample intervals (1 ≤ window < [`SPEED_WINDOW_CAPACITY`]) and the
-    /// smoothing factor `alpha` ∈ (0, 1]; `None` outside those ranges.
-    pub fn new(window: usize, alpha: T) -> Option<Self> {
-        let ok =
-            (1..SPEED_WINDOW_CAPACITY).contains(&window) && alpha > T::zero() && alpha <= T::one();
-        ok.then(|| Self {
+    /// smoothing factor `alpha` ∈ (0, 1]; outside those ranges the error names the field as
+    /// the controller's configuration does (`speed_window`, `speed_filter_alpha`).
+    pub fn new(window: usize, alpha: T) -> Result<Self, ConfigError> {
+        if !(1..SPEED_WINDOW_CAPACITY).contains(&window) {
+            return Err(ConfigError::Invalid {
+                field: "speed_window",
+            });
+        }
+        if !(alpha > T::zero() && alpha <= T::one()) {
+            return Err(ConfigError::Invalid {
+                field: "speed_filter_alpha",
+            });
+        }
+        Ok(Self {
             window,
             alpha,
             ring: [(Instant::ZERO, Vector3::zeros()); SPEED_WINDOW_CAPACITY],
@@ -181,9 +191,9 @@ mod tests {
         }
         s.update(t(14), &Vector3::new(f32::NAN, 0.0, 0.0));
         assert!((s.speed() - 2.0).abs() < 1e-3);
-        assert!(SpeedEstimator::<f64>::new(0, 0.1).is_none());
-        assert!(SpeedEstimator::<f64>::new(32, 0.1).is_none());
-        assert!(SpeedEstimator::<f64>::new(5, 0.0).is_none());
+        assert!(SpeedEstimator::<f64>::new(0, 0.1).is_err());
+        assert!(SpeedEstimator::<f64>::new(32, 0.1).is_err());
+        assert!(SpeedEstimator::<f64>::new(5, 0.0).is_err());
         assert_eq!(
             SpeedEstimator::<f64>::samples_for(Duration::from_millis(50), Duration::from_millis(2)),
             25

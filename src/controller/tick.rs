@@ -197,10 +197,8 @@ impl<T: Real> Controller<T> {
         let speed = SpeedEstimator::new(
             SpeedEstimator::<T>::samples_for(config.speed_window, config.period),
             config.speed_filter_alpha,
-        )
-        .ok_or(ConfigError::Invalid {
-            field: "speed_window",
-        })?;
+        )?;
+        let following = FollowingMonitor::new(config.following)?;
         let mut last_obs = Observation::new(T::zero(), T::zero(), T::zero());
         last_obs.tracking_valid = false;
         Ok(Self {
@@ -222,7 +220,7 @@ impl<T: Real> Controller<T> {
             last_wrench: Wrench::zero(),
             tilt: T::zero(),
             speed,
-            following: FollowingMonitor::new(config.following),
+            following,
             last_command: None,
             config,
         })

@@ -1,4 +1,4 @@
-//! Cost of one closed-loop simulation tick (`endoctl::sim::surgery::Surgery::step`: plant,
+//! Cost of one closed-loop simulation tick (`endoctl::host::sim::surgery::Surgery::step`: plant,
 //! sensors, `Controller::step`, contact and dentin removal) during Cleaning & Shaping.
 //!
 //! Run: `cargo bench --bench sim`. Group `sim`, `surgery_tick`: one plant + controller tick;
@@ -14,7 +14,7 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use endoctl::sim::surgery::{Surgery, SurgeryConfig};
+use endoctl::host::sim::surgery::{Surgery, SurgeryConfig};
 use endoctl::workflow::State;
 
 fn bench(c: &mut Criterion) {

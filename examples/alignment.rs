@@ -1,7 +1,7 @@
 //! The paper's Table V from the simulation: the file statically inserted with 0.2 N while the
 //! patient simulator runs the slanted circle (r = 20 mm, depth 20 mm, 5° roll/pitch/yaw), for the
 //! three controllers (a) admittance only, (b) admittance + flexibility compensator, (c) hybrid
-//! position/force, at 2.5, 2.0 and 1.5 mm/s (`endoctl::sim::alignment`).
+//! position/force, at 2.5, 2.0 and 1.5 mm/s (`endoctl::host::sim::alignment`).
 //!
 //! ```text
 //! cargo run --release --example alignment [-- --json] [--seed N] [--seconds S] [--plot PATH]
@@ -20,7 +20,7 @@
 use std::error::Error;
 
 use endoctl::control::Variant;
-use endoctl::sim::alignment::{AlignmentConfig, AlignmentResult, run};
+use endoctl::host::sim::alignment::{AlignmentConfig, AlignmentResult, run};
 use plotters::prelude::*;
 
 /// Paper Table V means: controller, speed, e_x, e_y, e_z (mm), e_φ, e_ψ, e_θ (deg), f_x, f_y, f_z

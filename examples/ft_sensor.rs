@@ -20,8 +20,8 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant as StdInstant};
 
 use endoctl::Instant;
-use endoctl::ft::ethercat::{EthercatConfig, EthercatFt};
-use endoctl::ft::netft_udp::NetFtUdp;
+use endoctl::host::drivers::ethercat::{EthercatConfig, EthercatFt};
+use endoctl::host::drivers::netft_udp::NetFtUdp;
 use endoctl::ft::{AtiScaling, ForceUnit, FtSample, NETFT_DEFAULT_COUNTS, TorqueUnit};
 
 const PERIOD: Duration = Duration::from_millis(2);

@@ -16,7 +16,7 @@ use std::net::SocketAddr;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use endoctl::meca500::sim::{SimConfig, Simulator};
+use endoctl::host::meca500_sim::{SimConfig, Simulator};
 
 fn usage() -> ExitCode {
     eprintln!(

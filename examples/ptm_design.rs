@@ -23,7 +23,7 @@ use std::fmt::Write as _;
 use std::time::Instant;
 
 use endoctl::ptm::Geometry;
-use endoctl::ptm::design::*;
+use endoctl::host::ptm_design::*;
 use plotters::prelude::*;
 
 const PAPER_THETA: [f64; 3] = [1.15, 1.23, 2.67];

@@ -1,6 +1,6 @@
 //! The main job: the whole autonomous root-canal procedure of docs/system.md §7 on a host — the real
 //! `endoctl::Controller` closed around the simulated Meca500, patient, PTM, F/T sensor and canal
-//! (`endoctl::sim`), under Table VI's random patient motion, with files S1, S2 and F1.
+//! (`endoctl::host::sim`), under Table VI's random patient motion, with files S1, S2 and F1.
 //!
 //! ```text
 //! cargo run --release --example surgery [-- --seed N] [--out DIR] [--json] [--files N]
@@ -16,7 +16,7 @@
 //!   `motion.svg` (like Fig. 18: patient motion and alignment error).
 //! - `--jerk`: a sudden 5 mm patient movement at 12 mm/s peak, 20 s in (the controller must halt);
 //!   `--slack`: string s3 comes loose 20 s in (Troubleshooting); `--ptm-noise-um`: the white
-//!   string noise (default 3.3 µm; see `endoctl::sim::surgery` on the F8 speed estimate).
+//!   string noise (default 3.3 µm; see `endoctl::host::sim::surgery` on the F8 speed estimate).
 
 // Fixed-size arrays indexed by constant positions; a host tool, not library code.
 #![allow(clippy::indexing_slicing)]
@@ -27,10 +27,10 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use endoctl::nalgebra::Vector3;
-use endoctl::sim::canal::PROTAPER;
-use endoctl::sim::patient::Jerk;
-use endoctl::sim::sensors::Slack;
-use endoctl::sim::surgery::{AuditEntry, Record, Summary, Surgery, SurgeryConfig};
+use endoctl::host::sim::canal::PROTAPER;
+use endoctl::host::sim::patient::Jerk;
+use endoctl::host::sim::sensors::Slack;
+use endoctl::host::sim::surgery::{AuditEntry, Record, Summary, Surgery, SurgeryConfig};
 use endoctl::workflow::State;
 use plotters::prelude::*;
 

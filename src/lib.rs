@@ -24,11 +24,11 @@ pub mod deflection;
 pub mod fastmath;
 pub mod ft;
 pub mod hal;
+#[cfg(feature = "std")]
+pub mod host;
 pub mod meca500;
 mod num;
 pub mod ptm;
-#[cfg(feature = "std")]
-pub mod sim;
 pub mod time;
 pub mod workflow;
 

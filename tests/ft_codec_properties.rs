@@ -143,7 +143,7 @@ proptest! {
             prop_assert!(sample.wrench.unwrap().is_finite());
             match (sample.fault, sample.to_controller_input()) {
                 (None, Some(input)) => prop_assert!(!input.saturated && !input.fault),
-                (Some(FtFault::Fault { .. }), Some(input)) => prop_assert!(input.fault),
+                (Some(FtFault::SensorFault { .. }), Some(input)) => prop_assert!(input.fault),
                 (Some(FtFault::Saturated { .. } | FtFault::FullScale { .. }), Some(input)) => prop_assert!(input.saturated),
                 (Some(FtFault::Stale(_)), None) => {}
                 other => prop_assert!(false, "unexpected {:?}", other),

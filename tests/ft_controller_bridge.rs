@@ -15,7 +15,7 @@ mod fake_ati;
 use std::time::Duration;
 
 use endoctl::ft::GravityModel;
-use endoctl::ft::ethercat::{EthercatConfig, EthercatFt};
+use endoctl::host::drivers::ethercat::{EthercatConfig, EthercatFt};
 use endoctl::nalgebra::{Isometry3, Vector3};
 use endoctl::ptm::Geometry;
 use endoctl::workflow::{Event, State};

@@ -18,7 +18,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant as StdInstant};
 
 use endoctl::Instant;
-use endoctl::ft::ethercat::{
+use endoctl::host::drivers::ethercat::{
     ABORT_OBJECT_DOES_NOT_EXIST, EthercatConfig, EthercatError, EthercatFt,
 };
 use endoctl::ft::{CalibrationLayout, ForceUnit, FtFault, FtSample, SequenceError, TorqueUnit};
@@ -187,7 +187,7 @@ fn saturation_and_fault_bits_give_invalid_samples_never_clipped() {
     let s = ft.cycle(clock.tick());
     assert_eq!(
         s.fault,
-        Some(FtFault::Fault {
+        Some(FtFault::SensorFault {
             status: (1 << 31) | 2
         })
     );
@@ -262,9 +262,10 @@ fn short_working_counter_is_reported_not_decoded() {
     fake.lock().unwrap().skip_cyclic = 2;
     for _ in 0..2 {
         let s = ft.cycle(clock.tick());
+        assert_eq!(s.fault, Some(FtFault::Link));
         assert_eq!(
-            s.fault,
-            Some(FtFault::WorkingCounter {
+            ft.last_error(),
+            Some(EthercatError::WorkingCounter {
                 expected: 3,
                 received: 0
             })
@@ -288,7 +289,11 @@ fn sensor_leaving_op_is_reported() {
         .force_state(esc::SAFE_OP, Some(0x001B));
     for _ in 0..3 {
         let s = ft.cycle(clock.tick());
-        assert_eq!(s.fault, Some(FtFault::NotOperational { al_state: 4 }));
+        assert_eq!(s.fault, Some(FtFault::Link));
+        assert_eq!(
+            ft.last_error(),
+            Some(EthercatError::NotOperational { al_state: 4 })
+        );
         assert_eq!(s.to_controller_input(), None);
     }
     assert_eq!(
@@ -573,9 +578,9 @@ fn soak_random_loads_and_faults() {
         let s = ft.cycle(clock.tick());
         match (kind, s.fault) {
             (0, Some(FtFault::Saturated { .. })) => counts[0] += 1,
-            (1, Some(FtFault::Fault { .. })) => counts[1] += 1,
+            (1, Some(FtFault::SensorFault { .. })) => counts[1] += 1,
             (2, Some(FtFault::Stale(_))) => counts[2] += 1,
-            (3, Some(FtFault::WorkingCounter { .. })) => counts[3] += 1,
+            (3, Some(FtFault::Link)) => counts[3] += 1,
             (4, Some(FtFault::Timeout)) => counts[4] += 1,
             (_, Some(FtFault::FullScale { .. })) => {
                 assert!(beyond, "{force:?}");

@@ -13,9 +13,9 @@ use std::net::UdpSocket;
 use std::time::{Duration, Instant as StdInstant};
 
 use endoctl::Instant;
-use endoctl::ft::netft_udp::{NetFtUdp, NetFtUdpError};
+use endoctl::host::drivers::netft_udp::{NetFtUdp, NetFtUdpError};
 use endoctl::ft::{
-    AtiScaling, ForceUnit, FtFault, NETFT_DEFAULT_COUNTS, NetFtCommand, NetFtError, NetFtRecord,
+    AtiScaling, ForceUnit, FtFault, NETFT_DEFAULT_COUNTS, NetFtCommand, NetFtRecord,
     NetFtRequest, SequenceError, TorqueUnit,
 };
 
@@ -147,7 +147,7 @@ fn status_error_is_a_sensor_fault() {
     let s = ft.read(Instant::ZERO);
     assert_eq!(
         s.fault,
-        Some(FtFault::Fault {
+        Some(FtFault::SensorFault {
             status: 0x8001_0000
         })
     );
@@ -162,18 +162,18 @@ fn malformed_datagrams_are_refused() {
     fake.send_raw(&[0u8; 35]);
     assert_eq!(
         ft.read(Instant::ZERO).fault,
-        Some(FtFault::NetFt(NetFtError::Length {
+        Some(FtFault::Decode {
             expected: 36,
             got: 35
-        }))
+        })
     );
     fake.send_raw(&[0u8; 40]);
     assert_eq!(
         ft.read(Instant::ZERO).fault,
-        Some(FtFault::NetFt(NetFtError::Length {
+        Some(FtFault::Decode {
             expected: 36,
             got: 37
-        }))
+        })
     );
 }
 

@@ -13,9 +13,9 @@ use std::net::TcpStream;
 use std::thread;
 use std::time::{Duration, Instant};
 
-use endoctl::meca500::driver::{DriverConfig, DriverError, Homed, LinkState, Meca500};
+use endoctl::host::drivers::meca500::{DriverConfig, DriverError, Homed, LinkState, Meca500};
 use endoctl::meca500::protocol::Command;
-use endoctl::meca500::sim::{Injection, SimConfig, SimError, SimHandle, Simulator};
+use endoctl::host::meca500_sim::{Injection, SimConfig, SimError, SimHandle, Simulator};
 
 const TICK: Duration = Duration::from_millis(10);
 const VEL_TIMEOUT_S: f64 = 0.05;

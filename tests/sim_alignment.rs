@@ -1,9 +1,9 @@
-//! Seeded, short runs of the Table V experiment (`endoctl::sim::alignment`): the hybrid
+//! Seeded, short runs of the Table V experiment (`endoctl::host::sim::alignment`): the hybrid
 //! controller tracks the moving patient, admittance only does not.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
 use endoctl::control::Variant;
-use endoctl::sim::alignment::{AlignmentConfig, AlignmentResult, run};
+use endoctl::host::sim::alignment::{AlignmentConfig, AlignmentResult, run};
 
 fn short(variant: Variant, speed: f64, seed: u64) -> AlignmentResult {
     let mut c = AlignmentConfig::new(seed, variant, speed);

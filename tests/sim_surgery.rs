@@ -1,12 +1,12 @@
-//! Seeded, short runs of the whole procedure (`endoctl::sim::surgery`): the real controller
+//! Seeded, short runs of the whole procedure (`endoctl::host::sim::surgery`): the real controller
 //! against the simulated arm, patient, sensors and canal.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
 use endoctl::nalgebra::Vector3;
-use endoctl::sim::canal::PROTAPER;
-use endoctl::sim::patient::Jerk;
-use endoctl::sim::sensors::Slack;
-use endoctl::sim::surgery::{Surgery, SurgeryConfig};
+use endoctl::host::sim::canal::PROTAPER;
+use endoctl::host::sim::patient::Jerk;
+use endoctl::host::sim::sensors::Slack;
+use endoctl::host::sim::surgery::{Surgery, SurgeryConfig};
 use endoctl::workflow::{Reason, State};
 
 /// One S1 file to a 9 mm working length (about 19 simulated seconds).

@@ -107,6 +107,7 @@
 //! step the plant never saw (and the PD's derivative would kick on the gap).
 
 mod envelope;
+mod ft_input;
 mod following;
 mod speed;
 

@@ -3,7 +3,7 @@
 
 use core::fmt;
 
-use super::ati_pdo::AtiInputs;
+use super::ati_pdo::{AtiInputs, INPUT_LEN};
 use super::ati_scaling::AtiScaling;
 use super::sample::{FtFault, FtSample};
 use super::sequence::SampleSequence;
@@ -108,7 +108,14 @@ impl<T: Real> AtiDecoder<T> {
     pub fn decode(&mut self, now: Instant, image: &[u8]) -> FtSample<T> {
         let inputs = match AtiInputs::decode(image) {
             Ok(inputs) => inputs,
-            Err(e) => return FtSample::link_fault(now, FtFault::Image(e)),
+            // An image fails to decode only on its length (PdoError::Length).
+            Err(_) => {
+                let fault = FtFault::Decode {
+                    expected: INPUT_LEN,
+                    got: image.len(),
+                };
+                return FtSample::link_fault(now, fault);
+            }
         };
         self.decode_inputs(now, &inputs)
     }
@@ -120,7 +127,7 @@ impl<T: Real> AtiDecoder<T> {
     /// let s = AtiScaling::<f64>::new(1, 1, ForceUnit::Newton, TorqueUnit::NewtonMetre)?;
     /// let inputs = AtiInputs { counts: [0; 6], status: AtiStatus::from_raw(1 << 31), sample_counter: 1 };
     /// let sample = AtiDecoder::new(s).decode_inputs(endoctl::Instant::ZERO, &inputs);
-    /// assert_eq!(sample.fault, Some(FtFault::Fault { status: 1 << 31 })); // F6
+    /// assert_eq!(sample.fault, Some(FtFault::SensorFault { status: 1 << 31 })); // F6
     /// # Ok::<(), endoctl::ft::ScalingError>(())
     /// ```
     pub fn decode_inputs(&mut self, now: Instant, inputs: &AtiInputs) -> FtSample<T> {
@@ -133,7 +140,7 @@ impl<T: Real> AtiDecoder<T> {
                 .map(|(axis, (&counts, &max))| FtFault::FullScale { axis, counts, max })
         });
         let fault = if status.faulted() {
-            Some(FtFault::Fault {
+            Some(FtFault::SensorFault {
                 status: status.raw(),
             })
         } else if status.saturated() {
@@ -231,7 +238,7 @@ mod tests {
         assert_eq!(s.to_controller_input(), None);
         assert!(d.decode(Instant::ZERO, &image([0; 6], 0, 8)).is_valid());
         let s = d.decode(Instant::ZERO, &[0u8; 12]);
-        assert!(matches!(s.fault, Some(FtFault::Image(_))));
+        assert!(matches!(s.fault, Some(FtFault::Decode { got: 12, .. })));
         assert_eq!(s.wrench, None);
     }
 }

@@ -2,21 +2,18 @@
 //! bias compensation of the handpiece (Vougioukas 2001), and the ATI sensor codecs: the EtherCAT
 //! F/T process images ([`AtiInputs`], [`AtiOutputs`], [`AtiStatus`], [`AtiScaling`],
 //! [`AtiDecoder`], [`BiasSequencer`]) and the Net F/T UDP records ([`NetFtRecord`],
-//! [`NetFtDecoder`]). Both decoders produce an [`FtSample`] that converts into the controller's
-//! [`WrenchSample`](crate::WrenchSample) input. With `std`, [`ethercat`] drives the sensor over
-//! EtherCAT with ethercrab and [`netft_udp`] over UDP.
+//! [`NetFtDecoder`]). Both decoders produce an [`FtSample`] with a transport-neutral [`FtFault`];
+//! the controller turns it into its [`WrenchSample`](crate::WrenchSample) input
+//! ([`FtSample::to_controller_input`]). The transports (EtherCAT with ethercrab, UDP) are
+//! host-only drivers under `crate::host::drivers` (`std` feature).
 
 mod ati_decoder;
 mod ati_pdo;
 mod ati_scaling;
 mod ati_status;
 mod bias;
-#[cfg(feature = "std")]
-pub mod ethercat;
 mod gravity;
 mod netft;
-#[cfg(feature = "std")]
-pub mod netft_udp;
 mod sample;
 mod sequence;
 mod wrench;

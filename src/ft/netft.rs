@@ -250,11 +250,18 @@ impl<T: Real> NetFtDecoder<T> {
     pub fn decode(&mut self, now: Instant, datagram: &[u8]) -> FtSample<T> {
         let record = match NetFtRecord::decode(datagram) {
             Ok(r) => r,
-            Err(e) => return FtSample::link_fault(now, FtFault::NetFt(e)),
+            // A record fails to decode only on its length (NetFtError::Length).
+            Err(_) => {
+                let fault = FtFault::Decode {
+                    expected: NETFT_RECORD_LEN,
+                    got: datagram.len(),
+                };
+                return FtSample::link_fault(now, fault);
+            }
         };
         let fresh = self.sequence.observe(record.rdt_sequence);
         let fault = if record.status != 0 {
-            Some(FtFault::Fault {
+            Some(FtFault::SensorFault {
                 status: record.status,
             })
         } else {
@@ -334,7 +341,10 @@ mod tests {
         assert!(sample.to_controller_input().unwrap().fault);
         assert!(matches!(
             d.decode(Instant::ZERO, &[1, 2, 3]).fault,
-            Some(FtFault::NetFt(NetFtError::Length { .. }))
+            Some(FtFault::Decode {
+                expected: NETFT_RECORD_LEN,
+                got: 3
+            })
         ));
     }
 }

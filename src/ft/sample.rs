@@ -1,16 +1,14 @@
-//! The output of the F/T codecs and drivers: a timestamped wrench with its validity, in the shape
-//! [`Controller`](crate::Controller) inputs take.
+//! The output of the F/T codecs and drivers: a timestamped wrench with its validity and a
+//! transport-neutral [`FtFault`]. This file imports nothing above the F/T layer: the controller
+//! side converts a sample into its input (`controller/ft_input.rs`).
 
 use core::fmt;
 
 use nalgebra::Vector3;
 
-use super::ati_pdo::PdoError;
 use super::ati_status::AtiStatus;
-use super::netft::NetFtError;
 use super::sequence::SequenceError;
 use super::wrench::Wrench;
-use crate::controller::WrenchSample;
 use crate::num::Real;
 use crate::num::lit;
 use crate::time::Instant;
@@ -19,7 +17,10 @@ use crate::time::Instant;
 /// N·mm.
 pub const NMM_PER_NM: f64 = 1_000.0;
 
-/// Why an F/T sample must not be used.
+/// Why an F/T sample must not be used. Transport-neutral: every codec and driver reports one of
+/// these, and keeps its own typed cause (the EtherCAT driver's `EthercatError` with the working
+/// counter and AL state, the Net F/T codec's [`NetFtError`](super::NetFtError), the UDP
+/// transport's error) for the engineer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum FtFault {
@@ -40,30 +41,22 @@ pub enum FtFault {
         max: i32,
     },
     /// Status bit 31, 29 or 28: fault, calibration checksum or simulated error (F6).
-    Fault {
+    SensorFault {
         /// The raw status word.
         status: u32,
     },
-    /// The process image had the wrong length.
-    Image(PdoError),
-    /// A Net F/T record or request could not be decoded.
-    NetFt(NetFtError),
-    /// EtherCAT working counter below the expected value: the sensor did not process the
-    /// datagram (F1).
-    WorkingCounter {
-        /// Expected working counter.
-        expected: u16,
-        /// Working counter received.
-        received: u16,
-    },
-    /// The sub-device left OP (AL state code as read: 1 INIT, 2 PRE-OP, 4 SAFE-OP, 8 OP; 0 unknown).
-    NotOperational {
-        /// The AL state the sub-device reports.
-        al_state: u8,
+    /// The process image or record received could not be decoded: it has the wrong length.
+    Decode {
+        /// Bytes the image or record has.
+        expected: usize,
+        /// Bytes received.
+        got: usize,
     },
     /// No reply within the transport's timeout (F1).
     Timeout,
-    /// The transport failed in another way (F1); the driver's error has the details.
+    /// The transport failed in another way (F1: e.g. an EtherCAT working counter below the
+    /// expected value, a sub-device out of OP, a socket error); the driver's error has the
+    /// details.
     Link,
 }
 
@@ -76,15 +69,11 @@ impl fmt::Display for FtFault {
                 f,
                 "F/T axis {axis} at full scale ({counts} counts, max {max})"
             ),
-            Self::Fault { status } => write!(f, "F/T sensor fault (status {status:#010x})"),
-            Self::Image(e) => write!(f, "F/T: {e}"),
-            Self::NetFt(e) => write!(f, "F/T: {e}"),
-            Self::WorkingCounter { expected, received } => write!(
-                f,
-                "EtherCAT working counter {received}, expected {expected}"
-            ),
-            Self::NotOperational { al_state } => {
-                write!(f, "F/T sub-device not in OP (AL state {al_state:#04x})")
+            Self::SensorFault { status } => {
+                write!(f, "F/T sensor fault (status {status:#010x})")
+            }
+            Self::Decode { expected, got } => {
+                write!(f, "F/T: expected {expected} bytes, got {got}")
             }
             Self::Timeout => f.write_str("F/T: no reply before the timeout"),
             Self::Link => f.write_str("F/T: transport error"),
@@ -167,55 +156,5 @@ impl<T: Real> FtSample<T> {
             None => self.wrench,
             Some(_) => None,
         }
-    }
-
-    /// The controller's input for this sample:
-    /// - valid → the reading;
-    /// - saturated or at full scale → the reading as read with `saturated` set (F6: the
-    ///   controller halts; the value is never clipped into a "max force");
-    /// - sensor fault → the reading with `fault` set (F6);
-    /// - stale, undecodable or not received → `None`, which the controller treats as missing
-    ///   data (F1: hold, then halt).
-    ///
-    /// ```
-    /// use endoctl::ft::{AtiDecoder, AtiInputs, AtiScaling, AtiStatus, ForceUnit, TorqueUnit};
-    /// use endoctl::Instant;
-    /// let scaling = AtiScaling::<f64>::new(1_000_000, 1_000_000, ForceUnit::Newton, TorqueUnit::NewtonMetre)?;
-    /// let mut dec = AtiDecoder::new(scaling);
-    /// let image = AtiInputs { counts: [0, 0, -400_000, 0, 0, 0], status: AtiStatus::from_raw(0), sample_counter: 1 }.encode();
-    /// let input = dec.decode(Instant::from_micros(2_000), &image).to_controller_input().unwrap();
-    /// assert_eq!((input.raw.force.z, input.saturated, input.fault), (-0.4, false, false));
-    /// # Ok::<(), endoctl::ft::ScalingError>(())
-    /// ```
-    pub fn to_controller_input(&self) -> Option<WrenchSample<T>> {
-        let raw = self.wrench?;
-        let status = self.status.unwrap_or_default();
-        match self.fault {
-            None => Some(WrenchSample {
-                raw,
-                at: self.at,
-                saturated: false,
-                fault: false,
-            }),
-            Some(FtFault::Saturated { .. } | FtFault::FullScale { .. }) => Some(WrenchSample {
-                raw,
-                at: self.at,
-                saturated: true,
-                fault: status.faulted(),
-            }),
-            Some(FtFault::Fault { .. }) => Some(WrenchSample {
-                raw,
-                at: self.at,
-                saturated: status.saturated(),
-                fault: true,
-            }),
-            Some(_) => None,
-        }
-    }
-}
-
-impl<T: Real> From<FtSample<T>> for Option<WrenchSample<T>> {
-    fn from(sample: FtSample<T>) -> Self {
-        sample.to_controller_input()
     }
 }

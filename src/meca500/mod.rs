@@ -22,8 +22,3 @@ pub use kinematics::{
 };
 pub use protocol::{Command, Message, MessageParser, Payload, RobotStatus};
 pub use twist::{JointVelocities, TwistMapper, TwistMapperConfig, singularity_measure};
-
-#[cfg(feature = "std")]
-pub mod driver;
-#[cfg(feature = "std")]
-pub mod sim;

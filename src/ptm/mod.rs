@@ -27,8 +27,6 @@
 //! ```
 
 pub mod algorithm1;
-#[cfg(feature = "std")]
-pub mod design;
 mod error;
 mod geometry;
 mod inverse;

@@ -19,7 +19,7 @@ use std::collections::VecDeque;
 use std::io;
 use std::sync::{Arc, Mutex};
 
-use endoctl::ft::ethercat::FrameTransport;
+use endoctl::host::drivers::ethercat::FrameTransport;
 
 use coe::{Dictionary, SdoRequest};
 use esc::Esc;

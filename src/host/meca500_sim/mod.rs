@@ -13,7 +13,7 @@
 //! bounded in count and time: the server stops by itself after [`SimConfig::max_runtime`].
 //!
 //! ```no_run
-//! use endoctl::meca500::sim::{SimConfig, Simulator};
+//! use endoctl::host::meca500_sim::{SimConfig, Simulator};
 //! let sim = Simulator::start(SimConfig::new("127.0.0.1:0".parse()?))?;
 //! println!("listening on {}", sim.local_addr());
 //! # Ok::<(), Box<dyn std::error::Error>>(())
@@ -85,7 +85,7 @@ impl SimConfig {
     /// Loopback only, 10 min runtime, no log, joints at zero.
     ///
     /// ```
-    /// use endoctl::meca500::sim::SimConfig;
+    /// use endoctl::host::meca500_sim::SimConfig;
     /// let cfg = SimConfig::new("127.0.0.1:0".parse().unwrap());
     /// assert!(!cfg.allow_non_loopback);
     /// ```
@@ -506,7 +506,7 @@ fn timed_pose(code: u16, t_us: u64, pose: [f64; 6]) -> Message {
 /// `q_deg`.
 ///
 /// ```
-/// use endoctl::meca500::sim::pose_of;
+/// use endoctl::host::meca500_sim::pose_of;
 /// let p = pose_of(&[0.0; 6]);
 /// assert!((p[0] - 190.0).abs() < 1e-9 && (p[2] - 308.0).abs() < 1e-9 && (p[4] - 90.0).abs() < 1e-6);
 /// ```

@@ -108,7 +108,7 @@ impl SurgeryConfig {
     /// The defaults above with `seed`.
     ///
     /// ```
-    /// let c = endoctl::sim::surgery::SurgeryConfig::new(1);
+    /// let c = endoctl::host::sim::surgery::SurgeryConfig::new(1);
     /// assert_eq!(c.files.len(), 3);
     /// ```
     pub fn new(seed: u64) -> Self {
@@ -341,7 +341,7 @@ impl Surgery {
     /// Builds the plant, identifies the gravity model and builds the controller.
     ///
     /// ```
-    /// use endoctl::sim::surgery::{Surgery, SurgeryConfig};
+    /// use endoctl::host::sim::surgery::{Surgery, SurgeryConfig};
     /// let mut s = Surgery::new(SurgeryConfig::new(1)).unwrap();
     /// for _ in 0..100 { s.step(); }
     /// assert_eq!(s.state(), endoctl::workflow::State::Idle);

@@ -62,7 +62,7 @@ impl MonteCarloSpec {
     /// uniform in [0, 0.4) mm, guess 20 mm away, tolerance 1e-10 mm, bins of 0.02 mm.
     ///
     /// ```
-    /// use endoctl::ptm::design::{MonteCarloSpec, Placement};
+    /// use endoctl::host::ptm_design::{MonteCarloSpec, Placement};
     /// let p = Placement::table_i();
     /// let s = MonteCarloSpec::paper(p.anchor_pose(&[0.0, 0.0, 14.0].into(), 0.0, 0.0), p.tip_in_base_mm());
     /// assert_eq!(s.draws, 50_000);
@@ -204,7 +204,7 @@ impl MonteCarloReport {
 ///
 /// ```
 /// use endoctl::ptm::Geometry;
-/// use endoctl::ptm::design::{monte_carlo, MonteCarloSpec, Placement};
+/// use endoctl::host::ptm_design::{monte_carlo, MonteCarloSpec, Placement};
 /// let g = Geometry::<f64>::posterior();
 /// let p = Placement::table_i();
 /// let mut spec = MonteCarloSpec::paper(g.nominal_pose(), p.tip_in_base_mm());

@@ -52,7 +52,7 @@ impl CandidateSpec {
     /// The paper-size set: r = 19 mm, θ = 3°, 9°, …, 177° (30 values), 4,060 candidates.
     ///
     /// ```
-    /// use endoctl::ptm::design::CandidateSpec;
+    /// use endoctl::host::ptm_design::CandidateSpec;
     /// let spec = CandidateSpec::paper();
     /// assert_eq!(spec.generate().unwrap().len(), 4060);
     /// ```
@@ -69,7 +69,7 @@ impl CandidateSpec {
     /// A grid of `values` angles evenly spread over [θ_min, θ_max] (at least 3 values).
     ///
     /// ```
-    /// use endoctl::ptm::design::CandidateSpec;
+    /// use endoctl::host::ptm_design::CandidateSpec;
     /// let spec = CandidateSpec::spread(19.0, 0.3, 2.8, 8).unwrap();
     /// assert_eq!(spec.thetas().len(), 8);
     /// assert_eq!(spec.generate().unwrap().len(), 56);
@@ -153,7 +153,7 @@ impl Candidate {
     /// The layout of Eq. 4 for radius r (mm) and θ₁..₃ (rad).
     ///
     /// ```
-    /// use endoctl::ptm::design::{Candidate, CosineSign};
+    /// use endoctl::host::ptm_design::{Candidate, CosineSign};
     /// let c = Candidate::new(19.0, [1.15, 1.23, 2.67], CosineSign::TableI);
     /// assert!((c.anchors[2].z - 16.93).abs() < 0.01); // Table I, posterior a_3
     /// assert!((c.anchors[5].y + 8.63).abs() < 0.01); // a_6 = mirror of a_3 (Table I: −8.62)
@@ -177,7 +177,7 @@ impl Candidate {
     ///
     /// ```
     /// use endoctl::ptm::Geometry;
-    /// use endoctl::ptm::design::Candidate;
+    /// use endoctl::host::ptm_design::Candidate;
     /// let c = Candidate::from_anchors(*Geometry::<f64>::posterior().anchors());
     /// assert!((c.theta_rad[2] - 2.67).abs() < 0.01 && (c.radius_mm - 19.0).abs() < 0.01);
     /// ```

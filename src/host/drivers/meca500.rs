@@ -8,7 +8,7 @@
 //! [`move_joints_vel`](Meca500::move_joints_vel):
 //!
 //! ```compile_fail
-//! use endoctl::meca500::driver::{DriverConfig, Meca500};
+//! use endoctl::host::drivers::meca500::{DriverConfig, Meca500};
 //! let mut robot = Meca500::connect("127.0.0.1:10000".parse().unwrap(), DriverConfig::default()).unwrap();
 //! robot.move_joints_vel(&[0.0; 6]); // not homed: does not compile
 //! ```
@@ -17,8 +17,8 @@
 //!
 //! ```
 //! use std::time::Duration;
-//! use endoctl::meca500::driver::{DriverConfig, Meca500};
-//! use endoctl::meca500::sim::{SimConfig, Simulator};
+//! use endoctl::host::drivers::meca500::{DriverConfig, Meca500};
+//! use endoctl::host::meca500_sim::{SimConfig, Simulator};
 //!
 //! let sim = Simulator::start(SimConfig::new("127.0.0.1:0".parse()?))?;
 //! let robot = Meca500::connect(sim.local_addr(), DriverConfig::default())?;
@@ -200,7 +200,7 @@ impl DriverError {
     /// The robot's message code behind this error, if any.
     ///
     /// ```
-    /// use endoctl::meca500::driver::DriverError;
+    /// use endoctl::host::drivers::meca500::DriverError;
     /// assert_eq!(DriverError::Refused { code: 1005 }.robot_code(), Some(1005));
     /// assert_eq!(DriverError::EStop.robot_code(), Some(3070));
     /// assert_eq!(DriverError::Closed.robot_code(), None);
@@ -589,8 +589,8 @@ impl<S: DriverState> Meca500<S> {
     /// The bring-up state, or [`LinkState::Faulted`] with the latched fault.
     ///
     /// ```
-    /// use endoctl::meca500::driver::{DriverConfig, LinkState, Meca500};
-    /// use endoctl::meca500::sim::{SimConfig, Simulator};
+    /// use endoctl::host::drivers::meca500::{DriverConfig, LinkState, Meca500};
+    /// use endoctl::host::meca500_sim::{SimConfig, Simulator};
     /// let sim = Simulator::start(SimConfig::new("127.0.0.1:0".parse()?))?;
     /// let robot = Meca500::connect(sim.local_addr(), DriverConfig::default())?;
     /// assert_eq!(robot.state(), LinkState::Connected);

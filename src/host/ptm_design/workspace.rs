@@ -40,7 +40,7 @@ impl WorkspaceSpec {
     /// (−5, −2.5, 0, 2.5, 5°: 25 tilts per point), 19 mm half stroke, the S1 cylinder.
     ///
     /// ```
-    /// let s = endoctl::ptm::design::WorkspaceSpec::paper();
+    /// let s = endoctl::host::ptm_design::WorkspaceSpec::paper();
     /// assert_eq!(s.points_per_axis(), 81);
     /// ```
     pub fn paper() -> Self {
@@ -131,7 +131,7 @@ impl WorkspaceReport {
 ///
 /// ```
 /// use endoctl::ptm::Geometry;
-/// use endoctl::ptm::design::{workspace, Placement, WorkspaceSpec};
+/// use endoctl::host::ptm_design::{workspace, Placement, WorkspaceSpec};
 /// let mut spec = WorkspaceSpec::paper();
 /// spec.step_mm = 4.0;
 /// let r = workspace(&Geometry::<f64>::posterior(), &Placement::table_i(), &spec).unwrap();

@@ -151,7 +151,7 @@ impl RobotModel {
     /// A deactivated, not homed robot at joints `q_deg` (degrees), clock at 0.
     ///
     /// ```
-    /// use endoctl::meca500::sim::RobotModel;
+    /// use endoctl::host::meca500_sim::RobotModel;
     /// let robot = RobotModel::new([0.0; 6]);
     /// assert!(!robot.status().activated);
     /// assert_eq!(robot.time_us(), 0);
@@ -469,7 +469,7 @@ impl RobotModel {
     /// [`MAX_STEP_S`] of one step is not integrated (the clock still advances).
     ///
     /// ```
-    /// use endoctl::meca500::sim::RobotModel;
+    /// use endoctl::host::meca500_sim::RobotModel;
     /// let mut robot = RobotModel::new([0.0; 6]);
     /// let mut sink = |_| {};
     /// robot.activate(&mut sink);

@@ -11,7 +11,7 @@ use std::io;
 use std::net::{SocketAddr, UdpSocket};
 use std::time::Duration as StdDuration;
 
-use super::{
+use crate::ft::{
     AtiScaling, FtFault, FtSample, NETFT_RECORD_LEN, NetFtCommand, NetFtDecoder, NetFtRequest,
 };
 use crate::num::Real;
@@ -66,12 +66,12 @@ impl<T: Real> NetFtUdp<T> {
     /// (default 1,000,000 each); `read_timeout` > 0 bounds every [`NetFtUdp::read`].
     ///
     /// ```no_run
-    /// use endoctl::ft::netft_udp::NetFtUdp;
+    /// use endoctl::host::drivers::netft_udp::NetFtUdp;
     /// use endoctl::ft::{AtiScaling, ForceUnit, TorqueUnit};
     /// let s = AtiScaling::<f64>::new(1_000_000, 1_000_000, ForceUnit::Newton, TorqueUnit::NewtonMetre).unwrap();
     /// let mut ft = NetFtUdp::connect("192.168.1.1:49152".parse().unwrap(), s, std::time::Duration::from_millis(2))?;
     /// let sample = ft.read(endoctl::Instant::ZERO);
-    /// # let _ = sample; Ok::<(), endoctl::ft::netft_udp::NetFtUdpError>(())
+    /// # let _ = sample; Ok::<(), endoctl::host::drivers::netft_udp::NetFtUdpError>(())
     /// ```
     pub fn connect(
         sensor: SocketAddr,
@@ -115,7 +115,7 @@ impl<T: Real> NetFtUdp<T> {
     /// The newest record received by `now`'s cycle, decoded; blocks for at most the read timeout.
     ///
     /// ```no_run
-    /// # fn tick(ft: &mut endoctl::ft::netft_udp::NetFtUdp<f64>, now: endoctl::Instant) {
+    /// # fn tick(ft: &mut endoctl::host::drivers::netft_udp::NetFtUdp<f64>, now: endoctl::Instant) {
     /// let input = ft.read(now).to_controller_input(); // None = F1 (timeout or stale)
     /// # let _ = input; }
     /// ```

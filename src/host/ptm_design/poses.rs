@@ -26,7 +26,7 @@ impl Placement {
     /// ```
     /// use endoctl::nalgebra::Vector3;
     /// use endoctl::ptm::Geometry;
-    /// use endoctl::ptm::design::Placement;
+    /// use endoctl::host::ptm_design::Placement;
     /// let p = Placement::table_i();
     /// let pose = p.anchor_pose(&Vector3::new(0.0, 0.0, 14.0), 0.0, 0.0);
     /// let nominal = Geometry::<f64>::posterior().nominal_pose();
@@ -45,7 +45,7 @@ impl Placement {
     ///
     /// ```
     /// use endoctl::nalgebra::Isometry3;
-    /// use endoctl::ptm::design::Placement;
+    /// use endoctl::host::ptm_design::Placement;
     /// let p = Placement::new(Isometry3::identity(), Isometry3::identity());
     /// assert_eq!(p.anchor_pose(&Default::default(), 0.0, 0.0), Isometry3::identity());
     /// ```
@@ -146,7 +146,7 @@ impl PoseSetSpec {
     /// 29 depths × 137 lateral points × 317 tilts = 1,259,441 poses (the paper: "1.2 million").
     ///
     /// ```
-    /// use endoctl::ptm::design::PoseSetSpec;
+    /// use endoctl::host::ptm_design::PoseSetSpec;
     /// let s = PoseSetSpec::paper();
     /// assert_eq!(s.position_count(), 29 * 137);
     /// assert_eq!(s.tilt_count(), 317);
@@ -158,7 +158,7 @@ impl PoseSetSpec {
     /// The S1 cylinder at the given resolution (mm, deg).
     ///
     /// ```
-    /// use endoctl::ptm::design::PoseSetSpec;
+    /// use endoctl::host::ptm_design::PoseSetSpec;
     /// assert_eq!(PoseSetSpec::s1(4.0, 5.0).tilt_count(), 13);
     /// ```
     pub fn s1(position_step_mm: f64, angle_step_deg: f64) -> Self {
@@ -270,7 +270,7 @@ impl PoseSet {
     /// Samples `spec` through `placement`.
     ///
     /// ```
-    /// use endoctl::ptm::design::{Placement, PoseSet, PoseSetSpec};
+    /// use endoctl::host::ptm_design::{Placement, PoseSet, PoseSetSpec};
     /// let set = PoseSet::new(PoseSetSpec::s1(2.0, 5.0), Placement::table_i()).unwrap();
     /// assert_eq!(set.len(), set.positions().len() * set.tilts().len());
     /// ```

@@ -75,7 +75,7 @@ impl Jerk {
     ///
     /// ```
     /// use endoctl::nalgebra::Vector3;
-    /// let j = endoctl::sim::patient::Jerk { at_s: 1.0, duration_s: 0.5, displacement_mm: Vector3::new(0.0, 4.0, 0.0) };
+    /// let j = endoctl::host::sim::patient::Jerk { at_s: 1.0, duration_s: 0.5, displacement_mm: Vector3::new(0.0, 4.0, 0.0) };
     /// assert!((j.peak_speed_mm_s() - 4.0 * std::f64::consts::PI).abs() < 1e-12);
     /// ```
     pub fn peak_speed_mm_s(&self) -> f64 {
@@ -111,7 +111,7 @@ impl Motion {
     /// for `horizon_s` seconds, from `noise`.
     ///
     /// ```
-    /// use endoctl::sim::{Noise, patient::Motion};
+    /// use endoctl::host::sim::{Noise, patient::Motion};
     /// let m = Motion::random(20.0, 1.8, 100.0, &mut Noise::new(1));
     /// let p = |t: f64| m.offset(t).translation.vector;
     /// let (mut sum, mut max) = (0.0_f64, 0.0_f64);

@@ -3,8 +3,8 @@
 //! builds its own PTM for another tooth or another handpiece.
 //!
 //! Everything here is `f64`, host-only and parallel across cores (rayon); long runs can draw a
-//! progress bar on stderr (indicatif). The core kinematics ([`Geometry`](super::Geometry),
-//! [`Solver`](super::Solver)) are reused; the search has its own fast per-pose kernel
+//! progress bar on stderr (indicatif). The core kinematics ([`Geometry`](crate::ptm::Geometry),
+//! [`Solver`](crate::ptm::Solver)) are reused; the search has its own fast per-pose kernel
 //! ([`evaluate`]).
 //!
 //! # Frames and placement
@@ -21,7 +21,7 @@
 //! ([`Placement::table_i`]) puts the tip at (−10, 0, 0) mm in {B} with the file along −x of {B},
 //! and the canal entrance 14 mm in front of the anchor plane (x = +14 mm in {A}) with the canal
 //! along −x of {A}: with the tip at the middle of the 28 mm cylinder and no tilt, ᴮT_A is exactly
-//! [`Geometry::nominal_pose`](super::Geometry::nominal_pose), so the design tools sample the same
+//! [`Geometry::nominal_pose`](crate::ptm::Geometry::nominal_pose), so the design tools sample the same
 //! workspace that the tracker's tests use (the cylinder along x of {B}, centred on the nominal
 //! pose), now with roll and pitch about the file tip. The registered string lengths l₀ (stroke
 //! reference) are those of that middle pose.
@@ -30,7 +30,7 @@
 //! cond(J_l) is the 1-norm condition number ‖J_s‖₁‖J_s⁻¹‖₁ of the Jacobian with its rotation
 //! columns divided by the lever L = 19 mm (the anchor radius r of Eq. 4, which is the RMS anchor
 //! radius of every candidate): exactly the quantity the tracker's F4 test uses
-//! ([`kinematics::condition_number_1`](super::kinematics::condition_number_1)), so "cond > 1000"
+//! ([`kinematics::condition_number_1`](crate::ptm::kinematics::condition_number_1)), so "cond > 1000"
 //! means the same in design and in operation. The 2-norm value by SVD is available as a slower
 //! alternative ([`ConditionMeasure::TwoNormSvd`]); for a 6 × 6 matrix the two lie within a factor
 //! of 6 of each other.
@@ -47,7 +47,7 @@ pub mod workspace;
 
 use core::fmt;
 
-use super::PtmError;
+use crate::ptm::PtmError;
 
 pub use candidates::{Candidate, CandidateSpec, CosineSign};
 pub use evaluate::{ConditionMeasure, DesignModel, Handpiece, PAIRS, Pair, PoseEval};
@@ -69,7 +69,7 @@ pub enum DesignError {
         /// The offending field, e.g. `"PoseSetSpec::position_step_mm"`.
         field: &'static str,
     },
-    /// A candidate's anchors (or the base points) do not form a valid [`Geometry`](super::Geometry).
+    /// A candidate's anchors (or the base points) do not form a valid [`Geometry`](crate::ptm::Geometry).
     Geometry(PtmError),
 }
 

@@ -72,7 +72,7 @@ impl AlignmentConfig {
     ///
     /// ```
     /// use endoctl::control::Variant;
-    /// let c = endoctl::sim::alignment::AlignmentConfig::new(1, Variant::Hybrid, 2.5);
+    /// let c = endoctl::host::sim::alignment::AlignmentConfig::new(1, Variant::Hybrid, 2.5);
     /// assert!((c.duration_s - 50.265).abs() < 1e-3);
     /// ```
     pub fn new(seed: u64, variant: Variant, speed_mm_s: f64) -> Self {
@@ -135,7 +135,7 @@ pub struct AlignmentResult {
 ///
 /// ```
 /// use endoctl::control::Variant;
-/// use endoctl::sim::alignment::{AlignmentConfig, run};
+/// use endoctl::host::sim::alignment::{AlignmentConfig, run};
 /// let mut c = AlignmentConfig::new(1, Variant::Hybrid, 2.5);
 /// c.duration_s = 3.0;
 /// c.skip_s = 1.0;

@@ -42,7 +42,7 @@ impl TrajectorySpec {
     /// The paper's test: 5000 s at 100 Hz, ≤ 2.5 mm/s, tilt rate ≤ 5°/s, the S1 cylinder and cone.
     ///
     /// ```
-    /// let s = endoctl::ptm::design::TrajectorySpec::paper();
+    /// let s = endoctl::host::ptm_design::TrajectorySpec::paper();
     /// assert_eq!((s.duration_s / s.dt_s).round() as usize, 500_000);
     /// ```
     pub fn paper() -> Self {
@@ -134,7 +134,7 @@ fn waypoint(rng: &mut SplitMix64, r: &PoseSetSpec) -> Waypoint {
 ///
 /// ```
 /// use endoctl::ptm::Geometry;
-/// use endoctl::ptm::design::{interference, Handpiece, Placement, TrajectorySpec};
+/// use endoctl::host::ptm_design::{interference, Handpiece, Placement, TrajectorySpec};
 /// let mut spec = TrajectorySpec::paper();
 /// spec.duration_s = 20.0;
 /// let g = Geometry::<f64>::posterior();

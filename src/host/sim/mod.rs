@@ -68,7 +68,7 @@ pub fn file_in_base() -> Isometry3<f64> {
 /// The frames of the module docs.
 ///
 /// ```
-/// let f = endoctl::sim::frames();
+/// let f = endoctl::host::sim::frames();
 /// let b_f = f.file_in_base();
 /// let z_f_in_b = b_f.rotation * endoctl::nalgebra::Vector3::z();
 /// assert!((z_f_in_b.x + 1.0).abs() < 1e-12); // the file points along −x of {B}
@@ -106,7 +106,7 @@ impl Noise {
     /// A source from a seed.
     ///
     /// ```
-    /// let (mut a, mut b) = (endoctl::sim::Noise::new(7), endoctl::sim::Noise::new(7));
+    /// let (mut a, mut b) = (endoctl::host::sim::Noise::new(7), endoctl::host::sim::Noise::new(7));
     /// assert_eq!(a.normal(), b.normal());
     /// ```
     pub fn new(seed: u64) -> Self {
@@ -132,7 +132,7 @@ impl Noise {
 /// (2.0, −1.5, 0.8) N·mm.
 ///
 /// ```
-/// assert!((endoctl::sim::handpiece_load().unwrap().mass_kg() - 0.22).abs() < 1e-12);
+/// assert!((endoctl::host::sim::handpiece_load().unwrap().mass_kg() - 0.22).abs() < 1e-12);
 /// ```
 pub fn handpiece_load() -> Result<GravityModel<f64>, crate::ft::GravityError> {
     GravityModel::new(

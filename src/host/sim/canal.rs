@@ -106,7 +106,7 @@ impl FileSpec {
     /// Diameter at `u_mm` from the tip, mm (0 beyond the tip, constant past 16 mm).
     ///
     /// ```
-    /// let s1 = endoctl::sim::canal::PROTAPER[0];
+    /// let s1 = endoctl::host::sim::canal::PROTAPER[0];
     /// assert!((s1.diameter_mm(0.0) - 0.17).abs() < 1e-12);
     /// assert!(s1.diameter_mm(14.0) > 1.1);
     /// ```
@@ -264,7 +264,7 @@ impl Canal {
     /// A canal from its spec, hardness drawn from `noise`.
     ///
     /// ```
-    /// use endoctl::sim::{Noise, canal::{Canal, CanalSpec, ContactParams}};
+    /// use endoctl::host::sim::{Noise, canal::{Canal, CanalSpec, ContactParams}};
     /// let c = Canal::new(CanalSpec::training(), ContactParams::default(), &mut Noise::new(1));
     /// assert!(c.volume_mm3() > 0.8 && c.volume_mm3() < 2.0);
     /// ```
@@ -365,7 +365,7 @@ impl Canal {
     ///
     /// ```
     /// use endoctl::nalgebra::Isometry3;
-    /// use endoctl::sim::{FILE_TIP_MM, Noise, canal::{Canal, CanalSpec, ContactParams, PROTAPER}};
+    /// use endoctl::host::sim::{FILE_TIP_MM, Noise, canal::{Canal, CanalSpec, ContactParams, PROTAPER}};
     /// let mut canal = Canal::new(CanalSpec::training(), ContactParams::default(), &mut Noise::new(1));
     /// let s1 = PROTAPER[0];
     /// // Tip 9 mm down the canal axis: the file is wedged, the canal pushes it back (f_z < 0).

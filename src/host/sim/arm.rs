@@ -54,8 +54,8 @@ impl Arm {
     /// An arm at rest at joints `q` (rad).
     ///
     /// ```
-    /// use endoctl::sim::arm::{Arm, ArmConfig};
-    /// let mut arm = Arm::new(ArmConfig::default(), endoctl::sim::Q0);
+    /// use endoctl::host::sim::arm::{Arm, ArmConfig};
+    /// let mut arm = Arm::new(ArmConfig::default(), endoctl::host::sim::Q0);
     /// arm.command(Some([0.1, 0.0, 0.0, 0.0, 0.0, 0.0]));
     /// arm.advance(0.002); // latency: not applied yet
     /// arm.command(Some([0.1, 0.0, 0.0, 0.0, 0.0, 0.0]));

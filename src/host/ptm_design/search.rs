@@ -246,7 +246,7 @@ enum Verdict {
 /// Evaluates one candidate over `poses` (screening pass, then the full pass).
 ///
 /// ```
-/// use endoctl::ptm::design::*;
+/// use endoctl::host::ptm_design::*;
 /// let poses = PoseSet::new(PoseSetSpec::s1(4.0, 5.0), Placement::table_i()).unwrap();
 /// let c = Candidate::new(19.0, [1.15, 1.23, 2.67], CosineSign::TableI);
 /// let r = evaluate_candidate(&c, &poses, &SearchConfig::default()).unwrap();
@@ -372,7 +372,7 @@ fn evaluate_checked(
 /// Evaluates every candidate over `poses` in parallel and picks the smallest loss.
 ///
 /// ```
-/// use endoctl::ptm::design::*;
+/// use endoctl::host::ptm_design::*;
 /// let poses = PoseSet::new(PoseSetSpec::s1(4.0, 5.0), Placement::table_i()).unwrap();
 /// let candidates = CandidateSpec::spread(19.0, 0.5, 2.9, 6).unwrap().generate().unwrap();
 /// let report = search(&candidates, &poses, &SearchConfig::default()).unwrap();

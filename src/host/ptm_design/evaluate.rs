@@ -122,7 +122,7 @@ impl Handpiece {
     /// [`Placement::table_i`]: super::Placement::table_i
     ///
     /// ```
-    /// use endoctl::ptm::design::Handpiece;
+    /// use endoctl::host::ptm_design::Handpiece;
     /// let h = Handpiece::table_i_default();
     /// assert!(h.validate().is_ok());
     /// let e = h.edges();
@@ -141,7 +141,7 @@ impl Handpiece {
     ///
     /// ```
     /// use endoctl::nalgebra::Vector3;
-    /// use endoctl::ptm::design::Handpiece;
+    /// use endoctl::host::ptm_design::Handpiece;
     /// let h = Handpiece::new(Vector3::zeros(), Vector3::new(30.0, 0.0, 0.0), 8.0, 0.0);
     /// assert!(h.edges().iter().all(|(a, _)| (a.norm() - 8.0).abs() < 1e-12));
     /// ```
@@ -287,7 +287,7 @@ impl DesignModel {
     ///
     /// ```
     /// use endoctl::ptm::Geometry;
-    /// use endoctl::ptm::design::{ConditionMeasure, DesignModel, Handpiece};
+    /// use endoctl::host::ptm_design::{ConditionMeasure, DesignModel, Handpiece};
     /// let g = Geometry::<f64>::posterior();
     /// let m = DesignModel::new(&g, &Handpiece::table_i_default(), &g.nominal_pose()).unwrap();
     /// let e = m.evaluate_pose(&g.nominal_pose(), ConditionMeasure::OneNorm);
@@ -929,7 +929,7 @@ pub(crate) fn segment_distance(
 ///
 /// ```
 /// use endoctl::nalgebra::Vector3;
-/// use endoctl::ptm::design::evaluate::segment_distance_mm;
+/// use endoctl::host::ptm_design::evaluate::segment_distance_mm;
 /// let d = segment_distance_mm(&Vector3::zeros(), &Vector3::x(), &Vector3::new(0.5, 2.0, 0.0), &Vector3::new(0.5, 3.0, 0.0));
 /// assert!((d - 2.0).abs() < 1e-12);
 /// ```
@@ -958,7 +958,7 @@ pub fn to_rows(m: &Matrix6<f64>) -> [[f64; 6]; 6] {
 /// (exposed for tests and the bench).
 ///
 /// ```
-/// use endoctl::ptm::design::evaluate::condition_number_1;
+/// use endoctl::host::ptm_design::evaluate::condition_number_1;
 /// let mut a = [[0.0; 6]; 6];
 /// for (i, row) in a.iter_mut().enumerate() { row[i] = (i + 1) as f64; }
 /// assert!((condition_number_1(&a) - 6.0).abs() < 1e-12);

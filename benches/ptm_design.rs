@@ -21,12 +21,12 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use endoctl::nalgebra::Isometry3;
 use endoctl::host::ptm_design::evaluate::{condition_number_1, condition_number_2_svd, to_rows};
 use endoctl::host::ptm_design::{
     Candidate, ConditionMeasure, CosineSign, DesignModel, Handpiece, Placement, PoseSet,
     PoseSetSpec, SearchConfig, evaluate_candidate,
 };
+use endoctl::nalgebra::Isometry3;
 use endoctl::ptm::{Geometry, kinematics};
 
 fn poses() -> (PoseSet, Vec<Isometry3<f64>>) {

@@ -20,9 +20,9 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant as StdInstant};
 
 use endoctl::Instant;
+use endoctl::ft::{AtiScaling, ForceUnit, FtSample, NETFT_DEFAULT_COUNTS, TorqueUnit};
 use endoctl::host::drivers::ethercat::{EthercatConfig, EthercatFt};
 use endoctl::host::drivers::netft_udp::NetFtUdp;
-use endoctl::ft::{AtiScaling, ForceUnit, FtSample, NETFT_DEFAULT_COUNTS, TorqueUnit};
 
 const PERIOD: Duration = Duration::from_millis(2);
 

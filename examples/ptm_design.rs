@@ -22,8 +22,8 @@ use std::error::Error;
 use std::fmt::Write as _;
 use std::time::Instant;
 
-use endoctl::ptm::Geometry;
 use endoctl::host::ptm_design::*;
+use endoctl::ptm::Geometry;
 use plotters::prelude::*;
 
 const PAPER_THETA: [f64; 3] = [1.15, 1.23, 2.67];

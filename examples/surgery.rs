@@ -26,11 +26,11 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use endoctl::nalgebra::Vector3;
 use endoctl::host::sim::canal::PROTAPER;
 use endoctl::host::sim::patient::Jerk;
 use endoctl::host::sim::sensors::Slack;
 use endoctl::host::sim::surgery::{AuditEntry, Record, Summary, Surgery, SurgeryConfig};
+use endoctl::nalgebra::Vector3;
 use endoctl::workflow::State;
 use plotters::prelude::*;
 

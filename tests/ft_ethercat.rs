@@ -18,10 +18,10 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant as StdInstant};
 
 use endoctl::Instant;
+use endoctl::ft::{CalibrationLayout, ForceUnit, FtFault, FtSample, SequenceError, TorqueUnit};
 use endoctl::host::drivers::ethercat::{
     ABORT_OBJECT_DOES_NOT_EXIST, EthercatConfig, EthercatError, EthercatFt,
 };
-use endoctl::ft::{CalibrationLayout, ForceUnit, FtFault, FtSample, SequenceError, TorqueUnit};
 use fake_ati::{FakeAti, FakeConfig, FakeLink, esc};
 
 const LBF: f64 = 4.448_221_615_260_5;

@@ -13,11 +13,11 @@ use std::net::UdpSocket;
 use std::time::{Duration, Instant as StdInstant};
 
 use endoctl::Instant;
-use endoctl::host::drivers::netft_udp::{NetFtUdp, NetFtUdpError};
 use endoctl::ft::{
-    AtiScaling, ForceUnit, FtFault, NETFT_DEFAULT_COUNTS, NetFtCommand, NetFtRecord,
-    NetFtRequest, SequenceError, TorqueUnit,
+    AtiScaling, ForceUnit, FtFault, NETFT_DEFAULT_COUNTS, NetFtCommand, NetFtRecord, NetFtRequest,
+    SequenceError, TorqueUnit,
 };
+use endoctl::host::drivers::netft_udp::{NetFtUdp, NetFtUdpError};
 
 /// The fake sensor: a loopback socket the test drives datagram by datagram.
 struct FakeNetFt {

@@ -14,8 +14,8 @@ use std::thread;
 use std::time::{Duration, Instant};
 
 use endoctl::host::drivers::meca500::{DriverConfig, DriverError, Homed, LinkState, Meca500};
-use endoctl::meca500::protocol::Command;
 use endoctl::host::meca500_sim::{Injection, SimConfig, SimError, SimHandle, Simulator};
+use endoctl::meca500::protocol::Command;
 
 const TICK: Duration = Duration::from_millis(10);
 const VEL_TIMEOUT_S: f64 = 0.05;

@@ -9,11 +9,11 @@
     clippy::indexing_slicing
 )]
 
-use endoctl::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use endoctl::host::ptm_design::evaluate::{
     condition_number_1, condition_number_2_svd, segment_distance_mm, to_rows,
 };
 use endoctl::host::ptm_design::*;
+use endoctl::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use endoctl::ptm::{Geometry, kinematics};
 
 const R: f64 = 19.0;

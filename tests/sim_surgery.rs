@@ -2,11 +2,11 @@
 //! against the simulated arm, patient, sensors and canal.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
-use endoctl::nalgebra::Vector3;
 use endoctl::host::sim::canal::PROTAPER;
 use endoctl::host::sim::patient::Jerk;
 use endoctl::host::sim::sensors::Slack;
 use endoctl::host::sim::surgery::{Surgery, SurgeryConfig};
+use endoctl::nalgebra::Vector3;
 use endoctl::workflow::{Reason, State};
 
 /// One S1 file to a 9 mm working length (about 19 simulated seconds).

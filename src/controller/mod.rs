@@ -107,8 +107,8 @@
 //! step the plant never saw (and the PD's derivative would kick on the gap).
 
 mod envelope;
-mod ft_input;
 mod following;
+mod ft_input;
 mod speed;
 
 pub use envelope::{Envelope, EnvelopeAxis, EnvelopeViolation};

@@ -11,7 +11,7 @@
 //! - [`arm`]: the one simulated Meca500 arm (joint integration, limits and stop margin, a seizing
 //!   joint) that the protocol simulator and the plant both move.
 
-
+pub mod arm;
 pub mod drivers;
 pub mod meca500_sim;
 pub mod ptm_design;

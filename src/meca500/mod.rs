@@ -1,12 +1,13 @@
 //! The Mecademic Meca500 R3 arm: kinematics (modified DH, geometric Jacobian, the twist → joint
-//! velocity mapping of Eq. 1) and the text protocol codec, both `no_std`; with the `std` feature,
-//! the blocking TCP [`driver`] and the protocol simulator [`sim`] that Mecademic's own Python
-//! client accepts.
+//! velocity mapping of Eq. 1), the one direction-preserving joint-speed clamp
+//! ([`JointSpeedLimits`]) and the text protocol codec, all `no_std`. The TCP driver and the
+//! protocol simulator are host-only (`crate::host::drivers::meca500`, `crate::host::meca500_sim`).
 //!
 //! Facts about the robot (DH table, joint limits, protocol codes) are collected in the project's
 //! `docs/meca500.md` specification; each file cites what it uses.
 
 pub mod euler;
+mod joint_speed;
 pub mod kinematics;
 pub mod protocol;
 pub mod twist;
@@ -15,6 +16,7 @@ pub use euler::{
     euler_xyz_deg_from_rotation, euler_xyz_from_rotation, gimbal_threshold, mecademic_from_pose,
     pose_from_mecademic, rotation_from_euler_xyz, rotation_from_euler_xyz_deg,
 };
+pub use joint_speed::{ClampedSpeeds, JointSpeedLimits};
 pub use kinematics::{
     Chain, DOF, JOINT_LIMITS_DEG, JOINT_LIMITS_RAD, JOINT_SPEED_LIMITS_DEG_S,
     JOINT_SPEED_LIMITS_RAD_S, KinematicsError, MDH_R3, MdhRow, check_joints, flange_pose,

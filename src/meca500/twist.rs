@@ -66,9 +66,9 @@
 
 use nalgebra::{Isometry3, Matrix3, Vector3, Vector6};
 
+use super::joint_speed::{ClampedSpeeds, JointSpeedLimits};
 use super::kinematics::{
-    Chain, DOF, Frames, JOINT_SPEED_LIMITS_RAD_S, KinematicsError, LinkTable, check_finite_joints,
-    frames, frames_with,
+    Chain, DOF, Frames, KinematicsError, LinkTable, check_finite_joints, frames, frames_with,
 };
 use crate::num::Real;
 use crate::num::{lit, to_f32};
@@ -186,8 +186,7 @@ pub struct TwistMapper<T: Real> {
     p_rf: Vector3<T>,
     inv_length: T,
     min_singularity: T,
-    qd_max: [T; DOF],
-    inv_qd_max: [T; DOF],
+    speed_limits: JointSpeedLimits<T>,
     table: LinkTable<T>,
 }
 
@@ -205,14 +204,13 @@ impl<T: Real> TwistMapper<T> {
     /// ```
     pub fn new(config: &TwistMapperConfig<T>) -> Result<Self, KinematicsError> {
         config.validate()?;
-        let qd_max = JOINT_SPEED_LIMITS_RAD_S.map(|x| lit::<T>(x) * config.speed_fraction);
+        let speed_limits = JointSpeedLimits::r3(config.speed_fraction)?;
         Ok(Self {
             r_rf: *config.flange_to_file.rotation.to_rotation_matrix().matrix(),
             p_rf: config.flange_to_file.translation.vector,
             inv_length: T::one() / config.length_scale_mm,
             min_singularity: config.min_singularity,
-            qd_max,
-            inv_qd_max: qd_max.map(|x| T::one() / x),
+            speed_limits,
             table: LinkTable::new(),
         })
     }
@@ -256,7 +254,7 @@ impl<T: Real> TwistMapper<T> {
     /// assert!((m.speed_limits_rad_s()[0] - 150f64.to_radians()).abs() < 1e-12);
     /// ```
     pub fn speed_limits_rad_s(&self) -> [T; DOF] {
-        self.qd_max
+        self.speed_limits.max()
     }
 
     /// The flange twist ξ = (v_flange mm/s, ω rad/s), base axes, implied by the file twist
@@ -357,26 +355,13 @@ impl<T: Real> TwistMapper<T> {
         if let Some(i) = qd.iter().position(|x| !x.is_finite()) {
             return Err(KinematicsError::NonFiniteOutput { joint: i as u8 });
         }
-        let mut ratio = T::one();
-        let mut limiting_joint = None;
-        for (i, (x, inv)) in qd.iter().zip(&self.inv_qd_max).enumerate() {
-            let r = x.abs() * *inv;
-            if r > ratio {
-                ratio = r;
-                limiting_joint = Some(i as u8);
-            }
-        }
-        let scale = if limiting_joint.is_some() {
-            T::one() / ratio
-        } else {
-            T::one()
-        };
-        let mut qd_rad_s = [T::zero(); DOF];
-        for ((out, x), lim) in qd_rad_s.iter_mut().zip(qd.iter()).zip(&self.qd_max) {
-            // The clamp only absorbs the last rounding of x · scale (|x · scale| ≤ lim exactly in
-            // real arithmetic); both operands are finite here.
-            *out = (*x * scale).max(-*lim).min(*lim);
-        }
+        let ClampedSpeeds {
+            qd: qd_rad_s,
+            scale,
+            limiting_joint,
+        } = self
+            .speed_limits
+            .clamp(&[qd.x, qd.y, qd.z, qd.w, qd.a, qd.b]);
         Ok(JointVelocities {
             qd_rad_s,
             scale,

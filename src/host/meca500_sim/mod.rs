@@ -1,4 +1,4 @@
-//! std only: a Meca500 R3 protocol simulator server that Mecademic's official client accepts.
+//! Host only (std): a Meca500 R3 protocol simulator server that Mecademic's official client accepts.
 //!
 //! [`Simulator::start`] binds a loopback TCP port and serves the control protocol of firmware
 //! 9.3 (`docs/meca500.md`): the welcome `[3000]`, the exchange mecademicpy's `Connect()` needs, the
@@ -24,8 +24,8 @@ use std::{eprintln, format};
 mod model;
 
 pub use model::{
-    ACCEL_PER_SPEED_LIMIT, CART_SPEED_LIMITS, DEFAULT_VEL_TIMEOUT_S, LIMIT_MARGIN_DEG, MAX_STEP_S,
-    MAX_SUBSTEP_S, Out, QUEUE_CAPACITY, RobotModel, joint_velocities_for_twist, limit_joint_speeds,
+    ACCEL_PER_SPEED_LIMIT, CART_SPEED_LIMITS, DEFAULT_VEL_TIMEOUT_S, MAX_STEP_S, MAX_SUBSTEP_S,
+    Out, QUEUE_CAPACITY, RobotModel, joint_velocities_for_twist,
 };
 
 use std::collections::VecDeque;

@@ -1,4 +1,6 @@
-//! std only: the simulated robot itself, a pure state machine stepped by `(state, dt)`.
+//! Host only: the simulated robot itself, a pure state machine stepped by `(state, dt)`. Its
+//! joints are the shared arm model ([`ArmModel`], `crate::host::arm`), which it moves with the
+//! R3 acceleration limit; it owns activation, homing, errors, pause and the motion queue.
 //!
 //! [`RobotModel`] knows nothing about sockets or clocks: the server feeds it commands and the
 //! elapsed time, and it answers with [`Out`] events and its [`RobotStatus`]. Tests can drive it
@@ -8,7 +10,8 @@
 //! homed) or 1011 (in error); `MoveJointsVel` is queued, clamped to the R3 joint speed limits
 //! (the whole vector is scaled so the direction is kept), and followed for the velocity timeout
 //! (default 0.050 s) after which the joints ramp to zero; each joint halts
-//! [`LIMIT_MARGIN_DEG`] before its limit instead of raising an error; `MoveLinVelWrf` /
+//! [`LIMIT_MARGIN_DEG`](crate::host::arm::LIMIT_MARGIN_DEG) before its limit instead of raising
+//! an error; `MoveLinVelWrf` /
 //! `MoveLinVelTrf` are clamped to the Cartesian speed limits and followed through the Jacobian
 //! ([`joint_velocities_for_twist`]); checkpoints are reached when the queue gets to them and the
 //! robot stands still.
@@ -19,10 +22,8 @@ use std::prelude::rust_2024::*;
 use crate::meca500::protocol::RobotStatus;
 use nalgebra::{Vector3, Vector6};
 
-use crate::meca500::{JOINT_LIMITS_DEG, JOINT_SPEED_LIMITS_DEG_S, flange_pose_and_jacobian};
-
-/// A joint in velocity mode halts this far (degrees) inside its limit.
-pub const LIMIT_MARGIN_DEG: f64 = 0.1;
+use crate::host::arm::{Acceleration, ArmModel};
+use crate::meca500::{JointSpeedLimits, flange_pose_and_jacobian};
 /// Commands the motion queue holds before refusing with `[1000]` (buffer full).
 pub const QUEUE_CAPACITY: usize = 1024;
 /// Default velocity timeout (s).
@@ -82,10 +83,10 @@ pub fn joint_velocities_for_twist(q_deg: &[f64; 6], twist: &[f64; 6], tool: bool
     };
     let x = Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z);
     match j.lu().solve(&x) {
-        Some(qd) if qd.iter().all(|x| x.is_finite()) => {
-            let qd_deg = [qd.x, qd.y, qd.z, qd.w, qd.a, qd.b].map(f64::to_degrees);
-            limit_joint_speeds(&qd_deg)
-        }
+        Some(qd) if qd.iter().all(|x| x.is_finite()) => JointSpeedLimits::r3_full_speed()
+            .clamp(&[qd.x, qd.y, qd.z, qd.w, qd.a, qd.b])
+            .qd
+            .map(f64::to_degrees),
         _ => [0.0; 6],
     }
 }
@@ -108,8 +109,7 @@ pub struct RobotModel {
     error: Option<u16>,
     estop: bool,
     paused: bool,
-    q_deg: [f64; 6],
-    qd_deg_s: [f64; 6],
+    arm: ArmModel,
     cmd: Vel,
     /// Seconds the current velocity command is still followed.
     cmd_left_s: f64,
@@ -123,30 +123,6 @@ impl Default for RobotModel {
     }
 }
 
-fn clamp_joint(i: usize, q: f64) -> (f64, bool) {
-    let [lo, hi] = JOINT_LIMITS_DEG.get(i).copied().unwrap_or([0.0, 0.0]);
-    let (lo, hi) = (lo + LIMIT_MARGIN_DEG, hi - LIMIT_MARGIN_DEG);
-    if q > hi {
-        (hi, true)
-    } else if q < lo {
-        (lo, true)
-    } else {
-        (q, false)
-    }
-}
-
-/// Scales `w` (deg/s) so that no joint exceeds its R3 speed limit; the direction is kept.
-pub fn limit_joint_speeds(w: &[f64; 6]) -> [f64; 6] {
-    let mut scale = 1.0_f64;
-    for (wi, vmax) in w.iter().zip(JOINT_SPEED_LIMITS_DEG_S.iter()) {
-        let a = wi.abs();
-        if a > *vmax {
-            scale = scale.min(vmax / a);
-        }
-    }
-    w.map(|wi| wi * scale)
-}
-
 impl RobotModel {
     /// A deactivated, not homed robot at joints `q_deg` (degrees), clock at 0.
     ///
@@ -157,14 +133,6 @@ impl RobotModel {
     /// assert_eq!(robot.time_us(), 0);
     /// ```
     pub fn new(q_deg: [f64; 6]) -> Self {
-        let mut q = q_deg;
-        for (i, qi) in q.iter_mut().enumerate() {
-            *qi = if qi.is_finite() {
-                clamp_joint(i, *qi).0
-            } else {
-                0.0
-            };
-        }
         Self {
             t_us: 0,
             t_frac_s: 0.0,
@@ -173,8 +141,10 @@ impl RobotModel {
             error: None,
             estop: false,
             paused: false,
-            q_deg: q,
-            qd_deg_s: [0.0; 6],
+            arm: ArmModel::new(
+                q_deg.map(f64::to_radians),
+                Acceleration::PerSpeedLimit(ACCEL_PER_SPEED_LIMIT),
+            ),
             cmd: Vel::Joints([0.0; 6]),
             cmd_left_s: 0.0,
             vel_timeout_s: DEFAULT_VEL_TIMEOUT_S,
@@ -189,12 +159,12 @@ impl RobotModel {
 
     /// Joint positions (degrees). The simulator's target and measured joints are the same.
     pub fn joints_deg(&self) -> [f64; 6] {
-        self.q_deg
+        self.arm.joints().map(f64::to_degrees)
     }
 
     /// Joint velocities (deg/s).
     pub fn joint_velocities_deg_s(&self) -> [f64; 6] {
-        self.qd_deg_s
+        self.arm.velocities().map(f64::to_degrees)
     }
 
     /// The current velocity timeout (s).
@@ -209,7 +179,7 @@ impl RobotModel {
 
     /// Whether any joint moves.
     pub fn is_moving(&self) -> bool {
-        self.qd_deg_s.iter().any(|v| *v != 0.0)
+        self.arm.is_moving()
     }
 
     /// The `[2007]` status tuple.
@@ -335,11 +305,8 @@ impl RobotModel {
             out(Out::Text(1003, "Argument error."));
             return;
         }
-        self.enqueue(
-            Queued::Vel(Vel::Joints(limit_joint_speeds(w_deg_s))),
-            true,
-            out,
-        );
+        // The arm model clamps to the speed limits as it follows the command.
+        self.enqueue(Queued::Vel(Vel::Joints(*w_deg_s)), true, out);
     }
 
     /// `MoveLinVelWrf(v, ω)` (`tool = false`) or `MoveLinVelTrf(v, ω)` (`tool = true`): flange
@@ -426,7 +393,7 @@ impl RobotModel {
         self.discard_queue(out);
         self.cmd = Vel::Joints([0.0; 6]);
         self.cmd_left_s = 0.0;
-        self.qd_deg_s = [0.0; 6];
+        self.arm.stop();
     }
 
     fn discard_queue(&mut self, out: &mut impl FnMut(Out)) {
@@ -507,35 +474,18 @@ impl RobotModel {
     }
 
     fn substep(&mut self, h: f64) {
+        let q_deg = self.joints_deg();
         let target = if self.cmd_left_s > 0.0 && !self.paused && self.error.is_none() {
             match self.cmd {
                 Vel::Joints(w) => w,
-                Vel::World(t) => joint_velocities_for_twist(&self.q_deg, &t, false),
-                Vel::Tool(t) => joint_velocities_for_twist(&self.q_deg, &t, true),
+                Vel::World(t) => joint_velocities_for_twist(&q_deg, &t, false),
+                Vel::Tool(t) => joint_velocities_for_twist(&q_deg, &t, true),
             }
         } else {
             [0.0; 6]
         };
         self.cmd_left_s = (self.cmd_left_s - h).max(0.0);
-        for i in 0..6 {
-            let (Some(q), Some(v), Some(t), Some(vmax)) = (
-                self.q_deg.get(i).copied(),
-                self.qd_deg_s.get(i).copied(),
-                target.get(i).copied(),
-                JOINT_SPEED_LIMITS_DEG_S.get(i).copied(),
-            ) else {
-                continue;
-            };
-            let dv_max = ACCEL_PER_SPEED_LIMIT * vmax * h;
-            let v_new = v + (t - v).clamp(-dv_max, dv_max);
-            let (q_new, hit) = clamp_joint(i, q + 0.5 * (v + v_new) * h);
-            if let Some(slot) = self.q_deg.get_mut(i) {
-                *slot = q_new;
-            }
-            if let Some(slot) = self.qd_deg_s.get_mut(i) {
-                *slot = if hit { 0.0 } else { v_new };
-            }
-        }
+        self.arm.step(&target.map(f64::to_radians), h);
         if self.cmd_left_s <= 0.0 && !self.is_moving() {
             self.cmd = Vel::Joints([0.0; 6]);
         }
@@ -545,6 +495,8 @@ impl RobotModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::host::arm::LIMIT_MARGIN_DEG;
+    use crate::meca500::{JOINT_LIMITS_DEG, JOINT_SPEED_LIMITS_DEG_S};
 
     fn ready() -> (RobotModel, Vec<Out>) {
         let mut log = Vec::new();

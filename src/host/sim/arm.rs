@@ -1,16 +1,18 @@
-//! Simulated Meca500 (std only): joint-velocity mode integrated at the controller rate.
+//! The plant's Meca500 (host only): the shared arm model ([`ArmModel`]) in joint-velocity mode,
+//! integrated at the controller rate, with what the closed loop adds around it.
 //!
-//! A command is applied `latency_ticks` ticks after it was sent (a FIFO), scaled down as a whole
-//! when a joint would exceed its R3 speed limit, and stopped when no command has arrived for the
-//! velocity timeout (the robot's own `SetVelTimeout` watchdog, default 50 ms). Like the robot's
-//! velocity mode, a joint stops 0.5° before its limit instead of passing it. The measured joints
-//! are the true joints plus Gaussian encoder noise. Optionally a joint seizes after a number of
-//! ticks ([`ArmConfig::stall`]).
+//! A command is applied `latency_ticks` ticks after it was sent (a FIFO), and stopped when no
+//! command has arrived for the velocity timeout (the robot's own `SetVelTimeout` watchdog,
+//! default 50 ms). The arm model scales a command down as a whole when a joint would exceed its
+//! R3 speed limit and halts a joint [`LIMIT_MARGIN_DEG`](crate::host::arm::LIMIT_MARGIN_DEG)
+//! inside its limit. The measured joints are the true joints plus Gaussian encoder noise.
+//! Optionally a joint seizes after a number of ticks ([`ArmConfig::stall`]).
 
 use std::collections::VecDeque;
 
 use super::Noise;
-use crate::meca500::{DOF, JOINT_LIMITS_RAD, JOINT_SPEED_LIMITS_RAD_S};
+use crate::host::arm::{Acceleration, ArmModel};
+use crate::meca500::DOF;
 
 /// Arm settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,14 +43,13 @@ impl Default for ArmConfig {
 #[derive(Clone, Debug)]
 pub struct Arm {
     config: ArmConfig,
-    q: [f64; DOF],
-    qd: [f64; DOF],
+    model: ArmModel,
+    /// The command being executed (rad/s), before the model's speed clamp.
+    held: [f64; DOF],
     pipe: VecDeque<Option<[f64; DOF]>>,
     since_command_s: f64,
     ticks: u64,
 }
-
-const LIMIT_MARGIN_RAD: f64 = 0.5 * core::f64::consts::PI / 180.0;
 
 impl Arm {
     /// An arm at rest at joints `q` (rad).
@@ -69,8 +70,8 @@ impl Arm {
         }
         Self {
             config,
-            q,
-            qd: [0.0; DOF],
+            model: ArmModel::new(q, Acceleration::Unlimited),
+            held: [0.0; DOF],
             pipe,
             since_command_s: 0.0,
             ticks: 0,
@@ -87,47 +88,33 @@ impl Arm {
     pub fn advance(&mut self, dt: f64) {
         match self.pipe.pop_front().flatten() {
             Some(cmd) => {
-                self.qd = clip_speed(cmd);
+                self.held = cmd;
                 self.since_command_s = 0.0;
             }
             None => {
                 self.since_command_s += dt;
                 if self.since_command_s > self.config.velocity_timeout_s {
-                    self.qd = [0.0; DOF];
+                    self.held = [0.0; DOF];
                 }
             }
         }
         self.ticks = self.ticks.saturating_add(1);
         if let Some((joint, after)) = self.config.stall
             && self.ticks > after
-            && let Some(v) = self.qd.get_mut(joint)
         {
-            *v = 0.0;
+            self.model.seize(joint);
         }
-        for ((q, qd), lim) in self
-            .q
-            .iter_mut()
-            .zip(self.qd.iter_mut())
-            .zip(JOINT_LIMITS_RAD)
-        {
-            let next = *q + *qd * dt;
-            let [lo, hi] = lim;
-            if next > hi - LIMIT_MARGIN_RAD || next < lo + LIMIT_MARGIN_RAD {
-                *qd = 0.0;
-            } else {
-                *q = next;
-            }
-        }
+        self.model.step(&self.held, dt);
     }
 
     /// True joints, rad.
     pub fn joints(&self) -> [f64; DOF] {
-        self.q
+        self.model.joints()
     }
 
     /// Joint velocities being executed, rad/s.
     pub fn velocities(&self) -> [f64; DOF] {
-        self.qd
+        self.model.velocities()
     }
 
     /// Puts the arm at rest at `q` (setup only, e.g. after the gravity calibration).
@@ -138,26 +125,14 @@ impl Arm {
     /// Measured joints: true joints plus encoder noise, rad.
     pub fn measure(&self, noise: &mut Noise) -> [f64; DOF] {
         let s = self.config.encoder_noise_rad;
-        self.q.map(|q| q + s * noise.normal())
+        self.model.joints().map(|q| q + s * noise.normal())
     }
-}
-
-/// Scales a command so that no joint exceeds its R3 speed limit (a non-finite command stops).
-fn clip_speed(cmd: [f64; DOF]) -> [f64; DOF] {
-    if cmd.iter().any(|x| !x.is_finite()) {
-        return [0.0; DOF];
-    }
-    let ratio = cmd
-        .iter()
-        .zip(JOINT_SPEED_LIMITS_RAD_S)
-        .map(|(x, l)| x.abs() / l)
-        .fold(1.0_f64, f64::max);
-    cmd.map(|x| x / ratio)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::meca500::{JOINT_LIMITS_RAD, JOINT_SPEED_LIMITS_RAD_S};
 
     #[test]
     fn latency_speed_limit_and_velocity_timeout() {

@@ -8,7 +8,9 @@ use std::io;
 use ethercrab::error::{Error as BusError, MailboxError, TimeoutError};
 
 use super::{ATI_PRODUCT_CODE, ATI_VENDOR_ID};
-use crate::ft::{BiasCyclesError, FtFault, INPUT_LEN, MaxCountsError, OUTPUT_LEN, PdoError, ScalingError};
+use crate::ft::{
+    BiasCyclesError, FtFault, INPUT_LEN, MaxCountsError, OUTPUT_LEN, PdoError, ScalingError,
+};
 
 /// Why the driver could not bring the sensor up or exchange a cycle.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -55,8 +55,8 @@ pub use driver::{EthercatConfig, EthercatFt, SensorInfo, SerialString};
 pub use error::{ConfigFault, EthercatError};
 pub use transport::FrameTransport;
 
-use ethercrab::{DefaultLock, PduStorage, SubDevice, SubDeviceGroup, SubDeviceRef};
 use ethercrab::subdevice_group::Op;
+use ethercrab::{DefaultLock, PduStorage, SubDevice, SubDeviceGroup, SubDeviceRef};
 
 /// ATI's EtherCAT vendor ID.
 pub const ATI_VENDOR_ID: u32 = 0x0000_0732;

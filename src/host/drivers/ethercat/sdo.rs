@@ -8,7 +8,6 @@ use super::error::EthercatError;
 use super::{ABORT_OBJECT_DOES_NOT_EXIST, ATI_PRODUCT_CODE, ATI_VENDOR_ID, PreOpRef};
 use crate::ft::CalibrationLayout;
 
-
 async fn sdo<V: EtherCrabWireReadSized>(
     sd: &PreOpRef<'_>,
     index: u16,

@@ -12,28 +12,9 @@
 
 use std::error::Error;
 
+use endoctl::host::rng::Noise;
 use endoctl::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use endoctl::ptm::{Geometry, PtmError, Tracker, TrackerConfig};
-
-/// xorshift64* with a Box–Muller normal: deterministic for a seed.
-struct Rng(u64);
-
-impl Rng {
-    fn unit(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-    fn normal(&mut self) -> f64 {
-        let u = self.unit().max(1e-300);
-        let v = self.unit();
-        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
-    }
-}
 
 fn arg(args: &[String], name: &str, default: f64) -> Result<f64, Box<dyn Error>> {
     match args.iter().position(|a| a == name) {
@@ -49,7 +30,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let args: Vec<String> = std::env::args().collect();
     let seconds = arg(&args, "--seconds", 120.0)?;
     let noise = arg(&args, "--noise-mm", 0.01)?;
-    let mut rng = Rng(arg(&args, "--seed", 7.0)? as u64 | 1);
+    let mut rng = Noise::new(arg(&args, "--seed", 7.0)? as u64);
 
     let g = Geometry::<f64>::posterior();
     let nominal = g.nominal_pose();
@@ -62,12 +43,12 @@ fn main() -> Result<(), Box<dyn Error>> {
     );
 
     // Smooth segments between random waypoints (smoothstep profile, peak speed ≤ 2.5 mm/s).
-    let waypoint = |rng: &mut Rng| loop {
-        let (y, z) = (rng.range(-6.5, 6.5), rng.range(-6.5, 6.5));
+    let waypoint = |rng: &mut Noise| loop {
+        let (y, z) = (rng.uniform(-6.5, 6.5), rng.uniform(-6.5, 6.5));
         if y * y + z * z <= 42.25 {
             return (
-                Vector3::new(rng.range(-14.0, 14.0), y, z),
-                [rng.range(-10.0, 10.0), rng.range(-10.0, 10.0)],
+                Vector3::new(rng.uniform(-14.0, 14.0), y, z),
+                [rng.uniform(-10.0, 10.0), rng.uniform(-10.0, 10.0)],
             );
         }
     };
@@ -84,7 +65,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             t0 += dur;
             from = to;
             to = waypoint(&mut rng);
-            dur = ((to.0 - from.0).norm() / (rng.range(0.1, 1.0) * 2.5 / 1.5)).max(0.5);
+            dur = ((to.0 - from.0).norm() / (rng.uniform(0.1, 1.0) * 2.5 / 1.5)).max(0.5);
         }
         let tau = ((t - t0) / dur).clamp(0.0, 1.0);
         let s = tau * tau * (3.0 - 2.0 * tau);

@@ -90,7 +90,7 @@ fn recover<T: Real>(
     probe: &UnitQuaternion<f64>,
     seed: u64,
 ) -> Result<(), TestCaseError> {
-    let mut rng = Rng(seed | 1);
+    let mut rng = Rng::new(seed);
     let mut id = GravityIdentification::<T>::new();
     // Largest force (N) and torque (N·mm) component read, for the rounding allowance below.
     let (mut scale_f, mut scale_t) = (0.0f64, 0.0f64);
@@ -202,7 +202,7 @@ fn contact_after_calibration<T: Real>() {
         Vector3::new(0.6, 173.2, -43.1),
     )
     .unwrap();
-    let mut rng = Rng(0x5EED_0FF7);
+    let mut rng = Rng::new(0x5EED_0FF7);
     let mut id = GravityIdentification::<T>::new();
     let tilt = 60f64.to_radians();
     for k in 0..8 {

@@ -670,14 +670,15 @@ mod tests {
     const RES_T: f64 = 0.125;
     const G: f64 = 9.81;
 
-    /// xorshift64*, uniform noise in [−r, r): deterministic.
-    struct Noise(u64);
+    /// Uniform noise in [−r, r) from a seeded ChaCha8 stream (the crate's one random-number
+    /// family): deterministic.
+    struct Noise(rand_chacha::ChaCha8Rng);
     impl Noise {
+        fn new(seed: u64) -> Self {
+            Self(rand::SeedableRng::seed_from_u64(seed))
+        }
         fn unit(&mut self) -> f64 {
-            self.0 ^= self.0 >> 12;
-            self.0 ^= self.0 << 25;
-            self.0 ^= self.0 >> 27;
-            let x = self.0.wrapping_mul(0x2545_F491_4F6C_DD1D);
+            let x = rand::Rng::next_u64(&mut self.0);
             (x >> 11) as f64 / (1u64 << 53) as f64
         }
         fn vec(&mut self, r: f64) -> Vector3<f64> {
@@ -776,7 +777,7 @@ mod tests {
     /// |τ_ext| ≤ |n_τ| + |δ(m c) × g| + |δτ_b| ≤ 3√3 r_τ (componentwise bounds, then norms).
     fn synthetic<T: Real>(rounding: f64) -> Errors {
         let truth = spec_model();
-        let mut noise = Noise(0x9E37_79B9_7F4A_7C15);
+        let mut noise = Noise::new(0x9E37_79B9_7F4A_7C15);
         let id = identify::<T>(&truth, &spec_gravity(), Some(&mut noise));
         assert_eq!(id.poses(), 6);
         let e = f64_of(id.excitation());
@@ -868,7 +869,7 @@ mod tests {
     fn rejections<T: Real>() {
         let truth = spec_model();
         let gs = spec_gravity();
-        let mut noise = Noise(7);
+        let mut noise = Noise::new(7);
 
         // Two poses.
         let id = identify::<T>(&truth, &gs[..2], Some(&mut noise));

@@ -4,16 +4,20 @@
 use endoctl::Real;
 use endoctl::nalgebra::{self, Isometry3, Translation3, UnitQuaternion, Vector3};
 use endoctl::ptm::Geometry;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 
-/// xorshift64*: deterministic, seedable, good enough for test trajectories.
-pub struct Rng(pub u64);
+/// A seeded ChaCha8 stream (rand_chacha, the crate's one random-number family): deterministic,
+/// identical on every platform.
+pub struct Rng(ChaCha8Rng);
 
 impl Rng {
+    /// The stream of `seed`.
+    pub fn new(seed: u64) -> Self {
+        Self(ChaCha8Rng::seed_from_u64(seed))
+    }
     pub fn next_u64(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+        rand::Rng::next_u64(&mut self.0)
     }
     /// Uniform in [0, 1).
     pub fn unit(&mut self) -> f64 {
@@ -106,7 +110,7 @@ pub struct CylinderWalk {
 impl CylinderWalk {
     pub fn new(g: &Geometry<f64>, seed: u64, max_speed: f64) -> Self {
         let w = Self {
-            rng: Rng(seed),
+            rng: Rng::new(seed),
             nominal: g.nominal_pose(),
             max_speed,
             from: ([0.0; 3], [0.0; 2]),

@@ -12,8 +12,8 @@ use std::vec::Vec;
 
 use nalgebra::{Isometry3, Vector3};
 
-use super::rng::SplitMix64;
 use super::{DesignError, DesignModel, Handpiece, PAIRS, Pair, Placement, PoseSetSpec, positive};
+use crate::host::rng::Noise;
 use crate::ptm::{Geometry, STRINGS, Solver};
 
 /// Trajectory parameters.
@@ -111,18 +111,18 @@ struct Waypoint {
     pitch: f64,
 }
 
-fn waypoint(rng: &mut SplitMix64, r: &PoseSetSpec) -> Waypoint {
+fn waypoint(rng: &mut Noise, r: &PoseSetSpec) -> Waypoint {
     let tip = loop {
-        let x = rng.range(-r.radius_mm, r.radius_mm);
-        let y = rng.range(-r.radius_mm, r.radius_mm);
+        let x = rng.uniform(-r.radius_mm, r.radius_mm);
+        let y = rng.uniform(-r.radius_mm, r.radius_mm);
         if x * x + y * y <= r.radius_mm * r.radius_mm {
-            break Vector3::new(x, y, rng.range(r.depth_min_mm, r.depth_max_mm));
+            break Vector3::new(x, y, rng.uniform(r.depth_min_mm, r.depth_max_mm));
         }
     };
     let t = r.tilt_max_deg.to_radians();
     let (roll, pitch) = loop {
-        let a = rng.range(-t, t);
-        let b = rng.range(-t, t);
+        let a = rng.uniform(-t, t);
+        let b = rng.uniform(-t, t);
         if a * a + b * b <= t * t {
             break (a, b);
         }
@@ -152,7 +152,7 @@ pub fn interference(
     let region = &spec.region;
     let registered = placement.anchor_pose(&region.centre(), 0.0, 0.0);
     let model = DesignModel::new(geometry, handpiece, &registered)?;
-    let mut rng = SplitMix64::new(spec.seed, 0);
+    let mut rng = Noise::stream(spec.seed, 0);
     let mut from = Waypoint {
         tip: region.centre(),
         roll: 0.0,

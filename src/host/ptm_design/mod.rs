@@ -41,7 +41,6 @@ pub mod interference;
 pub mod monte_carlo;
 pub mod poses;
 mod progress;
-mod rng;
 pub mod search;
 pub mod workspace;
 

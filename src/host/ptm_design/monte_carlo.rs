@@ -22,8 +22,8 @@ use std::vec::Vec;
 use nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use rayon::prelude::*;
 
-use super::rng::SplitMix64;
 use super::{DesignError, non_negative, positive};
+use crate::host::rng::Noise;
 use crate::ptm::{Geometry, STRINGS, Solver};
 
 /// Monte Carlo parameters.
@@ -233,12 +233,12 @@ pub fn monte_carlo(
             .into_par_iter()
             .with_min_len(64)
             .map(|k| {
-                let mut rng = SplitMix64::new(spec.seed, k as u64);
+                let mut rng = Noise::stream(spec.seed, k as u64);
                 let mut e = [0.0; STRINGS];
                 let mut l = true_lengths;
                 let mut max_e: f64 = 0.0;
                 for (ei, li) in e.iter_mut().zip(l.iter_mut()) {
-                    *ei = rng.range(spec.error_min_mm, spec.error_max_mm);
+                    *ei = rng.uniform(spec.error_min_mm, spec.error_max_mm);
                     if spec.random_sign && rng.unit() < 0.5 {
                         *ei = -*ei;
                     }

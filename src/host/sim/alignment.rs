@@ -27,12 +27,13 @@ use super::patient::Motion;
 use super::sensors::{FtSensor, FtSensorConfig, PtmSensor, PtmSensorConfig};
 use super::surgery::SimError;
 use super::{
-    CALIBRATION_POSES, GRAVITY_BASE, Noise, Q0, canal_at_start, canal_in_anchor, frames,
-    handpiece_load, identify_gravity,
+    CALIBRATION_POSES, GRAVITY_BASE, Q0, canal_at_start, canal_in_anchor, frames, handpiece_load,
+    identify_gravity,
 };
 use crate::control::{Hybrid, HybridInput, HybridParams, Variant};
 use crate::deflection::FileModel;
 use crate::ft::Wrench;
+use crate::host::rng::Noise;
 use crate::meca500::{TwistMapper, TwistMapperConfig, flange_pose};
 use crate::ptm::{Geometry, Tracker, TrackerConfig};
 

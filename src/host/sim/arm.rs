@@ -10,8 +10,8 @@
 
 use std::collections::VecDeque;
 
-use super::Noise;
 use crate::host::arm::{Acceleration, ArmModel};
+use crate::host::rng::Noise;
 use crate::meca500::DOF;
 
 /// Arm settings.

@@ -41,9 +41,10 @@ use std::vec::Vec;
 
 use nalgebra::{Isometry3, Vector3};
 
-use super::{FILE_TIP_MM, Noise};
+use super::FILE_TIP_MM;
 use crate::deflection::FileModel;
 use crate::ft::Wrench;
+use crate::host::rng::Noise;
 
 /// A file: name and shape (module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -264,7 +265,7 @@ impl Canal {
     /// A canal from its spec, hardness drawn from `noise`.
     ///
     /// ```
-    /// use endoctl::host::sim::{Noise, canal::{Canal, CanalSpec, ContactParams}};
+    /// use endoctl::host::{rng::Noise, sim::canal::{Canal, CanalSpec, ContactParams}};
     /// let c = Canal::new(CanalSpec::training(), ContactParams::default(), &mut Noise::new(1));
     /// assert!(c.volume_mm3() > 0.8 && c.volume_mm3() < 2.0);
     /// ```
@@ -365,7 +366,7 @@ impl Canal {
     ///
     /// ```
     /// use endoctl::nalgebra::Isometry3;
-    /// use endoctl::host::sim::{FILE_TIP_MM, Noise, canal::{Canal, CanalSpec, ContactParams, PROTAPER}};
+    /// use endoctl::host::{rng::Noise, sim::{FILE_TIP_MM, canal::{Canal, CanalSpec, ContactParams, PROTAPER}}};
     /// let mut canal = Canal::new(CanalSpec::training(), ContactParams::default(), &mut Noise::new(1));
     /// let s1 = PROTAPER[0];
     /// // Tip 9 mm down the canal axis: the file is wedged, the canal pushes it back (f_z < 0).

@@ -38,12 +38,10 @@ pub mod sensors;
 pub mod surgery;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 
 use crate::Frames;
 use crate::ft::{GravityIdentification, GravityModel, STANDARD_GRAVITY, Wrench};
+use crate::host::rng::Noise;
 use crate::meca500::flange_pose;
 
 /// Distance of the file frame {F} from the flange along its z axis, mm.
@@ -93,38 +91,6 @@ pub fn canal_in_anchor() -> Isometry3<f64> {
 /// ᴳT_P0: the canal frame at t = 0 with the arm at [`Q0`] (the registered relation).
 pub fn canal_at_start() -> Isometry3<f64> {
     flange_pose(&Q0) * frames().file_in_flange * Isometry3::translation(0.0, 0.0, FILE_TIP_MM)
-}
-
-/// The seeded random source of a simulation (ChaCha8: identical streams for identical seeds on
-/// every platform).
-#[derive(Clone, Debug)]
-pub struct Noise {
-    rng: ChaCha8Rng,
-}
-
-impl Noise {
-    /// A source from a seed.
-    ///
-    /// ```
-    /// let (mut a, mut b) = (endoctl::host::sim::Noise::new(7), endoctl::host::sim::Noise::new(7));
-    /// assert_eq!(a.normal(), b.normal());
-    /// ```
-    pub fn new(seed: u64) -> Self {
-        Self {
-            rng: ChaCha8Rng::seed_from_u64(seed),
-        }
-    }
-
-    /// A standard normal draw.
-    pub fn normal(&mut self) -> f64 {
-        StandardNormal.sample(&mut self.rng)
-    }
-
-    /// A uniform draw in [lo, hi).
-    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        let u: f64 = rand::RngExt::random(&mut self.rng);
-        lo + (hi - lo) * u
-    }
 }
 
 /// The handpiece's true load on the F/T sensor (what the plant adds to every reading): mass

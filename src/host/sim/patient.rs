@@ -22,7 +22,7 @@ use std::vec::Vec;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
-use super::Noise;
+use crate::host::rng::Noise;
 
 /// A trajectory.
 #[derive(Clone, Debug, PartialEq)]
@@ -111,7 +111,7 @@ impl Motion {
     /// for `horizon_s` seconds, from `noise`.
     ///
     /// ```
-    /// use endoctl::host::sim::{Noise, patient::Motion};
+    /// use endoctl::host::{rng::Noise, sim::patient::Motion};
     /// let m = Motion::random(20.0, 1.8, 100.0, &mut Noise::new(1));
     /// let p = |t: f64| m.offset(t).translation.vector;
     /// let (mut sum, mut max) = (0.0_f64, 0.0_f64);

@@ -23,8 +23,9 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use super::{GRAVITY_BASE, Noise};
+use super::GRAVITY_BASE;
 use crate::ft::{GravityModel, Wrench};
+use crate::host::rng::Noise;
 use crate::ptm::{Geometry, STRINGS};
 
 /// PTM sensor settings.
@@ -81,7 +82,7 @@ impl PtmSensor {
     ///
     /// ```
     /// use endoctl::ptm::Geometry;
-    /// use endoctl::host::sim::{Noise, sensors::{PtmSensor, PtmSensorConfig}};
+    /// use endoctl::host::{rng::Noise, sim::sensors::{PtmSensor, PtmSensorConfig}};
     /// let g = Geometry::<f64>::posterior();
     /// let mut n = Noise::new(3);
     /// let mut s = PtmSensor::new(PtmSensorConfig::default(), &g, None, &mut n);
@@ -202,7 +203,7 @@ impl FtSensor {
     /// ```
     /// use endoctl::ft::Wrench;
     /// use endoctl::nalgebra::UnitQuaternion;
-    /// use endoctl::host::sim::{Noise, handpiece_load, sensors::{FtSensor, FtSensorConfig}};
+    /// use endoctl::host::{rng::Noise, sim::{handpiece_load, sensors::{FtSensor, FtSensorConfig}}};
     /// let mut s = FtSensor::new(FtSensorConfig::default(), handpiece_load().unwrap());
     /// let w = s.read(&Wrench::zero(), &UnitQuaternion::identity(), &mut Noise::new(1));
     /// assert!((w.force.z + 0.22 * 9.80665 - 0.30).abs() < 0.03); // gravity along −z of {S}

@@ -36,11 +36,12 @@ use super::canal::{Canal, CanalSpec, ContactParams, FileSpec, PROTAPER};
 use super::patient::{Jerk, Motion};
 use super::sensors::{FtSensor, FtSensorConfig, PtmSensor, PtmSensorConfig, Slack};
 use super::{
-    CALIBRATION_POSES, FILE_TIP_MM, Noise, Q0, canal_at_start, canal_in_anchor, frames,
-    handpiece_load, identify_gravity,
+    CALIBRATION_POSES, FILE_TIP_MM, Q0, canal_at_start, canal_in_anchor, frames, handpiece_load,
+    identify_gravity,
 };
 use crate::control::Variant;
 use crate::ft::{GravityError, Wrench};
+use crate::host::rng::Noise;
 use crate::meca500::flange_pose;
 use crate::ptm::Geometry;
 use crate::time::Instant;

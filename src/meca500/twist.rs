@@ -53,9 +53,10 @@
 //! the tests).
 
 //! # Joint-speed scaling
-//! If any |q̇_i| exceeds `speed_fraction ×` [`JOINT_SPEED_LIMITS_RAD_S`]`[i]`, **all** joints are
+//! If any |q̇_i| exceeds `speed_fraction ×` [`JOINT_SPEED_LIMITS_RAD_S`](super::JOINT_SPEED_LIMITS_RAD_S)`[i]`, **all** joints are
 //! multiplied by the same factor (the largest that brings every joint within its limit), so the
-//! direction of the motion is preserved and only its speed drops. The factor is reported as
+//! direction of the motion is preserved and only its speed drops (the one clamp,
+//! [`JointSpeedLimits`]). The factor is reported as
 //! [`JointVelocities::scale`] (1 when no scaling was needed).
 //!
 //! # Faults

@@ -1,5 +1,7 @@
-//! std only: blocking TCP driver for the Meca500 control port (10000), with the real-time feed on
-//! the control port (`SetCtrlPortMonitoring(1)`).
+//! Host only (std): blocking TCP driver for the Meca500 control port (10000), with the real-time
+//! feed on the control port (`SetCtrlPortMonitoring(1)`). It owns the socket, the bring-up
+//! typestate and its latched errors; it uses the core's protocol codec
+//! ([`crate::meca500::protocol`]) and std's TCP.
 //!
 //! The driver moves bytes: it holds no control logic. Bring-up is a typestate that cannot be
 //! called out of order: [`Meca500::connect`] → [`Meca500<Connected>`] →

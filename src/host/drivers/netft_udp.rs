@@ -1,4 +1,6 @@
-//! std only: a blocking ATI Net F/T driver over UDP (port 49152) on the [`NetFtDecoder`] codec.
+//! Host only (std): a blocking ATI Net F/T driver over UDP (port 49152) on the core's
+//! [`NetFtDecoder`] codec. It owns the socket and its typed error ([`NetFtUdpError`]); it uses the
+//! core's F/T codec and std's UDP.
 //!
 //! [`NetFtUdp::connect`] sends "start streaming" (endless); each [`NetFtUdp::read`] waits up to
 //! the read timeout for a record, then takes every further record already queued and decodes the

@@ -1,4 +1,7 @@
-//! Host only (std): a Meca500 R3 protocol simulator server that Mecademic's official client accepts.
+//! Host only (std): a Meca500 R3 protocol simulator server that Mecademic's official client
+//! accepts. It owns the TCP server, the sessions and the robot's protocol states
+//! ([`RobotModel`]); it uses the core's protocol codec and kinematics, the shared arm model
+//! ([`ArmModel`](crate::host::arm::ArmModel)) and std.
 //!
 //! [`Simulator::start`] binds a loopback TCP port and serves the control protocol of firmware
 //! 9.3 (`docs/meca500.md`): the welcome `[3000]`, the exchange mecademicpy's `Connect()` needs, the

@@ -1,6 +1,8 @@
-//! PTM design tools (std only): anchor optimization (Eqs. 7–11), Monte Carlo error analysis
+//! PTM design tools (host only): anchor optimization (Eqs. 7–11), Monte Carlo error analysis
 //! (Fig. 6), workspace and dexterity (Fig. 7a) and string interference (Fig. 7b), for a lab that
-//! builds its own PTM for another tooth or another handpiece.
+//! builds its own PTM for another tooth or another handpiece. It owns the design model, the
+//! candidate and pose sets and the reports; it uses the core's `ptm` kinematics, std, rayon,
+//! indicatif and the seeded streams of [`Noise`](crate::host::rng::Noise).
 //!
 //! Everything here is `f64`, host-only and parallel across cores (rayon); long runs can draw a
 //! progress bar on stderr (indicatif). The core kinematics ([`Geometry`](crate::ptm::Geometry),

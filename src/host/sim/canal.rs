@@ -478,7 +478,7 @@ impl Canal {
         let inv = file_in_canal.rotation.inverse();
         let force_f = inv * (force_p * series);
         let torque_f = inv * (torque_p * series);
-        out.lateral_force_n = (force_f.x * force_f.x + force_f.y * force_f.y).sqrt();
+        out.lateral_force_n = Wrench::new(force_f, torque_f).lateral_force();
         // Torque about the file axis, opposite to the spin.
         let mut tau = 0.0;
         if rpm != 0.0 {

@@ -1,5 +1,9 @@
-//! Closed-loop plant simulation (std only): the real [`Controller`](crate::Controller) against a
-//! simulated Meca500, patient, PTM, F/T sensor and root canal, seeded and deterministic.
+//! Closed-loop plant simulation (host only): the real [`Controller`](crate::Controller) against a
+//! simulated Meca500, patient, PTM, F/T sensor and root canal, seeded and deterministic. It owns
+//! the plant (the arm's latency and watchdog around the shared
+//! [`ArmModel`](crate::host::arm::ArmModel), the patient, the sensors, the canal), the frame set
+//! and the scripted procedures ([`surgery`], [`alignment`]); it uses the core, std, and the one
+//! random-number family ([`Noise`]).
 //!
 //! # Frames (all translations in mm)
 //! - {G}: robot base, gravity (0, 0, −g₀). {R}: flange, ᴳT_R = [`flange_pose`]`(q)`.

@@ -17,10 +17,11 @@
 //!
 //! # Every cycle
 //! [`EthercatFt::cycle`] writes the 8 output bytes (calibration select every cycle, the bias bit
-//! while a [`BiasSequencer`] pulse runs), exchanges the process data once (one LRW frame, which
+//! while a [`BiasSequencer`](crate::ft::BiasSequencer) pulse runs), exchanges the process data once (one LRW frame, which
 //! also carries the AL status check), checks the working counter (3 for the sensor alone: 1 for
 //! its read + 2 for its write) and that the sensor is still in OP, then decodes the 32 input
-//! bytes with [`AtiDecoder`]. Every failure comes back as an [`FtSample`] with a fault and no
+//! bytes with [`AtiDecoder`](crate::ft::AtiDecoder). Every failure comes back as an
+//! [`FtSample`](crate::ft::FtSample) with a fault and no
 //! wrench — never invented data — and the typed cause stays available in
 //! [`EthercatFt::last_error`]. Nothing is retried or re-initialized behind the caller's back: a
 //! sensor that left OP stays invalid until the application opens the driver again.

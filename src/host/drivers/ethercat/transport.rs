@@ -17,7 +17,7 @@ use super::driver::EthercatConfig;
 use super::error::EthercatError;
 use super::{MAX_FRAMES, Storage};
 
-/// Moves raw Ethernet frames for a driver built with [`EthercatFt::with_transport`]: a test's
+/// Moves raw Ethernet frames for a driver built with [`EthercatFt::with_transport`](super::EthercatFt::with_transport): a test's
 /// fake sub-device, or any link other than ethercrab's raw socket. Called from the driver's TX/RX
 /// thread only.
 pub trait FrameTransport: Send + 'static {

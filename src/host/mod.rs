@@ -1,7 +1,8 @@
 //! Host-only code (the `std` feature): device drivers, the Meca500 protocol simulator, the
 //! closed-loop plant simulation and the PTM design tools. Everything under `src/host/` may use
-//! std and the std-only dependencies (ethercrab, rand, rayon, indicatif); everything outside it is
-//! the `no_std`, allocation-free core, which this module uses and which never uses it.
+//! std and the std-only dependencies (ethercrab, futures-lite, rand, rand_chacha, rand_distr,
+//! rayon, indicatif); everything outside it is the `no_std`, allocation-free core, which this
+//! module uses and which never uses it.
 //!
 //! - [`drivers`]: the Meca500 TCP client, the EtherCAT and Net F/T UDP transports of the F/T
 //!   sensor.

@@ -131,6 +131,7 @@ mod envelope;
 mod error;
 mod fault;
 mod following;
+mod ft_input;
 mod hold;
 mod io;
 mod speed;

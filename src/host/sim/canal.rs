@@ -41,9 +41,10 @@ use std::vec::Vec;
 
 use nalgebra::{Isometry3, Vector3};
 
-use super::{FILE_TIP_MM, Noise};
+use super::FILE_TIP_MM;
 use crate::deflection::FileModel;
 use crate::ft::Wrench;
+use crate::host::rng::Noise;
 
 /// A file: name and shape (module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -106,7 +107,7 @@ impl FileSpec {
     /// Diameter at `u_mm` from the tip, mm (0 beyond the tip, constant past 16 mm).
     ///
     /// ```
-    /// let s1 = endoctl::sim::canal::PROTAPER[0];
+    /// let s1 = endoctl::host::sim::canal::PROTAPER[0];
     /// assert!((s1.diameter_mm(0.0) - 0.17).abs() < 1e-12);
     /// assert!(s1.diameter_mm(14.0) > 1.1);
     /// ```
@@ -264,7 +265,7 @@ impl Canal {
     /// A canal from its spec, hardness drawn from `noise`.
     ///
     /// ```
-    /// use endoctl::sim::{Noise, canal::{Canal, CanalSpec, ContactParams}};
+    /// use endoctl::host::{rng::Noise, sim::canal::{Canal, CanalSpec, ContactParams}};
     /// let c = Canal::new(CanalSpec::training(), ContactParams::default(), &mut Noise::new(1));
     /// assert!(c.volume_mm3() > 0.8 && c.volume_mm3() < 2.0);
     /// ```
@@ -365,7 +366,7 @@ impl Canal {
     ///
     /// ```
     /// use endoctl::nalgebra::Isometry3;
-    /// use endoctl::sim::{FILE_TIP_MM, Noise, canal::{Canal, CanalSpec, ContactParams, PROTAPER}};
+    /// use endoctl::host::{rng::Noise, sim::{FILE_TIP_MM, canal::{Canal, CanalSpec, ContactParams, PROTAPER}}};
     /// let mut canal = Canal::new(CanalSpec::training(), ContactParams::default(), &mut Noise::new(1));
     /// let s1 = PROTAPER[0];
     /// // Tip 9 mm down the canal axis: the file is wedged, the canal pushes it back (f_z < 0).
@@ -477,7 +478,7 @@ impl Canal {
         let inv = file_in_canal.rotation.inverse();
         let force_f = inv * (force_p * series);
         let torque_f = inv * (torque_p * series);
-        out.lateral_force_n = (force_f.x * force_f.x + force_f.y * force_f.y).sqrt();
+        out.lateral_force_n = Wrench::new(force_f, torque_f).lateral_force();
         // Torque about the file axis, opposite to the spin.
         let mut tau = 0.0;
         if rpm != 0.0 {

@@ -1,5 +1,9 @@
-//! Closed-loop plant simulation (std only): the real [`Controller`](crate::Controller) against a
-//! simulated Meca500, patient, PTM, F/T sensor and root canal, seeded and deterministic.
+//! Closed-loop plant simulation (host only): the real [`Controller`](crate::Controller) against a
+//! simulated Meca500, patient, PTM, F/T sensor and root canal, seeded and deterministic. It owns
+//! the plant (the arm's latency and watchdog around the shared
+//! [`ArmModel`](crate::host::arm::ArmModel), the patient, the sensors, the canal), the frame set
+//! and the scripted procedures ([`surgery`], [`alignment`]); it uses the core, std, and the one
+//! random-number family ([`Noise`]).
 //!
 //! # Frames (all translations in mm)
 //! - {G}: robot base, gravity (0, 0, −g₀). {R}: flange, ᴳT_R = [`flange_pose`]`(q)`.
@@ -38,12 +42,10 @@ pub mod sensors;
 pub mod surgery;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 
 use crate::Frames;
 use crate::ft::{GravityIdentification, GravityModel, STANDARD_GRAVITY, Wrench};
+use crate::host::rng::Noise;
 use crate::meca500::flange_pose;
 
 /// Distance of the file frame {F} from the flange along its z axis, mm.
@@ -68,7 +70,7 @@ pub fn file_in_base() -> Isometry3<f64> {
 /// The frames of the module docs.
 ///
 /// ```
-/// let f = endoctl::sim::frames();
+/// let f = endoctl::host::sim::frames();
 /// let b_f = f.file_in_base();
 /// let z_f_in_b = b_f.rotation * endoctl::nalgebra::Vector3::z();
 /// assert!((z_f_in_b.x + 1.0).abs() < 1e-12); // the file points along −x of {B}
@@ -95,44 +97,12 @@ pub fn canal_at_start() -> Isometry3<f64> {
     flange_pose(&Q0) * frames().file_in_flange * Isometry3::translation(0.0, 0.0, FILE_TIP_MM)
 }
 
-/// The seeded random source of a simulation (ChaCha8: identical streams for identical seeds on
-/// every platform).
-#[derive(Clone, Debug)]
-pub struct Noise {
-    rng: ChaCha8Rng,
-}
-
-impl Noise {
-    /// A source from a seed.
-    ///
-    /// ```
-    /// let (mut a, mut b) = (endoctl::sim::Noise::new(7), endoctl::sim::Noise::new(7));
-    /// assert_eq!(a.normal(), b.normal());
-    /// ```
-    pub fn new(seed: u64) -> Self {
-        Self {
-            rng: ChaCha8Rng::seed_from_u64(seed),
-        }
-    }
-
-    /// A standard normal draw.
-    pub fn normal(&mut self) -> f64 {
-        StandardNormal.sample(&mut self.rng)
-    }
-
-    /// A uniform draw in [lo, hi).
-    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        let u: f64 = rand::RngExt::random(&mut self.rng);
-        lo + (hi - lo) * u
-    }
-}
-
 /// The handpiece's true load on the F/T sensor (what the plant adds to every reading): mass
 /// 0.22 kg, centre of mass (8, 0, 45) mm in {S}, sensor offsets (0.15, −0.08, 0.30) N and
 /// (2.0, −1.5, 0.8) N·mm.
 ///
 /// ```
-/// assert!((endoctl::sim::handpiece_load().unwrap().mass_kg() - 0.22).abs() < 1e-12);
+/// assert!((endoctl::host::sim::handpiece_load().unwrap().mass_kg() - 0.22).abs() < 1e-12);
 /// ```
 pub fn handpiece_load() -> Result<GravityModel<f64>, crate::ft::GravityError> {
     GravityModel::new(

@@ -36,11 +36,12 @@ use super::canal::{Canal, CanalSpec, ContactParams, FileSpec, PROTAPER};
 use super::patient::{Jerk, Motion};
 use super::sensors::{FtSensor, FtSensorConfig, PtmSensor, PtmSensorConfig, Slack};
 use super::{
-    CALIBRATION_POSES, FILE_TIP_MM, Noise, Q0, canal_at_start, canal_in_anchor, frames,
-    handpiece_load, identify_gravity,
+    CALIBRATION_POSES, FILE_TIP_MM, Q0, canal_at_start, canal_in_anchor, frames, handpiece_load,
+    identify_gravity,
 };
 use crate::control::Variant;
 use crate::ft::{GravityError, Wrench};
+use crate::host::rng::Noise;
 use crate::meca500::flange_pose;
 use crate::ptm::Geometry;
 use crate::time::Instant;
@@ -108,7 +109,7 @@ impl SurgeryConfig {
     /// The defaults above with `seed`.
     ///
     /// ```
-    /// let c = endoctl::sim::surgery::SurgeryConfig::new(1);
+    /// let c = endoctl::host::sim::surgery::SurgeryConfig::new(1);
     /// assert_eq!(c.files.len(), 3);
     /// ```
     pub fn new(seed: u64) -> Self {
@@ -341,7 +342,7 @@ impl Surgery {
     /// Builds the plant, identifies the gravity model and builds the controller.
     ///
     /// ```
-    /// use endoctl::sim::surgery::{Surgery, SurgeryConfig};
+    /// use endoctl::host::sim::surgery::{Surgery, SurgeryConfig};
     /// let mut s = Surgery::new(SurgeryConfig::new(1)).unwrap();
     /// for _ in 0..100 { s.step(); }
     /// assert_eq!(s.state(), endoctl::workflow::State::Idle);

@@ -27,12 +27,13 @@ use super::patient::Motion;
 use super::sensors::{FtSensor, FtSensorConfig, PtmSensor, PtmSensorConfig};
 use super::surgery::SimError;
 use super::{
-    CALIBRATION_POSES, GRAVITY_BASE, Noise, Q0, canal_at_start, canal_in_anchor, frames,
-    handpiece_load, identify_gravity,
+    CALIBRATION_POSES, GRAVITY_BASE, Q0, canal_at_start, canal_in_anchor, frames, handpiece_load,
+    identify_gravity,
 };
 use crate::control::{Hybrid, HybridInput, HybridParams, Variant};
 use crate::deflection::FileModel;
 use crate::ft::Wrench;
+use crate::host::rng::Noise;
 use crate::meca500::{TwistMapper, TwistMapperConfig, flange_pose};
 use crate::ptm::{Geometry, Tracker, TrackerConfig};
 
@@ -72,7 +73,7 @@ impl AlignmentConfig {
     ///
     /// ```
     /// use endoctl::control::Variant;
-    /// let c = endoctl::sim::alignment::AlignmentConfig::new(1, Variant::Hybrid, 2.5);
+    /// let c = endoctl::host::sim::alignment::AlignmentConfig::new(1, Variant::Hybrid, 2.5);
     /// assert!((c.duration_s - 50.265).abs() < 1e-3);
     /// ```
     pub fn new(seed: u64, variant: Variant, speed_mm_s: f64) -> Self {
@@ -135,7 +136,7 @@ pub struct AlignmentResult {
 ///
 /// ```
 /// use endoctl::control::Variant;
-/// use endoctl::sim::alignment::{AlignmentConfig, run};
+/// use endoctl::host::sim::alignment::{AlignmentConfig, run};
 /// let mut c = AlignmentConfig::new(1, Variant::Hybrid, 2.5);
 /// c.duration_s = 3.0;
 /// c.skip_s = 1.0;

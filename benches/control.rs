@@ -22,7 +22,7 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use endoctl::Real;
 use endoctl::control::{
-    Admittance, AdmittanceParams, Hybrid, HybridInput, HybridParams, Pd, PdParams, Variant,
+    Admittance, AdmittanceConfig, Hybrid, HybridConfig, HybridInput, Pd, PdConfig, Variant,
 };
 use endoctl::deflection::FileModel;
 use endoctl::ft::Wrench;
@@ -48,8 +48,8 @@ fn wrenches<T: Real>() -> Vec<Wrench<T>> {
 }
 
 fn filters<T: Real>(c: &mut Criterion, name: &str) {
-    let mut adm = Admittance::new(&AdmittanceParams::<T>::table_ii(), lit(100.0)).unwrap();
-    let mut pd = Pd::new(&PdParams::<T>::table_ii(), lit(500.0)).unwrap();
+    let mut adm = Admittance::new(&AdmittanceConfig::<T>::table_ii(), lit(100.0)).unwrap();
+    let mut pd = Pd::new(&PdConfig::<T>::table_ii(), lit(500.0)).unwrap();
     let file = FileModel::<T>::protaper_s1();
     let k_f: T = lit(2.0);
     let ws = wrenches::<T>();
@@ -70,7 +70,7 @@ fn filters<T: Real>(c: &mut Criterion, name: &str) {
 
 fn baseline(c: &mut Criterion) {
     // The same recursions with the coefficients precomputed, on plain arrays.
-    let p = AdmittanceParams::<f64>::table_ii();
+    let p = AdmittanceConfig::<f64>::table_ii();
     let dt = 0.01;
     let mut alpha = [0.0; 6];
     let mut beta = [0.0; 6];
@@ -113,7 +113,7 @@ fn baseline(c: &mut Criterion) {
 }
 
 fn hybrid<T: Real>(c: &mut Criterion, name: &str, every_tick: bool) {
-    let mut params = HybridParams::<T>::table_ii(Variant::Hybrid);
+    let mut params = HybridConfig::<T>::table_ii(Variant::Hybrid);
     if every_tick {
         params.force_hz = params.tick_hz;
     }

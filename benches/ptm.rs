@@ -58,7 +58,7 @@ fn warm_tracker<T: Real>(c: &mut Criterion, name: &str, predict: bool) {
         .collect();
     let mut cfg = TrackerConfig::default();
     cfg.predict = predict;
-    let mut tracker = Tracker::new(g, cfg, nalgebra::convert(poses[0]));
+    let mut tracker = Tracker::new(g, cfg, nalgebra::convert(poses[0])).unwrap();
     // One lap to warm the tracker and its linearization.
     for l in &lengths {
         tracker.update(l).unwrap();
@@ -120,7 +120,7 @@ fn cold(c: &mut Criterion) {
         b.iter(|| {
             k = (k + 1) % cases.len();
             let (l, guess) = &cases[k];
-            let mut t = Tracker::new(g, TrackerConfig::default(), *guess);
+            let mut t = Tracker::new(g, TrackerConfig::default(), *guess).unwrap();
             black_box(t.update(black_box(l)).unwrap())
         })
     });

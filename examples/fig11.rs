@@ -20,7 +20,7 @@
 
 use std::error::Error;
 
-use endoctl::control::{Admittance, AdmittanceParams};
+use endoctl::control::{Admittance, AdmittanceConfig};
 use endoctl::deflection::FileModel;
 use endoctl::ft::Wrench;
 use endoctl::nalgebra::Vector3;
@@ -41,7 +41,7 @@ struct Run {
 }
 
 fn simulate(file: &FileModel<f64>, k_f: f64, insertion_mm: f64) -> Result<Run, Box<dyn Error>> {
-    let params = AdmittanceParams::new(
+    let params = AdmittanceConfig::new(
         [0.4; 6],
         [40.0; 6],
         [0.8, 0.8, 0.0, 0.0, 0.0, 0.0],

@@ -34,7 +34,7 @@ fn main() -> Result<(), Box<dyn Error>> {
 
     let g = Geometry::<f64>::posterior();
     let nominal = g.nominal_pose();
-    let mut tracker = Tracker::try_new(g, TrackerConfig::default(), nominal)?;
+    let mut tracker = Tracker::new(g, TrackerConfig::default(), nominal)?;
     let registered = tracker.register(&g.string_lengths(&nominal))?;
     println!(
         "registered: strings {:.2?} mm, condition {:.1}",

@@ -7,15 +7,15 @@
     clippy::indexing_slicing
 )]
 
-use endoctl::control::{ControlError, Hybrid, HybridInput, HybridParams, Variant};
+use endoctl::control::{ControlError, Hybrid, HybridConfig, HybridInput, Variant};
 use endoctl::deflection::FileModel;
 use endoctl::ft::Wrench;
 use endoctl::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
 use proptest::prelude::*;
 
 /// A file frame tilted and offset in {B}, as a real handpiece would be.
-fn tilted_params(variant: Variant) -> HybridParams<f64> {
-    let mut p = HybridParams::table_ii(variant);
+fn tilted_params(variant: Variant) -> HybridConfig<f64> {
+    let mut p = HybridConfig::table_ii(variant);
     p.file_in_base = Isometry3::from_parts(
         Translation3::new(-35.0, 2.0, 18.0),
         UnitQuaternion::from_euler_angles(0.1, -1.2, 0.3),
@@ -112,7 +112,7 @@ fn hybrid_follows_the_patient_with_the_pd_gain() {
 
 #[test]
 fn force_loop_runs_every_fifth_tick_and_is_held_between() {
-    let mut h = Hybrid::new(HybridParams::table_ii(Variant::AdmittanceOnly)).unwrap();
+    let mut h = Hybrid::new(HybridConfig::table_ii(Variant::AdmittanceOnly)).unwrap();
     let file = FileModel::protaper_s1();
     let mut ran = Vec::new();
     let mut held = Vec::new();
@@ -151,7 +151,7 @@ fn variants_differ_exactly_by_the_compensator_and_the_pd() {
     let zero = Wrench::zero();
     let file = FileModel::protaper_s1();
     let out = |v| {
-        let mut h = Hybrid::new(HybridParams::table_ii(v)).unwrap();
+        let mut h = Hybrid::new(HybridConfig::table_ii(v)).unwrap();
         let reg = p_d();
         h.step(&HybridInput {
             pose: Some(&reg),
@@ -185,7 +185,7 @@ fn variants_differ_exactly_by_the_compensator_and_the_pd() {
 #[test]
 fn insertion_force_sign_moves_the_file_into_the_canal() {
     // Desired push 0.4 N into the canal (f_z = −0.4 on the file), nothing measured yet: +z.
-    let mut h = Hybrid::new(HybridParams::table_ii(Variant::AdmittanceOnly)).unwrap();
+    let mut h = Hybrid::new(HybridConfig::table_ii(Variant::AdmittanceOnly)).unwrap();
     let file = FileModel::protaper_s1();
     let desired = Wrench::new(Vector3::new(0.0, 0.0, -0.4), Vector3::zeros());
     let out = h
@@ -202,7 +202,7 @@ fn insertion_force_sign_moves_the_file_into_the_canal() {
 
 #[test]
 fn drilling_torque_never_steers_the_robot() {
-    let mut h = Hybrid::new(HybridParams::table_ii(Variant::AdmittanceOnly)).unwrap();
+    let mut h = Hybrid::new(HybridConfig::table_ii(Variant::AdmittanceOnly)).unwrap();
     let file = FileModel::protaper_s1();
     let w = Wrench::new(Vector3::zeros(), Vector3::new(0.0, 0.0, -8.0));
     for _ in 0..50 {
@@ -222,7 +222,7 @@ fn drilling_torque_never_steers_the_robot() {
 #[test]
 fn f7_s2_limits_are_reported() {
     // F7: the report; the workflow acts on it.
-    let h = Hybrid::new(HybridParams::<f64>::table_ii(Variant::Hybrid)).unwrap();
+    let h = Hybrid::new(HybridConfig::<f64>::table_ii(Variant::Hybrid)).unwrap();
     let ok = h.check_limits(&Wrench::new(
         Vector3::new(3.0, 2.4, 0.0),
         Vector3::new(0.0, 0.0, 11.9),
@@ -281,13 +281,13 @@ fn f2_non_finite_input_gives_no_command_and_keeps_state() {
 #[test]
 fn f14_invalid_parameters_are_refused() {
     // F14
-    let mut p = HybridParams::<f64>::table_ii(Variant::Hybrid);
+    let mut p = HybridConfig::<f64>::table_ii(Variant::Hybrid);
     p.force_hz = 0;
     assert!(Hybrid::new(p).is_err());
-    let mut p = HybridParams::<f64>::table_ii(Variant::Hybrid);
+    let mut p = HybridConfig::<f64>::table_ii(Variant::Hybrid);
     p.force_hz = 1000;
     assert!(Hybrid::new(p).is_err());
-    let mut p = HybridParams::<f64>::table_ii(Variant::Hybrid);
+    let mut p = HybridConfig::<f64>::table_ii(Variant::Hybrid);
     p.k_f[1] = f64::NAN;
     assert!(matches!(
         Hybrid::new(p),
@@ -297,20 +297,20 @@ fn f14_invalid_parameters_are_refused() {
             ..
         })
     ));
-    let mut p = HybridParams::<f64>::table_ii(Variant::Hybrid);
+    let mut p = HybridConfig::<f64>::table_ii(Variant::Hybrid);
     p.max_offset[2] = 0.0;
     assert!(Hybrid::new(p).is_err());
-    let mut p = HybridParams::<f64>::table_ii(Variant::Hybrid);
+    let mut p = HybridConfig::<f64>::table_ii(Variant::Hybrid);
     p.file_in_base = Isometry3::translation(f64::NAN, 0.0, 0.0);
     assert!(Hybrid::new(p).is_err());
-    let mut p = HybridParams::<f64>::table_ii(Variant::Hybrid);
+    let mut p = HybridConfig::<f64>::table_ii(Variant::Hybrid);
     p.lateral_force_limit_n = -3.9;
     assert!(Hybrid::new(p).is_err());
 }
 
 #[test]
 fn offset_is_bounded() {
-    let mut p = HybridParams::<f64>::table_ii(Variant::Hybrid);
+    let mut p = HybridConfig::<f64>::table_ii(Variant::Hybrid);
     p.max_offset = [0.5; 6];
     let mut h = Hybrid::new(p).unwrap();
     let push = Wrench::new(Vector3::new(-2.0, 0.0, 0.0), Vector3::zeros());

@@ -8,7 +8,7 @@
 )]
 
 use endoctl::control::params::TABLE_II;
-use endoctl::control::{Hybrid, HybridInput, HybridParams, Variant};
+use endoctl::control::{Hybrid, HybridConfig, HybridInput, Variant};
 use endoctl::deflection::FileModel;
 use endoctl::ft::Wrench;
 use endoctl::nalgebra::{self, Isometry3, UnitQuaternion, Vector3};
@@ -48,8 +48,8 @@ fn table_ii_matches_the_shared_data_file() {
 fn f32_controller_tracks_the_f64_one() {
     let file64 = FileModel::<f64>::protaper_s1();
     let file32 = FileModel::<f32>::protaper_s1();
-    let mut h64 = Hybrid::new(HybridParams::<f64>::table_ii(Variant::Hybrid)).unwrap();
-    let mut h32 = Hybrid::new(HybridParams::<f32>::table_ii(Variant::Hybrid)).unwrap();
+    let mut h64 = Hybrid::new(HybridConfig::<f64>::table_ii(Variant::Hybrid)).unwrap();
+    let mut h32 = Hybrid::new(HybridConfig::<f32>::table_ii(Variant::Hybrid)).unwrap();
     let p_d = Isometry3::translation(-10.0, 0.0, 0.0);
     let desired = Wrench::new(Vector3::new(0.0, 0.0, -0.2), Vector3::zeros());
     let mut worst: f64 = 0.0;

@@ -256,7 +256,8 @@ fn f4_ill_conditioned_pose_goes_to_troubleshooting() {
             endoctl::ptm::Geometry::posterior(),
             Default::default(),
             endoctl::ptm::Geometry::<f64>::posterior().nominal_pose(),
-        );
+        )
+        .unwrap();
         t.update(&probe.lengths()).unwrap().condition
     };
     let (c0, c3) = (cond_at(0.0), cond_at(-3.0));

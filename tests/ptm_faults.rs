@@ -16,7 +16,7 @@ use endoctl::ptm::{Geometry, PointSet, PtmError, Solver, Tracker, TrackerConfig}
 
 fn registered_tracker() -> (Geometry<f64>, Tracker<f64>, [f64; 6]) {
     let g = Geometry::<f64>::posterior();
-    let mut t = Tracker::new(g, TrackerConfig::default(), g.nominal_pose());
+    let mut t = Tracker::new(g, TrackerConfig::default(), g.nominal_pose()).unwrap();
     // Rounded to 1/1024 mm so that l0 ± 19 mm is exact in binary floating point.
     let l0 = g
         .string_lengths(&g.nominal_pose())
@@ -69,7 +69,7 @@ fn f3_lengths_outside_the_sensor_range_are_refused() {
     let g = Geometry::<f64>::posterior();
     let mut cfg = TrackerConfig::default();
     cfg.sensor_range_mm = Some((30.0, 68.0));
-    let mut t = Tracker::try_new(g, cfg, g.nominal_pose()).unwrap();
+    let mut t = Tracker::new(g, cfg, g.nominal_pose()).unwrap();
     let l0 = g.string_lengths(&g.nominal_pose());
     let good = t.update(&l0).unwrap().pose;
     let mut l = l0;
@@ -84,7 +84,7 @@ fn f3_lengths_outside_the_sensor_range_are_refused() {
         Err(PtmError::OutOfSensorRange { string: 4, .. })
     ));
     // Without a configured range, a non-positive length is still refused.
-    let mut t2 = Tracker::new(g, TrackerConfig::default(), g.nominal_pose());
+    let mut t2 = Tracker::new(g, TrackerConfig::default(), g.nominal_pose()).unwrap();
     let mut l = l0;
     l[0] = -1.0;
     assert!(matches!(
@@ -142,7 +142,7 @@ fn f4_ill_conditioned_jacobian_is_refused() {
     let g = Geometry::<f64>::posterior();
     let mut cfg = TrackerConfig::default();
     cfg.max_condition = 5.0;
-    let mut t = Tracker::new(g, cfg, g.nominal_pose());
+    let mut t = Tracker::new(g, cfg, g.nominal_pose()).unwrap();
     let l0 = g.string_lengths(&g.nominal_pose());
     match t.update(&l0) {
         Err(PtmError::IllConditioned { condition, limit }) => {
@@ -156,7 +156,7 @@ fn f4_ill_conditioned_jacobian_is_refused() {
     let anchors = *g.anchors();
     let bases = anchors.map(|a| a + Vector3::new(40.0, 0.0, 0.0));
     let parallel = Geometry::new(anchors, bases).unwrap();
-    let mut t = Tracker::new(parallel, TrackerConfig::default(), Isometry3::identity());
+    let mut t = Tracker::new(parallel, TrackerConfig::default(), Isometry3::identity()).unwrap();
     let l = parallel.string_lengths(&Isometry3::identity());
     assert!(matches!(t.update(&l), Err(PtmError::IllConditioned { .. })));
 }
@@ -208,7 +208,7 @@ fn f5_iteration_cap_reports_not_converged() {
     let g = Geometry::<f64>::posterior();
     let mut cfg = TrackerConfig::default();
     cfg.max_iterations = 1;
-    let mut t = Tracker::new(g, cfg, g.nominal_pose());
+    let mut t = Tracker::new(g, cfg, g.nominal_pose()).unwrap();
     let far = around_nominal(&g, [12.0, -5.0, 4.0], [5.0, -5.0, 0.0]);
     match t.update(&g.string_lengths(&far)) {
         Err(PtmError::NotConverged {
@@ -227,7 +227,7 @@ fn f5_iteration_cap_reports_not_converged() {
 fn f5_inconsistent_lengths_report_divergence() {
     // F5: lengths no pose can produce (anchor span 36 mm, base span 90 mm, strings 1 mm).
     let g = Geometry::<f64>::posterior();
-    let mut t = Tracker::new(g, TrackerConfig::default(), g.nominal_pose());
+    let mut t = Tracker::new(g, TrackerConfig::default(), g.nominal_pose()).unwrap();
     // Newton stalls (the residual stops decreasing for STALL_LIMIT full steps): divergence.
     let r = t.update(&[1.0; 6]);
     assert!(matches!(r, Err(PtmError::Diverged { .. })), "{r:?}");
@@ -249,7 +249,7 @@ fn f5_inconsistent_lengths_report_divergence() {
 fn f5_unreachable_lengths_never_yield_a_pose() {
     // F5: two strings a kilometre long, four 1 mm long.
     let g = Geometry::<f64>::posterior();
-    let mut t = Tracker::new(g, TrackerConfig::default(), g.nominal_pose());
+    let mut t = Tracker::new(g, TrackerConfig::default(), g.nominal_pose()).unwrap();
     let r = t.update(&[1.0e6, 1.0, 1.0, 1.0e6, 1.0, 1.0]);
     assert!(
         matches!(
@@ -282,20 +282,20 @@ fn f14_invalid_configuration_is_refused_field_by_field() {
         ("max_jump_mm", |c| c.max_jump_mm = f64::INFINITY),
         ("max_jump_deg", |c| c.max_jump_deg = 0.0),
     ];
-    let l0 = g.string_lengths(&g.nominal_pose());
     for (field, break_it) in cases {
         let mut c = base;
         break_it(&mut c);
         let expected = Err(PtmError::InvalidConfig { field });
         assert_eq!(c.validate(), expected.map(|_: ()| ()));
-        assert!(Tracker::try_new(g, c, g.nominal_pose()).is_err());
-        // The infallible constructor gives a tracker that refuses every sample.
-        let mut t = Tracker::new(g, c, g.nominal_pose());
-        assert_eq!(t.update(&l0), Err(PtmError::InvalidConfig { field }));
+        // The constructor refuses it, naming the field: no tracker, so no pose, exists.
+        assert_eq!(
+            Tracker::new(g, c, g.nominal_pose()).err(),
+            Some(PtmError::InvalidConfig { field })
+        );
     }
     let nan_guess = Isometry3::translation(f64::NAN, 0.0, 0.0);
     assert_eq!(
-        Tracker::try_new(g, base, nan_guess).err(),
+        Tracker::new(g, base, nan_guess).err(),
         Some(PtmError::InvalidConfig { field: "initial" })
     );
 }

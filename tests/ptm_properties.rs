@@ -28,7 +28,7 @@ fn round_trip<T: Real>(
     )
     .map_err(|e| TestCaseError::fail(format!("{e}")))?;
     let lengths = g64.string_lengths(truth).map(lit::<T>);
-    let mut tracker = Tracker::new(g, TrackerConfig::default(), cast_pose::<T>(guess));
+    let mut tracker = Tracker::new(g, TrackerConfig::default(), cast_pose::<T>(guess)).unwrap();
     let est = tracker
         .update(&lengths)
         .map_err(|e| TestCaseError::fail(format!("{e} (truth {truth:?}, guess {guess:?})")))?;

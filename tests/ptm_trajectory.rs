@@ -31,7 +31,8 @@ fn run<T: Real>(seconds: f64, seed: u64) -> Stats {
     )
     .unwrap();
     let mut walk = CylinderWalk::new(&g64, seed, 2.5);
-    let mut tracker = Tracker::new(g, TrackerConfig::default(), cast_pose(&g64.nominal_pose()));
+    let mut tracker =
+        Tracker::new(g, TrackerConfig::default(), cast_pose(&g64.nominal_pose())).unwrap();
     tracker
         .register(&g64.string_lengths(&g64.nominal_pose()).map(lit::<T>))
         .unwrap();

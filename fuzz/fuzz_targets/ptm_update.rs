@@ -37,7 +37,7 @@ fn check<T: Real>(lengths: [f64; 6], guess: Isometry3<f64>, second: Option<[f64;
     let g = Geometry::<T>::new(g64.anchors().map(|a| a.cast()), g64.bases().map(|b| b.cast()))
         .expect("preset is valid");
     let cfg = TrackerConfig::<T>::default();
-    let mut tracker = Tracker::new(g, cfg, nalgebra::convert(guess));
+    let mut tracker = Tracker::new(g, cfg, nalgebra::convert(guess)).unwrap();
     let inputs = [Some(lengths), second];
     for l in inputs.iter().flatten() {
         let l: [T; 6] = l.map(nalgebra::convert);
@@ -73,7 +73,7 @@ fuzz_target!(|data: &[u8]| {
     if !(guess.translation.vector.iter().chain(guess.rotation.coords.iter())).all(|x| x.is_finite())
     {
         // A non-finite guess must be refused, not solved from.
-        let mut tr = Tracker::new(Geometry::<f64>::posterior(), TrackerConfig::default(), guess);
+        let mut tr = Tracker::new(Geometry::<f64>::posterior(), TrackerConfig::default(), guess).unwrap();
         assert!(tr.update(&lengths).is_err());
         return;
     }

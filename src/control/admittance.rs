@@ -25,15 +25,15 @@ use crate::num::lit;
 /// Admittance parameters per axis (x, y, z, φ, ψ, θ of {F}), internal units.
 ///
 /// ```
-/// use endoctl::control::AdmittanceParams;
-/// let p = AdmittanceParams::<f64>::table_ii();
+/// use endoctl::control::AdmittanceConfig;
+/// let p = AdmittanceConfig::<f64>::table_ii();
 /// assert_eq!(p.k[0], 800.0); // 0.8 m/s per N as printed → 800 mm/s per N
 /// assert_eq!(p.k[5], 0.0);   // no admittance on the file spin
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
-pub struct AdmittanceParams<T: Real> {
+pub struct AdmittanceConfig<T: Real> {
     /// m_a per axis (> 0): N·s²/mm-like mass term, as printed in Table II.
     pub m: [T; 6],
     /// b_a per axis (> 0): damping term, as printed in Table II.
@@ -45,7 +45,7 @@ pub struct AdmittanceParams<T: Real> {
     pub limit: [T; 6],
 }
 
-impl<T: Real> AdmittanceParams<T> {
+impl<T: Real> AdmittanceConfig<T> {
     /// Table II with the SI reading of k_a (module docs of [`params`](super::params)), and output
     /// limits of 10 mm/s and 0.35 rad/s (20°/s) — endoctl's assumption, not the paper's.
     pub fn table_ii() -> Self {
@@ -64,9 +64,9 @@ impl<T: Real> AdmittanceParams<T> {
     /// Parameters from explicit per-axis values (internal units, see the fields).
     ///
     /// ```
-    /// use endoctl::control::AdmittanceParams;
+    /// use endoctl::control::AdmittanceConfig;
     /// // Fig. 11 as the paper states it: k_a = 0.8 read as mm/s per N.
-    /// let p = AdmittanceParams::new([0.4; 6], [40.0; 6], [0.8, 0.8, 0.0, 0.0, 0.0, 0.0], [100.0; 6]);
+    /// let p = AdmittanceConfig::new([0.4; 6], [40.0; 6], [0.8, 0.8, 0.0, 0.0, 0.0, 0.0], [100.0; 6]);
     /// assert!(p.validate().is_ok());
     /// ```
     pub fn new(m: [T; 6], b: [T; 6], k: [T; 6], limit: [T; 6]) -> Self {
@@ -99,8 +99,8 @@ impl<T: Real> Admittance<T> {
     /// Discretizes `params` at `rate_hz` (the force loop rate: 100 Hz in the paper).
     ///
     /// ```
-    /// use endoctl::control::{Admittance, AdmittanceParams};
-    /// let mut a = Admittance::new(&AdmittanceParams::<f64>::table_ii(), 100.0).unwrap();
+    /// use endoctl::control::{Admittance, AdmittanceConfig};
+    /// let mut a = Admittance::new(&AdmittanceConfig::<f64>::table_ii(), 100.0).unwrap();
     /// // The wall pushes the file toward −x with 0.1 N (ξ_s,x = −0.1) and ξ_d,x = 0, so the
     /// // error is +0.1 N; the velocity settles at −20 mm/s per N × 0.1 N: the file yields to −x.
     /// let e = [0.1, 0.0, 0.0, 0.0, 0.0, 0.0].into();
@@ -108,7 +108,7 @@ impl<T: Real> Admittance<T> {
     /// for _ in 0..100 { v = a.step(&e).unwrap(); }
     /// assert!((v[0] + 2.0).abs() < 1e-9);
     /// ```
-    pub fn new(params: &AdmittanceParams<T>, rate_hz: T) -> Result<Self, ControlError> {
+    pub fn new(params: &AdmittanceConfig<T>, rate_hz: T) -> Result<Self, ControlError> {
         params.validate()?;
         let rate_hz = check_rate("rate_hz", rate_hz)?;
         let dt = T::one() / rate_hz;
@@ -153,8 +153,8 @@ impl<T: Real> Admittance<T> {
     /// A non-finite component refuses the whole sample and leaves the state untouched.
     ///
     /// ```
-    /// use endoctl::control::{Admittance, AdmittanceParams};
-    /// let mut a = Admittance::new(&AdmittanceParams::<f32>::table_ii(), 100.0).unwrap();
+    /// use endoctl::control::{Admittance, AdmittanceConfig};
+    /// let mut a = Admittance::new(&AdmittanceConfig::<f32>::table_ii(), 100.0).unwrap();
     /// assert!(a.step(&[f32::NAN, 0.0, 0.0, 0.0, 0.0, 0.0].into()).is_err());
     /// assert_eq!(a.output(), endoctl::nalgebra::Vector6::zeros());
     /// ```
@@ -174,12 +174,12 @@ mod tests {
     use super::*;
     use nalgebra::{Complex, ComplexField};
 
-    fn axis_params<T: Real>(m: f64, b: f64, k: f64, limit: f64) -> AdmittanceParams<T> {
-        AdmittanceParams::new([lit(m); 6], [lit(b); 6], [lit(k); 6], [lit(limit); 6])
+    fn axis_params<T: Real>(m: f64, b: f64, k: f64, limit: f64) -> AdmittanceConfig<T> {
+        AdmittanceConfig::new([lit(m); 6], [lit(b); 6], [lit(k); 6], [lit(limit); 6])
     }
 
     fn dc_gain<T: Real>(tol: f64) {
-        let p = AdmittanceParams::<T>::table_ii();
+        let p = AdmittanceConfig::<T>::table_ii();
         let mut a = Admittance::new(&p, lit(100.0)).unwrap();
         let e: Vector6<T> = Vector6::from_column_slice(&[0.1, -0.05, 0.2, 1.0, -2.0, 3.0].map(lit));
         let mut y = Vector6::zeros();
@@ -287,7 +287,7 @@ mod tests {
     #[test]
     fn f2_non_finite_input_is_refused_and_state_kept() {
         // F2
-        let mut a = Admittance::new(&AdmittanceParams::<f64>::table_ii(), 100.0).unwrap();
+        let mut a = Admittance::new(&AdmittanceConfig::<f64>::table_ii(), 100.0).unwrap();
         let e = Vector6::repeat(0.1);
         a.step(&e).unwrap();
         let before = a.output();
@@ -308,7 +308,7 @@ mod tests {
     #[test]
     fn f14_bad_parameters_are_refused() {
         // F14
-        let good = AdmittanceParams::<f64>::table_ii();
+        let good = AdmittanceConfig::<f64>::table_ii();
         let mut p = good;
         p.m[2] = 0.0;
         assert!(matches!(

@@ -3,7 +3,7 @@
 //! # Frames, chain and signs
 //! - {B}: PTM base, fixed to the flange. {A}: anchor on the teeth. {F}: file frame (origin at the
 //!   top of the fluted part, +z along the file toward the tip), fixed to the flange; its pose in
-//!   {B} is [`HybridParams::file_in_base`] (CAD + TCP calibration).
+//!   {B} is [`HybridConfig::file_in_base`] (CAD + TCP calibration).
 //! - The PTM measures p_s = ᴮT_A; registration stored p_d (the value of ᴮT_A when leaving Idle).
 //! - **Pose error.** The rigid motion M of {F}, expressed in {F}, that brings the relative pose
 //!   back to p_d while the patient stays put: with ᶠT_B = (ᴮT_F)⁻¹,
@@ -23,11 +23,11 @@
 //!   ṗ_cmd = k_p ∘ p_err + k_d ∘ ṗ_err ([`Pd`]).
 //!
 //! # Multi-rate
-//! [`Hybrid::step`] is called at the tick rate ([`HybridParams::tick_hz`], 500 Hz: the position
+//! [`Hybrid::step`] is called at the tick rate ([`HybridConfig::tick_hz`], 500 Hz: the position
 //! loop rate). The force loop (admittance and compensator) runs on ticks 0, d, 2d, … with the
 //! divider d = tick_hz / force_hz (5 for 500/100 Hz; the constructor refuses a non-integer
 //! ratio); between its runs ṗ_adm is held. p_adm integrates the held ṗ_adm every tick
-//! (dt = 1/tick_hz) and is clamped to ±[`HybridParams::max_offset`] (no wind-up).
+//! (dt = 1/tick_hz) and is clamped to ±[`HybridConfig::max_offset`] (no wind-up).
 //!
 //! # Variants (Table V)
 //! - (a) [`Variant::AdmittanceOnly`]: ṗ_cmd = C(s)(ξ_d − ξ_s); no PTM, no compensator.
@@ -40,7 +40,7 @@ use nalgebra::{Isometry3, Vector6};
 
 use super::error::{ControlError, check_finite};
 use super::params::TABLE_II;
-use super::{Admittance, AdmittanceParams, Pd, PdParams};
+use super::{Admittance, AdmittanceConfig, Pd, PdConfig};
 use crate::deflection::{Deflection, FileModel};
 use crate::ft::Wrench;
 use crate::num::Real;
@@ -89,11 +89,11 @@ impl Variant {
     }
 }
 
-/// Parameters of the hybrid controller. Start from [`HybridParams::table_ii`] and adjust fields.
+/// Parameters of the hybrid controller. Start from [`HybridConfig::table_ii`] and adjust fields.
 ///
 /// ```
-/// use endoctl::control::{HybridParams, Variant};
-/// let mut p = HybridParams::<f64>::table_ii(Variant::Hybrid);
+/// use endoctl::control::{HybridConfig, Variant};
+/// let mut p = HybridConfig::<f64>::table_ii(Variant::Hybrid);
 /// p.force_hz = 125; // 500 / 125 = 4: accepted
 /// assert!(p.validate().is_ok());
 /// p.force_hz = 300; // not a divisor of 500
@@ -102,7 +102,7 @@ impl Variant {
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
-pub struct HybridParams<T: Real> {
+pub struct HybridConfig<T: Real> {
     /// Which controller.
     pub variant: Variant,
     /// Rate at which [`Hybrid::step`] is called (the position loop), Hz. Paper: 500.
@@ -110,9 +110,9 @@ pub struct HybridParams<T: Real> {
     /// Force loop rate, Hz; must divide `tick_hz`. Paper: 100.
     pub force_hz: u32,
     /// Outer-loop admittance per axis.
-    pub admittance: AdmittanceParams<T>,
+    pub admittance: AdmittanceConfig<T>,
     /// Inner-loop PD per axis.
-    pub pd: PdParams<T>,
+    pub pd: PdConfig<T>,
     /// Compensator gain k_f on x and y, 1/s (Table II: 2).
     pub k_f: [T; 2],
     /// Pose of the file frame {F} in the PTM base {B} (translation mm).
@@ -126,7 +126,7 @@ pub struct HybridParams<T: Real> {
     pub axial_torque_limit_nmm: T,
 }
 
-impl<T: Real> HybridParams<T> {
+impl<T: Real> HybridConfig<T> {
     /// Table II gains and rates (with the unit mapping of [`params`](super::params)), the file
     /// frame coinciding with {B}, and the S2 limits.
     pub fn table_ii(variant: Variant) -> Self {
@@ -134,8 +134,8 @@ impl<T: Real> HybridParams<T> {
             variant,
             tick_hz: TABLE_II.position_loop_hz,
             force_hz: TABLE_II.force_loop_hz,
-            admittance: AdmittanceParams::table_ii(),
-            pd: PdParams::table_ii(),
+            admittance: AdmittanceConfig::table_ii(),
+            pd: PdConfig::table_ii(),
             k_f: [lit(TABLE_II.k_f[0]), lit(TABLE_II.k_f[1])],
             file_in_base: Isometry3::identity(),
             max_offset: [5.0, 5.0, 40.0, 0.2, 0.2, 0.2].map(lit),
@@ -252,7 +252,7 @@ pub struct HybridOutput<T: Real> {
 /// The hybrid controller (module docs).
 #[derive(Clone, Copy, Debug)]
 pub struct Hybrid<T: Real> {
-    params: HybridParams<T>,
+    params: HybridConfig<T>,
     base_in_file: Isometry3<T>,
     admittance: Admittance<T>,
     pd: Pd<T>,
@@ -268,11 +268,11 @@ impl<T: Real> Hybrid<T> {
     /// Validates `params` and builds the blocks at their rates.
     ///
     /// ```
-    /// use endoctl::control::{Hybrid, HybridParams, Variant};
-    /// let h = Hybrid::new(HybridParams::<f64>::table_ii(Variant::Hybrid)).unwrap();
+    /// use endoctl::control::{Hybrid, HybridConfig, Variant};
+    /// let h = Hybrid::new(HybridConfig::<f64>::table_ii(Variant::Hybrid)).unwrap();
     /// assert_eq!(h.divider(), 5);
     /// ```
-    pub fn new(params: HybridParams<T>) -> Result<Self, ControlError> {
+    pub fn new(params: HybridConfig<T>) -> Result<Self, ControlError> {
         params.validate()?;
         let tick_hz: T = lit(f64::from(params.tick_hz));
         let force_hz: T = lit(f64::from(params.force_hz));
@@ -291,7 +291,7 @@ impl<T: Real> Hybrid<T> {
     }
 
     /// The parameters.
-    pub fn params(&self) -> &HybridParams<T> {
+    pub fn params(&self) -> &HybridConfig<T> {
         &self.params
     }
 
@@ -315,8 +315,8 @@ impl<T: Real> Hybrid<T> {
     /// at k_p × depth.
     ///
     /// ```
-    /// use endoctl::control::{Hybrid, HybridParams, Variant};
-    /// let mut h = Hybrid::<f64>::new(HybridParams::table_ii(Variant::Hybrid)).unwrap();
+    /// use endoctl::control::{Hybrid, HybridConfig, Variant};
+    /// let mut h = Hybrid::<f64>::new(HybridConfig::table_ii(Variant::Hybrid)).unwrap();
     /// h.reset_filters();
     /// h.reset();
     /// ```
@@ -332,9 +332,9 @@ impl<T: Real> Hybrid<T> {
     /// registered `p_d` (both ᴮT_A, mm): (translation mm, rotation vector rad).
     ///
     /// ```
-    /// use endoctl::control::{Hybrid, HybridParams, Variant};
+    /// use endoctl::control::{Hybrid, HybridConfig, Variant};
     /// use endoctl::nalgebra::Isometry3;
-    /// let h = Hybrid::new(HybridParams::<f64>::table_ii(Variant::Hybrid)).unwrap();
+    /// let h = Hybrid::new(HybridConfig::<f64>::table_ii(Variant::Hybrid)).unwrap();
     /// let p_d = Isometry3::translation(-10.0, 0.0, 0.0);
     /// let p_s = Isometry3::translation(-9.5, 0.0, 0.0); // the patient moved +0.5 mm along x
     /// let e = h.pose_error(&p_s, &p_d);
@@ -364,11 +364,11 @@ impl<T: Real> Hybrid<T> {
     /// command and leaves every state untouched (the caller holds or halts).
     ///
     /// ```
-    /// use endoctl::control::{Hybrid, HybridInput, HybridParams, Variant};
+    /// use endoctl::control::{Hybrid, HybridInput, HybridConfig, Variant};
     /// use endoctl::deflection::FileModel;
     /// use endoctl::ft::Wrench;
     /// use endoctl::nalgebra::Isometry3;
-    /// let mut h = Hybrid::new(HybridParams::<f64>::table_ii(Variant::Hybrid)).unwrap();
+    /// let mut h = Hybrid::new(HybridConfig::<f64>::table_ii(Variant::Hybrid)).unwrap();
     /// let (p_d, file) = (Isometry3::translation(-10.0, 0.0, 0.0), FileModel::protaper_s1());
     /// let p_s = Isometry3::translation(-9.9, 0.0, 0.0);
     /// let (w, zero) = (Wrench::zero(), Wrench::zero());

@@ -15,7 +15,7 @@ mod hybrid;
 pub mod params;
 mod pd;
 
-pub use admittance::{Admittance, AdmittanceParams};
+pub use admittance::{Admittance, AdmittanceConfig};
 pub use error::ControlError;
-pub use hybrid::{Hybrid, HybridInput, HybridOutput, HybridParams, LimitCheck, Variant};
-pub use pd::{Pd, PdParams};
+pub use hybrid::{Hybrid, HybridConfig, HybridInput, HybridOutput, LimitCheck, Variant};
+pub use pd::{Pd, PdConfig};

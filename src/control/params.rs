@@ -13,7 +13,7 @@
 //!   admittance gain k_a/b_a is 0.02 m/s per N = 20 mm/s per N, so following a patient at
 //!   2.5 mm/s takes 0.125 N, the size of Table V's contact forces (0.2–0.45 N). In internal units
 //!   that is k_a × 1000 on x, y, z (mm/s per N) and k_a / 1000 on φ, ψ, θ (rad/s per N·mm).
-//!   [`TABLE_II`] holds the printed numbers; [`AdmittanceParams::table_ii`](super::AdmittanceParams::table_ii)
+//!   [`TABLE_II`] holds the printed numbers; [`AdmittanceConfig::table_ii`](super::AdmittanceConfig::table_ii)
 //!   applies this mapping.
 //! - **Fig. 11 (the paper's stability analysis).** Eq. 29, k_f b_a ≫ k_a / k_defl, only holds with
 //!   k_a = 0.8 and δ, k_defl in mm, i.e. k_a read as mm/s per N. The `fig11` example reproduces the

@@ -2,7 +2,7 @@
 //!
 //! The error derivative is the backward difference (e[n] − e[n−1]) / T passed through a
 //! first-order low-pass, ė_f[n] = γ ė_f[n−1] + (1 − γ)(e[n] − e[n−1]) / T with γ = e^{−2π f_c T}
-//! (f_c = [`PdParams::derivative_cutoff_hz`], 50 Hz by default: it keeps the 10 µm PTM noise,
+//! (f_c = [`PdConfig::derivative_cutoff_hz`], 50 Hz by default: it keeps the 10 µm PTM noise,
 //! differentiated at 500 Hz, from reaching the command). The first sample after construction or
 //! [`Pd::reset`] has no derivative (no kick). Outputs are clamped per axis.
 //!
@@ -18,15 +18,15 @@ use crate::num::{lit, to_f32};
 /// PD gains per axis (x, y, z, φ, ψ, θ of {F}).
 ///
 /// ```
-/// use endoctl::control::PdParams;
-/// let p = PdParams::<f64>::table_ii();
+/// use endoctl::control::PdConfig;
+/// let p = PdConfig::<f64>::table_ii();
 /// assert_eq!(p.k_p, [5.0, 5.0, 5.0, 1.5, 1.5, 1.5]);
 /// assert!(p.validate().is_ok());
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
-pub struct PdParams<T: Real> {
+pub struct PdConfig<T: Real> {
     /// Proportional gain, 1/s (≥ 0).
     pub k_p: [T; 6],
     /// Derivative gain, dimensionless (≥ 0).
@@ -37,7 +37,7 @@ pub struct PdParams<T: Real> {
     pub limit: [T; 6],
 }
 
-impl<T: Real> PdParams<T> {
+impl<T: Real> PdConfig<T> {
     /// Table II's k_p and k_d, a 50 Hz derivative filter, and limits of 10 mm/s and 0.35 rad/s
     /// (endoctl's assumptions).
     pub fn table_ii() -> Self {
@@ -52,8 +52,8 @@ impl<T: Real> PdParams<T> {
     /// Gains from explicit values (see the fields for units).
     ///
     /// ```
-    /// use endoctl::control::PdParams;
-    /// let p = PdParams::new([1.0; 6], [0.0; 6], 50.0, [5.0; 6]);
+    /// use endoctl::control::PdConfig;
+    /// let p = PdConfig::new([1.0; 6], [0.0; 6], 50.0, [5.0; 6]);
     /// assert!(p.validate().is_ok());
     /// ```
     pub fn new(k_p: [T; 6], k_d: [T; 6], derivative_cutoff_hz: T, limit: [T; 6]) -> Self {
@@ -99,12 +99,12 @@ impl<T: Real> Pd<T> {
     /// Builds the loop for `rate_hz` (the position loop rate: 500 Hz in the paper).
     ///
     /// ```
-    /// use endoctl::control::{Pd, PdParams};
-    /// let mut pd = Pd::new(&PdParams::<f64>::table_ii(), 500.0).unwrap();
+    /// use endoctl::control::{Pd, PdConfig};
+    /// let mut pd = Pd::new(&PdConfig::<f64>::table_ii(), 500.0).unwrap();
     /// let v = pd.step(&[1.0, 0.0, 0.0, 0.0, 0.0, 0.0].into()).unwrap();
     /// assert_eq!(v[0], 5.0); // k_p × 1 mm, no derivative on the first sample
     /// ```
-    pub fn new(params: &PdParams<T>, rate_hz: T) -> Result<Self, ControlError> {
+    pub fn new(params: &PdConfig<T>, rate_hz: T) -> Result<Self, ControlError> {
         params.validate()?;
         let rate_hz = check_rate("rate_hz", rate_hz)?;
         let dt = T::one() / rate_hz;
@@ -135,8 +135,8 @@ impl<T: Real> Pd<T> {
     /// component refuses the sample and leaves the state untouched.
     ///
     /// ```
-    /// use endoctl::control::{Pd, PdParams};
-    /// let mut pd = Pd::new(&PdParams::<f32>::table_ii(), 500.0).unwrap();
+    /// use endoctl::control::{Pd, PdConfig};
+    /// let mut pd = Pd::new(&PdConfig::<f32>::table_ii(), 500.0).unwrap();
     /// assert!(pd.step(&[0.0, f32::INFINITY, 0.0, 0.0, 0.0, 0.0].into()).is_err());
     /// ```
     pub fn step(&mut self, error: &Vector6<T>) -> Result<Vector6<T>, ControlError> {
@@ -156,7 +156,7 @@ mod tests {
     use super::*;
 
     fn ramp_derivative<T: Real>(tol: f64) {
-        let mut p = PdParams::<T>::table_ii();
+        let mut p = PdConfig::<T>::table_ii();
         p.limit = [lit(1e6); 6];
         let mut pd = Pd::new(&p, lit(500.0)).unwrap();
         // e(t) = 2 mm/s · t on every axis: after the filter settles, ė_f = 2 and
@@ -193,7 +193,7 @@ mod tests {
     fn derivative_filter_has_its_cutoff() {
         // A sinusoid at the cut-off frequency comes out of the derivative path at 1/√2 of the
         // ideal derivative amplitude (first-order low-pass), within discretization error.
-        let mut p = PdParams::<f64>::table_ii();
+        let mut p = PdConfig::<f64>::table_ii();
         p.k_p = [0.0; 6];
         p.k_d = [1.0; 6];
         p.limit = [1e9; 6];
@@ -218,7 +218,7 @@ mod tests {
 
     #[test]
     fn output_is_clamped() {
-        let mut pd = Pd::new(&PdParams::<f64>::table_ii(), 500.0).unwrap();
+        let mut pd = Pd::new(&PdConfig::<f64>::table_ii(), 500.0).unwrap();
         let u = pd
             .step(&[100.0, -100.0, 0.0, 10.0, -10.0, 0.0].into())
             .unwrap();
@@ -228,7 +228,7 @@ mod tests {
     #[test]
     fn f2_non_finite_error_is_refused_and_state_kept() {
         // F2
-        let mut pd = Pd::new(&PdParams::<f64>::table_ii(), 500.0).unwrap();
+        let mut pd = Pd::new(&PdConfig::<f64>::table_ii(), 500.0).unwrap();
         pd.step(&Vector6::repeat(0.1)).unwrap();
         pd.step(&Vector6::repeat(0.2)).unwrap();
         let d = pd.derivative();
@@ -247,12 +247,12 @@ mod tests {
     #[test]
     fn f14_bad_parameters_are_refused() {
         // F14
-        let mut p = PdParams::<f64>::table_ii();
+        let mut p = PdConfig::<f64>::table_ii();
         p.k_p[0] = -1.0;
         assert!(Pd::new(&p, 500.0).is_err());
-        let mut p = PdParams::<f64>::table_ii();
+        let mut p = PdConfig::<f64>::table_ii();
         p.derivative_cutoff_hz = 0.0;
         assert!(Pd::new(&p, 500.0).is_err());
-        assert!(Pd::new(&PdParams::<f64>::table_ii(), -500.0).is_err());
+        assert!(Pd::new(&PdConfig::<f64>::table_ii(), -500.0).is_err());
     }
 }

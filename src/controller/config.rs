@@ -9,7 +9,7 @@ use super::envelope::Envelope;
 use super::error::ConfigError;
 use super::following::FollowingConfig;
 use super::speed::{SPEED_WINDOW_CAPACITY, SpeedEstimator};
-use crate::control::{HybridParams, Variant};
+use crate::control::{HybridConfig, Variant};
 use crate::deflection::FileModel;
 use crate::ft::{GravityModel, STANDARD_GRAVITY};
 use crate::meca500::TwistMapperConfig;
@@ -43,7 +43,7 @@ impl<T: Real> Frames<T> {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub struct ControllerConfig<T: Real> {
-    /// Tick period; must equal 1 / [`HybridParams::tick_hz`]. Default 2 ms (500 Hz).
+    /// Tick period; must equal 1 / [`HybridConfig::tick_hz`]. Default 2 ms (500 Hz).
     pub period: Duration,
     /// Max age of a string-length sample. Default 2 ms.
     pub max_age_strings: Duration,
@@ -76,7 +76,7 @@ pub struct ControllerConfig<T: Real> {
     pub tracker: TrackerConfig<T>,
     /// Hybrid controller parameters (variant per configuration); `file_in_base` is overwritten
     /// from `frames`.
-    pub hybrid: HybridParams<T>,
+    pub hybrid: HybridConfig<T>,
     /// The file's deflection model.
     pub file: FileModel<T>,
     /// Workflow configuration (holds the working length).
@@ -114,7 +114,7 @@ impl<T: Real> ControllerConfig<T> {
             gravity,
             geometry,
             tracker: TrackerConfig::default(),
-            hybrid: HybridParams::table_ii(Variant::Hybrid),
+            hybrid: HybridConfig::table_ii(Variant::Hybrid),
             file: FileModel::protaper_s1(),
             workflow: WorkflowConfig::with_working_length(working_length_mm),
             mapper: TwistMapperConfig::new(frames.file_in_flange),

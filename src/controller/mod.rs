@@ -16,7 +16,7 @@
 //! - {B}: PTM base, fixed to the flange: ᴿT_B = [`Frames::base_in_flange`].
 //! - {F}: file frame (TCP; origin at the top of the fluted part, +z along the file toward the
 //!   tip): ᴿT_F = [`Frames::file_in_flange`]. Hence ᴮT_F = (ᴿT_B)⁻¹ ᴿT_F, which the constructor
-//!   writes into [`crate::control::HybridParams::file_in_base`]; ᴿT_F is written into
+//!   writes into [`crate::control::HybridConfig::file_in_base`]; ᴿT_F is written into
 //!   [`TwistMapperConfig::flange_to_file`](crate::meca500::TwistMapperConfig::flange_to_file) (both fields given by the caller are overwritten, so
 //!   the chain has one source).
 //! - {S}: F/T sensor, ᶠT_S = [`Frames::sensor_in_file`]. The raw reading (in {S}) is gravity- and

@@ -182,7 +182,7 @@ impl<T: Real> Controller<T> {
         mapper_config.flange_to_file = config.frames.file_in_flange;
         let mapper = TwistMapper::new(&mapper_config).map_err(ConfigError::Kinematics)?;
         let workflow = Workflow::new(config.workflow).map_err(ConfigError::Workflow)?;
-        let tracker = Tracker::try_new(
+        let tracker = Tracker::new(
             config.geometry,
             config.tracker,
             config.geometry.nominal_pose(),

@@ -20,7 +20,7 @@
 //! use endoctl::ptm::{Geometry, Tracker, TrackerConfig};
 //!
 //! let g = Geometry::<f64>::posterior();
-//! let mut tracker = Tracker::new(g, TrackerConfig::default(), Isometry3::identity());
+//! let mut tracker = Tracker::new(g, TrackerConfig::default(), Isometry3::identity()).unwrap();
 //! tracker.register(&g.string_lengths(&Isometry3::identity())).unwrap();
 //! let moved = Isometry3::from_parts(
 //!     Vector3::new(0.02, -0.01, 0.015).into(),

@@ -129,7 +129,6 @@ pub struct Estimate<T: Real> {
 pub struct Tracker<T: Real> {
     geometry: Geometry<T>,
     config: TrackerConfig<T>,
-    config_ok: Result<(), PtmError>,
     /// cos(max_jump_deg / 2), precomputed.
     jump_cos_half: T,
     solver: Solver<T>,
@@ -145,30 +144,38 @@ impl<T: Real> Tracker<T> {
     /// A tracker for `geometry`. `initial` is only the first guess of the first solve (a pose of {A}
     /// in {B}, mm); nothing is registered yet.
     ///
-    /// An invalid `config` or a non-finite `initial` does not panic: every later call returns the
-    /// error (use [`Tracker::try_new`] to get it at once).
+    /// Refuses an invalid `config` or a non-finite `initial` (F14,
+    /// [`PtmError::InvalidConfig`] naming the field).
     ///
     /// ```
     /// use endoctl::nalgebra::Isometry3;
-    /// use endoctl::ptm::{Geometry, Tracker, TrackerConfig};
+    /// use endoctl::ptm::{Geometry, PtmError, Tracker, TrackerConfig};
     /// let g = Geometry::<f64>::posterior();
     /// let truth = Isometry3::translation(0.5, 1.0, -2.0);
-    /// let mut tracker = Tracker::new(g, TrackerConfig::default(), Isometry3::identity());
-    /// let est = tracker.update(&g.string_lengths(&truth)).unwrap();
+    /// let mut tracker = Tracker::new(g, TrackerConfig::default(), Isometry3::identity())?;
+    /// let est = tracker.update(&g.string_lengths(&truth))?;
     /// assert!((est.pose.translation.vector - truth.translation.vector).norm() < 1e-9);
+    ///
+    /// let mut c = TrackerConfig::<f32>::default();
+    /// c.tolerance = f32::NAN;
+    /// assert!(Tracker::new(Geometry::posterior(), c, Isometry3::identity()).is_err());
+    /// # Ok::<(), PtmError>(())
     /// ```
-    pub fn new(geometry: Geometry<T>, config: TrackerConfig<T>, initial: Isometry3<T>) -> Self {
-        let mut config_ok = config.validate();
+    pub fn new(
+        geometry: Geometry<T>,
+        config: TrackerConfig<T>,
+        initial: Isometry3<T>,
+    ) -> Result<Self, PtmError> {
+        config.validate()?;
         let finite = crate::num::all_finite(initial.translation.vector.iter())
             && crate::num::all_finite(initial.rotation.coords.iter());
-        if config_ok.is_ok() && !finite {
-            config_ok = Err(PtmError::InvalidConfig { field: "initial" });
+        if !finite {
+            return Err(PtmError::InvalidConfig { field: "initial" });
         }
         let half_rad = config.max_jump_deg * lit(core::f64::consts::PI / 360.0);
-        Self {
+        Ok(Self {
             geometry,
             config,
-            config_ok,
             jump_cos_half: half_rad.cos(),
             solver: Solver::new(),
             initial,
@@ -176,25 +183,7 @@ impl<T: Real> Tracker<T> {
             before_last: None,
             reference: None,
             registered: None,
-        }
-    }
-
-    /// Like [`Tracker::new`] but refuses an invalid configuration or initial guess.
-    ///
-    /// ```
-    /// use endoctl::nalgebra::Isometry3;
-    /// use endoctl::ptm::{Geometry, Tracker, TrackerConfig};
-    /// let mut c = TrackerConfig::<f32>::default();
-    /// c.tolerance = f32::NAN;
-    /// assert!(Tracker::try_new(Geometry::posterior(), c, Isometry3::identity()).is_err());
-    /// ```
-    pub fn try_new(
-        geometry: Geometry<T>,
-        config: TrackerConfig<T>,
-        initial: Isometry3<T>,
-    ) -> Result<Self, PtmError> {
-        let t = Self::new(geometry, config, initial);
-        t.config_ok.map(|()| t)
+        })
     }
 
     /// The geometry.
@@ -232,7 +221,7 @@ impl<T: Real> Tracker<T> {
     /// use endoctl::nalgebra::Isometry3;
     /// use endoctl::ptm::{Geometry, Tracker, TrackerConfig};
     /// let g = Geometry::<f64>::posterior();
-    /// let mut t = Tracker::new(g, TrackerConfig::default(), Isometry3::identity());
+    /// let mut t = Tracker::new(g, TrackerConfig::default(), Isometry3::identity()).unwrap();
     /// let l = g.string_lengths(&Isometry3::translation(0.0, 0.0, 1.0));
     /// t.register(&l).unwrap();
     /// assert_eq!(t.registered_lengths(), Some(&l));
@@ -266,7 +255,7 @@ impl<T: Real> Tracker<T> {
     /// use endoctl::nalgebra::Isometry3;
     /// use endoctl::ptm::{Geometry, PtmError, Tracker, TrackerConfig};
     /// let g = Geometry::<f64>::posterior();
-    /// let mut t = Tracker::new(g, TrackerConfig::default(), Isometry3::identity());
+    /// let mut t = Tracker::new(g, TrackerConfig::default(), Isometry3::identity()).unwrap();
     /// let mut l = g.string_lengths(&Isometry3::identity());
     /// assert!(t.update(&l).is_ok());
     /// l[3] = f64::NAN;
@@ -295,7 +284,6 @@ impl<T: Real> Tracker<T> {
         lengths: &[T; STRINGS],
         tracking: bool,
     ) -> Result<Estimate<T>, PtmError> {
-        self.config_ok?;
         let cfg = &self.config;
         let tiny: T = lit(f64::from(f32::MIN_POSITIVE));
         for (i, l) in lengths.iter().enumerate() {

@@ -97,7 +97,9 @@ pub fn profile(time: &dyn Fn(&mut dyn FnMut()) -> u64) {
         }
     }));
     let l = g.string_lengths(&nominal);
-    let mut tracker = Tracker::new(g, TrackerConfig::default(), nominal);
+    let Ok(mut tracker) = Tracker::new(g, TrackerConfig::default(), nominal) else {
+        return;
+    };
     let _ = tracker.register(&l);
     let update = per(time(&mut || {
         for _ in 0..N {

@@ -22,7 +22,7 @@ use std::vec::Vec;
 use nalgebra::{Isometry3, Vector3};
 
 use super::arm::{Arm, ArmConfig};
-use super::canal::{Canal, CanalSpec, ContactParams, PROTAPER};
+use super::canal::{Canal, CanalSpec, ContactConfig, PROTAPER};
 use super::patient::Motion;
 use super::sensors::{FtSensor, FtSensorConfig, PtmSensor, PtmSensorConfig};
 use super::surgery::SimError;
@@ -30,7 +30,7 @@ use super::{
     CALIBRATION_POSES, GRAVITY_BASE, Q0, canal_at_start, canal_in_anchor, frames, handpiece_load,
     identify_gravity,
 };
-use crate::control::{Hybrid, HybridInput, HybridParams, Variant};
+use crate::control::{Hybrid, HybridConfig, HybridInput, Variant};
 use crate::deflection::FileModel;
 use crate::ft::Wrench;
 use crate::host::rng::Noise;
@@ -63,7 +63,7 @@ pub struct AlignmentConfig {
     /// F/T sensor.
     pub ft: FtSensorConfig,
     /// Contact.
-    pub contact: ContactParams,
+    pub contact: ContactConfig,
     /// Ticks between trace samples (≥ 1). Default 25 (20 Hz).
     pub trace_every: u32,
 }
@@ -88,7 +88,7 @@ impl AlignmentConfig {
             arm: ArmConfig::default(),
             ptm: PtmSensorConfig::default(),
             ft: FtSensorConfig::default(),
-            contact: ContactParams::default(),
+            contact: ContactConfig::default(),
             trace_every: 25,
         }
     }
@@ -155,9 +155,9 @@ pub fn run(config: &AlignmentConfig) -> Result<AlignmentResult, SimError> {
     let mut ft = FtSensor::new(config.ft, handpiece_load().map_err(SimError::Gravity)?);
     let gravity = identify_gravity(&mut ft, &CALIBRATION_POSES, 200, &mut noise)
         .map_err(SimError::Gravity)?;
-    let mut tracker = Tracker::try_new(geometry, TrackerConfig::default(), geometry.nominal_pose())
+    let mut tracker = Tracker::new(geometry, TrackerConfig::default(), geometry.nominal_pose())
         .map_err(|e| SimError::Config(crate::ConfigError::Ptm(e)))?;
-    let mut params = HybridParams::table_ii(config.variant);
+    let mut params = HybridConfig::table_ii(config.variant);
     params.file_in_base = fr.file_in_base();
     let mut hybrid =
         Hybrid::new(params).map_err(|e| SimError::Config(crate::ConfigError::Control(e)))?;

@@ -33,7 +33,7 @@
 //!   dR/dt = κ (rpm / 150) k_w i / h (reversed rotation cuts at 30 %), never beyond the file's
 //!   own radius. Volume and length before/after are reported like Table VI.
 //!
-//! The numbers ([`ContactParams::default`]) are this simulator's assumptions, chosen to give
+//! The numbers ([`ContactConfig::default`]) are this simulator's assumptions, chosen to give
 //! Table V–VI-sized forces and torques and a contact stiffness the 100 Hz admittance can stay
 //! stable against (a rigid wall is not); they are not measured.
 
@@ -184,7 +184,7 @@ impl CanalSpec {
 
 /// Contact parameters (module docs); every value is an assumption of the simulator.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ContactParams {
+pub struct ContactConfig {
     /// Radial wall stiffness k_w, N per mm of canal per mm of interference. Default 20.
     pub wall_stiffness: f64,
     /// Axial reaction per unit wall load β (wedge and friction). Default 0.15.
@@ -209,7 +209,7 @@ pub struct ContactParams {
     pub debris_clear_reverse_s: f64,
 }
 
-impl Default for ContactParams {
+impl Default for ContactConfig {
     fn default() -> Self {
         Self {
             wall_stiffness: 20.0,
@@ -252,7 +252,7 @@ const HARDNESS_STEP_MM: f64 = 0.5;
 #[derive(Clone, Debug)]
 pub struct Canal {
     spec: CanalSpec,
-    params: ContactParams,
+    params: ContactConfig,
     radius0: Vec<f64>,
     radius: Vec<f64>,
     hardness: Vec<f64>,
@@ -265,11 +265,11 @@ impl Canal {
     /// A canal from its spec, hardness drawn from `noise`.
     ///
     /// ```
-    /// use endoctl::host::{rng::Noise, sim::canal::{Canal, CanalSpec, ContactParams}};
-    /// let c = Canal::new(CanalSpec::training(), ContactParams::default(), &mut Noise::new(1));
+    /// use endoctl::host::{rng::Noise, sim::canal::{Canal, CanalSpec, ContactConfig}};
+    /// let c = Canal::new(CanalSpec::training(), ContactConfig::default(), &mut Noise::new(1));
     /// assert!(c.volume_mm3() > 0.8 && c.volume_mm3() < 2.0);
     /// ```
-    pub fn new(spec: CanalSpec, params: ContactParams, noise: &mut Noise) -> Self {
+    pub fn new(spec: CanalSpec, params: ContactConfig, noise: &mut Noise) -> Self {
         let n = ((spec.length_mm + 3.0) / CELL_MM).ceil() as usize;
         let per_segment = (HARDNESS_STEP_MM / CELL_MM).round().max(1.0) as usize;
         let mut radius0 = Vec::with_capacity(n);
@@ -366,8 +366,8 @@ impl Canal {
     ///
     /// ```
     /// use endoctl::nalgebra::Isometry3;
-    /// use endoctl::host::{rng::Noise, sim::{FILE_TIP_MM, canal::{Canal, CanalSpec, ContactParams, PROTAPER}}};
-    /// let mut canal = Canal::new(CanalSpec::training(), ContactParams::default(), &mut Noise::new(1));
+    /// use endoctl::host::{rng::Noise, sim::{FILE_TIP_MM, canal::{Canal, CanalSpec, ContactConfig, PROTAPER}}};
+    /// let mut canal = Canal::new(CanalSpec::training(), ContactConfig::default(), &mut Noise::new(1));
     /// let s1 = PROTAPER[0];
     /// // Tip 9 mm down the canal axis: the file is wedged, the canal pushes it back (f_z < 0).
     /// let pose = Isometry3::translation(0.0, 0.0, 9.0 - FILE_TIP_MM);

@@ -32,7 +32,7 @@ use std::vec::Vec;
 use nalgebra::{Isometry3, Vector3};
 
 use super::arm::{Arm, ArmConfig};
-use super::canal::{Canal, CanalSpec, ContactParams, FileSpec, PROTAPER};
+use super::canal::{Canal, CanalSpec, ContactConfig, FileSpec, PROTAPER};
 use super::patient::{Jerk, Motion};
 use super::sensors::{FtSensor, FtSensorConfig, PtmSensor, PtmSensorConfig, Slack};
 use super::{
@@ -78,7 +78,7 @@ pub struct SurgeryConfig {
     /// The canal. Default [`CanalSpec::training`].
     pub canal: CanalSpec,
     /// Contact parameters.
-    pub contact: ContactParams,
+    pub contact: ContactConfig,
     /// Working length, mm from the entrance. Default canal length − 0.5 mm.
     pub working_length_mm: f64,
     /// Patient motion. Default Table VI: 20 mm cube, 1.8 mm/s.
@@ -119,7 +119,7 @@ impl SurgeryConfig {
             files: PROTAPER.iter().take(3).copied().collect(),
             working_length_mm: canal.length_mm - 0.5,
             canal,
-            contact: ContactParams::default(),
+            contact: ContactConfig::default(),
             motion: MotionKind::Random {
                 cube_mm: 20.0,
                 mean_speed_mm_s: 1.8,

@@ -48,26 +48,17 @@ use crate::ft::{GravityIdentification, GravityModel, STANDARD_GRAVITY, Wrench};
 use crate::host::rng::Noise;
 use crate::meca500::flange_pose;
 
-/// Distance of the file frame {F} from the flange along its z axis, mm.
-pub const TCP_MM: f64 = 110.0;
-/// Distance of the file tip from the origin of {F} along +z, mm (ProTaper fluted length).
-pub const FILE_TIP_MM: f64 = 15.0;
-/// Offset of the F/T sensor frame {S} from the flange along its z axis, mm.
-pub const SENSOR_MM: f64 = 12.0;
-/// Initial joints, rad: file pointing down, singularity measure 0.38.
-pub const Q0: [f64; 6] = [0.0, 0.0, 0.3, 0.0, 1.2, 0.0];
+/// The rig's constants: the simulation is the rig of [`preset`](crate::preset).
+pub use crate::preset::{FILE_TIP_MM, Q0, SENSOR_MM, TCP_MM};
 /// Gravity in the robot base {G}, m/s².
 pub const GRAVITY_BASE: [f64; 3] = [0.0, 0.0, -STANDARD_GRAVITY];
 
-/// ᴮT_F: z_F = −x_B, origin shared (module docs).
+/// ᴮT_F: z_F = −x_B, origin shared ([`preset::file_in_base`](crate::preset::file_in_base)).
 pub fn file_in_base() -> Isometry3<f64> {
-    Isometry3::from_parts(
-        Translation3::identity(),
-        UnitQuaternion::from_axis_angle(&Vector3::y_axis(), -core::f64::consts::FRAC_PI_2),
-    )
+    crate::preset::file_in_base()
 }
 
-/// The frames of the module docs.
+/// The frames of the module docs ([`preset::frames`](crate::preset::frames)).
 ///
 /// ```
 /// let f = endoctl::host::sim::frames();
@@ -76,12 +67,7 @@ pub fn file_in_base() -> Isometry3<f64> {
 /// assert!((z_f_in_b.x + 1.0).abs() < 1e-12); // the file points along −x of {B}
 /// ```
 pub fn frames() -> Frames<f64> {
-    let file_in_flange = Isometry3::translation(0.0, 0.0, TCP_MM);
-    Frames {
-        base_in_flange: file_in_flange * file_in_base().inverse(),
-        file_in_flange,
-        sensor_in_file: Isometry3::translation(0.0, 0.0, SENSOR_MM - TCP_MM),
-    }
+    crate::preset::frames()
 }
 
 /// ᴬT_P: the canal frame in the anchor frame (module docs).

@@ -30,14 +30,16 @@ pub mod deflection;
 pub mod fastmath;
 pub mod ft;
 pub mod hal;
+// The core/host edge: everything under src/host/ is host-only (std), everything else is core.
+#[cfg(feature = "std")]
+#[cfg_attr(docsrs, doc(cfg(feature = "std")))]
+pub mod host;
 pub mod linalg;
 pub mod meca500;
 mod num;
 pub mod prelude;
 pub mod preset;
 pub mod ptm;
-#[cfg(feature = "std")]
-pub mod sim;
 pub mod time;
 pub mod workflow;
 

@@ -1,5 +1,7 @@
-//! std only: blocking TCP driver for the Meca500 control port (10000), with the real-time feed on
-//! the control port (`SetCtrlPortMonitoring(1)`).
+//! Host only (std): blocking TCP driver for the Meca500 control port (10000), with the real-time
+//! feed on the control port (`SetCtrlPortMonitoring(1)`). It owns the socket, the bring-up
+//! typestate and its latched errors; it uses the core's protocol codec
+//! ([`crate::meca500::protocol`]) and std's TCP.
 //!
 //! The driver moves bytes: it holds no control logic. Bring-up is a typestate that cannot be
 //! called out of order: [`Meca500::connect`] → [`Meca500<Connected>`] →
@@ -8,7 +10,7 @@
 //! [`move_joints_vel`](Meca500::move_joints_vel):
 //!
 //! ```compile_fail
-//! use endoctl::meca500::driver::{DriverConfig, Meca500};
+//! use endoctl::host::drivers::meca500::{DriverConfig, Meca500};
 //! let mut robot = Meca500::connect("127.0.0.1:10000".parse().unwrap(), DriverConfig::default()).unwrap();
 //! robot.move_joints_vel(&[0.0; 6]); // not homed: does not compile
 //! ```
@@ -17,8 +19,8 @@
 //!
 //! ```
 //! use std::time::Duration;
-//! use endoctl::meca500::driver::{DriverConfig, Meca500};
-//! use endoctl::meca500::sim::{SimConfig, Simulator};
+//! use endoctl::host::drivers::meca500::{DriverConfig, Meca500};
+//! use endoctl::host::meca500_sim::{SimConfig, Simulator};
 //!
 //! let sim = Simulator::start(SimConfig::new("127.0.0.1:0".parse()?))?;
 //! let robot = Meca500::connect(sim.local_addr(), DriverConfig::default())?;
@@ -200,7 +202,7 @@ impl DriverError {
     /// The robot's message code behind this error, if any.
     ///
     /// ```
-    /// use endoctl::meca500::driver::DriverError;
+    /// use endoctl::host::drivers::meca500::DriverError;
     /// assert_eq!(DriverError::Refused { code: 1005 }.robot_code(), Some(1005));
     /// assert_eq!(DriverError::EStop.robot_code(), Some(3070));
     /// assert_eq!(DriverError::Closed.robot_code(), None);
@@ -589,8 +591,8 @@ impl<S: DriverState> Meca500<S> {
     /// The bring-up state, or [`LinkState::Faulted`] with the latched fault.
     ///
     /// ```
-    /// use endoctl::meca500::driver::{DriverConfig, LinkState, Meca500};
-    /// use endoctl::meca500::sim::{SimConfig, Simulator};
+    /// use endoctl::host::drivers::meca500::{DriverConfig, LinkState, Meca500};
+    /// use endoctl::host::meca500_sim::{SimConfig, Simulator};
     /// let sim = Simulator::start(SimConfig::new("127.0.0.1:0".parse()?))?;
     /// let robot = Meca500::connect(sim.local_addr(), DriverConfig::default())?;
     /// assert_eq!(robot.state(), LinkState::Connected);

@@ -22,8 +22,8 @@ use std::vec::Vec;
 use nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use rayon::prelude::*;
 
-use super::rng::SplitMix64;
 use super::{DesignError, non_negative, positive};
+use crate::host::rng::Noise;
 use crate::ptm::{Geometry, STRINGS, Solver};
 
 /// Monte Carlo parameters.
@@ -62,7 +62,7 @@ impl MonteCarloSpec {
     /// uniform in [0, 0.4) mm, guess 20 mm away, tolerance 1e-10 mm, bins of 0.02 mm.
     ///
     /// ```
-    /// use endoctl::ptm::design::{MonteCarloSpec, Placement};
+    /// use endoctl::host::ptm_design::{MonteCarloSpec, Placement};
     /// let p = Placement::table_i();
     /// let s = MonteCarloSpec::paper(p.anchor_pose(&[0.0, 0.0, 14.0].into(), 0.0, 0.0), p.tip_in_base_mm());
     /// assert_eq!(s.draws, 50_000);
@@ -204,7 +204,7 @@ impl MonteCarloReport {
 ///
 /// ```
 /// use endoctl::ptm::Geometry;
-/// use endoctl::ptm::design::{monte_carlo, MonteCarloSpec, Placement};
+/// use endoctl::host::ptm_design::{monte_carlo, MonteCarloSpec, Placement};
 /// let g = Geometry::<f64>::posterior();
 /// let p = Placement::table_i();
 /// let mut spec = MonteCarloSpec::paper(g.nominal_pose(), p.tip_in_base_mm());
@@ -233,12 +233,12 @@ pub fn monte_carlo(
             .into_par_iter()
             .with_min_len(64)
             .map(|k| {
-                let mut rng = SplitMix64::new(spec.seed, k as u64);
+                let mut rng = Noise::stream(spec.seed, k as u64);
                 let mut e = [0.0; STRINGS];
                 let mut l = true_lengths;
                 let mut max_e: f64 = 0.0;
                 for (ei, li) in e.iter_mut().zip(l.iter_mut()) {
-                    *ei = rng.range(spec.error_min_mm, spec.error_max_mm);
+                    *ei = rng.uniform(spec.error_min_mm, spec.error_max_mm);
                     if spec.random_sign && rng.unit() < 0.5 {
                         *ei = -*ei;
                     }

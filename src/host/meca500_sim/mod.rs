@@ -1,4 +1,7 @@
-//! std only: a Meca500 R3 protocol simulator server that Mecademic's official client accepts.
+//! Host only (std): a Meca500 R3 protocol simulator server that Mecademic's official client
+//! accepts. It owns the TCP server, the sessions and the robot's protocol states
+//! ([`RobotModel`]); it uses the core's protocol codec and kinematics, the shared arm model
+//! ([`ArmModel`](crate::host::arm::ArmModel)) and std.
 //!
 //! [`Simulator::start`] binds a loopback TCP port and serves the control protocol of firmware
 //! 9.3 (`docs/meca500.md`): the welcome `[3000]`, the exchange mecademicpy's `Connect()` needs, the
@@ -13,7 +16,7 @@
 //! bounded in count and time: the server stops by itself after [`SimConfig::max_runtime`].
 //!
 //! ```no_run
-//! use endoctl::meca500::sim::{SimConfig, Simulator};
+//! use endoctl::host::meca500_sim::{SimConfig, Simulator};
 //! let sim = Simulator::start(SimConfig::new("127.0.0.1:0".parse()?))?;
 //! println!("listening on {}", sim.local_addr());
 //! # Ok::<(), Box<dyn std::error::Error>>(())
@@ -24,8 +27,8 @@ use std::{eprintln, format};
 mod model;
 
 pub use model::{
-    ACCEL_PER_SPEED_LIMIT, CART_SPEED_LIMITS, DEFAULT_VEL_TIMEOUT_S, LIMIT_MARGIN_DEG, MAX_STEP_S,
-    MAX_SUBSTEP_S, Out, QUEUE_CAPACITY, RobotModel, joint_velocities_for_twist, limit_joint_speeds,
+    ACCEL_PER_SPEED_LIMIT, CART_SPEED_LIMITS, DEFAULT_VEL_TIMEOUT_S, MAX_STEP_S, MAX_SUBSTEP_S,
+    Out, QUEUE_CAPACITY, RobotModel, joint_velocities_for_twist,
 };
 
 use std::collections::VecDeque;
@@ -85,7 +88,7 @@ impl SimConfig {
     /// Loopback only, 10 min runtime, no log, joints at zero.
     ///
     /// ```
-    /// use endoctl::meca500::sim::SimConfig;
+    /// use endoctl::host::meca500_sim::SimConfig;
     /// let cfg = SimConfig::new("127.0.0.1:0".parse().unwrap());
     /// assert!(!cfg.allow_non_loopback);
     /// ```
@@ -506,7 +509,7 @@ fn timed_pose(code: u16, t_us: u64, pose: [f64; 6]) -> Message {
 /// `q_deg`.
 ///
 /// ```
-/// use endoctl::meca500::sim::pose_of;
+/// use endoctl::host::meca500_sim::pose_of;
 /// let p = pose_of(&[0.0; 6]);
 /// assert!((p[0] - 190.0).abs() < 1e-9 && (p[2] - 308.0).abs() < 1e-9 && (p[4] - 90.0).abs() < 1e-6);
 /// ```

@@ -22,17 +22,18 @@ use std::vec::Vec;
 use nalgebra::{Isometry3, Vector3};
 
 use super::arm::{Arm, ArmConfig};
-use super::canal::{Canal, CanalSpec, ContactParams, PROTAPER};
+use super::canal::{Canal, CanalSpec, ContactConfig, PROTAPER};
 use super::patient::Motion;
 use super::sensors::{FtSensor, FtSensorConfig, PtmSensor, PtmSensorConfig};
 use super::surgery::SimError;
 use super::{
-    CALIBRATION_POSES, GRAVITY_BASE, Noise, Q0, canal_at_start, canal_in_anchor, frames,
-    handpiece_load, identify_gravity,
+    CALIBRATION_POSES, GRAVITY_BASE, Q0, canal_at_start, canal_in_anchor, frames, handpiece_load,
+    identify_gravity,
 };
-use crate::control::{Hybrid, HybridInput, HybridParams, Variant};
+use crate::control::{Hybrid, HybridConfig, HybridInput, Variant};
 use crate::deflection::FileModel;
 use crate::ft::Wrench;
+use crate::host::rng::Noise;
 use crate::meca500::{TwistMapper, TwistMapperConfig, flange_pose};
 use crate::ptm::{Geometry, Tracker, TrackerConfig};
 
@@ -62,7 +63,7 @@ pub struct AlignmentConfig {
     /// F/T sensor.
     pub ft: FtSensorConfig,
     /// Contact.
-    pub contact: ContactParams,
+    pub contact: ContactConfig,
     /// Ticks between trace samples (≥ 1). Default 25 (20 Hz).
     pub trace_every: u32,
 }
@@ -72,7 +73,7 @@ impl AlignmentConfig {
     ///
     /// ```
     /// use endoctl::control::Variant;
-    /// let c = endoctl::sim::alignment::AlignmentConfig::new(1, Variant::Hybrid, 2.5);
+    /// let c = endoctl::host::sim::alignment::AlignmentConfig::new(1, Variant::Hybrid, 2.5);
     /// assert!((c.duration_s - 50.265).abs() < 1e-3);
     /// ```
     pub fn new(seed: u64, variant: Variant, speed_mm_s: f64) -> Self {
@@ -87,7 +88,7 @@ impl AlignmentConfig {
             arm: ArmConfig::default(),
             ptm: PtmSensorConfig::default(),
             ft: FtSensorConfig::default(),
-            contact: ContactParams::default(),
+            contact: ContactConfig::default(),
             trace_every: 25,
         }
     }
@@ -135,7 +136,7 @@ pub struct AlignmentResult {
 ///
 /// ```
 /// use endoctl::control::Variant;
-/// use endoctl::sim::alignment::{AlignmentConfig, run};
+/// use endoctl::host::sim::alignment::{AlignmentConfig, run};
 /// let mut c = AlignmentConfig::new(1, Variant::Hybrid, 2.5);
 /// c.duration_s = 3.0;
 /// c.skip_s = 1.0;
@@ -154,9 +155,9 @@ pub fn run(config: &AlignmentConfig) -> Result<AlignmentResult, SimError> {
     let mut ft = FtSensor::new(config.ft, handpiece_load().map_err(SimError::Gravity)?);
     let gravity = identify_gravity(&mut ft, &CALIBRATION_POSES, 200, &mut noise)
         .map_err(SimError::Gravity)?;
-    let mut tracker = Tracker::try_new(geometry, TrackerConfig::default(), geometry.nominal_pose())
+    let mut tracker = Tracker::new(geometry, TrackerConfig::default(), geometry.nominal_pose())
         .map_err(|e| SimError::Config(crate::ConfigError::Ptm(e)))?;
-    let mut params = HybridParams::table_ii(config.variant);
+    let mut params = HybridConfig::table_ii(config.variant);
     params.file_in_base = fr.file_in_base();
     let mut hybrid =
         Hybrid::new(params).map_err(|e| SimError::Config(crate::ConfigError::Control(e)))?;

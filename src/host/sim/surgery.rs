@@ -32,15 +32,16 @@ use std::vec::Vec;
 use nalgebra::{Isometry3, Vector3};
 
 use super::arm::{Arm, ArmConfig};
-use super::canal::{Canal, CanalSpec, ContactParams, FileSpec, PROTAPER};
+use super::canal::{Canal, CanalSpec, ContactConfig, FileSpec, PROTAPER};
 use super::patient::{Jerk, Motion};
 use super::sensors::{FtSensor, FtSensorConfig, PtmSensor, PtmSensorConfig, Slack};
 use super::{
-    CALIBRATION_POSES, FILE_TIP_MM, Noise, Q0, canal_at_start, canal_in_anchor, frames,
-    handpiece_load, identify_gravity,
+    CALIBRATION_POSES, FILE_TIP_MM, Q0, canal_at_start, canal_in_anchor, frames, handpiece_load,
+    identify_gravity,
 };
 use crate::control::Variant;
 use crate::ft::{GravityError, Wrench};
+use crate::host::rng::Noise;
 use crate::meca500::flange_pose;
 use crate::ptm::Geometry;
 use crate::time::Instant;
@@ -77,7 +78,7 @@ pub struct SurgeryConfig {
     /// The canal. Default [`CanalSpec::training`].
     pub canal: CanalSpec,
     /// Contact parameters.
-    pub contact: ContactParams,
+    pub contact: ContactConfig,
     /// Working length, mm from the entrance. Default canal length − 0.5 mm.
     pub working_length_mm: f64,
     /// Patient motion. Default Table VI: 20 mm cube, 1.8 mm/s.
@@ -108,7 +109,7 @@ impl SurgeryConfig {
     /// The defaults above with `seed`.
     ///
     /// ```
-    /// let c = endoctl::sim::surgery::SurgeryConfig::new(1);
+    /// let c = endoctl::host::sim::surgery::SurgeryConfig::new(1);
     /// assert_eq!(c.files.len(), 3);
     /// ```
     pub fn new(seed: u64) -> Self {
@@ -118,7 +119,7 @@ impl SurgeryConfig {
             files: PROTAPER.iter().take(3).copied().collect(),
             working_length_mm: canal.length_mm - 0.5,
             canal,
-            contact: ContactParams::default(),
+            contact: ContactConfig::default(),
             motion: MotionKind::Random {
                 cube_mm: 20.0,
                 mean_speed_mm_s: 1.8,
@@ -341,7 +342,7 @@ impl Surgery {
     /// Builds the plant, identifies the gravity model and builds the controller.
     ///
     /// ```
-    /// use endoctl::sim::surgery::{Surgery, SurgeryConfig};
+    /// use endoctl::host::sim::surgery::{Surgery, SurgeryConfig};
     /// let mut s = Surgery::new(SurgeryConfig::new(1)).unwrap();
     /// for _ in 0..100 { s.step(); }
     /// assert_eq!(s.state(), endoctl::workflow::State::Idle);

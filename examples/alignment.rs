@@ -5,11 +5,12 @@
 //!
 //! ```text
 //! cargo run --release --example alignment [-- --json] [--seed N] [--seconds S] [--plot PATH]
+//! cargo run --release --example alignment -- --help
 //! ```
 //!
 //! Each cell is the mean of the absolute value after the first 2 s of motion, over one full circle
 //! (or `--seconds`). The table prints the simulated value with the paper's mean beside it
-//! (`sim / paper`). The paper's values are the means of `shared/data/table_v.csv`, copied here as
+//! (`sim / paper`), as CSV on stdout. The paper's values are the means of `shared/data/table_v.csv`, copied here as
 //! reference data. `--json`: one object per line with `controller`, `speed_mm_s`, `e_mm`,
 //! `e_deg`, `f_n`, `tau_mnm` (and the paper's values under `paper`). The plot (default
 //! `target/alignment.svg`) shows e_x and e_y over time for (a) and (c) at 2.5 mm/s.
@@ -18,10 +19,68 @@
 #![allow(clippy::indexing_slicing)]
 
 use std::error::Error;
+use std::path::{Path, PathBuf};
 
+use clap::Parser;
 use endoctl::control::Variant;
 use endoctl::sim::alignment::{AlignmentConfig, AlignmentResult, run};
 use plotters::prelude::*;
+use serde::Serialize;
+
+mod common;
+use common::plot::{self, Layout};
+use common::{round, round_all};
+
+/// Table V of the paper from the simulation: three controllers at three speeds.
+#[derive(Parser, Debug)]
+#[command(about, long_about = None)]
+struct Args {
+    /// One JSON object per line instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Seed of the simulation.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Seconds of motion per cell (default: one full circle).
+    #[arg(long, value_name = "S")]
+    seconds: Option<f64>,
+    /// Where to write the plot (default `target/alignment.svg`).
+    #[arg(long, value_name = "PATH")]
+    plot: Option<PathBuf>,
+}
+
+/// The four groups of a Table V row: e (mm), e (deg), f (N), τ (mN·m), each x, y, z.
+#[derive(Serialize)]
+struct Groups {
+    e_mm: [f64; 3],
+    e_deg: [f64; 3],
+    f_n: [f64; 3],
+    tau_mnm: [f64; 3],
+}
+
+impl Groups {
+    /// The twelve values in Table V's order, rounded to 4 decimals.
+    fn new(v: &[f64; 12]) -> Self {
+        let group = |i: usize| round_all([v[i], v[i + 1], v[i + 2]], 4);
+        Self {
+            e_mm: group(0),
+            e_deg: group(3),
+            f_n: group(6),
+            tau_mnm: group(9),
+        }
+    }
+}
+
+/// One line of `--json`: a cell of Table V, simulated, with the paper's values.
+#[derive(Serialize)]
+struct Row {
+    controller: char,
+    speed_mm_s: f64,
+    #[serde(flatten)]
+    sim: Groups,
+    max_lateral_error_mm: f64,
+    paper: Groups,
+}
 
 /// Paper Table V means: controller, speed, e_x, e_y, e_z (mm), e_φ, e_ψ, e_θ (deg), f_x, f_y, f_z
 /// (N), τ_x, τ_y, τ_z (mN·m).
@@ -106,29 +165,16 @@ fn values(r: &AlignmentResult) -> [f64; 12] {
     v
 }
 
-fn list(xs: &[f64]) -> String {
-    let s: Vec<String> = xs.iter().map(|x| format!("{x:.4}")).collect();
-    format!("[{}]", s.join(","))
-}
-
-fn plot(path: &str, a: &AlignmentResult, c: &AlignmentResult) -> Result<(), Box<dyn Error>> {
+fn plot(path: &Path, a: &AlignmentResult, c: &AlignmentResult) -> Result<(), Box<dyn Error>> {
     let t_end = a.trace.last().map_or(1.0, |s| s.t_s).max(1.0);
-    let root = SVGBackend::new(path, (1200, 500)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "Table V at 2.5 mm/s: lateral error e_x, e_y in {F} — (a) admittance only vs (c) hybrid",
-            ("sans-serif", 18),
-        )
-        .margin(12)
-        .x_label_area_size(35)
-        .y_label_area_size(50)
-        .build_cartesian_2d(0.0..t_end, -3.0..3.0f64)?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc("error (mm)")
-        .draw()?;
+    let root = plot::canvas(path, (1200, 500))?;
+    let mut chart = plot::chart(
+        &root,
+        Layout::new(18, 12, 35, 50),
+        "Table V at 2.5 mm/s: lateral error e_x, e_y in {F} — (a) admittance only vs (c) hybrid",
+        (0.0..t_end, "t (s)"),
+        (-3.0..3.0, "error (mm)"),
+    )?;
     let series = [
         (a, 0, RED, "(a) e_x"),
         (a, 1, MAGENTA, "(a) e_y"),
@@ -136,39 +182,23 @@ fn plot(path: &str, a: &AlignmentResult, c: &AlignmentResult) -> Result<(), Box<
         (c, 1, GREEN, "(c) e_y"),
     ];
     for (r, i, color, name) in series {
-        chart
-            .draw_series(LineSeries::new(
-                r.trace.iter().map(|s| (s.t_s, s.error[i])),
-                color,
-            ))?
-            .label(name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+        let points = r.trace.iter().map(|s| (s.t_s, s.error[i]));
+        plot::line(&mut chart, points, color, name)?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    plot::legend(&mut chart, SeriesLabelPosition::MiddleRight, 0.85)?;
     root.present()?;
     Ok(())
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
-    let args: Vec<String> = std::env::args().collect();
-    let get = |name: &str| {
-        args.iter()
-            .position(|a| a == name)
-            .and_then(|i| args.get(i + 1))
-            .cloned()
-    };
-    let json = args.iter().any(|a| a == "--json");
-    let seed: u64 = get("--seed").map_or(Ok(1), |s| s.parse())?;
-    let seconds: Option<f64> = get("--seconds").map(|s| s.parse()).transpose()?;
-    let plot_path = match get("--plot") {
+    let args = Args::parse();
+    let json = args.json;
+    let seed = args.seed;
+    let plot_path = match args.plot {
         Some(p) => p,
         None => {
             std::fs::create_dir_all("target")?;
-            "target/alignment.svg".to_string()
+            PathBuf::from("target/alignment.svg")
         }
     };
     let wall = std::time::Instant::now();
@@ -177,7 +207,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     for (label, speed, paper) in PAPER {
         let variant = Variant::from_label(label).ok_or("bad label")?;
         let mut config = AlignmentConfig::new(seed, variant, speed);
-        if let Some(s) = seconds {
+        if let Some(s) = args.seconds {
             config.duration_s = s;
         }
         simulated += config.settle_s + config.duration_s;
@@ -187,45 +217,50 @@ fn main() -> Result<(), Box<dyn Error>> {
     let wall_s = wall.elapsed().as_secs_f64();
     if json {
         for (r, paper) in &results {
-            let v = values(r);
-            println!(
-                "{{\"controller\":\"{}\",\"speed_mm_s\":{},\"e_mm\":{},\"e_deg\":{},\"f_n\":{},\"tau_mnm\":{},\"max_lateral_error_mm\":{:.4},\"paper\":{{\"e_mm\":{},\"e_deg\":{},\"f_n\":{},\"tau_mnm\":{}}}}}",
-                r.controller,
-                r.speed_mm_s,
-                list(&v[0..3]),
-                list(&v[3..6]),
-                list(&v[6..9]),
-                list(&v[9..12]),
-                r.max_lateral_mm,
-                list(&paper[0..3]),
-                list(&paper[3..6]),
-                list(&paper[6..9]),
-                list(&paper[9..12]),
-            );
+            let row = Row {
+                controller: r.controller,
+                speed_mm_s: r.speed_mm_s,
+                sim: Groups::new(&values(r)),
+                max_lateral_error_mm: round(r.max_lateral_mm, 4),
+                paper: Groups::new(paper),
+            };
+            println!("{}", serde_json::to_string(&row)?);
         }
     } else {
         println!(
             "Table V, simulated / paper (means of |x| after the first 2 s of motion; seed {seed})"
         );
-        println!(
-            "controller,speed_mm_s,e_x,e_y,e_z,e_phi,e_psi,e_theta,f_x,f_y,f_z,tau_x,tau_y,tau_z"
-        );
+        let mut table = csv::Writer::from_writer(std::io::stdout());
+        table.write_record([
+            "controller",
+            "speed_mm_s",
+            "e_x",
+            "e_y",
+            "e_z",
+            "e_phi",
+            "e_psi",
+            "e_theta",
+            "f_x",
+            "f_y",
+            "f_z",
+            "tau_x",
+            "tau_y",
+            "tau_z",
+        ])?;
         for (r, paper) in &results {
             let v = values(r);
-            let cells: Vec<String> = v
-                .iter()
-                .zip(paper)
-                .enumerate()
-                .map(|(i, (s, p))| {
-                    if (6..9).contains(&i) {
-                        format!("{s:.2}/{p:.2}")
-                    } else {
-                        format!("{s:.2}/{p:.1}")
-                    }
-                })
-                .collect();
-            println!("{},{},{}", r.controller, r.speed_mm_s, cells.join(","));
+            let cells = v.iter().zip(paper).enumerate().map(|(i, (s, p))| {
+                if (6..9).contains(&i) {
+                    format!("{s:.2}/{p:.2}")
+                } else {
+                    format!("{s:.2}/{p:.1}")
+                }
+            });
+            let mut record = vec![r.controller.to_string(), r.speed_mm_s.to_string()];
+            record.extend(cells);
+            table.write_record(&record)?;
         }
+        table.flush()?;
         println!(
             "units: e mm and degrees, f N, tau mN·m; {simulated:.0} s simulated in {wall_s:.2} s wall ({:.0}× real time)",
             simulated / wall_s
@@ -240,7 +275,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     if let (Some(a), Some(c)) = (find('a'), find('c')) {
         plot(&plot_path, a, c)?;
         if !json {
-            println!("plot: {plot_path}");
+            println!("plot: {}", plot_path.display());
         }
     }
     Ok(())

@@ -16,15 +16,49 @@
 //!
 //! ```text
 //! cargo run --release --example fig11 [-- --json] [--plot PATH]
+//! cargo run --release --example fig11 -- --help
 //! ```
+//!
+//! Prints the settling time (to 2 % of δ(0)) and the overshoot of each run as a table, or with
+//! `--json` one object per line (`k_f`, `insertion_mm`, `settling_s`, `overshoot_mm`); the plot
+//! (default `target/fig11.svg`) shows δ(t) of the first 10 s for both gains.
 
 use std::error::Error;
+use std::path::{Path, PathBuf};
 
+use clap::Parser;
 use endoctl::control::{Admittance, AdmittanceParams};
 use endoctl::deflection::FileModel;
 use endoctl::ft::Wrench;
 use endoctl::nalgebra::Vector3;
 use plotters::prelude::*;
+use serde::Serialize;
+
+mod common;
+use common::plot::{self, Layout};
+use common::round;
+
+/// The paper's Fig. 11: misalignment after a 3 mm offset, without and with the compensator.
+#[derive(Parser, Debug)]
+#[command(about, long_about = None)]
+struct Args {
+    /// One JSON object per line instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Where to write the plot (default `target/fig11.svg`).
+    #[arg(long, value_name = "PATH")]
+    plot: Option<PathBuf>,
+}
+
+/// One line of `--json`.
+#[derive(Serialize)]
+struct RunReport {
+    k_f: f64,
+    insertion_mm: f64,
+    /// `null` if δ did not settle within the horizon.
+    settling_s: Option<f64>,
+    overshoot_mm: f64,
+}
 
 const RATE_HZ: f64 = 100.0;
 const HORIZON_S: f64 = 400.0;
@@ -83,50 +117,37 @@ fn simulate(file: &FileModel<f64>, k_f: f64, insertion_mm: f64) -> Result<Run, B
     })
 }
 
-fn plot(runs: &[Run], path: &str) -> Result<(), Box<dyn Error>> {
-    let root = SVGBackend::new(path, (1100, 440)).into_drawing_area();
-    root.fill(&WHITE)?;
+fn plot(runs: &[Run], path: &Path) -> Result<(), Box<dyn Error>> {
+    let root = plot::canvas(path, (1100, 440))?;
     let panels = root.split_evenly((1, 2));
     let colors = [RED, BLUE, GREEN, MAGENTA, BLACK];
     for (panel, k_f) in panels.iter().zip(GAINS) {
-        let mut chart = ChartBuilder::on(panel)
-            .caption(format!("k_f = {k_f}"), ("sans-serif", 20))
-            .margin(12)
-            .x_label_area_size(36)
-            .y_label_area_size(48)
-            .build_cartesian_2d(0.0..10.0f64, -0.5..3.2f64)?;
-        chart
-            .configure_mesh()
-            .x_desc("t (s)")
-            .y_desc("misalignment δ (mm)")
-            .draw()?;
+        let mut chart = plot::chart(
+            panel,
+            Layout::new(20, 12, 36, 48),
+            format!("k_f = {k_f}"),
+            (0.0..10.0, "t (s)"),
+            (-0.5..3.2, "misalignment δ (mm)"),
+        )?;
         for (run, color) in runs.iter().filter(|r| r.k_f == k_f).zip(colors) {
-            chart
-                .draw_series(LineSeries::new(
-                    run.trace.iter().copied().take_while(|(t, _)| *t <= 10.0),
-                    color,
-                ))?
-                .label(format!("insertion {} mm", run.insertion_mm))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+            let points = run.trace.iter().copied().take_while(|(t, _)| *t <= 10.0);
+            let label = format!("insertion {} mm", run.insertion_mm);
+            plot::line(&mut chart, points, color, label)?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
+        plot::legend(&mut chart, SeriesLabelPosition::MiddleRight, 0.8)?;
     }
     root.present()?;
     Ok(())
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
-    let args: Vec<String> = std::env::args().collect();
-    let json = args.iter().any(|a| a == "--json");
-    let plot_path = match args.iter().position(|a| a == "--plot") {
-        Some(i) => args.get(i + 1).cloned().ok_or("--plot needs a path")?,
+    let args = Args::parse();
+    let json = args.json;
+    let plot_path = match args.plot {
+        Some(p) => p,
         None => {
             std::fs::create_dir_all("target")?;
-            "target/fig11.svg".to_string()
+            PathBuf::from("target/fig11.svg")
         }
     };
     // The paper's analysis is linear: no activation threshold (module docs).
@@ -139,13 +160,13 @@ fn main() -> Result<(), Box<dyn Error>> {
     }
     if json {
         for r in &runs {
-            let settling = r
-                .settling_s
-                .map_or("null".to_string(), |s| format!("{s:.2}"));
-            println!(
-                "{{\"k_f\": {:?}, \"insertion_mm\": {:?}, \"settling_s\": {settling}, \"overshoot_mm\": {:.3}}}",
-                r.k_f, r.insertion_mm, r.overshoot_mm
-            );
+            let report = RunReport {
+                k_f: r.k_f,
+                insertion_mm: r.insertion_mm,
+                settling_s: r.settling_s.map(|s| round(s, 2)),
+                overshoot_mm: round(r.overshoot_mm, 3),
+            };
+            println!("{}", serde_json::to_string(&report)?);
         }
     } else {
         println!("Fig. 11: δ(0) = {DELTA0_MM} mm, m_a 0.4, b_a 40, k_a 0.8, S1 file, {RATE_HZ} Hz");
@@ -183,7 +204,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     }
     plot(&runs, &plot_path)?;
     if !json {
-        println!("plot: {plot_path}");
+        println!("plot: {}", plot_path.display());
     }
     Ok(())
 }

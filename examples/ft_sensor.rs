@@ -1,24 +1,23 @@
 //! Reads a real ATI F/T sensor at 500 Hz and prints the wrench (std only).
 //!
-//! EtherCAT (needs `CAP_NET_RAW`, e.g. `sudo`):
-//! `cargo run --release --example ft_sensor -- --ethercat eth0 [--seconds 10] [--bias] [--calibration 0]`
-//! Net F/T over UDP:
-//! `cargo run --release --example ft_sensor -- --netft 192.168.1.1:49152 [--seconds 10] [--bias]`
+//! ```text
+//! # EtherCAT (needs CAP_NET_RAW, e.g. sudo):
+//! cargo run --release --example ft_sensor -- --ethercat eth0 [--seconds 10] [--bias] [--calibration 0]
+//! # Net F/T over UDP:
+//! cargo run --release --example ft_sensor -- --netft 192.168.1.1:49152 [--seconds 10] [--bias]
+//! cargo run --release --example ft_sensor -- --help
+//! ```
 //!
 //! Prints the identity and calibration read at bring-up (EtherCAT), then every 0.1 s one line
 //! with the force (N) and torque (N·mm) in the sensor frame, and at the end the number of valid
 //! and invalid cycles by fault.
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    clippy::panic,
-    clippy::indexing_slicing
-)]
 
 use std::collections::BTreeMap;
+use std::net::SocketAddr;
 use std::process::ExitCode;
 use std::time::{Duration, Instant as StdInstant};
 
+use clap::Parser;
 use endoctl::Instant;
 use endoctl::ft::ethercat::{EthercatConfig, EthercatFt};
 use endoctl::ft::netft_udp::NetFtUdp;
@@ -26,11 +25,26 @@ use endoctl::ft::{AtiScaling, ForceUnit, FtSample, NETFT_DEFAULT_COUNTS, TorqueU
 
 const PERIOD: Duration = Duration::from_millis(2);
 
-fn usage() -> ExitCode {
-    eprintln!(
-        "usage: ft_sensor (--ethercat IFACE | --netft ADDR:PORT) [--seconds N] [--bias] [--calibration K]"
-    );
-    ExitCode::from(2)
+/// Read an ATI F/T sensor at 500 Hz and print the wrench.
+#[derive(Parser, Debug)]
+#[command(about, long_about = None)]
+#[command(group = clap::ArgGroup::new("source").required(true).args(["ethercat", "netft"]))]
+struct Args {
+    /// Read over EtherCAT on this network interface.
+    #[arg(long, value_name = "IFACE")]
+    ethercat: Option<String>,
+    /// Read a Net F/T box over UDP at this address.
+    #[arg(long, value_name = "ADDR:PORT")]
+    netft: Option<SocketAddr>,
+    /// How long to read.
+    #[arg(long, value_name = "N", default_value_t = 10)]
+    seconds: u64,
+    /// Bias (tare) the sensor first.
+    #[arg(long)]
+    bias: bool,
+    /// EtherCAT: the calibration to select.
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    calibration: u8,
 }
 
 enum Source {
@@ -48,25 +62,13 @@ impl Source {
 }
 
 fn main() -> ExitCode {
-    let (mut ethercat, mut netft) = (None, None);
-    let (mut seconds, mut bias, mut calibration) = (10u64, false, 0u8);
-    let mut args = std::env::args().skip(1);
-    while let Some(arg) = args.next() {
-        match arg.as_str() {
-            "--ethercat" => ethercat = args.next(),
-            "--netft" => netft = args.next().and_then(|a| a.parse().ok()),
-            "--seconds" => match args.next().and_then(|a| a.parse().ok()) {
-                Some(s) => seconds = s,
-                None => return usage(),
-            },
-            "--calibration" => match args.next().and_then(|a| a.parse().ok()) {
-                Some(k) => calibration = k,
-                None => return usage(),
-            },
-            "--bias" => bias = true,
-            _ => return usage(),
-        }
-    }
+    let Args {
+        ethercat,
+        netft,
+        seconds,
+        bias,
+        calibration,
+    } = Args::parse();
     let mut source = match (ethercat, netft) {
         (Some(interface), None) => {
             let mut config = EthercatConfig::new();
@@ -86,13 +88,18 @@ fn main() -> ExitCode {
             }
         }
         (None, Some(addr)) => {
-            let scaling = AtiScaling::new(
+            let scaling = match AtiScaling::new(
                 NETFT_DEFAULT_COUNTS,
                 NETFT_DEFAULT_COUNTS,
                 ForceUnit::Newton,
                 TorqueUnit::NewtonMetre,
-            )
-            .unwrap();
+            ) {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("ft_sensor: scaling: {e:?}");
+                    return ExitCode::FAILURE;
+                }
+            };
             match NetFtUdp::connect(addr, scaling, PERIOD) {
                 Ok(mut ft) => {
                     if bias && let Err(e) = ft.bias() {
@@ -106,7 +113,8 @@ fn main() -> ExitCode {
                 }
             }
         }
-        _ => return usage(),
+        // The argument group admits exactly one source.
+        _ => return ExitCode::from(2),
     };
     let start = StdInstant::now();
     let mut next = start;

@@ -8,10 +8,15 @@
 //!
 //! ```text
 //! cargo run --release --example ptm_demo -- [--seconds 120] [--noise-mm 0.01] [--seed 7]
+//! cargo run --release --example ptm_demo -- --help
 //! ```
+//!
+//! Prints the registration, the refused samples (the first of each run, with the reason) and the
+//! position error of the accepted ones against the simulated truth.
 
 use std::error::Error;
 
+use clap::Parser;
 use endoctl::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use endoctl::ptm::{Geometry, PtmError, Tracker, TrackerConfig};
 
@@ -35,21 +40,28 @@ impl Rng {
     }
 }
 
-fn arg(args: &[String], name: &str, default: f64) -> Result<f64, Box<dyn Error>> {
-    match args.iter().position(|a| a == name) {
-        Some(i) => Ok(args
-            .get(i + 1)
-            .ok_or(format!("{name} needs a value"))?
-            .parse()?),
-        None => Ok(default),
-    }
+/// Track a moving patient with the six string potentiometers at 100 Hz.
+#[derive(Parser, Debug)]
+#[command(about, long_about = None)]
+struct Args {
+    /// Simulated seconds.
+    #[arg(long, default_value_t = 120.0)]
+    seconds: f64,
+    /// Gaussian noise σ of each string reading, mm.
+    #[arg(long, default_value_t = 0.01)]
+    noise_mm: f64,
+    /// Seed of the motion and the noise.
+    #[arg(long, default_value_t = 7)]
+    seed: u64,
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
-    let args: Vec<String> = std::env::args().collect();
-    let seconds = arg(&args, "--seconds", 120.0)?;
-    let noise = arg(&args, "--noise-mm", 0.01)?;
-    let mut rng = Rng(arg(&args, "--seed", 7.0)? as u64 | 1);
+    let Args {
+        seconds,
+        noise_mm: noise,
+        seed,
+    } = Args::parse();
+    let mut rng = Rng(seed | 1);
 
     let g = Geometry::<f64>::posterior();
     let nominal = g.nominal_pose();

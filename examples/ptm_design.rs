@@ -6,6 +6,7 @@
 //! ```text
 //! cargo run --release --example ptm_design [-- --quick] [--json] [--out DIR] [--threads N]
 //!                                          [--search-sample K] [--skip-search]
+//! cargo run --release --example ptm_design -- --help
 //! ```
 //! - `--quick`: a small search (120 candidates over 27,195 poses at 2 mm / 2.5°) and a 500 s
 //!   trajectory, for CI; the Monte Carlo (50,000 draws) and the workspace (81³ points) keep the
@@ -16,73 +17,53 @@
 //! - `--json`: one summary object on stdout (no progress bars, no table).
 //! - Plots go to `DIR` (default `target/ptm_design`): `loss.svg`, `mc_errors.svg`,
 //!   `workspace.svg`, `interference.svg`.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
+
+// Fixed-size arrays indexed by constant positions; a host tool, not library code.
+#![allow(clippy::indexing_slicing)]
 
 use std::error::Error;
-use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use clap::Parser;
 use endoctl::ptm::Geometry;
 use endoctl::ptm::design::*;
 use plotters::prelude::*;
+use serde_json::{Map, Value, json};
+
+mod common;
+use common::plot::{self, Layout};
+use common::{round, round_all, round_e};
 
 const PAPER_THETA: [f64; 3] = [1.15, 1.23, 2.67];
 
+/// The paper's PTM design analyses (§4) for the Table I layout, with SVG plots.
+#[derive(Parser, Debug)]
+#[command(about, long_about = None)]
 struct Args {
+    /// A small search and a 500 s trajectory (for CI); the rest at the paper's sizes.
+    #[arg(long)]
     quick: bool,
+    /// One summary object on stdout (no progress bars, no table).
+    #[arg(long)]
     json: bool,
-    out: String,
+    /// Folder for the plots.
+    #[arg(long, value_name = "DIR", default_value = "target/ptm_design")]
+    out: PathBuf,
+    /// Worker threads (0 = one per core).
+    #[arg(long, value_name = "N", default_value_t = 0)]
     threads: usize,
+    /// Search only every K-th candidate of the set and extrapolate the time.
+    #[arg(long = "search-sample", value_name = "K", default_value_t = 1)]
     sample: usize,
+    /// Skip the anchor search.
+    #[arg(long)]
     skip_search: bool,
 }
 
-fn args() -> Result<Args, Box<dyn Error>> {
-    let v: Vec<String> = std::env::args().skip(1).collect();
-    let value = |flag: &str| -> Result<Option<String>, Box<dyn Error>> {
-        match v.iter().position(|a| a == flag) {
-            Some(i) => Ok(Some(
-                v.get(i + 1)
-                    .cloned()
-                    .ok_or(format!("{flag} needs a value"))?,
-            )),
-            None => Ok(None),
-        }
-    };
-    for a in &v {
-        if a.starts_with("--")
-            && ![
-                "--quick",
-                "--json",
-                "--out",
-                "--threads",
-                "--search-sample",
-                "--skip-search",
-            ]
-            .contains(&a.as_str())
-        {
-            return Err(format!("unknown flag {a}").into());
-        }
-    }
-    Ok(Args {
-        quick: v.iter().any(|a| a == "--quick"),
-        json: v.iter().any(|a| a == "--json"),
-        out: value("--out")?.unwrap_or_else(|| "target/ptm_design".into()),
-        threads: value("--threads")?
-            .map(|s| s.parse())
-            .transpose()?
-            .unwrap_or(0),
-        sample: value("--search-sample")?
-            .map(|s| s.parse())
-            .transpose()?
-            .unwrap_or(1)
-            .max(1),
-        skip_search: v.iter().any(|a| a == "--skip-search"),
-    })
-}
-
 fn main() -> Result<(), Box<dyn Error>> {
-    let a = args()?;
+    let mut a = Args::parse();
+    a.sample = a.sample.max(1);
     std::fs::create_dir_all(&a.out)?;
     let say = |s: String| {
         if !a.json {
@@ -91,17 +72,12 @@ fn main() -> Result<(), Box<dyn Error>> {
     };
     let placement = Placement::table_i();
     let geometry = Geometry::<f64>::posterior();
-    let mut json = String::from("{");
-    let mut put = |k: &str, v: String| {
-        if json.len() > 1 {
-            json.push(',');
-        }
-        let _ = write!(json, "\"{k}\":{v}");
+    // The summary, its keys in the order they are put (serde_json's `preserve_order`).
+    let mut json = Map::new();
+    let mut put = |k: &str, v: Value| {
+        json.insert(k.to_owned(), v);
     };
-    put(
-        "mode",
-        format!("\"{}\"", if a.quick { "quick" } else { "full" }),
-    );
+    put("mode", json!(if a.quick { "quick" } else { "full" }));
 
     // ---- 1. Anchor search (Eqs. 7–11, Fig. 5) ----
     let (cand_spec, pose_spec) = if a.quick {
@@ -161,24 +137,24 @@ fn main() -> Result<(), Box<dyn Error>> {
             "   invalid: geometry {}, stroke {}, collision {}, condition {}",
             rules[0], rules[1], rules[2], rules[3]
         ));
-        put("candidates", report.results.len().to_string());
-        put("candidates_in_set", all.len().to_string());
-        put("poses", poses.len().to_string());
-        put("valid_candidates", report.valid_count().to_string());
-        put("search_s", format!("{secs:.3}"));
-        put("search_threads", report.threads.to_string());
-        put("evaluations", report.evaluations.to_string());
-        put("evals_per_s_per_core", format!("{rate:.0}"));
+        put("candidates", json!(report.results.len()));
+        put("candidates_in_set", json!(all.len()));
+        put("poses", json!(poses.len()));
+        put("valid_candidates", json!(report.valid_count()));
+        put("search_s", json!(round(secs, 3)));
+        put("search_threads", json!(report.threads));
+        put("evaluations", json!(report.evaluations));
+        put("evals_per_s_per_core", json!(round(rate, 0)));
         put(
             "invalid_by_rule",
-            format!(
-                "{{\"geometry\":{},\"stroke\":{},\"collision\":{},\"condition\":{}}}",
-                rules[0], rules[1], rules[2], rules[3]
-            ),
+            json!({"geometry": rules[0], "stroke": rules[1], "collision": rules[2], "condition": rules[3]}),
         );
         if let Some(best) = report.best_result() {
             print_outcome(&say, "optimum found", best);
-            put("best_theta_rad", fmt3(&best.candidate.theta_rad));
+            put(
+                "best_theta_rad",
+                json!(round_all(best.candidate.theta_rad, 4)),
+            );
             put_outcome(&mut put, "best", best);
         }
         say(format!(
@@ -196,14 +172,14 @@ fn main() -> Result<(), Box<dyn Error>> {
                 })
                 .unwrap_or_else(|| "none".into())
         ));
-        plot_loss(&report, &paper, &format!("{}/loss.svg", a.out))?;
+        plot_loss(&report, &paper, &a.out.join("loss.svg"))?;
     }
     if a.skip_search {
-        put("evals_per_s_per_core", "null".into());
+        put("evals_per_s_per_core", Value::Null);
     }
     print_outcome(&say, "Table I layout", &paper);
     put_outcome(&mut put, "table_i", &paper);
-    put("paper_theta_rad", fmt3(&PAPER_THETA));
+    put("paper_theta_rad", json!(round_all(PAPER_THETA, 4)));
 
     // ---- 2. Monte Carlo (Fig. 6) ----
     let truth = poses.registered_pose();
@@ -249,25 +225,22 @@ fn main() -> Result<(), Box<dyn Error>> {
         "   all draws: {{A}}-origin error max {:.3} mm, {} above 1 mm; file tip max {:.3} mm",
         all.origin_max_mm, all.origin_above, all.tip_max_mm
     ));
-    put("mc_draws", mc.draws.len().to_string());
-    put("mc_failures", mc.failures.to_string());
-    put("mc_point", "\"anchor_origin\"".into());
-    put("mc_below_0_2mm", s.count.to_string());
-    put("mc_above_1mm_of_those", s.origin_above.to_string());
-    put(
-        "mc_max_error_mm_of_those",
-        format!("{:.4}", s.origin_max_mm),
-    );
-    put("mc_tip_above_1mm_of_those", s.tip_above.to_string());
+    put("mc_draws", json!(mc.draws.len()));
+    put("mc_failures", json!(mc.failures));
+    put("mc_point", json!("anchor_origin"));
+    put("mc_below_0_2mm", json!(s.count));
+    put("mc_above_1mm_of_those", json!(s.origin_above));
+    put("mc_max_error_mm_of_those", json!(round(s.origin_max_mm, 4)));
+    put("mc_tip_above_1mm_of_those", json!(s.tip_above));
     put(
         "mc_tip_max_error_mm_of_those",
-        format!("{:.4}", s.tip_max_mm),
+        json!(round(s.tip_max_mm, 4)),
     );
     put(
         "mc_max_orientation_error_deg_of_those",
-        format!("{:.4}", s.orientation_max_deg),
+        json!(round(s.orientation_max_deg, 4)),
     );
-    put("mc_all_max_error_mm", format!("{:.4}", all.origin_max_mm));
+    put("mc_all_max_error_mm", json!(round(all.origin_max_mm, 4)));
     // The same at ᴮT_A = identity, in case the paper's "origin" is the origin of {B}.
     let mc_id = monte_carlo(&geometry, &{
         let mut s = mc_spec;
@@ -279,24 +252,18 @@ fn main() -> Result<(), Box<dyn Error>> {
         "   at ᴮT_A = identity instead: {} below 0.2 mm; {{A}} origin: {} above 1 mm, max {:.3} mm; file tip: {} above 1 mm, max {:.3} mm; {} solver failures",
         si.count, si.origin_above, si.origin_max_mm, si.tip_above, si.tip_max_mm, mc_id.failures
     ));
-    put("mc_identity_below_0_2mm", si.count.to_string());
-    put(
-        "mc_identity_above_1mm_of_those",
-        si.origin_above.to_string(),
-    );
+    put("mc_identity_below_0_2mm", json!(si.count));
+    put("mc_identity_above_1mm_of_those", json!(si.origin_above));
     put(
         "mc_identity_max_error_mm_of_those",
-        format!("{:.4}", si.origin_max_mm),
+        json!(round(si.origin_max_mm, 4)),
     );
-    put(
-        "mc_identity_tip_above_1mm_of_those",
-        si.tip_above.to_string(),
-    );
+    put("mc_identity_tip_above_1mm_of_those", json!(si.tip_above));
     put(
         "mc_identity_tip_max_error_mm_of_those",
-        format!("{:.4}", si.tip_max_mm),
+        json!(round(si.tip_max_mm, 4)),
     );
-    put("mc_identity_failures", mc_id.failures.to_string());
+    put("mc_identity_failures", json!(mc_id.failures));
     // Sensitivity: the same draws' magnitudes with random signs (not the paper's stated model).
     let mc_sign = monte_carlo(&geometry, &{
         let mut s = mc_spec;
@@ -308,13 +275,13 @@ fn main() -> Result<(), Box<dyn Error>> {
         "   with random signs (errors in ±[0, 0.4) mm, not the paper's model): {} below 0.2 mm; {{A}} origin: {} above 1 mm, max {:.3} mm; {} solver failures",
         ss.count, ss.origin_above, ss.origin_max_mm, mc_sign.failures
     ));
-    put("mc_signed_below_0_2mm", ss.count.to_string());
-    put("mc_signed_above_1mm_of_those", ss.origin_above.to_string());
+    put("mc_signed_below_0_2mm", json!(ss.count));
+    put("mc_signed_above_1mm_of_those", json!(ss.origin_above));
     put(
         "mc_signed_max_error_mm_of_those",
-        format!("{:.4}", ss.origin_max_mm),
+        json!(round(ss.origin_max_mm, 4)),
     );
-    plot_mc(&mc, &format!("{}/mc_errors.svg", a.out))?;
+    plot_mc(&mc, &a.out.join("mc_errors.svg"))?;
 
     // ---- 3. Workspace (Fig. 7a) ----
     let mut ws_spec = WorkspaceSpec::paper();
@@ -338,17 +305,14 @@ fn main() -> Result<(), Box<dyn Error>> {
         ws.cylinder_points_outside,
         ws.cylinder_points
     ));
-    put("workspace_points", (ws.n * ws.n * ws.n).to_string());
-    put("workspace_fraction", format!("{:.4}", ws.fraction));
-    put(
-        "workspace_contains_cylinder",
-        ws.contains_cylinder().to_string(),
-    );
+    put("workspace_points", json!(ws.n * ws.n * ws.n));
+    put("workspace_fraction", json!(round(ws.fraction, 4)));
+    put("workspace_contains_cylinder", json!(ws.contains_cylinder()));
     put(
         "workspace_cylinder_points_outside",
-        ws.cylinder_points_outside.to_string(),
+        json!(ws.cylinder_points_outside),
     );
-    plot_workspace(&ws, &ws_spec, &format!("{}/workspace.svg", a.out))?;
+    plot_workspace(&ws, &ws_spec, &a.out.join("workspace.svg"))?;
 
     // ---- 4. Interference (Fig. 7b) and the trajectory test ----
     let mut tr = TrajectorySpec::paper();
@@ -378,35 +342,34 @@ fn main() -> Result<(), Box<dyn Error>> {
         "   warm-started FK along it: max error {:.2e} mm / {:.2e}°, {} failures, {:.2} iterations/sample (paper 3.32e-13 mm / 2.70e-13°)",
         it.fk_max_error_mm, it.fk_max_error_deg, it.fk_failures, it.fk_mean_iterations
     ));
-    put("interference_samples", it.samples.to_string());
+    put("interference_samples", json!(it.samples));
     put(
         "min_string_handpiece_mm",
-        format!("{:.4}", it.min_string_handpiece.0),
+        json!(round(it.min_string_handpiece.0, 4)),
     );
     put(
         "min_string_handpiece_pair",
-        format!("\"{}\"", it.min_string_handpiece.1),
+        json!(it.min_string_handpiece.1.to_string()),
     );
     put(
         "min_string_string_mm",
-        format!("{:.4}", it.min_string_string.0),
+        json!(round(it.min_string_string.0, 4)),
     );
     put(
         "min_string_string_pair",
-        format!("\"{}\"", it.min_string_string.1),
+        json!(it.min_string_string.1.to_string()),
     );
-    put("penetrations", it.penetrations.to_string());
-    put("fk_max_error_mm", format!("{:.3e}", it.fk_max_error_mm));
-    put("fk_max_error_deg", format!("{:.3e}", it.fk_max_error_deg));
-    put("fk_failures", it.fk_failures.to_string());
-    plot_interference(&it, &format!("{}/interference.svg", a.out))?;
+    put("penetrations", json!(it.penetrations));
+    put("fk_max_error_mm", json!(round_e(it.fk_max_error_mm, 3)));
+    put("fk_max_error_deg", json!(round_e(it.fk_max_error_deg, 3)));
+    put("fk_failures", json!(it.fk_failures));
+    plot_interference(&it, &a.out.join("interference.svg"))?;
     say(format!(
         "plots: {}/{{loss,mc_errors,workspace,interference}}.svg",
-        a.out
+        a.out.display()
     ));
-    json.push('}');
     if a.json {
-        println!("{json}");
+        println!("{}", Value::Object(json));
     }
     Ok(())
 }
@@ -439,7 +402,7 @@ fn print_outcome(say: &dyn Fn(String), what: &str, r: &CandidateResult) {
     }
 }
 
-fn put_outcome(put: &mut dyn FnMut(&str, String), prefix: &str, r: &CandidateResult) {
+fn put_outcome(put: &mut dyn FnMut(&str, Value), prefix: &str, r: &CandidateResult) {
     match r.outcome {
         CandidateOutcome::Valid {
             loss,
@@ -449,27 +412,27 @@ fn put_outcome(put: &mut dyn FnMut(&str, String), prefix: &str, r: &CandidateRes
             min_pair,
             max_displacement_mm,
         } => {
-            put(&format!("{prefix}_loss"), format!("{loss:.4}"));
+            put(&format!("{prefix}_loss"), json!(round(loss, 4)));
             put(
                 &format!("{prefix}_mean_condition"),
-                format!("{mean_condition:.4}"),
+                json!(round(mean_condition, 4)),
             );
             put(
                 &format!("{prefix}_max_condition"),
-                format!("{max_condition:.3}"),
+                json!(round(max_condition, 3)),
             );
             put(
                 &format!("{prefix}_min_distance_mm"),
-                format!("{min_distance_mm:.4}"),
+                json!(round(min_distance_mm, 4)),
             );
-            put(&format!("{prefix}_min_pair"), format!("\"{min_pair}\""));
+            put(&format!("{prefix}_min_pair"), json!(min_pair.to_string()));
             put(
                 &format!("{prefix}_max_displacement_mm"),
-                format!("{max_displacement_mm:.4}"),
+                json!(round(max_displacement_mm, 4)),
             );
         }
         CandidateOutcome::Invalid { rule, .. } => {
-            put(&format!("{prefix}_invalid"), format!("\"{rule:?}\""))
+            put(&format!("{prefix}_invalid"), json!(format!("{rule:?}")))
         }
     }
 }
@@ -505,7 +468,7 @@ fn nearest<'a>(report: &'a SearchReport, theta: &[f64; 3]) -> Option<(&'a Candid
 fn plot_loss(
     report: &SearchReport,
     paper: &CandidateResult,
-    path: &str,
+    path: &Path,
 ) -> Result<(), Box<dyn Error>> {
     let pts: Vec<(f64, f64)> = report
         .results
@@ -523,22 +486,14 @@ fn plot_loss(
     } else {
         (0.0, 1.0)
     };
-    let root = SVGBackend::new(path, (900, 480)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "Loss over valid candidates (cf. Fig. 5)",
-            ("sans-serif", 20),
-        )
-        .margin(10)
-        .x_label_area_size(36)
-        .y_label_area_size(56)
-        .build_cartesian_2d(0f64..report.results.len().max(1) as f64, lo..hi)?;
-    chart
-        .configure_mesh()
-        .x_desc("candidate index")
-        .y_desc("loss")
-        .draw()?;
+    let root = plot::canvas(path, (900, 480))?;
+    let mut chart = plot::chart(
+        &root,
+        Layout::new(20, 10, 36, 56),
+        "Loss over valid candidates (cf. Fig. 5)",
+        (0f64..report.results.len().max(1) as f64, "candidate index"),
+        (lo..hi, "loss"),
+    )?;
     chart.draw_series(
         pts.iter()
             .map(|&(x, y)| Circle::new((x, y), 2, BLUE.filled())),
@@ -561,27 +516,20 @@ fn plot_loss(
         }
     }
     if let Some(l) = paper.loss() {
-        chart
-            .draw_series(LineSeries::new(
-                [(0.0, l), (report.results.len() as f64, l)],
-                BLACK.stroke_width(1),
-            ))?
-            .label(format!("Table I layout: {l:.2}"))
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK));
+        plot::line(
+            &mut chart,
+            [(0.0, l), (report.results.len() as f64, l)],
+            BLACK.stroke_width(1),
+            format!("Table I layout: {l:.2}"),
+        )?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
+    plot::legend(&mut chart, SeriesLabelPosition::UpperLeft, 0.8)?;
     root.present()?;
     Ok(())
 }
 
-fn plot_mc(mc: &MonteCarloReport, path: &str) -> Result<(), Box<dyn Error>> {
-    let root = SVGBackend::new(path, (900, 480)).into_drawing_area();
-    root.fill(&WHITE)?;
+fn plot_mc(mc: &MonteCarloReport, path: &Path) -> Result<(), Box<dyn Error>> {
+    let root = plot::canvas(path, (900, 480))?;
     let top = mc
         .bins
         .iter()
@@ -590,20 +538,13 @@ fn plot_mc(mc: &MonteCarloReport, path: &str) -> Result<(), Box<dyn Error>> {
         .max(0.1)
         * 1.1;
     let hi = mc.bins.last().map_or(0.4, |b| b.hi_mm);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "Position error vs largest string error (cf. Fig. 6)",
-            ("sans-serif", 20),
-        )
-        .margin(10)
-        .x_label_area_size(36)
-        .y_label_area_size(56)
-        .build_cartesian_2d(0f64..hi, 0f64..top)?;
-    chart
-        .configure_mesh()
-        .x_desc("largest string error (mm)")
-        .y_desc("position error (mm)")
-        .draw()?;
+    let mut chart = plot::chart(
+        &root,
+        Layout::new(20, 10, 36, 56),
+        "Position error vs largest string error (cf. Fig. 6)",
+        (0f64..hi, "largest string error (mm)"),
+        (0f64..top, "position error (mm)"),
+    )?;
     let w = mc.bins.first().map_or(0.02, |b| b.hi_mm - b.lo_mm);
     chart
         .draw_series(mc.bins.iter().filter(|b| b.count > 0).map(|b| {
@@ -626,29 +567,22 @@ fn plot_mc(mc: &MonteCarloReport, path: &str) -> Result<(), Box<dyn Error>> {
         }))?
         .label("file tip: max per bin")
         .legend(|(x, y)| Rectangle::new([(x, y - 4), (x + 12, y + 4)], RED.mix(0.5).filled()));
-    chart
-        .draw_series(LineSeries::new(
-            mc.bins
-                .iter()
-                .filter(|b| b.count > 0)
-                .map(|b| (0.5 * (b.lo_mm + b.hi_mm), b.origin_mean_mm)),
-            BLACK.stroke_width(2),
-        ))?
-        .label("{A} origin: mean per bin")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK));
-    chart
-        .draw_series(LineSeries::new(
-            [(0.2, 0.0), (0.2, top)],
-            GREEN.stroke_width(1),
-        ))?
-        .label("0.2 mm")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], GREEN));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
+    plot::line(
+        &mut chart,
+        mc.bins
+            .iter()
+            .filter(|b| b.count > 0)
+            .map(|b| (0.5 * (b.lo_mm + b.hi_mm), b.origin_mean_mm)),
+        BLACK.stroke_width(2),
+        "{A} origin: mean per bin",
+    )?;
+    plot::line(
+        &mut chart,
+        [(0.2, 0.0), (0.2, top)],
+        GREEN.stroke_width(1),
+        "0.2 mm",
+    )?;
+    plot::legend(&mut chart, SeriesLabelPosition::UpperLeft, 0.8)?;
     root.present()?;
     Ok(())
 }
@@ -656,7 +590,7 @@ fn plot_mc(mc: &MonteCarloReport, path: &str) -> Result<(), Box<dyn Error>> {
 fn plot_workspace(
     ws: &WorkspaceReport,
     spec: &WorkspaceSpec,
-    path: &str,
+    path: &Path,
 ) -> Result<(), Box<dyn Error>> {
     // The plane x = 0 of {P} through the canal axis: lateral y against depth z.
     let n = ws.n;
@@ -664,22 +598,14 @@ fn plot_workspace(
     let h = ws.step_mm;
     let p0 = ws.point(0, 0, 0);
     let p1 = ws.point(n - 1, n - 1, n - 1);
-    let root = SVGBackend::new(path, (640, 640)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "Workspace slice x = 0 of {P} (cf. Fig. 7a)",
-            ("sans-serif", 20),
-        )
-        .margin(10)
-        .x_label_area_size(36)
-        .y_label_area_size(48)
-        .build_cartesian_2d(p0.y - h..p1.y + h, p0.z - h..p1.z + h)?;
-    chart
-        .configure_mesh()
-        .x_desc("y of {P} (mm)")
-        .y_desc("depth z of {P} (mm)")
-        .draw()?;
+    let root = plot::canvas(path, (640, 640))?;
+    let mut chart = plot::chart(
+        &root,
+        Layout::new(20, 10, 36, 48),
+        "Workspace slice x = 0 of {P} (cf. Fig. 7a)",
+        (p0.y - h..p1.y + h, "y of {P} (mm)"),
+        (p0.z - h..p1.z + h, "depth z of {P} (mm)"),
+    )?;
     chart
         .draw_series(
             (0..n)
@@ -699,31 +625,25 @@ fn plot_workspace(
         .label("workspace (stroke, ±5° dexterity)")
         .legend(|(x, y)| Rectangle::new([(x, y - 4), (x + 12, y + 4)], BLUE.mix(0.35).filled()));
     let c = &spec.cylinder;
-    chart
-        .draw_series(LineSeries::new(
-            [
-                (-c.radius_mm, c.depth_min_mm),
-                (c.radius_mm, c.depth_min_mm),
-                (c.radius_mm, c.depth_max_mm),
-                (-c.radius_mm, c.depth_max_mm),
-                (-c.radius_mm, c.depth_min_mm),
-            ],
-            RED.stroke_width(2),
-        ))?
-        .label("required cylinder")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RED));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
+    plot::line(
+        &mut chart,
+        [
+            (-c.radius_mm, c.depth_min_mm),
+            (c.radius_mm, c.depth_min_mm),
+            (c.radius_mm, c.depth_max_mm),
+            (-c.radius_mm, c.depth_max_mm),
+            (-c.radius_mm, c.depth_min_mm),
+        ],
+        RED.stroke_width(2),
+        "required cylinder",
+    )?;
+    plot::legend(&mut chart, SeriesLabelPosition::MiddleRight, 0.8)?;
     root.present()?;
     Ok(())
 }
 
-fn plot_interference(it: &InterferenceReport, path: &str) -> Result<(), Box<dyn Error>> {
-    let root = SVGBackend::new(path, (900, 420)).into_drawing_area();
-    root.fill(&WHITE)?;
+fn plot_interference(it: &InterferenceReport, path: &Path) -> Result<(), Box<dyn Error>> {
+    let root = plot::canvas(path, (900, 420))?;
     let t1 = it.series.last().map_or(1.0, |s| s.0).max(1.0);
     let top = it
         .series
@@ -732,33 +652,26 @@ fn plot_interference(it: &InterferenceReport, path: &str) -> Result<(), Box<dyn 
         .fold(0.0, f64::max)
         .max(1.0)
         * 1.1;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "Smallest distances along the trajectory (cf. Fig. 7b)",
-            ("sans-serif", 20),
-        )
-        .margin(10)
-        .x_label_area_size(36)
-        .y_label_area_size(48)
-        .build_cartesian_2d(0.0..t1, 0.0..top)?;
-    chart
-        .configure_mesh()
-        .x_desc("time (s)")
-        .y_desc("distance (mm)")
-        .draw()?;
-    chart
-        .draw_series(LineSeries::new(it.series.iter().map(|s| (s.0, s.1)), BLUE))?
-        .label("string–handpiece edge")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE));
-    chart
-        .draw_series(LineSeries::new(it.series.iter().map(|s| (s.0, s.2)), RED))?
-        .label("string–string")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RED));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
+    let mut chart = plot::chart(
+        &root,
+        Layout::new(20, 10, 36, 48),
+        "Smallest distances along the trajectory (cf. Fig. 7b)",
+        (0.0..t1, "time (s)"),
+        (0.0..top, "distance (mm)"),
+    )?;
+    plot::line(
+        &mut chart,
+        it.series.iter().map(|s| (s.0, s.1)),
+        BLUE,
+        "string–handpiece edge",
+    )?;
+    plot::line(
+        &mut chart,
+        it.series.iter().map(|s| (s.0, s.2)),
+        RED,
+        "string–string",
+    )?;
+    plot::legend(&mut chart, SeriesLabelPosition::MiddleRight, 0.8)?;
     root.present()?;
     Ok(())
 }

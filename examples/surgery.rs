@@ -5,11 +5,13 @@
 //! ```text
 //! cargo run --release --example surgery [-- --seed N] [--out DIR] [--json] [--files N]
 //!     [--jerk] [--slack] [--ptm-noise-um X] [--quiet]
+//! cargo run --release --example surgery -- --help
 //! ```
 //!
 //! - stderr: a progress line every 10 simulated seconds (unless `--quiet`).
 //! - stdout: the summary (time per file, reverses, max force/torque vs S2, alignment error,
-//!   canal volume/length before/after, success); with `--json` one JSON object instead.
+//!   canal volume/length before/after, success); with `--json` one JSON object instead (CI reads
+//!   `"success":true` from it).
 //! - `DIR` (default `target/surgery`): `telemetry.csv` (50 Hz), `audit.log` (every state change
 //!   with its reason), `summary.json`, `force_torque.svg` (like the paper's Fig. 20: axial force
 //!   and its setpoint, lateral force, axial torque with the thresholds, state changes marked) and
@@ -23,9 +25,10 @@
 
 use std::error::Error;
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use clap::Parser;
 use endoctl::nalgebra::Vector3;
 use endoctl::sim::canal::PROTAPER;
 use endoctl::sim::patient::Jerk;
@@ -33,19 +36,47 @@ use endoctl::sim::sensors::Slack;
 use endoctl::sim::surgery::{AuditEntry, Record, Summary, Surgery, SurgeryConfig};
 use endoctl::workflow::State;
 use plotters::prelude::*;
+use serde::Serialize;
+
+mod common;
+use common::plot::{self, Layout};
+use common::round;
+
+/// The simulated autonomous root-canal procedure (docs/system.md §7) with files S1, S2 and F1.
+#[derive(Parser, Debug)]
+#[command(about, long_about = None)]
+struct Args {
+    /// Seed of the patient motion and the sensor noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Folder for telemetry.csv, audit.log, summary.json and the plots.
+    #[arg(long, value_name = "DIR", default_value = "target/surgery")]
+    out: PathBuf,
+    /// Print the summary as one JSON object instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Use only the first N files of S1, S2, F1 (clamped to 1..=3).
+    #[arg(long, value_name = "N")]
+    files: Option<usize>,
+    /// A sudden 5 mm patient movement at 12 mm/s peak, 20 s in (the controller must halt).
+    #[arg(long)]
+    jerk: bool,
+    /// String s3 comes loose 20 s in (Troubleshooting).
+    #[arg(long)]
+    slack: bool,
+    /// White string noise of the PTM, µm (default: the simulator's 3.3 µm).
+    #[arg(long, value_name = "X")]
+    ptm_noise_um: Option<f64>,
+    /// No progress lines on stderr.
+    #[arg(long)]
+    quiet: bool,
+}
 
 /// CPU time of this thread, s (Linux `schedstat`; `None` elsewhere).
 fn cpu_time_s() -> Option<f64> {
     let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
     let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
     Some(ns * 1e-9)
-}
-
-fn arg<'a>(args: &'a [String], name: &str) -> Option<&'a str> {
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1))
-        .map(String::as_str)
 }
 
 fn state_name(s: State) -> &'static str {
@@ -60,62 +91,92 @@ fn state_name(s: State) -> &'static str {
     }
 }
 
-fn json(
-    summary: &Summary,
-    config: &SurgeryConfig,
-    realtime: f64,
-    wall_s: f64,
-    cpu_s: Option<f64>,
-) -> String {
-    let mut s = String::new();
-    let files: Vec<String> = summary
-        .files
-        .iter()
-        .map(|f| {
-            format!(
-                "{{\"file\":\"{}\",\"reached_working_length\":{},\"reverses\":{},\"duration_s\":{:.3},\"max_tip_depth_mm\":{:.3}}}",
-                f.file, f.reached_working_length, f.reverses, f.duration_s, f.max_tip_depth_mm
-            )
-        })
-        .collect();
-    let fault = summary
-        .fault
-        .map_or("null".to_string(), |r| format!("\"{r:?}\""));
-    let _ = write!(
-        s,
-        "{{\"success\":{},\"seed\":{},\"files\":[{}],\"max_lateral_force_n\":{:.4},\"max_axial_torque_mnm\":{:.4},\
-\"max_lateral_force_measured_n\":{:.4},\"max_axial_torque_measured_mnm\":{:.4},\"s2_lateral_force_n\":3.9,\"s2_axial_torque_mnm\":12.0,\
-\"max_alignment_error_mm\":{:.4},\"mean_alignment_error_mm\":{:.4},\"working_length_mm\":{:.2},\
-\"volume_before_mm3\":{:.3},\"volume_after_mm3\":{:.3},\"enlarge_ratio\":{:.3},\"length_before_mm\":{:.2},\"length_after_mm\":{:.2},\
-\"final_state\":\"{}\",\"fault\":{},\"sim_time_s\":{:.3},\"wall_time_s\":{:.4},\"realtime_factor\":{:.1},\"cpu_time_s\":{},\"realtime_factor_cpu\":{},\"ticks\":{}}}",
-        summary.success,
-        config.seed,
-        files.join(","),
-        summary.max_lateral_force_n,
-        summary.max_axial_torque_mnm,
-        summary.max_lateral_force_measured_n,
-        summary.max_axial_torque_measured_mnm,
-        summary.max_alignment_error_mm,
-        summary.mean_alignment_error_mm,
-        config.working_length_mm,
-        summary.volume_before_mm3,
-        summary.volume_after_mm3,
-        summary.volume_after_mm3 / summary.volume_before_mm3,
-        summary.length_before_mm,
-        summary.length_after_mm,
-        state_name(summary.final_state),
-        fault,
-        summary.sim_time_s,
-        wall_s,
-        realtime,
-        cpu_s.map_or("null".to_string(), |c| format!("{c:.4}")),
-        cpu_s.map_or("null".to_string(), |c| format!(
-            "{:.1}",
-            summary.sim_time_s / c
-        )),
-        summary.ticks,
-    );
-    s
+/// One file of the JSON summary.
+#[derive(Serialize)]
+struct FileReport {
+    file: &'static str,
+    reached_working_length: bool,
+    reverses: u32,
+    duration_s: f64,
+    max_tip_depth_mm: f64,
+}
+
+/// The JSON summary (`summary.json`, and stdout with `--json`).
+#[derive(Serialize)]
+struct Report {
+    success: bool,
+    seed: u64,
+    files: Vec<FileReport>,
+    max_lateral_force_n: f64,
+    max_axial_torque_mnm: f64,
+    max_lateral_force_measured_n: f64,
+    max_axial_torque_measured_mnm: f64,
+    s2_lateral_force_n: f64,
+    s2_axial_torque_mnm: f64,
+    max_alignment_error_mm: f64,
+    mean_alignment_error_mm: f64,
+    working_length_mm: f64,
+    volume_before_mm3: f64,
+    volume_after_mm3: f64,
+    enlarge_ratio: f64,
+    length_before_mm: f64,
+    length_after_mm: f64,
+    final_state: &'static str,
+    fault: Option<String>,
+    sim_time_s: f64,
+    wall_time_s: f64,
+    realtime_factor: f64,
+    cpu_time_s: Option<f64>,
+    realtime_factor_cpu: Option<f64>,
+    ticks: u64,
+}
+
+impl Report {
+    fn new(
+        summary: &Summary,
+        config: &SurgeryConfig,
+        realtime: f64,
+        wall_s: f64,
+        cpu_s: Option<f64>,
+    ) -> Self {
+        Self {
+            success: summary.success,
+            seed: config.seed,
+            files: summary
+                .files
+                .iter()
+                .map(|f| FileReport {
+                    file: f.file,
+                    reached_working_length: f.reached_working_length,
+                    reverses: f.reverses,
+                    duration_s: round(f.duration_s, 3),
+                    max_tip_depth_mm: round(f.max_tip_depth_mm, 3),
+                })
+                .collect(),
+            max_lateral_force_n: round(summary.max_lateral_force_n, 4),
+            max_axial_torque_mnm: round(summary.max_axial_torque_mnm, 4),
+            max_lateral_force_measured_n: round(summary.max_lateral_force_measured_n, 4),
+            max_axial_torque_measured_mnm: round(summary.max_axial_torque_measured_mnm, 4),
+            s2_lateral_force_n: 3.9,
+            s2_axial_torque_mnm: 12.0,
+            max_alignment_error_mm: round(summary.max_alignment_error_mm, 4),
+            mean_alignment_error_mm: round(summary.mean_alignment_error_mm, 4),
+            working_length_mm: round(config.working_length_mm, 2),
+            volume_before_mm3: round(summary.volume_before_mm3, 3),
+            volume_after_mm3: round(summary.volume_after_mm3, 3),
+            enlarge_ratio: round(summary.volume_after_mm3 / summary.volume_before_mm3, 3),
+            length_before_mm: round(summary.length_before_mm, 2),
+            length_after_mm: round(summary.length_after_mm, 2),
+            final_state: state_name(summary.final_state),
+            fault: summary.fault.map(|r| format!("{r:?}")),
+            sim_time_s: round(summary.sim_time_s, 3),
+            wall_time_s: round(wall_s, 4),
+            realtime_factor: round(realtime, 1),
+            cpu_time_s: cpu_s.map(|c| round(c, 4)),
+            realtime_factor_cpu: cpu_s.map(|c| round(summary.sim_time_s / c, 1)),
+            ticks: summary.ticks,
+        }
+    }
 }
 
 fn human(summary: &Summary, config: &SurgeryConfig, realtime: f64, wall_s: f64) -> String {
@@ -188,36 +249,64 @@ fn human(summary: &Summary, config: &SurgeryConfig, realtime: f64, wall_s: f64) 
     s
 }
 
-fn csv(records: &[Record]) -> String {
-    let mut s = String::from(
-        "t_s,state,file,depth_mm,tip_depth_mm,setpoint_fz_n,fz_n,lateral_n,torque_z_nmm,true_lateral_n,true_torque_z_nmm,alignment_mm,alignment_measured_mm,patient_x_mm,patient_y_mm,patient_z_mm,patient_speed_mm_s,rpm,debris\n",
-    );
-    for r in records {
-        let _ = writeln!(
-            s,
-            "{:.3},{},{},{:.4},{:.4},{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.1},{:.4}",
-            r.t_s,
-            state_name(r.state),
-            PROTAPER.get(r.file).map_or("?", |f| f.name),
-            r.depth_mm,
-            r.tip_depth_mm,
-            r.setpoint_z_n,
-            r.force_z_n,
-            r.lateral_force_n,
-            r.torque_z_nmm,
-            r.true_lateral_force_n,
-            r.true_torque_z_nmm,
-            r.alignment_mm,
-            r.alignment_measured_mm,
-            r.patient_mm[0],
-            r.patient_mm[1],
-            r.patient_mm[2],
-            r.patient_speed_mm_s,
-            r.rpm,
-            r.debris
-        );
+/// One row of `telemetry.csv`; the field names are the column headers.
+#[derive(Serialize)]
+struct TelemetryRow {
+    t_s: f64,
+    state: &'static str,
+    file: &'static str,
+    depth_mm: f64,
+    tip_depth_mm: f64,
+    setpoint_fz_n: f64,
+    fz_n: f64,
+    lateral_n: f64,
+    torque_z_nmm: f64,
+    true_lateral_n: f64,
+    true_torque_z_nmm: f64,
+    alignment_mm: f64,
+    alignment_measured_mm: f64,
+    patient_x_mm: f64,
+    patient_y_mm: f64,
+    patient_z_mm: f64,
+    patient_speed_mm_s: f64,
+    rpm: f64,
+    debris: f64,
+}
+
+impl From<&Record> for TelemetryRow {
+    fn from(r: &Record) -> Self {
+        Self {
+            t_s: round(r.t_s, 3),
+            state: state_name(r.state),
+            file: PROTAPER.get(r.file).map_or("?", |f| f.name),
+            depth_mm: round(r.depth_mm, 4),
+            tip_depth_mm: round(r.tip_depth_mm, 4),
+            setpoint_fz_n: round(r.setpoint_z_n, 3),
+            fz_n: round(r.force_z_n, 4),
+            lateral_n: round(r.lateral_force_n, 4),
+            torque_z_nmm: round(r.torque_z_nmm, 4),
+            true_lateral_n: round(r.true_lateral_force_n, 4),
+            true_torque_z_nmm: round(r.true_torque_z_nmm, 4),
+            alignment_mm: round(r.alignment_mm, 4),
+            alignment_measured_mm: round(r.alignment_measured_mm, 4),
+            patient_x_mm: round(r.patient_mm[0], 4),
+            patient_y_mm: round(r.patient_mm[1], 4),
+            patient_z_mm: round(r.patient_mm[2], 4),
+            patient_speed_mm_s: round(r.patient_speed_mm_s, 4),
+            rpm: round(r.rpm, 1),
+            debris: round(r.debris, 4),
+        }
     }
-    s
+}
+
+/// `telemetry.csv`: one row per record (50 Hz).
+fn write_telemetry(path: &Path, records: &[Record]) -> Result<(), Box<dyn Error>> {
+    let mut w = csv::Writer::from_path(path)?;
+    for r in records {
+        w.serialize(TelemetryRow::from(r))?;
+    }
+    w.flush()?;
+    Ok(())
 }
 
 fn audit_log(audit: &[AuditEntry], config: &SurgeryConfig) -> String {
@@ -251,153 +340,91 @@ fn state_color(s: State) -> RGBColor {
     }
 }
 
+/// The charts of both figures: 1400 × 820 px, two panels.
+const LAYOUT: Layout = Layout::new(18, 10, 30, 55);
+
+/// Vertical lines at the state changes, in the colour of the state entered.
+fn mark_states(chart: &mut plot::Chart<'_, '_>, audit: &[AuditEntry], y: f64) -> plot::PlotResult {
+    for a in audit {
+        plot::segment(chart, (a.t_s, -y), (a.t_s, y), state_color(a.to).mix(0.5))?;
+    }
+    Ok(())
+}
+
 fn plot_force_torque(
-    path: &PathBuf,
+    path: &Path,
     records: &[Record],
     audit: &[AuditEntry],
 ) -> Result<(), Box<dyn Error>> {
     let t_end = records.last().map_or(1.0, |r| r.t_s).max(1.0);
-    let root = SVGBackend::new(path, (1400, 820)).into_drawing_area();
-    root.fill(&WHITE)?;
+    let root = plot::canvas(path, (1400, 820))?;
     let panels = root.split_evenly((2, 1));
     let (top, bottom) = (&panels[0], &panels[1]);
-    let mut chart = ChartBuilder::on(top)
-        .caption(
-            "Force on the file (in {F}; f_z < 0 pushes into the canal) — state changes marked",
-            ("sans-serif", 18),
-        )
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(55)
-        .build_cartesian_2d(0.0..t_end, -1.3..1.3f64)?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc("force (N)")
-        .draw()?;
-    for a in audit {
-        let c = state_color(a.to);
-        chart.draw_series(std::iter::once(PathElement::new(
-            vec![(a.t_s, -1.3), (a.t_s, 1.3)],
-            c.mix(0.5),
-        )))?;
-    }
-    chart
-        .draw_series(LineSeries::new(
-            records.iter().map(|r| (r.t_s, r.force_z_n)),
-            BLUE,
-        ))?
-        .label("measured f_z")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
-    chart
-        .draw_series(LineSeries::new(
-            records.iter().map(|r| (r.t_s, r.setpoint_z_n)),
-            BLACK,
-        ))?
-        .label("desired f_z")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
-    chart
-        .draw_series(LineSeries::new(
-            records.iter().map(|r| (r.t_s, r.lateral_force_n)),
-            RED,
-        ))?
-        .label("lateral |f_xy|")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
-    let mut chart = ChartBuilder::on(bottom)
-        .caption(
-            "Axial torque τ_z (reverse threshold ±8, S2 limit ±12 mN·m); vertical lines: grey Idle, green Insertion, blue C&S, orange Reverse, purple Disengage, red Halted",
-            ("sans-serif", 15),
-        )
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(55)
-        .build_cartesian_2d(0.0..t_end, -13.0..13.0f64)?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc("τ_z (mN·m)")
-        .draw()?;
-    for a in audit {
-        let c = state_color(a.to);
-        chart.draw_series(std::iter::once(PathElement::new(
-            vec![(a.t_s, -13.0), (a.t_s, 13.0)],
-            c.mix(0.5),
-        )))?;
-    }
+    let mut chart = plot::chart(
+        top,
+        LAYOUT,
+        "Force on the file (in {F}; f_z < 0 pushes into the canal) — state changes marked",
+        (0.0..t_end, "t (s)"),
+        (-1.3..1.3, "force (N)"),
+    )?;
+    mark_states(&mut chart, audit, 1.3)?;
+    let series = |f: fn(&Record) -> f64| records.iter().map(move |r| (r.t_s, f(r)));
+    plot::line(&mut chart, series(|r| r.force_z_n), BLUE, "measured f_z")?;
+    plot::line(&mut chart, series(|r| r.setpoint_z_n), BLACK, "desired f_z")?;
+    plot::line(
+        &mut chart,
+        series(|r| r.lateral_force_n),
+        RED,
+        "lateral |f_xy|",
+    )?;
+    plot::legend(&mut chart, SeriesLabelPosition::MiddleRight, 0.85)?;
+    let mut chart = plot::chart(
+        bottom,
+        Layout { font: 15, ..LAYOUT },
+        "Axial torque τ_z (reverse threshold ±8, S2 limit ±12 mN·m); vertical lines: grey Idle, green Insertion, blue C&S, orange Reverse, purple Disengage, red Halted",
+        (0.0..t_end, "t (s)"),
+        (-13.0..13.0, "τ_z (mN·m)"),
+    )?;
+    mark_states(&mut chart, audit, 13.0)?;
     for (y, c) in [
         (8.0, RGBColor(230, 120, 0)),
         (-8.0, RGBColor(230, 120, 0)),
         (12.0, RED),
         (-12.0, RED),
     ] {
-        chart.draw_series(std::iter::once(PathElement::new(
-            vec![(0.0, y), (t_end, y)],
-            c.stroke_width(1),
-        )))?;
+        plot::segment(&mut chart, (0.0, y), (t_end, y), c.stroke_width(1))?;
     }
-    chart.draw_series(LineSeries::new(
-        records.iter().map(|r| (r.t_s, r.torque_z_nmm)),
-        BLUE,
-    ))?;
+    chart.draw_series(LineSeries::new(series(|r| r.torque_z_nmm), BLUE))?;
     root.present()?;
     Ok(())
 }
 
-fn plot_motion(path: &PathBuf, records: &[Record]) -> Result<(), Box<dyn Error>> {
+fn plot_motion(path: &Path, records: &[Record]) -> Result<(), Box<dyn Error>> {
     let t_end = records.last().map_or(1.0, |r| r.t_s).max(1.0);
-    let root = SVGBackend::new(path, (1400, 820)).into_drawing_area();
-    root.fill(&WHITE)?;
+    let root = plot::canvas(path, (1400, 820))?;
     let panels = root.split_evenly((2, 1));
-    let mut chart = ChartBuilder::on(&panels[0])
-        .caption(
-            "Patient motion (canal entrance, axes of {P0})",
-            ("sans-serif", 18),
-        )
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(55)
-        .build_cartesian_2d(0.0..t_end, -12.0..12.0f64)?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc("displacement (mm)")
-        .draw()?;
+    let mut chart = plot::chart(
+        &panels[0],
+        LAYOUT,
+        "Patient motion (canal entrance, axes of {P0})",
+        (0.0..t_end, "t (s)"),
+        (-12.0..12.0, "displacement (mm)"),
+    )?;
     for (i, (name, color)) in [("x", RED), ("y", GREEN), ("z", BLUE)]
         .into_iter()
         .enumerate()
     {
-        chart
-            .draw_series(LineSeries::new(
-                records.iter().map(move |r| (r.t_s, r.patient_mm[i])),
-                color,
-            ))?
-            .label(name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+        let points = records.iter().map(move |r| (r.t_s, r.patient_mm[i]));
+        plot::line(&mut chart, points, color, name)?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
-    let mut chart = ChartBuilder::on(&panels[1])
-        .caption(
-            "Alignment error √(e_x² + e_y²) during the automated states (S3 limit 1.5 mm)",
-            ("sans-serif", 18),
-        )
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(55)
-        .build_cartesian_2d(0.0..t_end, 0.0..1.6f64)?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc("error (mm)")
-        .draw()?;
+    plot::legend(&mut chart, SeriesLabelPosition::MiddleRight, 0.85)?;
+    let mut chart = plot::chart(
+        &panels[1],
+        LAYOUT,
+        "Alignment error √(e_x² + e_y²) during the automated states (S3 limit 1.5 mm)",
+        (0.0..t_end, "t (s)"),
+        (0.0..1.6, "error (mm)"),
+    )?;
     let auto: Vec<&Record> = records.iter().filter(|r| r.state.is_automated()).collect();
     chart
         .draw_series(
@@ -413,57 +440,46 @@ fn plot_motion(path: &PathBuf, records: &[Record]) -> Result<(), Box<dyn Error>>
         )?
         .label("controller (PTM)")
         .legend(|(x, y)| Circle::new((x + 10, y), 3, RED.filled()));
-    chart.draw_series(std::iter::once(PathElement::new(
-        vec![(0.0, 1.5), (t_end, 1.5)],
-        RED,
-    )))?;
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    plot::segment(&mut chart, (0.0, 1.5), (t_end, 1.5), RED)?;
+    plot::legend(&mut chart, SeriesLabelPosition::MiddleRight, 0.85)?;
     root.present()?;
     Ok(())
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
-    let args: Vec<String> = std::env::args().collect();
-    let as_json = args.iter().any(|a| a == "--json");
-    let quiet = args.iter().any(|a| a == "--quiet");
-    let seed: u64 = arg(&args, "--seed").map_or(Ok(1), str::parse)?;
-    let out = PathBuf::from(arg(&args, "--out").unwrap_or("target/surgery"));
-    let mut config = SurgeryConfig::new(seed);
-    if let Some(n) = arg(&args, "--files") {
-        let n: usize = n.parse()?;
+    let args = Args::parse();
+    let mut config = SurgeryConfig::new(args.seed);
+    if let Some(n) = args.files {
         config.files = PROTAPER
             .iter()
             .take(n.clamp(1, PROTAPER.len()))
             .copied()
             .collect();
     }
-    if let Some(x) = arg(&args, "--ptm-noise-um") {
-        config.ptm.noise_mm = x.parse::<f64>()? * 1e-3;
+    if let Some(x) = args.ptm_noise_um {
+        config.ptm.noise_mm = x * 1e-3;
     }
-    if args.iter().any(|a| a == "--jerk") {
+    if args.jerk {
         config.jerks.push(Jerk {
             at_s: 20.0,
             duration_s: 0.65,
             displacement_mm: Vector3::new(3.0, 4.0, 0.0),
         });
     }
-    if args.iter().any(|a| a == "--slack") {
+    if args.slack {
         config.slack = Some(Slack {
             string: 2,
             at_s: 20.0,
         });
     }
-    std::fs::create_dir_all(&out)?;
+    let out = &args.out;
+    std::fs::create_dir_all(out)?;
 
     let wall = Instant::now();
     let cpu0 = cpu_time_s();
     let mut sim = Surgery::new(config.clone())?;
     let summary = sim.run(10.0, |p| {
-        if !quiet {
+        if !args.quiet {
             eprintln!(
                 "[{:7.1} s] {:<16} file {:<3} tip {:5.2}/{:.2} mm  lateral {:4.2} N  τ_z {:6.2} mN·m",
                 p.t_s,
@@ -480,13 +496,13 @@ fn main() -> Result<(), Box<dyn Error>> {
     let cpu_s = cpu_time_s().zip(cpu0).map(|(b, a)| b - a);
     let realtime = summary.sim_time_s / wall_s;
 
-    let j = json(&summary, &config, realtime, wall_s, cpu_s);
+    let j = serde_json::to_string(&Report::new(&summary, &config, realtime, wall_s, cpu_s))?;
     std::fs::write(out.join("summary.json"), format!("{j}\n"))?;
-    std::fs::write(out.join("telemetry.csv"), csv(sim.records()))?;
+    write_telemetry(&out.join("telemetry.csv"), sim.records())?;
     std::fs::write(out.join("audit.log"), audit_log(sim.audit(), &config))?;
     plot_force_torque(&out.join("force_torque.svg"), sim.records(), sim.audit())?;
     plot_motion(&out.join("motion.svg"), sim.records())?;
-    if as_json {
+    if args.json {
         println!("{j}");
     } else {
         print!("{}", human(&summary, &config, realtime, wall_s));

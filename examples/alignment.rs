@@ -33,7 +33,7 @@ use common::{round, round_all};
 
 /// Table V of the paper from the simulation: three controllers at three speeds.
 #[derive(Parser, Debug)]
-#[command(about, long_about = None)]
+#[command(long_about = None)]
 struct Args {
     /// One JSON object per line instead of the table.
     #[arg(long)]

@@ -40,7 +40,7 @@ use common::round;
 
 /// The paper's Fig. 11: misalignment after a 3 mm offset, without and with the compensator.
 #[derive(Parser, Debug)]
-#[command(about, long_about = None)]
+#[command(long_about = None)]
 struct Args {
     /// One JSON object per line instead of the table.
     #[arg(long)]

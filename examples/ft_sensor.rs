@@ -27,7 +27,7 @@ const PERIOD: Duration = Duration::from_millis(2);
 
 /// Read an ATI F/T sensor at 500 Hz and print the wrench.
 #[derive(Parser, Debug)]
-#[command(about, long_about = None)]
+#[command(long_about = None)]
 #[command(group = clap::ArgGroup::new("source").required(true).args(["ethercat", "netft"]))]
 struct Args {
     /// Read over EtherCAT on this network interface.

@@ -20,7 +20,7 @@ use endoctl::meca500::sim::{SimConfig, Simulator};
 
 /// Meca500 R3 protocol simulator on a loopback port.
 #[derive(Parser, Debug)]
-#[command(about, long_about = None)]
+#[command(long_about = None)]
 struct Args {
     /// Address to listen on (port 0 = any free port).
     #[arg(long, value_name = "ADDR:PORT", default_value = "127.0.0.1:10000")]

@@ -42,7 +42,7 @@ impl Rng {
 
 /// Track a moving patient with the six string potentiometers at 100 Hz.
 #[derive(Parser, Debug)]
-#[command(about, long_about = None)]
+#[command(long_about = None)]
 struct Args {
     /// Simulated seconds.
     #[arg(long, default_value_t = 120.0)]

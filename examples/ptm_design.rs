@@ -39,7 +39,7 @@ const PAPER_THETA: [f64; 3] = [1.15, 1.23, 2.67];
 
 /// The paper's PTM design analyses (§4) for the Table I layout, with SVG plots.
 #[derive(Parser, Debug)]
-#[command(about, long_about = None)]
+#[command(long_about = None)]
 struct Args {
     /// A small search and a 500 s trajectory (for CI); the rest at the paper's sizes.
     #[arg(long)]

@@ -44,7 +44,7 @@ use common::round;
 
 /// The simulated autonomous root-canal procedure (docs/system.md §7) with files S1, S2 and F1.
 #[derive(Parser, Debug)]
-#[command(about, long_about = None)]
+#[command(long_about = None)]
 struct Args {
     /// Seed of the patient motion and the sensor noise.
     #[arg(long, default_value_t = 1)]

@@ -14,19 +14,19 @@
 use core::convert::Infallible;
 
 use embedded_hal::spi::{ErrorType, Operation, SpiDevice};
-use endoctl::ft::{GravityModel, Wrench};
+use endoctl::ft::Wrench;
 use endoctl::hal::ads131m06::{self as adc, command, mode, reg, status};
 use endoctl::hal::{ChannelCalibration, StringPotConfig, StringPotError, StringPots};
 use endoctl::meca500::flange_pose;
 use endoctl::nalgebra::{self, Isometry3, Vector3};
 use endoctl::ptm::Geometry;
 use endoctl::workflow::{Event, State};
-use endoctl::{Controller, ControllerConfig, Frames, Inputs, Instant, Real, Tick, WrenchSample};
+use endoctl::{Controller, Frames, Inputs, Instant, Real, Tick, WrenchSample};
 
 /// The control period, µs (500 Hz, the default configuration's).
 pub const TICK_US: u64 = 2_000;
-/// The working length, mm.
-pub const WORKING_LENGTH_MM: f64 = 20.0;
+/// The working length, mm: the rig preset's.
+pub const WORKING_LENGTH_MM: f64 = endoctl::preset::WORKING_LENGTH_MM;
 /// Ticks scripted.
 pub const TICKS: u32 = 900;
 /// Ticks after entering Cleaning & Shaping at which the torque spike starts, and its length.
@@ -41,27 +41,20 @@ fn lit<T: Real>(x: f64) -> T {
     nalgebra::convert(x)
 }
 
-/// The robot's start joints, rad.
+/// The robot's start joints, rad: the rig preset's ([`endoctl::preset::Q0`]).
 pub fn q0<T: Real>() -> [T; 6] {
-    [0.0, 0.3, -0.4, 0.2, 0.8, 0.1].map(lit)
+    endoctl::preset::q0()
 }
 
-/// The fixed frames (mm).
+/// The fixed frames (mm): the rig preset's ([`endoctl::preset::frames`]).
 pub fn frames<T: Real>() -> Frames<T> {
-    Frames {
-        base_in_flange: Isometry3::translation(T::zero(), lit(20.0), lit(10.0)),
-        file_in_flange: Isometry3::translation(T::zero(), T::zero(), lit(60.0)),
-        sensor_in_file: Isometry3::translation(T::zero(), T::zero(), lit(-30.0)),
-    }
+    endoctl::preset::frames()
 }
 
-/// The default configuration with the rig's frames, the posterior PTM geometry and a zero-mass
-/// gravity model.
+/// The rig preset's configuration ([`endoctl::preset::config`]: its frames, the posterior PTM
+/// geometry, a weightless handpiece and its working length).
 pub fn controller<T: Real>() -> Option<Controller<T>> {
-    let z = Vector3::zeros();
-    let g = GravityModel::new(T::zero(), z, z, z).ok()?;
-    let cfg = ControllerConfig::new(lit(WORKING_LENGTH_MM), frames(), Geometry::posterior(), g);
-    Controller::new(cfg).ok()
+    Controller::new(endoctl::preset::config()).ok()
 }
 
 /// A simulated ADS131M06 on SPI: answers each frame with the reply to the previous command

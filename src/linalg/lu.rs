@@ -36,6 +36,8 @@ pub struct Lu6<T: Real> {
     inv_diag: [T; N],
     /// Row k of P A is row `perm[k]` of A.
     perm: [u8; N],
+    /// ‖A‖₁ of the factored matrix.
+    norm: T,
 }
 
 /// Swaps `s[k]` and `s[p]` for `k < p` without an index check that could panic.
@@ -46,6 +48,18 @@ fn swap_entries<X>(s: &mut [X; N], k: usize, p: usize) {
     {
         core::mem::swap(a, b);
     }
+}
+
+/// The largest entry, NaN-sticky: a NaN is kept, never replaced by a later number.
+#[inline(always)]
+fn max_sticky<T: Real>(xs: &[T; N]) -> T {
+    let mut best = T::zero();
+    for s in xs {
+        if !(*s <= best) && best >= T::zero() {
+            best = *s;
+        }
+    }
+    best
 }
 
 /// Entry (i, j) of a row-major matrix (zero if out of range, which the constant loops exclude).
@@ -59,7 +73,7 @@ fn at<T: Real>(a: &Rows<T>, i: usize, j: usize) -> T {
 
 impl<T: Real> Lu6<T> {
     /// The default relative pivot tolerance: N·ε of the scalar (1.3e-15 for f64, 7.2e-7 for
-    /// f32). A pivot at or below this times the largest |entry| of the matrix is rounding noise.
+    /// f32). A pivot at or below this times ‖A‖₁ is rounding noise.
     pub fn default_pivot_tolerance() -> T {
         T::default_epsilon() * lit(N as f64)
     }
@@ -88,9 +102,10 @@ impl<T: Real> Lu6<T> {
         Self::with_pivot_tolerance(m, Self::default_pivot_tolerance())
     }
 
-    /// Factors `m`, refusing a pivot |u_kk| ≤ `tolerance` · max |m_ij| (a relative tolerance; a
-    /// zero matrix is always refused). `tolerance` is expected in [0, 1); a NaN tolerance refuses
-    /// every matrix.
+    /// Factors `m`, refusing a pivot |u_kk| ≤ `tolerance` · ‖m‖₁ (a relative tolerance; a zero
+    /// matrix is always refused). `tolerance` is expected in [0, 1); a NaN tolerance refuses
+    /// every matrix. An entry so large that its column's absolute sum overflows counts as
+    /// non-finite.
     ///
     /// ```
     /// use endoctl::linalg::{LinalgError, Lu6};
@@ -119,23 +134,24 @@ impl<T: Real> Lu6<T> {
     /// ```
     #[inline]
     pub fn from_rows(rows: &[[T; N]; N], tolerance: T) -> Result<Self, LinalgError> {
-        let mut scale = T::zero();
+        // One pass over the entries: the absolute column sums give ‖A‖₁, the scale of the pivot
+        // tolerance, and a NaN or ±∞ entry makes its column sum non-finite.
+        let mut sums = [-T::zero(); N];
         for row in rows {
-            for x in row {
-                if !x.is_finite() {
-                    return Err(LinalgError::NonFinite);
-                }
-                let v = x.abs();
-                if v > scale {
-                    scale = v;
-                }
+            for (s, x) in sums.iter_mut().zip(row) {
+                *s += x.abs();
             }
         }
-        let threshold = scale * tolerance;
+        let norm = max_sticky(&sums);
+        if !norm.is_finite() {
+            return Err(LinalgError::NonFinite);
+        }
+        let threshold = norm * tolerance;
         let mut f = Self {
             lu: *rows,
             inv_diag: [T::zero(); N],
             perm: [0, 1, 2, 3, 4, 5],
+            norm,
         };
         f.eliminate::<0>(threshold)?;
         f.eliminate::<1>(threshold)?;
@@ -203,8 +219,10 @@ impl<T: Real> Lu6<T> {
     fn substitute<const FIRST: usize>(&self, mut x: [T; N]) -> [T; N] {
         // Forward: y_i = x_i − Σ_{FIRST ≤ j < i} l_ij y_j (L has a unit diagonal). Constant
         // bounds with a guard instead of `FIRST..i`, so both loops unroll.
+        // Sums start at −0, the exact additive identity (x + (−0) = x for every x, +0 included),
+        // which the optimizer drops: the first product is the first term, as written by hand.
         for i in FIRST + 1..N {
-            let mut s = T::zero();
+            let mut s = -T::zero();
             for j in FIRST..N {
                 if j < i {
                     s += at(&self.lu, i, j) * x.get(j).copied().unwrap_or_else(T::zero);
@@ -216,7 +234,7 @@ impl<T: Real> Lu6<T> {
         }
         // Back: y_i = (x_i − Σ_{j > i} u_ij y_j) / u_ii.
         for i in (0..N).rev() {
-            let mut s = T::zero();
+            let mut s = -T::zero();
             for j in 1..N {
                 if j > i {
                     s += at(&self.lu, i, j) * x.get(j).copied().unwrap_or_else(T::zero);
@@ -224,7 +242,8 @@ impl<T: Real> Lu6<T> {
             }
             let d = self.inv_diag.get(i).copied().unwrap_or_else(T::zero);
             if let Some(xi) = x.get_mut(i) {
-                *xi = (*xi - s) * d;
+                // The last row has no sum (x − (−0) is not folded away: it turns −0 into +0).
+                *xi = if i + 1 < N { *xi - s } else { *xi } * d;
             }
         }
         x
@@ -320,19 +339,42 @@ impl<T: Real> Lu6<T> {
     /// ```
     #[inline]
     pub fn inverse_one_norm(&self) -> Result<T, LinalgError> {
-        let mut best = T::zero();
-        for y in self.unit_solutions() {
-            let s = y.iter().fold(T::zero(), |acc, v| acc + v.abs());
-            // NaN-sticky maximum: a NaN sum is kept, never replaced by a later finite one.
-            if !(s <= best) && best >= T::zero() {
-                best = s;
-            }
+        let mut sums = [T::zero(); N];
+        for (s, col) in sums.iter_mut().zip(self.unit_solutions()) {
+            *s = col.iter().fold(-T::zero(), |acc, v| acc + v.abs());
         }
+        let best = max_sticky(&sums);
         if best.is_finite() {
             Ok(best)
         } else {
             Err(LinalgError::NonFinite)
         }
+    }
+
+    /// ‖A‖₁ of the factored matrix (largest absolute column sum), kept from the factorization's
+    /// input scan: equal to [`one_norm`](super::one_norm) of A, without a second pass.
+    ///
+    /// ```
+    /// use endoctl::linalg::{Lu6, one_norm};
+    /// use endoctl::nalgebra::Matrix6;
+    /// let a = Matrix6::<f64>::from_fn(|i, j| (i as f64 - j as f64) + if i == j { 9.0 } else { 0.0 });
+    /// assert_eq!(Lu6::new(&a).unwrap().one_norm(), one_norm(&a));
+    /// ```
+    pub fn one_norm(&self) -> T {
+        self.norm
+    }
+
+    /// The 1-norm condition number ‖A‖₁‖A⁻¹‖₁ (exact, [`inverse_one_norm`](Self::inverse_one_norm)).
+    ///
+    /// ```
+    /// use endoctl::linalg::Lu6;
+    /// use endoctl::nalgebra::Matrix6;
+    /// let a = Matrix6::<f32>::from_diagonal(&[4.0, 2.0, 1.0, 0.5, 1.0, 1.0].into());
+    /// assert_eq!(Lu6::new(&a).unwrap().condition_number_1(), Ok(8.0));
+    /// ```
+    #[inline]
+    pub fn condition_number_1(&self) -> Result<T, LinalgError> {
+        Ok(self.norm * self.inverse_one_norm()?)
     }
 }
 

@@ -1,6 +1,6 @@
 //! Dense 6 × 6 linear algebra for the PTM's Jacobians, layer 1: this module owns the crate's one
 //! LU factorization with partial pivoting ([`Lu6`]: factor, solve, inverse, exact 1-norm of the
-//! inverse), its typed refusal ([`LinalgError`]) and the matrix 1-norm ([`one_norm`]); it is
+//! inverse and the 1-norm condition number), its typed refusal ([`LinalgError`]) and the matrix 1-norm ([`one_norm`]); it is
 //! `no_std`, allocation-free and panic-free (no indexing, no unwrapping: fixed arrays walked by
 //! iterators and `get`), generic over `f32`/`f64`, and uses only `num` and nalgebra.
 //!
@@ -41,8 +41,8 @@ pub enum LinalgError {
     /// An input entry is NaN or ±∞, or a result overflowed to a non-finite value.
     NonFinite,
     /// The largest candidate pivot of this column (0-based), after the eliminations of the
-    /// previous columns, is at or below the relative pivot tolerance times the largest |entry| of
-    /// the matrix: the matrix is singular or too ill-conditioned to invert in this precision.
+    /// previous columns, is at or below the relative pivot tolerance times ‖A‖₁: the matrix is
+    /// singular or too ill-conditioned to invert in this precision.
     Singular {
         /// Column (elimination step) whose pivot was too small, 0..=5.
         column: u8,

@@ -19,7 +19,7 @@
 //! ‖J_s‖₁‖J_s⁻¹‖₁ of the same matrix ([`condition_number_1`]), which lies between 1/6 and 6 times the
 //! 2-norm value for a 6 × 6 matrix.
 
-use nalgebra::{Isometry3, Matrix6};
+use nalgebra::{ArrayStorage, Isometry3, Matrix6, Vector3};
 
 use super::{Geometry, STRINGS};
 use crate::linalg::one_norm;
@@ -43,34 +43,95 @@ pub fn jacobian<T: Real>(geometry: &Geometry<T>, pose: &Isometry3<T>) -> Matrix6
 }
 
 /// String lengths (mm) and the analytic Jacobian at `pose`, sharing the string vectors.
+#[inline]
 pub fn lengths_and_jacobian<T: Real>(
     geometry: &Geometry<T>,
     pose: &Isometry3<T>,
 ) -> ([T; STRINGS], Matrix6<T>) {
     let r = pose.rotation.to_rotation_matrix();
-    let t = pose.translation.vector;
+    let rotated = geometry.anchors().map(|a| r * a);
+    let (points, lengths) =
+        points_and_lengths(&rotated, &pose.translation.vector, geometry.bases());
+    let rows = jacobian_rows(&rotated, &points, geometry.bases(), &lengths, T::one());
+    // nalgebra stores by columns: the matrix whose columns are J's rows is Jᵀ.
+    (lengths, Matrix6::from_data(ArrayStorage(rows)).transpose())
+}
+
+/// The anchor points in {B}, p_i = ᴮR_A a_i + t, and the string lengths l_i = ‖p_i − b_i‖ (mm),
+/// from the rotated anchors ᴮR_A a_i: a caller evaluating many translations at one orientation
+/// (the design tools) rotates the anchors once.
+///
+/// ```
+/// use endoctl::nalgebra::{Isometry3, Vector3};
+/// use endoctl::ptm::{Geometry, kinematics};
+/// let g = Geometry::<f64>::posterior();
+/// let t = Vector3::new(1.0, -2.0, 3.0);
+/// let (points, lengths) = kinematics::points_and_lengths(g.anchors(), &t, g.bases());
+/// assert_eq!(lengths, g.string_lengths(&Isometry3::from(t)));
+/// assert_eq!(points[0], g.anchors()[0] + t);
+/// ```
+#[inline]
+pub fn points_and_lengths<T: Real>(
+    rotated_anchors: &[Vector3<T>; STRINGS],
+    translation: &Vector3<T>,
+    bases: &[Vector3<T>; STRINGS],
+) -> ([Vector3<T>; STRINGS], [T; STRINGS]) {
+    let mut points = [Vector3::zeros(); STRINGS];
     let mut lengths = [T::zero(); STRINGS];
-    let mut j = Matrix6::zeros();
-    for (i, ((a, b), l)) in geometry
-        .anchors()
-        .iter()
-        .zip(geometry.bases())
+    for (((p, l), a), b) in points
+        .iter_mut()
         .zip(lengths.iter_mut())
-        .enumerate()
+        .zip(rotated_anchors)
+        .zip(bases)
     {
-        let ra = r * a;
-        let v = ra + t - b;
-        *l = v.norm();
-        // A zero-length string (anchor on its exit point) has no direction: leave its row zero so
-        // the matrix is reported singular instead of dividing by zero.
+        *p = a + translation;
+        *l = (*p - b).norm();
+    }
+    (points, lengths)
+}
+
+/// The rows of the analytic Jacobian (row i: string i) from the rotated anchors ᴮR_A a_i, the
+/// anchor points p_i and the lengths of [`points_and_lengths`], with the rotation columns
+/// multiplied by `rotation_scale`: `T::one()` gives [`jacobian`] (mm/rad), 1/L the scaled J_s of
+/// the module docs. By rows because that is how a caller factoring it with
+/// [`Lu6::from_rows`](crate::linalg::Lu6::from_rows) needs it (the design tools).
+///
+/// Row i is (u_iᵀ, s · ((ᴮR_A a_i) × u_i)ᵀ) with u_i = (p_i − b_i) · (1/l_i). A zero-length
+/// string (anchor on its exit point) has no direction: its row is left zero, so the matrix is
+/// reported singular instead of dividing by zero.
+///
+/// ```
+/// use endoctl::nalgebra::Isometry3;
+/// use endoctl::ptm::{Geometry, kinematics};
+/// let g = Geometry::<f64>::posterior();
+/// let (p, l) = kinematics::points_and_lengths(g.anchors(), &Default::default(), g.bases());
+/// let rows = kinematics::jacobian_rows(g.anchors(), &p, g.bases(), &l, 1.0);
+/// let j = kinematics::jacobian(&g, &Isometry3::identity());
+/// assert!((0..6).all(|i| (0..6).all(|k| rows[i][k] == j[(i, k)])));
+/// ```
+#[inline]
+pub fn jacobian_rows<T: Real>(
+    rotated_anchors: &[Vector3<T>; STRINGS],
+    points: &[Vector3<T>; STRINGS],
+    bases: &[Vector3<T>; STRINGS],
+    lengths: &[T; STRINGS],
+    rotation_scale: T,
+) -> [[T; 6]; STRINGS] {
+    let mut rows = [[T::zero(); 6]; STRINGS];
+    for ((((row, a), p), b), l) in rows
+        .iter_mut()
+        .zip(rotated_anchors)
+        .zip(points)
+        .zip(bases)
+        .zip(lengths)
+    {
         if *l > T::zero() {
-            let u = v / *l;
-            let w = ra.cross(&u);
-            j.fixed_view_mut::<1, 3>(i, 0).copy_from(&u.transpose());
-            j.fixed_view_mut::<1, 3>(i, 3).copy_from(&w.transpose());
+            let u = (p - b) * (T::one() / *l);
+            let w = a.cross(&u) * rotation_scale;
+            *row = [u.x, u.y, u.z, w.x, w.y, w.z];
         }
     }
-    (lengths, j)
+    rows
 }
 
 /// The 2-norm condition number of the Jacobian with its rotation columns divided by the geometry's

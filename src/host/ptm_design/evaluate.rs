@@ -1,13 +1,15 @@
-//! The per-pose kernel of the design tools (std only): string lengths, the 1-norm condition
-//! number of the scaled Jacobian by a specialized 6 × 6 LU, and the 24 string/string and
-//! string/handpiece-edge distances of Eq. 10.
+//! The per-pose kernel of the design tools (std only): string lengths and the scaled Jacobian
+//! (by [`ptm::kinematics`](crate::ptm::kinematics)), its 1-norm condition number (by
+//! [`linalg::Lu6`](crate::linalg::Lu6)), and the 24 string/string and string/handpiece-edge
+//! distances of Eq. 10.
 //!
 //! # Condition number
 //! J_s (rows: strings; columns: translation, rotation / L) is factored once, P J_s = L U, with
-//! partial pivoting on a fixed-size array. Since J_s⁻¹ = U⁻¹ L⁻¹ P and a column permutation does
-//! not change a 1-norm, ‖J_s⁻¹‖₁ = ‖U⁻¹ L⁻¹‖₁ exactly: six forward and six back substitutions,
-//! no estimate. A pivot below [`PIVOT_MIN`] reports an infinite condition (singular).
-//! [`ConditionMeasure::TwoNormSvd`] is the baseline: nalgebra's SVD of the same matrix.
+//! partial pivoting ([`Lu6`]). Since J_s⁻¹ = U⁻¹ L⁻¹ P and a column permutation does not change
+//! a 1-norm, ‖J_s⁻¹‖₁ = ‖U⁻¹ L⁻¹‖₁ exactly ([`Lu6::inverse_one_norm`]): six forward and six back
+//! substitutions, no estimate. A pivot at or below [`PIVOT_MIN`] times the largest |entry| of
+//! J_s reports an infinite condition (singular). [`ConditionMeasure::TwoNormSvd`] is the
+//! baseline: nalgebra's SVD of the same matrix.
 //!
 //! # Distances
 //! A string is the segment from its base point b_i to its anchor point ᴮR_A a_i + ᴮt_A. The
@@ -22,9 +24,11 @@ use std::vec::Vec;
 use nalgebra::{Isometry3, Matrix6, Vector3};
 
 use super::{DesignError, positive};
-use crate::ptm::{Geometry, STRINGS};
+use crate::linalg::Lu6;
+use crate::ptm::{Geometry, STRINGS, kinematics};
 
-/// Smallest pivot magnitude of the LU (entries of J_s are O(1): unit vectors and arms / L).
+/// Relative pivot tolerance of the LU: a pivot at or below this times the largest |entry| of
+/// J_s is singular (the entries of J_s are O(1): unit vectors and arms / L).
 pub const PIVOT_MIN: f64 = 1e-12;
 
 /// Which condition number the loss and the validity rule use.
@@ -340,19 +344,10 @@ impl DesignModel {
         ra: &[Vector3<f64>; STRINGS],
         t: &Vector3<f64>,
     ) -> ([Vector3<f64>; STRINGS], [f64; STRINGS], f64) {
-        let mut p = [Vector3::zeros(); STRINGS];
-        let mut l = [0.0; STRINGS];
+        let (p, l) = kinematics::points_and_lengths(ra, t, &self.bases);
         let mut disp: f64 = 0.0;
-        for ((((pi, li), a), b), l0) in p
-            .iter_mut()
-            .zip(l.iter_mut())
-            .zip(ra)
-            .zip(&self.bases)
-            .zip(&self.l0)
-        {
-            *pi = a + t;
-            *li = (*pi - b).norm();
-            let d = (*li - l0).abs();
+        for (li, l0) in l.iter().zip(&self.l0) {
+            let d = (li - l0).abs();
             if !(d <= disp) {
                 disp = d;
             }
@@ -360,7 +355,8 @@ impl DesignModel {
         (p, l, disp)
     }
 
-    /// The scaled Jacobian J_s, row-major, from the rotated anchors, anchor points and lengths.
+    /// The scaled Jacobian J_s by rows from the rotated anchors, anchor points and lengths
+    /// ([`kinematics::jacobian_rows`] with the rotation columns times 1/L).
     #[inline(always)]
     pub(crate) fn jacobian(
         &self,
@@ -368,13 +364,7 @@ impl DesignModel {
         p: &[Vector3<f64>; STRINGS],
         l: &[f64; STRINGS],
     ) -> Mat6 {
-        let mut j = [[0.0; 6]; 6];
-        for ((((row, a), pi), b), li) in j.iter_mut().zip(ra).zip(p).zip(&self.bases).zip(l) {
-            let u = (pi - b) * (1.0 / *li);
-            let w = a.cross(&u) * self.inv_lever;
-            *row = [u.x, u.y, u.z, w.x, w.y, w.z];
-        }
-        j
+        kinematics::jacobian_rows(ra, p, &self.bases, l, self.inv_lever)
     }
 
     /// Condition number of J_s in the requested measure.
@@ -547,331 +537,17 @@ impl DesignModel {
     }
 }
 
-/// A 6 × 6 matrix stored by rows.
-pub(crate) type Mat6 = [[f64; 6]; 6];
-
-/// Largest absolute column sum of a row-major 6 × 6 matrix (NaN-propagating).
-#[inline(always)]
-fn one_norm(m: &Mat6) -> f64 {
-    let mut sums = [0.0f64; 6];
-    for row in m {
-        for (s, x) in sums.iter_mut().zip(row) {
-            *s += x.abs();
-        }
-    }
-    let mut best = 0.0f64;
-    for s in sums {
-        if !(s <= best) {
-            best = s;
-        }
-    }
-    best
-}
-
-/// ‖A⁻¹‖₁ of a row-major 6 × 6 matrix by LU with partial pivoting (module docs); ∞ if a pivot
-/// is below [`PIVOT_MIN`] or not finite.
-// Generated straight-line code: every index is a constant, so nothing can go out of bounds and
-// the compiler keeps the whole factorization in registers. Row swaps use `swap` on whole rows.
-#[inline(always)]
-pub(crate) fn inverse_one_norm(a: &Mat6) -> f64 {
-    let mut m = *a;
-    // Column 0: pivot, then eliminate below.
-    let mut p = 0;
-    let mut best = m[0][0].abs();
-    if m[1][0].abs() > best {
-        best = m[1][0].abs();
-        p = 1;
-    }
-    if m[2][0].abs() > best {
-        best = m[2][0].abs();
-        p = 2;
-    }
-    if m[3][0].abs() > best {
-        best = m[3][0].abs();
-        p = 3;
-    }
-    if m[4][0].abs() > best {
-        best = m[4][0].abs();
-        p = 4;
-    }
-    if m[5][0].abs() > best {
-        best = m[5][0].abs();
-        p = 5;
-    }
-    if !(best > PIVOT_MIN && best.is_finite()) {
-        return f64::INFINITY;
-    }
-    m.swap(0, p);
-    let d0 = 1.0 / m[0][0];
-    let f = m[1][0] * d0;
-    m[1][0] = f;
-    m[1][1] -= f * m[0][1];
-    m[1][2] -= f * m[0][2];
-    m[1][3] -= f * m[0][3];
-    m[1][4] -= f * m[0][4];
-    m[1][5] -= f * m[0][5];
-    let f = m[2][0] * d0;
-    m[2][0] = f;
-    m[2][1] -= f * m[0][1];
-    m[2][2] -= f * m[0][2];
-    m[2][3] -= f * m[0][3];
-    m[2][4] -= f * m[0][4];
-    m[2][5] -= f * m[0][5];
-    let f = m[3][0] * d0;
-    m[3][0] = f;
-    m[3][1] -= f * m[0][1];
-    m[3][2] -= f * m[0][2];
-    m[3][3] -= f * m[0][3];
-    m[3][4] -= f * m[0][4];
-    m[3][5] -= f * m[0][5];
-    let f = m[4][0] * d0;
-    m[4][0] = f;
-    m[4][1] -= f * m[0][1];
-    m[4][2] -= f * m[0][2];
-    m[4][3] -= f * m[0][3];
-    m[4][4] -= f * m[0][4];
-    m[4][5] -= f * m[0][5];
-    let f = m[5][0] * d0;
-    m[5][0] = f;
-    m[5][1] -= f * m[0][1];
-    m[5][2] -= f * m[0][2];
-    m[5][3] -= f * m[0][3];
-    m[5][4] -= f * m[0][4];
-    m[5][5] -= f * m[0][5];
-    // Column 1: pivot, then eliminate below.
-    let mut p = 1;
-    let mut best = m[1][1].abs();
-    if m[2][1].abs() > best {
-        best = m[2][1].abs();
-        p = 2;
-    }
-    if m[3][1].abs() > best {
-        best = m[3][1].abs();
-        p = 3;
-    }
-    if m[4][1].abs() > best {
-        best = m[4][1].abs();
-        p = 4;
-    }
-    if m[5][1].abs() > best {
-        best = m[5][1].abs();
-        p = 5;
-    }
-    if !(best > PIVOT_MIN && best.is_finite()) {
-        return f64::INFINITY;
-    }
-    m.swap(1, p);
-    let d1 = 1.0 / m[1][1];
-    let f = m[2][1] * d1;
-    m[2][1] = f;
-    m[2][2] -= f * m[1][2];
-    m[2][3] -= f * m[1][3];
-    m[2][4] -= f * m[1][4];
-    m[2][5] -= f * m[1][5];
-    let f = m[3][1] * d1;
-    m[3][1] = f;
-    m[3][2] -= f * m[1][2];
-    m[3][3] -= f * m[1][3];
-    m[3][4] -= f * m[1][4];
-    m[3][5] -= f * m[1][5];
-    let f = m[4][1] * d1;
-    m[4][1] = f;
-    m[4][2] -= f * m[1][2];
-    m[4][3] -= f * m[1][3];
-    m[4][4] -= f * m[1][4];
-    m[4][5] -= f * m[1][5];
-    let f = m[5][1] * d1;
-    m[5][1] = f;
-    m[5][2] -= f * m[1][2];
-    m[5][3] -= f * m[1][3];
-    m[5][4] -= f * m[1][4];
-    m[5][5] -= f * m[1][5];
-    // Column 2: pivot, then eliminate below.
-    let mut p = 2;
-    let mut best = m[2][2].abs();
-    if m[3][2].abs() > best {
-        best = m[3][2].abs();
-        p = 3;
-    }
-    if m[4][2].abs() > best {
-        best = m[4][2].abs();
-        p = 4;
-    }
-    if m[5][2].abs() > best {
-        best = m[5][2].abs();
-        p = 5;
-    }
-    if !(best > PIVOT_MIN && best.is_finite()) {
-        return f64::INFINITY;
-    }
-    m.swap(2, p);
-    let d2 = 1.0 / m[2][2];
-    let f = m[3][2] * d2;
-    m[3][2] = f;
-    m[3][3] -= f * m[2][3];
-    m[3][4] -= f * m[2][4];
-    m[3][5] -= f * m[2][5];
-    let f = m[4][2] * d2;
-    m[4][2] = f;
-    m[4][3] -= f * m[2][3];
-    m[4][4] -= f * m[2][4];
-    m[4][5] -= f * m[2][5];
-    let f = m[5][2] * d2;
-    m[5][2] = f;
-    m[5][3] -= f * m[2][3];
-    m[5][4] -= f * m[2][4];
-    m[5][5] -= f * m[2][5];
-    // Column 3: pivot, then eliminate below.
-    let mut p = 3;
-    let mut best = m[3][3].abs();
-    if m[4][3].abs() > best {
-        best = m[4][3].abs();
-        p = 4;
-    }
-    if m[5][3].abs() > best {
-        best = m[5][3].abs();
-        p = 5;
-    }
-    if !(best > PIVOT_MIN && best.is_finite()) {
-        return f64::INFINITY;
-    }
-    m.swap(3, p);
-    let d3 = 1.0 / m[3][3];
-    let f = m[4][3] * d3;
-    m[4][3] = f;
-    m[4][4] -= f * m[3][4];
-    m[4][5] -= f * m[3][5];
-    let f = m[5][3] * d3;
-    m[5][3] = f;
-    m[5][4] -= f * m[3][4];
-    m[5][5] -= f * m[3][5];
-    // Column 4: pivot, then eliminate below.
-    let mut p = 4;
-    let mut best = m[4][4].abs();
-    if m[5][4].abs() > best {
-        best = m[5][4].abs();
-        p = 5;
-    }
-    if !(best > PIVOT_MIN && best.is_finite()) {
-        return f64::INFINITY;
-    }
-    m.swap(4, p);
-    let d4 = 1.0 / m[4][4];
-    let f = m[5][4] * d4;
-    m[5][4] = f;
-    m[5][5] -= f * m[4][5];
-    // Column 5: pivot, then eliminate below.
-    let best = m[5][5].abs();
-    if !(best > PIVOT_MIN && best.is_finite()) {
-        return f64::INFINITY;
-    }
-    let d5 = 1.0 / m[5][5];
-    let mut best = 0.0f64;
-    // Column 0 of U⁻¹ L⁻¹.
-    let x0 = 1.0;
-    let x1 = -(m[1][0] * x0);
-    let x2 = -(m[2][0] * x0 + m[2][1] * x1);
-    let x3 = -(m[3][0] * x0 + m[3][1] * x1 + m[3][2] * x2);
-    let x4 = -(m[4][0] * x0 + m[4][1] * x1 + m[4][2] * x2 + m[4][3] * x3);
-    let x5 = -(m[5][0] * x0 + m[5][1] * x1 + m[5][2] * x2 + m[5][3] * x3 + m[5][4] * x4);
-    let y5 = x5 * d5;
-    let y4 = (x4 - (m[4][5] * y5)) * d4;
-    let y3 = (x3 - (m[3][4] * y4 + m[3][5] * y5)) * d3;
-    let y2 = (x2 - (m[2][3] * y3 + m[2][4] * y4 + m[2][5] * y5)) * d2;
-    let y1 = (x1 - (m[1][2] * y2 + m[1][3] * y3 + m[1][4] * y4 + m[1][5] * y5)) * d1;
-    let y0 = (x0 - (m[0][1] * y1 + m[0][2] * y2 + m[0][3] * y3 + m[0][4] * y4 + m[0][5] * y5)) * d0;
-    let s = y0.abs() + y1.abs() + y2.abs() + y3.abs() + y4.abs() + y5.abs();
-    if !(s <= best) {
-        best = s;
-    }
-    // Column 1 of U⁻¹ L⁻¹.
-    let x1 = 1.0;
-    let x2 = -(m[2][1] * x1);
-    let x3 = -(m[3][1] * x1 + m[3][2] * x2);
-    let x4 = -(m[4][1] * x1 + m[4][2] * x2 + m[4][3] * x3);
-    let x5 = -(m[5][1] * x1 + m[5][2] * x2 + m[5][3] * x3 + m[5][4] * x4);
-    let y5 = x5 * d5;
-    let y4 = (x4 - (m[4][5] * y5)) * d4;
-    let y3 = (x3 - (m[3][4] * y4 + m[3][5] * y5)) * d3;
-    let y2 = (x2 - (m[2][3] * y3 + m[2][4] * y4 + m[2][5] * y5)) * d2;
-    let y1 = (x1 - (m[1][2] * y2 + m[1][3] * y3 + m[1][4] * y4 + m[1][5] * y5)) * d1;
-    let y0 =
-        (0.0 - (m[0][1] * y1 + m[0][2] * y2 + m[0][3] * y3 + m[0][4] * y4 + m[0][5] * y5)) * d0;
-    let s = y0.abs() + y1.abs() + y2.abs() + y3.abs() + y4.abs() + y5.abs();
-    if !(s <= best) {
-        best = s;
-    }
-    // Column 2 of U⁻¹ L⁻¹.
-    let x2 = 1.0;
-    let x3 = -(m[3][2] * x2);
-    let x4 = -(m[4][2] * x2 + m[4][3] * x3);
-    let x5 = -(m[5][2] * x2 + m[5][3] * x3 + m[5][4] * x4);
-    let y5 = x5 * d5;
-    let y4 = (x4 - (m[4][5] * y5)) * d4;
-    let y3 = (x3 - (m[3][4] * y4 + m[3][5] * y5)) * d3;
-    let y2 = (x2 - (m[2][3] * y3 + m[2][4] * y4 + m[2][5] * y5)) * d2;
-    let y1 = (0.0 - (m[1][2] * y2 + m[1][3] * y3 + m[1][4] * y4 + m[1][5] * y5)) * d1;
-    let y0 =
-        (0.0 - (m[0][1] * y1 + m[0][2] * y2 + m[0][3] * y3 + m[0][4] * y4 + m[0][5] * y5)) * d0;
-    let s = y0.abs() + y1.abs() + y2.abs() + y3.abs() + y4.abs() + y5.abs();
-    if !(s <= best) {
-        best = s;
-    }
-    // Column 3 of U⁻¹ L⁻¹.
-    let x3 = 1.0;
-    let x4 = -(m[4][3] * x3);
-    let x5 = -(m[5][3] * x3 + m[5][4] * x4);
-    let y5 = x5 * d5;
-    let y4 = (x4 - (m[4][5] * y5)) * d4;
-    let y3 = (x3 - (m[3][4] * y4 + m[3][5] * y5)) * d3;
-    let y2 = (0.0 - (m[2][3] * y3 + m[2][4] * y4 + m[2][5] * y5)) * d2;
-    let y1 = (0.0 - (m[1][2] * y2 + m[1][3] * y3 + m[1][4] * y4 + m[1][5] * y5)) * d1;
-    let y0 =
-        (0.0 - (m[0][1] * y1 + m[0][2] * y2 + m[0][3] * y3 + m[0][4] * y4 + m[0][5] * y5)) * d0;
-    let s = y0.abs() + y1.abs() + y2.abs() + y3.abs() + y4.abs() + y5.abs();
-    if !(s <= best) {
-        best = s;
-    }
-    // Column 4 of U⁻¹ L⁻¹.
-    let x4 = 1.0;
-    let x5 = -(m[5][4] * x4);
-    let y5 = x5 * d5;
-    let y4 = (x4 - (m[4][5] * y5)) * d4;
-    let y3 = (0.0 - (m[3][4] * y4 + m[3][5] * y5)) * d3;
-    let y2 = (0.0 - (m[2][3] * y3 + m[2][4] * y4 + m[2][5] * y5)) * d2;
-    let y1 = (0.0 - (m[1][2] * y2 + m[1][3] * y3 + m[1][4] * y4 + m[1][5] * y5)) * d1;
-    let y0 =
-        (0.0 - (m[0][1] * y1 + m[0][2] * y2 + m[0][3] * y3 + m[0][4] * y4 + m[0][5] * y5)) * d0;
-    let s = y0.abs() + y1.abs() + y2.abs() + y3.abs() + y4.abs() + y5.abs();
-    if !(s <= best) {
-        best = s;
-    }
-    // Column 5 of U⁻¹ L⁻¹.
-    let x5 = 1.0;
-    let y5 = x5 * d5;
-    let y4 = (0.0 - (m[4][5] * y5)) * d4;
-    let y3 = (0.0 - (m[3][4] * y4 + m[3][5] * y5)) * d3;
-    let y2 = (0.0 - (m[2][3] * y3 + m[2][4] * y4 + m[2][5] * y5)) * d2;
-    let y1 = (0.0 - (m[1][2] * y2 + m[1][3] * y3 + m[1][4] * y4 + m[1][5] * y5)) * d1;
-    let y0 =
-        (0.0 - (m[0][1] * y1 + m[0][2] * y2 + m[0][3] * y3 + m[0][4] * y4 + m[0][5] * y5)) * d0;
-    let s = y0.abs() + y1.abs() + y2.abs() + y3.abs() + y4.abs() + y5.abs();
-    if !(s <= best) {
-        best = s;
-    }
-    best
-}
-
 /// The 1-norm condition number ‖A‖₁‖A⁻¹‖₁ (∞ when singular).
 #[inline(always)]
 pub(crate) fn condition_1(a: &Mat6) -> f64 {
-    one_norm(a) * inverse_one_norm(a)
+    Lu6::from_rows(a, PIVOT_MIN)
+        .and_then(|lu| lu.condition_number_1())
+        .unwrap_or(f64::INFINITY)
 }
 
 /// The 2-norm condition number by nalgebra's SVD (the baseline).
 pub(crate) fn condition_2_svd(a: &Mat6) -> f64 {
-    let m = Matrix6::from_fn(|i, j| a.get(i).and_then(|r| r.get(j)).copied().unwrap_or(f64::NAN));
-    let s = m.singular_values();
+    let s = from_rows(a).singular_values();
     let (max, min) = (s.max(), s.min());
     if min > 0.0 && max.is_finite() {
         max / min
@@ -943,19 +619,23 @@ pub fn segment_distance_mm(
     segment_distance(p1, &d1, d1.norm_squared(), p2, &d2, d2.norm_squared())
 }
 
-/// Row-major copy of a nalgebra matrix (tests and the bench compare against nalgebra).
-pub fn to_rows(m: &Matrix6<f64>) -> [[f64; 6]; 6] {
-    let mut out = [[0.0; 6]; 6];
-    for (i, row) in out.iter_mut().enumerate() {
-        for (j, x) in row.iter_mut().enumerate() {
-            *x = m.get((i, j)).copied().unwrap_or(f64::NAN);
-        }
-    }
-    out
+/// A 6 × 6 matrix stored by rows.
+pub(crate) type Mat6 = [[f64; 6]; 6];
+
+/// The matrix of rows `a`.
+fn from_rows(a: &Mat6) -> Matrix6<f64> {
+    // nalgebra stores by columns: the matrix whose columns are a's rows is aᵀ.
+    Matrix6::from_data(nalgebra::ArrayStorage(*a)).transpose()
 }
 
-/// The 1-norm condition number of a 6 × 6 matrix given by rows, by the specialized LU
-/// (exposed for tests and the bench).
+/// Row-major copy of a nalgebra matrix (tests and the bench compare against nalgebra).
+pub fn to_rows(m: &Matrix6<f64>) -> Mat6 {
+    m.transpose().data.0
+}
+
+/// The 1-norm condition number ‖A‖₁‖A⁻¹‖₁ of a 6 × 6 matrix given by rows, as the design tools
+/// compute it ([`Lu6`] with the relative pivot tolerance [`PIVOT_MIN`]; ∞ when singular),
+/// exposed for tests and the bench.
 ///
 /// ```
 /// use endoctl::host::ptm_design::evaluate::condition_number_1;

@@ -132,15 +132,13 @@ mod tests {
     // with the window; a single-interval difference (window 1) reads several mm/s.
     #[test]
     fn noise_is_not_speed() {
-        let mut rng = 0x1234_5678_9abc_def0u64;
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x1234_5678);
         let mut gauss = || {
             // Sum of 12 uniforms − 6: unit variance.
             let mut s = 0.0;
             for _ in 0..12 {
-                rng ^= rng >> 12;
-                rng ^= rng << 25;
-                rng ^= rng >> 27;
-                s += (rng.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
+                s += rng.random::<f64>();
             }
             s - 6.0
         };

@@ -47,13 +47,16 @@
 //! calibration objects in PRE-OP; `transport.rs` runs the TX/RX thread and owns ethercrab's PDU
 //! storage; `driver.rs` is the bring-up and the per-cycle exchange ([`EthercatFt`]).
 
+mod config;
 mod driver;
 mod error;
 mod sdo;
 mod transport;
 
-pub use driver::{EthercatConfig, EthercatFt, SensorInfo, SerialString};
+pub use config::EthercatConfig;
+pub use driver::{EthercatFt, SensorInfo};
 pub use error::{ConfigFault, EthercatError};
+pub use sdo::SerialString;
 pub use transport::FrameTransport;
 
 use ethercrab::subdevice_group::Op;

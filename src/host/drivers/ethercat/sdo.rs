@@ -3,10 +3,12 @@
 
 use ethercrab::EtherCrabWireReadSized;
 
-use super::driver::SerialString;
 use super::error::EthercatError;
 use super::{ABORT_OBJECT_DOES_NOT_EXIST, ATI_PRODUCT_CODE, ATI_VENDOR_ID, PreOpRef};
 use crate::ft::CalibrationLayout;
+
+/// The serial string of the calibration object, as bytes (up to 32).
+pub type SerialString = heapless::Vec<u8, 32>;
 
 async fn sdo<V: EtherCrabWireReadSized>(
     sd: &PreOpRef<'_>,

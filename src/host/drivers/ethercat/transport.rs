@@ -13,7 +13,7 @@ use std::vec::Vec;
 use ethercrab::error::Error as BusError;
 use ethercrab::{MainDevice, MainDeviceConfig, PduRx, PduTx, RetryBehaviour, Timeouts};
 
-use super::driver::EthercatConfig;
+use super::config::EthercatConfig;
 use super::error::EthercatError;
 use super::{MAX_FRAMES, Storage};
 

@@ -209,11 +209,12 @@ fn pose_finite<T: Real>(p: &Isometry3<T>) -> bool {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::controller::Controller;
 
-    fn frames() -> Frames<f64> {
+    /// A test rig's frames (mm), also used by the tick's unit tests.
+    pub(crate) fn frames() -> Frames<f64> {
         Frames {
             base_in_flange: Isometry3::translation(0.0, 20.0, 10.0),
             file_in_flange: Isometry3::translation(0.0, 0.0, 60.0),
@@ -221,7 +222,8 @@ mod tests {
         }
     }
 
-    fn config() -> ControllerConfig<f64> {
+    /// A valid configuration with a 20 mm working length.
+    pub(crate) fn config() -> ControllerConfig<f64> {
         let g =
             GravityModel::new(0.0, Vector3::zeros(), Vector3::zeros(), Vector3::zeros()).unwrap();
         ControllerConfig::new(20.0, frames(), Geometry::posterior(), g)

@@ -309,8 +309,20 @@ impl<T: Real> Controller<T> {
         // 5. Act: the hybrid controller, Eq. 1, the final check of the command.
         let act = self.act(now, out, &robot, wrench.as_ref(), pose.as_ref(), &mut found);
 
-        // Report: the workflow's latched fault and the working-length answer join the faults.
-        let mut faults = found.faults;
+        // Report: the command, the faults (with the workflow's latched one) and telemetry.
+        self.report(&obs, pose, &act, found.faults)
+    }
+
+    /// The tick's result: the detected faults plus the workflow's latched fault
+    /// ([`Fault::of_reason`]) and the working-length answer (F12); the handpiece off unless
+    /// motion is allowed; telemetry from this tick's observation.
+    fn report(
+        &self,
+        obs: &Observation<T>,
+        pose: Option<Isometry3<T>>,
+        act: &Act<T>,
+        mut faults: Faults,
+    ) -> Tick<T> {
         if let Some(fault) = act.out.fault.and_then(Fault::of_reason) {
             faults.insert(fault);
         }
@@ -733,23 +745,8 @@ impl<T: Real> Controller<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::controller::Frames;
-    use crate::ft::GravityModel;
+    use crate::controller::config::tests::{config, frames};
     use crate::ptm::Geometry;
-
-    fn frames() -> Frames<f64> {
-        Frames {
-            base_in_flange: Isometry3::translation(0.0, 20.0, 10.0),
-            file_in_flange: Isometry3::translation(0.0, 0.0, 60.0),
-            sensor_in_file: Isometry3::translation(0.0, 0.0, -30.0),
-        }
-    }
-
-    fn config() -> ControllerConfig<f64> {
-        let g =
-            GravityModel::new(0.0, Vector3::zeros(), Vector3::zeros(), Vector3::zeros()).unwrap();
-        ControllerConfig::new(20.0, frames(), Geometry::posterior(), g)
-    }
 
     // F12: depth definition.
     #[test]

@@ -953,6 +953,32 @@ mod tests {
         assert_eq!((wf.resume_depth_mm(), wf.max_depth_mm()), (None, 0.0));
     }
 
+    // F2, F12: a fault found after the tick's step halts from every state through the choke
+    // point, with its own reason in the audit ring; Halted stays Halted with its first reason.
+    #[test]
+    fn fault_halts_from_every_state_with_its_reason() {
+        for s in STATES {
+            let (mut wf, now) = reach(s);
+            let before = wf.transition_count();
+            let out = wf.fault(t(now), Reason::InvalidCommand);
+            assert_eq!(out.state, State::Halted, "{s:?}");
+            assert!(!out.allow_motion && !out.handpiece.enabled, "{s:?}");
+            let last = wf.audit().last().copied().unwrap();
+            if s == State::Halted {
+                assert_eq!(wf.transition_count(), before, "{s:?}");
+                assert_eq!(last.reason, Reason::OperatorStop);
+                assert_eq!(out.fault, Some(Reason::OperatorStop));
+            } else {
+                assert_eq!(wf.transition_count(), before + 1, "{s:?}");
+                assert_eq!(
+                    (last.from, last.to, last.reason),
+                    (s, State::Halted, Reason::InvalidCommand)
+                );
+                assert_eq!(out.fault, Some(Reason::InvalidCommand));
+            }
+        }
+    }
+
     #[test]
     fn audit_ring_keeps_the_newest() {
         let (mut wf, mut now) = ready();

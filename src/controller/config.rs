@@ -37,8 +37,8 @@ impl<T: Real> Frames<T> {
     }
 }
 
-/// Configuration of a [`Controller`]. Build with [`ControllerConfig::new`], adjust the public
-/// fields, then [`Controller::new`] validates everything (F14).
+/// Configuration of a [`Controller`](super::Controller). Build with [`ControllerConfig::new`], adjust the public
+/// fields, then [`Controller::new`](super::Controller::new) validates everything (F14).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
@@ -55,7 +55,7 @@ pub struct ControllerConfig<T: Real> {
     pub hold_time: Duration,
     /// dt > `overrun_factor` × period is an overrun (F9); ≥ 2. Default 3.
     pub overrun_factor: u32,
-    /// Consecutive PTM rejections in the automated procedure that send [`Event::PtmFault`]
+    /// Consecutive PTM rejections in the automated procedure that send [`Event::PtmFault`](crate::workflow::Event::PtmFault)
     /// (≥ 1). Default 3.
     pub ptm_reject_limit: u32,
     /// Smoothing factor α ∈ (0, 1] of the patient-speed filter v ← v + α (v_window − v).
@@ -124,7 +124,7 @@ impl<T: Real> ControllerConfig<T> {
     }
 
     /// Checks the controller's own fields (periods, ages, factors, frames, gravity, the rate
-    /// match with the hybrid); [`Controller::new`] also validates every block's configuration.
+    /// match with the hybrid); [`Controller::new`](super::Controller::new) also validates every block's configuration.
     pub fn validate(&self) -> Result<(), ConfigError> {
         for (field, d) in [
             ("period", self.period),

@@ -85,7 +85,7 @@
 //!    Cleaning & Shaping, Reverse, Disengage) and cleared ([`Hybrid::reset`]) on any other
 //!    change, so a new registration starts from zero and a change of desired wrench deep in the
 //!    canal never snaps the target back to the entrance. The
-//!    {F} twist goes through [`TwistMapper::joint_velocities`] (Eq. 1 with the TCP offset, the
+//!    {F} twist goes through [`TwistMapper::joint_velocities`](crate::meca500::TwistMapper::joint_velocities) (Eq. 1 with the TCP offset, the
 //!    singularity guard and the joint-speed scaling). A near-singular arm → Hold.
 //! 9. **Final check.** Any non-finite or over-limit joint velocity, or a failing block, zeroes the
 //!    command and halts the workflow in the same tick through [`Workflow::fault`] with

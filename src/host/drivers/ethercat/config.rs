@@ -11,7 +11,7 @@ use crate::ft::DEFAULT_BIAS_CYCLES;
 pub struct EthercatConfig {
     /// Calibration select sent in Control 1 bits 8–11 every cycle (0–15).
     pub calibration: u8,
-    /// Cycles the bias bit is held after [`EthercatFt::request_bias`].
+    /// Cycles the bias bit is held after [`EthercatFt::request_bias`](super::EthercatFt::request_bias).
     pub bias_cycles: u16,
     /// How long a frame may take to come back (each cycle, and each PDU during bring-up).
     pub pdu_timeout: StdDuration,

@@ -10,7 +10,7 @@
 //!
 //! Each cell is the mean of the absolute value after the first 2 s of motion, over one full circle
 //! (or `--seconds`). The table prints the simulated value with the paper's mean beside it
-//! (`sim / paper`), as CSV on stdout. The paper's values are the means of `shared/data/table_v.csv`, copied here as
+//! (`sim / paper`), as CSV on stdout. The paper's values are the means of `data/table_v.csv`, copied here as
 //! reference data. `--json`: one object per line with `controller`, `speed_mm_s`, `e_mm`,
 //! `e_deg`, `f_n`, `tau_mnm` (and the paper's values under `paper`). The plot (default
 //! `target/alignment.svg`) shows e_x and e_y over time for (a) and (c) at 2.5 mm/s.

@@ -1,4 +1,4 @@
-//! `TABLE_II` against the data file it was copied from, and the f32 controller against the f64
+//! `TABLE_II` against the data file it was copied from (`data/control_params.toml`), and the f32 controller against the f64
 //! one on the same inputs.
 #![allow(
     clippy::unwrap_used,
@@ -26,16 +26,9 @@ fn toml_array(text: &str, key: &str) -> Vec<f64> {
 }
 
 #[test]
-fn table_ii_matches_the_shared_data_file() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../shared/data/control_params.toml"
-    );
-    let Ok(text) = std::fs::read_to_string(path) else {
-        // The data lives beside the repository (as in CI); a bare clone has only the copy.
-        eprintln!("control_params.toml not found beside the repository: nothing to compare");
-        return;
-    };
+fn table_ii_matches_the_data_file() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/data/control_params.toml");
+    let text = std::fs::read_to_string(path).unwrap();
     assert_eq!(toml_array(&text, "k_p"), TABLE_II.k_p);
     assert_eq!(toml_array(&text, "k_d"), TABLE_II.k_d);
     assert_eq!(toml_array(&text, "m_a"), TABLE_II.m_a);

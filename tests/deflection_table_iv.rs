@@ -96,17 +96,9 @@ fn score(m: &FileModel<f64>) -> (f64, f64) {
 #[test]
 fn embedded_rows_equal_the_data_file() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("..")
-        .join("shared")
         .join("data")
         .join("deflection_table_iv.csv");
-    let Ok(text) = std::fs::read_to_string(&path) else {
-        println!(
-            "{} not present; embedded rows not cross-checked",
-            path.display()
-        );
-        return;
-    };
+    let text = std::fs::read_to_string(&path).unwrap();
     let mut lines = text
         .lines()
         .map(str::trim)

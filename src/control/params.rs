@@ -43,7 +43,7 @@ pub struct TableII {
     pub force_loop_hz: u32,
 }
 
-/// Table II as printed (`../shared/data/control_params.toml`).
+/// Table II as printed (`data/control_params.toml`, checked by `tests/control_params.rs`).
 pub const TABLE_II: TableII = TableII {
     k_p: [5.0, 5.0, 5.0, 1.5, 1.5, 1.5],
     k_d: [0.0015, 0.0015, 0.0015, 0.0005, 0.0005, 0.0005],

@@ -3,7 +3,7 @@
 //! # PTM strings ([`PtmSensor`])
 //! Reading = quantize(low-pass(clamp(true length + bias + noise, end stops))). The end stops are
 //! mechanical: the nominal length ± 19 mm (the strings are mid-stroke at the registered pose).
-//! The bias is fixed per string (uniform in ±`bias_mm`, seeded; `ptm_geometry.toml` gives a
+//! The bias is fixed per string (uniform in ±`bias_mm`, seeded; `data/ptm_geometry.toml` gives a
 //! typical measuring error of 0.2 mm, the default ±0.1 mm stays within it). The noise is white
 //! Gaussian with standard deviation `noise_mm`, default 3.3 µm (the pots' 10 µm repeatability
 //! taken as a ±3σ band; see the module docs of [`surgery`](super::surgery) on the F8 speed

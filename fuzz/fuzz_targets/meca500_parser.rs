@@ -64,7 +64,9 @@ fn check_command(c: &Command) {
 
 fuzz_target!(|data: &[u8]| {
     // First byte: chunk length seed; the rest is the stream.
-    let Some((&seed, stream)) = data.split_first() else { return };
+    let Some((&seed, stream)) = data.split_first() else {
+        return;
+    };
     let mut mp = MessageParser::<MAX_FRAME>::new();
     let mut small = MessageParser::<16>::new();
     let mut cp = CommandParser::<MAX_FRAME>::new();

@@ -34,10 +34,23 @@ impl Reader<'_> {
 
 fn check<T: Real>(lengths: [f64; 6], guess: Isometry3<f64>, second: Option<[f64; 6]>) {
     let g64 = Geometry::<f64>::posterior();
-    let g = Geometry::<T>::new(g64.anchors().map(|a| a.cast()), g64.bases().map(|b| b.cast()))
-        .expect("preset is valid");
+    let g = Geometry::<T>::new(
+        g64.anchors().map(|a| a.cast()),
+        g64.bases().map(|b| b.cast()),
+    )
+    .expect("preset is valid");
     let cfg = TrackerConfig::<T>::default();
-    let mut tracker = Tracker::new(g, cfg, nalgebra::convert(guess)).unwrap();
+    let guess_t: Isometry3<T> = nalgebra::convert(guess);
+    let finite = guess_t
+        .translation
+        .vector
+        .iter()
+        .chain(guess_t.rotation.coords.iter())
+        .all(|x| x.is_finite());
+    // The constructor refuses exactly the guesses that are not finite in T (F14).
+    let tracker = Tracker::new(g, cfg, guess_t);
+    assert_eq!(tracker.is_ok(), finite, "{:?}", tracker.err());
+    let Ok(mut tracker) = tracker else { return };
     let inputs = [Some(lengths), second];
     for l in inputs.iter().flatten() {
         let l: [T; 6] = l.map(nalgebra::convert);
@@ -63,18 +76,32 @@ fn check<T: Real>(lengths: [f64; 6], guess: Isometry3<f64>, second: Option<[f64;
 }
 
 fuzz_target!(|data: &[u8]| {
-    let Some((&mode, rest)) = data.split_first() else { return };
-    let mut r = Reader { data: rest, raw: mode & 1 == 1 };
+    let Some((&mode, rest)) = data.split_first() else {
+        return;
+    };
+    let mut r = Reader {
+        data: rest,
+        raw: mode & 1 == 1,
+    };
     let nominal = [47.8, 61.1, 55.7, 48.0, 61.3, 55.5];
     let lengths = nominal.map(|l| r.value(l, 2.0));
     let t = Vector3::new(r.value(-10.0, 4.0), r.value(0.0, 4.0), r.value(0.0, 4.0));
     let w = Vector3::new(r.value(0.0, 0.05), r.value(0.0, 0.05), r.value(0.0, 0.05));
     let guess = Isometry3::from_parts(Translation3::from(t), UnitQuaternion::from_scaled_axis(w));
-    if !(guess.translation.vector.iter().chain(guess.rotation.coords.iter())).all(|x| x.is_finite())
+    if !(guess
+        .translation
+        .vector
+        .iter()
+        .chain(guess.rotation.coords.iter()))
+    .all(|x| x.is_finite())
     {
-        // A non-finite guess must be refused, not solved from.
-        let mut tr = Tracker::new(Geometry::<f64>::posterior(), TrackerConfig::default(), guess).unwrap();
-        assert!(tr.update(&lengths).is_err());
+        // A non-finite guess must be refused, not solved from: the constructor refuses it.
+        let tr = Tracker::new(
+            Geometry::<f64>::posterior(),
+            TrackerConfig::default(),
+            guess,
+        );
+        assert!(tr.is_err());
         return;
     }
     let second = (mode & 2 == 2).then(|| nominal.map(|l| r.value(l, 0.5)));

@@ -328,6 +328,12 @@ impl<T: Real> Hybrid<T> {
         self.deflection = None;
     }
 
+    /// The integrated admittance offset p_adm, i.e. the position target relative to p_d (mm on
+    /// x, y, z; rad on φ, ψ, θ); on z the desired depth.
+    pub fn offset(&self) -> &Vector6<T> {
+        &self.offset
+    }
+
     /// The SE(3) pose error e in {F} (module docs) of a measured pose `p_s` against the
     /// registered `p_d` (both ᴮT_A, mm): (translation mm, rotation vector rad).
     ///
@@ -377,6 +383,39 @@ impl<T: Real> Hybrid<T> {
     /// assert!((out.command[0] - 0.5).abs() < 1e-9); // k_p 5/s × 0.1 mm
     /// ```
     pub fn step(&mut self, input: &HybridInput<'_, T>) -> Result<HybridOutput<T>, ControlError> {
+        self.step_limited(input, |v| Some(*v))
+    }
+
+    /// [`step`](Self::step) with a limit on the insertion of the position target: `limit` maps
+    /// the held outer-loop velocity ṗ_adm ({F}: mm/s, rad/s) to the velocity actually
+    /// integrated into the offset p_adm this tick ((c)), or to the command itself ((a), (b),
+    /// where the admittance velocity is the command); the held velocity and the filters are not
+    /// changed by it, so the limit winds nothing up. The PD on the pose error e (following the
+    /// patient) is not limited. `None` or a non-finite value from `limit` is an error
+    /// ([`ControlError::NonFiniteInput`] `"limited velocity"`); the force loop has run by then,
+    /// the offset is untouched (the caller holds or halts).
+    ///
+    /// ```
+    /// use endoctl::control::{Hybrid, HybridInput, HybridConfig, Variant};
+    /// use endoctl::deflection::FileModel;
+    /// use endoctl::ft::Wrench;
+    /// use endoctl::nalgebra::{Isometry3, Vector3};
+    /// let mut h = Hybrid::new(HybridConfig::<f64>::table_ii(Variant::Hybrid)).unwrap();
+    /// let (p_d, file) = (Isometry3::translation(-10.0, 0.0, 0.0), FileModel::protaper_s1());
+    /// let w = Wrench::zero();
+    /// let push = Wrench::new(Vector3::new(0.0, 0.0, -0.4), Vector3::zeros());
+    /// let input = HybridInput { pose: Some(&p_d), registered: Some(&p_d), wrench: &w, desired: &push, file: &file };
+    /// for _ in 0..50 {
+    ///     // The target may advance into the canal (+z of {F}) at 1 mm/s at most.
+    ///     h.step_limited(&input, |v| Some(v.map(|x| x.min(1.0)))).unwrap();
+    /// }
+    /// assert!(h.offset().z > 0.0 && h.offset().z <= 50.0 * 0.002 * 1.0 + 1e-12);
+    /// ```
+    pub fn step_limited(
+        &mut self,
+        input: &HybridInput<'_, T>,
+        limit: impl FnOnce(&Vector6<T>) -> Option<Vector6<T>>,
+    ) -> Result<HybridOutput<T>, ControlError> {
         // 1. Validate everything before touching any state.
         let wrench = input.wrench.to_vector();
         check_finite(&wrench, "wrench")?;
@@ -440,10 +479,15 @@ impl<T: Real> Hybrid<T> {
             .unwrap_or(0);
 
         // 3. Inner loop or pass-through.
+        let limited = limit(&self.held).ok_or(ControlError::NonFiniteInput {
+            input: "limited velocity",
+            index: 0,
+        })?;
+        check_finite(&limited, "limited velocity")?;
         let (command, pose_error) = match poses {
             Some((p_s, p_d)) => {
                 let max = &self.params.max_offset;
-                let mut offset = self.offset + self.held * self.dt;
+                let mut offset = self.offset + limited * self.dt;
                 for (o, m) in offset.iter_mut().zip(max) {
                     *o = if *o > *m {
                         *m
@@ -459,7 +503,7 @@ impl<T: Real> Hybrid<T> {
             }
             None => {
                 let lim = &self.params.admittance.limit;
-                let mut c = self.held;
+                let mut c = limited;
                 for (x, l) in c.iter_mut().zip(lim) {
                     *x = if *x > *l {
                         *l

@@ -5,6 +5,7 @@
 
 use nalgebra::{Isometry3, Vector3};
 
+use super::approach::ApproachConfig;
 use super::envelope::Envelope;
 use super::error::ConfigError;
 use super::following::FollowingConfig;
@@ -87,6 +88,10 @@ pub struct ControllerConfig<T: Real> {
     pub envelope: Envelope<T>,
     /// The following-error limits (F11). Default [`FollowingConfig::default`].
     pub following: FollowingConfig<T>,
+    /// The approach limiter (F12): the insertion speed cap near the working length and, after a
+    /// Reverse, near the deepest point reached before it, in Insertion and Cleaning & Shaping.
+    /// Default [`ApproachConfig::default`] (5/s, 0.5 mm/s within 0.15 mm, 10 mm/s far away).
+    pub approach: ApproachConfig<T>,
 }
 
 impl<T: Real> ControllerConfig<T> {
@@ -120,6 +125,7 @@ impl<T: Real> ControllerConfig<T> {
             mapper: TwistMapperConfig::new(frames.file_in_flange),
             envelope: Envelope::s1(),
             following: FollowingConfig::default(),
+            approach: ApproachConfig::default(),
         }
     }
 
@@ -195,6 +201,7 @@ impl<T: Real> ControllerConfig<T> {
             });
         }
         self.following.validate()?;
+        self.approach.validate()?;
         if u64::from(self.hybrid.tick_hz).checked_mul(self.period.as_micros()) != Some(1_000_000) {
             return Err(ConfigError::Invalid {
                 field: "hybrid.tick_hz (must be 1 / period)",
@@ -277,6 +284,15 @@ pub(crate) mod tests {
             Controller::new(c).err(),
             Some(ConfigError::Invalid {
                 field: "following.tolerance_rad"
+            })
+        );
+        // F14
+        let mut c = config();
+        c.approach.min_speed_mm_s = f64::NAN;
+        assert_eq!(
+            Controller::new(c).err(),
+            Some(ConfigError::Invalid {
+                field: "approach.min_speed_mm_s"
             })
         );
         let mut c = config();

@@ -126,6 +126,7 @@
 //! stood still during the Hold, so resuming from the filter state of before it would command a
 //! step the plant never saw (and the PD's derivative would kick on the gap).
 
+mod approach;
 mod config;
 mod envelope;
 mod error;
@@ -137,6 +138,7 @@ mod io;
 mod speed;
 mod tick;
 
+pub use approach::{ApproachConfig, ApproachLimiter};
 pub use config::{ControllerConfig, Frames};
 pub use envelope::{Envelope, EnvelopeAxis, EnvelopeViolation};
 pub use error::ConfigError;

@@ -7,6 +7,7 @@
 
 use nalgebra::{Isometry3, Vector3};
 
+use super::approach::ApproachLimiter;
 use super::config::ControllerConfig;
 use super::envelope::Envelope;
 use super::error::ConfigError;
@@ -92,6 +93,11 @@ pub struct Controller<T: Real> {
     following: FollowingMonitor<T>,
     /// The last command sent and when (F11).
     last_command: Option<(Instant, [T; DOF])>,
+    /// F12: the insertion speed cap near the target depths.
+    approach: ApproachLimiter<T>,
+    /// The deepest depth reached before the last Reverse (mm), a target of the approach limiter
+    /// until the file is back there; `None` outside the automated states.
+    reentry_depth_mm: Option<T>,
 }
 
 /// Faults noted so far in a tick, the controller's own fault event, and why the tick holds.
@@ -199,6 +205,7 @@ impl<T: Real> Controller<T> {
             config.speed_filter_alpha,
         )?;
         let following = FollowingMonitor::new(config.following)?;
+        let approach = ApproachLimiter::new(config.approach)?;
         let mut last_obs = Observation::new(T::zero(), T::zero(), T::zero());
         last_obs.tracking_valid = false;
         Ok(Self {
@@ -222,6 +229,8 @@ impl<T: Real> Controller<T> {
             speed,
             following,
             last_command: None,
+            approach,
+            reentry_depth_mm: None,
             config,
         })
     }
@@ -307,7 +316,15 @@ impl<T: Real> Controller<T> {
         let out = self.decide(now, inputs.estop, event, &obs, before, &mut found);
 
         // 5. Act: the hybrid controller, Eq. 1, the final check of the command.
-        let act = self.act(now, out, &robot, wrench.as_ref(), pose.as_ref(), &mut found);
+        let act = self.act(
+            now,
+            out,
+            &robot,
+            wrench.as_ref(),
+            pose.as_ref(),
+            obs.depth_mm,
+            &mut found,
+        );
 
         // Report: the command, the faults (with the workflow's latched one) and telemetry.
         self.report(&obs, pose, &act, found.faults)
@@ -638,11 +655,13 @@ impl<T: Real> Controller<T> {
         out
     }
 
-    /// Act: the hybrid controller (HRC's admittance-only one in Idle and Troubleshooting) and
+    /// Act: the hybrid controller (HRC's admittance-only one in Idle and Troubleshooting), the
+    /// approach limiter in Insertion and Cleaning & Shaping (F12, [`Self::approach_limit`]) and
     /// Eq. 1, unless the tick holds or the workflow forbids motion. A near-singular arm holds
     /// (F12; too long → [`Reason::WorkspaceExceeded`]); a failing block or a command that is
     /// non-finite or beyond the joint-speed limits halts ([`Reason::InvalidCommand`], F2), both
     /// through [`Workflow::fault`]. The command is zero unless the robot may move.
+    #[allow(clippy::too_many_arguments)]
     fn act(
         &mut self,
         now: Instant,
@@ -650,6 +669,7 @@ impl<T: Real> Controller<T> {
         robot: &Robot<T>,
         wrench: Option<&Wrench<T>>,
         pose: Option<&Isometry3<T>>,
+        depth_mm: T,
         found: &mut Findings,
     ) -> Act<T> {
         let mut hold = found.cause.any();
@@ -666,6 +686,14 @@ impl<T: Real> Controller<T> {
             && !hold
             && let (Some(chain), Some(w)) = (robot.chain.as_ref(), wrench)
         {
+            // F12: the approach limiter in the automated states where the file advances.
+            let advancing = out.mode == Mode::Hybrid
+                && matches!(out.state, State::Insertion | State::CleaningShaping);
+            let remaining = if advancing {
+                self.approach_remaining(depth_mm)
+            } else {
+                None
+            };
             let zero = Wrench::zero();
             let registered = self.tracker.registered_pose().copied();
             let (block, desired) = match out.mode {
@@ -679,22 +707,29 @@ impl<T: Real> Controller<T> {
                 desired,
                 file: &self.config.file,
             };
-            match block.step(&input) {
-                // A zero twist is zero joint velocity at any configuration (no singularity
-                // hold for a robot that is not asked to move).
-                Ok(h) if h.command.iter().all(|x| *x == T::zero()) => deflection = h.deflection,
+            let approach = &self.approach;
+            let result = match remaining {
+                Some(d) => block.step_limited(&input, |v| approach.step(d, v)),
+                None => block.step(&input),
+            };
+            match result {
                 Ok(h) => {
                     deflection = h.deflection;
-                    match self.mapper.joint_velocities_on(chain, &h.command) {
-                        Ok(j) => qd = j.qd_rad_s,
-                        Err(KinematicsError::NearSingular { .. }) => {
-                            found.note(Fault::F12);
-                            hold = true;
-                            if self.hold.hold(now, self.config.hold_time) {
-                                out = self.workflow.fault(now, Reason::WorkspaceExceeded);
+                    match h.command {
+                        // A zero twist is zero joint velocity at any configuration (no
+                        // singularity hold for a robot that is not asked to move).
+                        c if c.iter().all(|x| *x == T::zero()) => {}
+                        c => match self.mapper.joint_velocities_on(chain, &c) {
+                            Ok(j) => qd = j.qd_rad_s,
+                            Err(KinematicsError::NearSingular { .. }) => {
+                                found.note(Fault::F12);
+                                hold = true;
+                                if self.hold.hold(now, self.config.hold_time) {
+                                    out = self.workflow.fault(now, Reason::WorkspaceExceeded);
+                                }
                             }
-                        }
-                        Err(_) => failed = true,
+                            Err(_) => failed = true,
+                        },
                     }
                 }
                 Err(_) => failed = true,
@@ -726,12 +761,37 @@ impl<T: Real> Controller<T> {
         }
     }
 
+    /// F12, the remaining distance for the approach limiter: the smaller of working length −
+    /// depth and, after a Reverse until the file is back there, the depth reached before it −
+    /// depth (mm). Clears the re-entry target once reached.
+    fn approach_remaining(&mut self, depth_mm: T) -> Option<T> {
+        if self.reentry_depth_mm.is_some_and(|d| depth_mm >= d) {
+            self.reentry_depth_mm = None;
+        }
+        let to_wl = self
+            .workflow
+            .config()
+            .working_length_mm
+            .map(|wl| wl - depth_mm);
+        let to_reentry = self.reentry_depth_mm.map(|d| d - depth_mm);
+        match (to_wl, to_reentry) {
+            (Some(a), Some(b)) => Some(if b < a { b } else { a }),
+            (a, b) => a.or(b),
+        }
+    }
+
     /// The filters restart on every state change; the admittance offset (the position target,
     /// e.g. the depth reached) is kept between automated states and cleared otherwise (module
-    /// docs).
+    /// docs). Entering Reverse notes the deepest depth reached as the approach limiter's
+    /// re-entry target; leaving the automated states forgets it.
     fn on_state_change(&mut self, from: State, to: State) {
         if from == to {
             return;
+        }
+        if to == State::Reverse {
+            self.reentry_depth_mm = Some(self.workflow.max_depth_mm());
+        } else if !to.is_automated() {
+            self.reentry_depth_mm = None;
         }
         if from.is_automated() && to.is_automated() {
             self.hybrid.reset_filters();

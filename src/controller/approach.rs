@@ -15,8 +15,10 @@
 //! when the measured depth is still `margin` short. v_min > 0 makes sure the target is reached
 //! (the workflow disengages only at the working length). What is left to overshoot is roughly
 //! v_min × (latency + 1/k_p): the command-to-motion latency of the robot plus the lag of the
-//! position loop, e.g. 0.5 mm/s × (4 ms + 0.2 s) ≈ 0.1 mm with a lead that the controller's
-//! anti-windup keeps at v_cap / k_p (module docs of [`controller`](super)).
+//! position loop, e.g. 0.5 mm/s × (4 ms + 0.2 s) ≈ 0.1 mm. The controller applies it to the
+//! velocity at which the hybrid's position target advances (ṗ_adm, an {F} twist), so the lead of
+//! the target over the file stays v_cap / k_p and the patient is still followed at full speed
+//! (module docs of [`controller`](super)).
 //!
 //! Only the insertion component is limited: a withdrawal (v_z < 0), the lateral and the
 //! rotational components pass unchanged, and the limiter never raises a speed. A non-finite

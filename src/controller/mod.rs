@@ -85,6 +85,15 @@
 //!    Cleaning & Shaping, Reverse, Disengage) and cleared ([`Hybrid::reset`]) on any other
 //!    change, so a new registration starts from zero and a change of desired wrench deep in the
 //!    canal never snaps the target back to the entrance. The
+//!    **approach limiter** (F12, [`ApproachLimiter`], [`ControllerConfig::approach`]) acts in
+//!    Insertion and Cleaning & Shaping: it caps the rate at which the hybrid's position target
+//!    advances into the canal, ṗ_adm,z, by the remaining distance to the working length and,
+//!    after a Reverse until the file is back there, to the deepest depth reached before it
+//!    ([`Hybrid::step_limited`]). It limits the target, not the PD's output, so that following
+//!    the patient (the PD on the pose error) keeps its full speed: capping the whole command let
+//!    the depth fall by 0.35 mm while the patient moved away at 2.2 mm/s. The file lags the
+//!    target by v_cap / k_p, so it reaches the working length at the creep speed with a lead of
+//!    about 0.1 mm and nothing wound up behind it. The
 //!    {F} twist goes through [`TwistMapper::joint_velocities`](crate::meca500::TwistMapper::joint_velocities) (Eq. 1 with the TCP offset, the
 //!    singularity guard and the joint-speed scaling). A near-singular arm → Hold.
 //! 9. **Final check.** Any non-finite or over-limit joint velocity, or a failing block, zeroes the

@@ -183,6 +183,10 @@ impl<T: Real> ApproachLimiter<T> {
 mod tests {
     use super::*;
 
+    fn nan<T: Real>() -> T {
+        T::zero() / T::zero()
+    }
+
     fn limiter<T: Real>() -> ApproachLimiter<T> {
         ApproachLimiter::new(ApproachConfig::default()).unwrap()
     }
@@ -241,7 +245,7 @@ mod tests {
     fn non_finite<T: Real>() {
         let l = limiter::<T>();
         let inf = T::one() / T::zero();
-        for bad in [T::nan(), inf] {
+        for bad in [nan::<T>(), inf] {
             assert_eq!(l.cap_mm_s(bad), None);
             assert_eq!(l.step(bad, &twist(1.0)), None);
             let mut cmd = twist::<T>(1.0);
@@ -276,7 +280,7 @@ mod tests {
             }
         };
         assert_eq!(field(|c| c.gain_per_s = T::zero()), "approach.gain_per_s");
-        assert_eq!(field(|c| c.gain_per_s = T::nan()), "approach.gain_per_s");
+        assert_eq!(field(|c| c.gain_per_s = nan::<T>()), "approach.gain_per_s");
         assert_eq!(
             field(|c| c.free_speed_mm_s = -T::one()),
             "approach.free_speed_mm_s"
@@ -290,7 +294,7 @@ mod tests {
             "approach.min_speed_mm_s"
         );
         assert_eq!(field(|c| c.margin_mm = -T::one()), "approach.margin_mm");
-        assert_eq!(field(|c| c.margin_mm = T::nan()), "approach.margin_mm");
+        assert_eq!(field(|c| c.margin_mm = nan::<T>()), "approach.margin_mm");
     }
 
     #[test]

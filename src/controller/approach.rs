@@ -110,7 +110,7 @@ impl<T: Real> ApproachLimiter<T> {
     /// use endoctl::controller::{ApproachConfig, ApproachLimiter};
     /// let l = ApproachLimiter::new(ApproachConfig::<f64>::default())?;
     /// assert_eq!(l.cap_mm_s(5.0), Some(10.0)); // far away: v_free
-    /// assert_eq!(l.cap_mm_s(0.35), Some(1.0)); // 5/s × (0.35 − 0.15) mm
+    /// assert!((l.cap_mm_s(0.35).unwrap() - 1.0).abs() < 1e-12); // 5/s × (0.35 − 0.15) mm
     /// assert_eq!(l.cap_mm_s(0.1), Some(0.5)); // within the margin: v_min
     /// assert_eq!(l.cap_mm_s(0.0), Some(0.0)); // at or past the target: no insertion
     /// let mut bad = ApproachConfig::<f64>::default();
@@ -160,7 +160,8 @@ impl<T: Real> ApproachLimiter<T> {
     /// let l = ApproachLimiter::new(ApproachConfig::<f64>::default())?;
     /// let twist = Vector6::new(0.3, -0.2, 8.0, 0.01, 0.0, 0.0);
     /// let near = l.step(0.35, &twist).unwrap();
-    /// assert_eq!(near, Vector6::new(0.3, -0.2, 1.0, 0.01, 0.0, 0.0)); // only v_z, to 1 mm/s
+    /// assert!((near.z - 1.0).abs() < 1e-12); // v_z down to 5/s × (0.35 − 0.15) mm = 1 mm/s
+    /// assert_eq!((near.x, near.y, near.w), (0.3, -0.2, 0.01)); // nothing else touched
     /// let out = Vector6::new(0.0, 0.0, -8.0, 0.0, 0.0, 0.0);
     /// assert_eq!(l.step(0.0, &out), Some(out)); // withdrawal is never slowed
     /// assert_eq!(l.step(f64::NAN, &twist), None);

@@ -656,7 +656,7 @@ impl<T: Real> Controller<T> {
     }
 
     /// Act: the hybrid controller (HRC's admittance-only one in Idle and Troubleshooting), the
-    /// approach limiter in Insertion and Cleaning & Shaping (F12, [`Self::approach_limit`]) and
+    /// approach limiter in Insertion and Cleaning & Shaping (F12, [`Self::approach_remaining`], [`Hybrid::step_limited`]) and
     /// Eq. 1, unless the tick holds or the workflow forbids motion. A near-singular arm holds
     /// (F12; too long → [`Reason::WorkspaceExceeded`]); a failing block or a command that is
     /// non-finite or beyond the joint-speed limits halts ([`Reason::InvalidCommand`], F2), both

@@ -123,7 +123,14 @@ fn bench_step<T: Real>(c: &mut Criterion, name: &str) {
     rig.k += 1;
     let i = rig.inputs(lit(-0.3), None);
     let tick = rig.c.step(Instant::from_micros(rig.t), &i);
+    assert_eq!(tick.state, State::CleaningShaping);
+    assert!(tick.faults.is_empty(), "{:?}", tick.faults);
     assert!(tick.joint_velocities_rad_s.iter().any(|x| *x != T::zero()));
+    // The real check of the timed ticks, outside the timed closure (a `debug_assert!` inside it
+    // is compiled out in the bench profile): the workflow's audit ring records every state
+    // change with its time, so an unchanged last entry means that no timed tick left Cleaning &
+    // Shaping, not even for one tick.
+    let audit_before = rig.c.workflow().audit().last().copied();
     c.bench_function(name, |b| {
         b.iter(|| {
             rig.t += 2_000;
@@ -132,11 +139,19 @@ fn bench_step<T: Real>(c: &mut Criterion, name: &str) {
             let tick = rig
                 .c
                 .step(black_box(Instant::from_micros(rig.t)), black_box(&i));
-            debug_assert_eq!(tick.state, State::CleaningShaping);
             black_box(tick)
         })
     });
+    assert_eq!(rig.c.workflow().audit().last().copied(), audit_before);
     assert_eq!(rig.c.state(), State::CleaningShaping);
+    // And the chain still runs to Eq. 1 after the timed ticks: a moving, fault-free command.
+    rig.t += 2_000;
+    rig.k += 1;
+    let i = rig.inputs(lit(-0.3), None);
+    let tick = rig.c.step(Instant::from_micros(rig.t), &i);
+    assert_eq!(tick.state, State::CleaningShaping);
+    assert!(tick.faults.is_empty(), "{:?}", tick.faults);
+    assert!(tick.joint_velocities_rad_s.iter().any(|x| *x != T::zero()));
 }
 
 fn benches(c: &mut Criterion) {

@@ -9,7 +9,7 @@
 use endoctl::ft::Wrench;
 use endoctl::meca500::JOINT_SPEED_LIMITS_RAD_S;
 use endoctl::nalgebra::Vector3;
-use endoctl::workflow::{EVENTS, Event, State};
+use endoctl::workflow::{EVENTS, Event, Reason, State};
 use endoctl::{Fault, Inputs, Instant};
 use proptest::prelude::*;
 
@@ -128,50 +128,83 @@ fn f1_sample_from_the_future_is_rejected() {
     assert!(zero(&t) && t.faults.contains(Fault::F1));
 }
 
-// F2
+// F2 (docs/faults.md F2–F5): one bad sample holds with F2; repeated, a bad string (NaN or
+// subnormal: the PTM cannot give a pose) goes to HRC after `ptm_reject_limit` (3) rejections,
+// while a bad wrench or joint sample (no admittance or no kinematics: HRC impossible) halts once
+// the Hold has lasted longer than the 20 ms hold time (the 12th bad tick).
 #[test]
 fn f2_nan_in_each_input_never_reaches_a_command() {
     type Inject = fn(&mut Inputs<f64>);
-    let cases: [(&str, Inject); 5] = [
-        ("strings", |i| {
-            i.strings.as_mut().unwrap().value[2] = f64::NAN
-        }),
-        ("force", |i| {
-            i.wrench.as_mut().unwrap().raw.force.x = f64::NAN
-        }),
-        ("torque", |i| {
-            i.wrench.as_mut().unwrap().raw.torque.z = f64::INFINITY
-        }),
-        ("joints", |i| i.joints.as_mut().unwrap().value[4] = f64::NAN),
-        ("subnormal string", |i| {
-            i.strings.as_mut().unwrap().value[0] = f64::MIN_POSITIVE / 2.0
-        }),
+    let cases: [(&str, Inject, State, Reason, usize); 5] = [
+        (
+            "strings",
+            |i| i.strings.as_mut().unwrap().value[2] = f64::NAN,
+            State::Troubleshooting,
+            Reason::PtmFault,
+            2,
+        ),
+        (
+            "force",
+            |i| i.wrench.as_mut().unwrap().raw.force.x = f64::NAN,
+            State::Halted,
+            Reason::SensorFault,
+            11,
+        ),
+        (
+            "torque",
+            |i| i.wrench.as_mut().unwrap().raw.torque.z = f64::INFINITY,
+            State::Halted,
+            Reason::SensorFault,
+            11,
+        ),
+        (
+            "joints",
+            |i| i.joints.as_mut().unwrap().value[4] = f64::NAN,
+            State::Halted,
+            Reason::RobotFault,
+            11,
+        ),
+        (
+            "subnormal string",
+            |i| i.strings.as_mut().unwrap().value[0] = f64::MIN_POSITIVE / 2.0,
+            State::Troubleshooting,
+            Reason::PtmFault,
+            2,
+        ),
     ];
-    for (name, inject) in cases {
+    for (name, inject, end, reason, at) in cases {
         let mut r = Rig::new(20.0);
         r.start();
-        let t = r.step_with(|i, _| inject(i));
-        assert!(zero(&t), "{name}");
+        // Repeated: never a non-finite command; the Hold until the answer, then the answer.
+        let mut answered = None;
+        for k in 0..13 {
+            let t = r.step_with(|i, _| inject(i));
+            assert!(zero(&t), "{name}");
+            if k == 0 {
+                assert_eq!(
+                    t.state,
+                    State::Insertion,
+                    "{name}: one bad sample is a Hold"
+                );
+                // F2
+                assert!(
+                    t.faults.contains(Fault::F2) && t.telemetry.hold,
+                    "{name}: {t:?}"
+                );
+                assert!(!t.faults.contains(Fault::F3), "{name}: {t:?}");
+            }
+            if t.state != State::Insertion && answered.is_none() {
+                answered = Some((k, t.state));
+                assert!(!t.handpiece.enabled, "{name}");
+            }
+        }
+        assert_eq!(answered, Some((at, end)), "{name}");
         assert_eq!(
-            t.state,
-            State::Insertion,
-            "{name}: one bad sample is a Hold"
-        );
-        assert!(
-            t.faults.contains(Fault::F2) || t.faults.contains(Fault::F3),
+            r.c.workflow().audit().last().unwrap().reason,
+            reason,
             "{name}"
         );
-        // Repeated: never a non-finite command, and Halt or HRC within the hold time.
-        let mut last = t;
-        for _ in 0..12 {
-            last = r.step_with(|i, _| inject(i));
-            assert!(zero(&last), "{name}");
-        }
-        assert!(
-            matches!(last.state, State::Halted | State::Troubleshooting),
-            "{name}: {:?}",
-            last.state
-        );
+        assert_eq!(r.c.state(), end, "{name}");
     }
 }
 
@@ -244,6 +277,134 @@ fn f8_fast_patient_halts() {
         }
     }
     assert!(halted);
+}
+
+/// The strings of the rig's patient displaced by `dz` mm along z of {F} for one sample only.
+fn glitched_lengths(r: &mut Rig, dz: f64) -> [f64; 6] {
+    r.patient_z += dz;
+    let l = r.lengths();
+    r.patient_z -= dz;
+    l
+}
+
+// F3, F4, F8 (docs/faults.md F8: a one-sample glitch is F3/F4, not patient motion): one PTM
+// sample whose pose is off by 1.25–1.9 mm (within the 2 mm jump limit) is refused as an
+// implausible rate of change (F3): that tick holds (zero command), there is no F8, and the
+// procedure goes on in Insertion without a PatientSpeed halt. One string alone off by 0.8 mm is
+// F3 too; off by 1.5 mm its solution moves more than the jump limit, so it is F4 (the jump check
+// comes first), with the same response.
+#[test]
+fn f3_one_sample_ptm_glitch_holds_and_is_not_patient_speed() {
+    type Glitch = fn(&mut Rig) -> [f64; 6];
+    let glitches: [(&str, Glitch, Fault); 5] = [
+        ("pose 1.25 mm", |r| glitched_lengths(r, 1.25), Fault::F3),
+        ("pose 1.5 mm", |r| glitched_lengths(r, -1.5), Fault::F3),
+        ("pose 1.9 mm", |r| glitched_lengths(r, 1.9), Fault::F3),
+        (
+            "string s3 0.8 mm",
+            |r| {
+                let mut l = r.lengths();
+                l[2] += 0.8;
+                l
+            },
+            Fault::F3,
+        ),
+        (
+            "string s3 1.5 mm",
+            |r| {
+                let mut l = r.lengths();
+                l[2] += 1.5;
+                l
+            },
+            Fault::F4,
+        ),
+    ];
+    for (name, glitch, fault) in glitches {
+        let mut r = Rig::new(20.0);
+        r.start();
+        for _ in 0..50 {
+            assert!(r.step().faults.is_empty());
+        }
+        let l = glitch(&mut r);
+        let t = r.step_with(|i, _| i.strings.as_mut().unwrap().value = l);
+        // F3 or F4 as listed: exactly that one fault.
+        assert_eq!(t.state, State::Insertion, "{name}: {t:?}");
+        assert!(zero(&t) && t.telemetry.hold, "{name}: {t:?}");
+        assert_eq!(
+            t.faults.iter().collect::<Vec<_>>(),
+            [fault],
+            "{name}: {t:?}"
+        );
+        // F8
+        assert!(!t.faults.contains(Fault::F8), "{name}: {t:?}");
+        // The procedure continues: motion on the next tick, no fault and no halt afterwards.
+        for k in 0..300 {
+            let t = r.step();
+            assert_eq!(t.state, State::Insertion, "{name} +{k}: {t:?}");
+            assert!(t.faults.is_empty(), "{name} +{k}: {t:?}");
+            assert!(t.telemetry.patient_speed_mm_s < 1.0, "{name} +{k}: {t:?}");
+            if k == 0 {
+                assert!(!zero(&t), "{name}: motion resumes");
+            }
+        }
+    }
+}
+
+// F8: the speed trigger itself is robust to a single glitch. With a tracker that accepts the
+// glitch (rate check effectively off), the glitched pose enters the speed window, but the median
+// of three window speeds keeps it from reading as patient speed: no F8, no PatientSpeed.
+#[test]
+fn f8_a_glitch_the_tracker_accepts_does_not_fire_the_speed_trigger() {
+    let mut r = Rig::new(20.0);
+    let mut config = common::rig::config(20.0);
+    config.tracker.max_string_rate_mm_s = 1e9;
+    r.c = endoctl::Controller::new(config).unwrap();
+    r.start();
+    for _ in 0..50 {
+        r.step();
+    }
+    let l = glitched_lengths(&mut r, -1.5);
+    let t = r.step_with(|i, _| i.strings.as_mut().unwrap().value = l);
+    assert!(t.faults.is_empty(), "the glitch is accepted here: {t:?}");
+    for k in 0..100 {
+        let t = r.step();
+        assert_eq!(t.state, State::Insertion, "+{k}: {t:?}");
+        // F8
+        assert!(!t.faults.contains(Fault::F8), "+{k}: {t:?}");
+        assert!(t.telemetry.patient_speed_mm_s < 1.0, "+{k}: {t:?}");
+    }
+}
+
+// F8: a real 3 mm/s patient motion still halts as PatientSpeed within 100 ms (50 ticks) of the
+// speed exceeding 2.5 mm/s (here from the first tick of the motion), with the rate check and
+// the median in place.
+#[test]
+fn f8_real_3_mm_s_motion_halts_within_100_ms() {
+    let mut r = Rig::new(20.0);
+    r.start();
+    for _ in 0..50 {
+        r.step();
+    }
+    let mut halted = None;
+    for k in 0..50 {
+        r.patient_z -= 0.006; // 3 mm/s at 500 Hz
+        let t = r.step();
+        if t.state != State::Insertion {
+            halted = Some((k, t));
+            break;
+        }
+        assert!(!t.faults.contains(Fault::F3), "{k}: {t:?}");
+    }
+    let (k, t) = halted.expect("no halt within 100 ms");
+    assert_eq!(t.state, State::Halted, "{t:?}");
+    assert!(zero(&t) && !t.handpiece.enabled);
+    // F8
+    assert!(t.faults.contains(Fault::F8), "{t:?}");
+    assert_eq!(
+        r.c.workflow().audit().last().unwrap().reason,
+        Reason::PatientSpeed
+    );
+    assert!(k < 50, "{k}");
 }
 
 // F9
@@ -374,14 +535,31 @@ fn estop_halts_same_tick_and_reset_never_restarts_motion() {
     assert!(zero(&t) && !t.handpiece.enabled);
     let t = r.step_with(|i, _| i.estop = true);
     assert_eq!(t.state, State::Halted);
+    assert!(zero(&t) && !t.handpiece.enabled);
+    // The dentist lets go of the handpiece: no force on the file.
+    r.force = Vector3::zeros();
+    r.torque_z = 0.0;
     let t = r.event(Event::Reset);
     assert_eq!(t.state, State::Idle);
-    assert!(!t.handpiece.enabled);
-    // Idle is HRC: with the file still pushed (0.5 N) the admittance may yield, but it never
-    // restarts the procedure.
-    for _ in 0..10 {
-        assert_eq!(r.step().state, State::Idle);
+    assert!(zero(&t) && !t.handpiece.enabled, "{t:?}");
+    // Idle is HRC: without a hand on the handpiece nothing moves and the file does not turn; the
+    // procedure is never restarted.
+    for _ in 0..50 {
+        let t = r.step();
+        assert_eq!(t.state, State::Idle);
+        assert!(zero(&t) && !t.handpiece.enabled, "{t:?}");
     }
+    // With the dentist's push (0.5 N) the admittance yields (hand guiding), still in Idle with
+    // the file off: a reset restarts neither the procedure nor the rotation.
+    r.force.z = -0.5;
+    let mut yielded = false;
+    for _ in 0..10 {
+        let t = r.step();
+        assert_eq!(t.state, State::Idle);
+        assert!(!t.handpiece.enabled);
+        yielded |= !zero(&t);
+    }
+    assert!(yielded);
 }
 
 #[derive(Clone, Debug)]

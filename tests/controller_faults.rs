@@ -116,6 +116,48 @@ fn a_fault_in_every_state() {
     }
 }
 
+// F6: a finite but absurd F/T reading (10⁶ N, or 10⁷ N·mm) with a healthy status is a sensor
+// fault in every state, Idle and Troubleshooting included: Halt with a zero command and the
+// handpiece off in that same tick (`Reason::SensorFault`). A large but plausible reading (within
+// the 240 N / 4000 N·mm bound) is no F6.
+#[test]
+fn f6_an_absurd_finite_wrench_halts_in_every_state() {
+    type Inject = fn(&mut Rig) -> Tick<f64>;
+    let absurd: [(&str, Inject); 4] = [
+        ("+10⁶ N on x", |r| {
+            r.step_with(|i, _| i.wrench.as_mut().unwrap().raw.force.x = 1e6)
+        }),
+        ("−10⁶ N on z", |r| {
+            r.step_with(|i, _| i.wrench.as_mut().unwrap().raw.force.z = -1e6)
+        }),
+        ("10⁷ N·mm about y", |r| {
+            r.step_with(|i, _| i.wrench.as_mut().unwrap().raw.torque.y = 1e7)
+        }),
+        ("241 N on y", |r| {
+            r.step_with(|i, _| i.wrench.as_mut().unwrap().raw.force.y = 241.0)
+        }),
+    ];
+    for state in STATES {
+        for (name, inject) in absurd {
+            let mut r = rig_in(state);
+            let t = inject(&mut r);
+            halted_same_tick(&t);
+            // F6
+            assert!(t.faults.contains(Fault::F6), "{state:?} {name}: {t:?}");
+            if state != State::Halted {
+                assert_eq!(last_reason(&r), Reason::SensorFault, "{state:?} {name}");
+            }
+            // Halted stays Halted with the reading gone.
+            halted_same_tick(&r.step());
+        }
+    }
+    // Within the bound: no F6 (in Idle the admittance follows it, at its speed limit).
+    let mut r = rig_in(State::Idle);
+    let t = r.step_with(|i, _| i.wrench.as_mut().unwrap().raw.force.y = 239.0);
+    assert_eq!(t.state, State::Idle, "{t:?}");
+    assert!(!t.faults.contains(Fault::F6), "{t:?}");
+}
+
 // F11: a robot that stops following during Insertion is halted, in the tick it is detected.
 #[test]
 fn f11_frozen_robot_halts() {

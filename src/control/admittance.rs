@@ -150,7 +150,9 @@ impl<T: Real> Admittance<T> {
     }
 
     /// One sample: `error` = ξ_d − ξ_s per axis (N, N·mm) → velocity (mm/s, rad/s), clamped.
-    /// A non-finite component refuses the whole sample and leaves the state untouched.
+    /// A non-finite component refuses the whole sample and leaves the state untouched; so does a
+    /// recursion that overflows to a non-finite value ([`ControlError::NonFiniteOutput`], F2:
+    /// never clamped into a full-limit velocity).
     ///
     /// ```
     /// use endoctl::control::{Admittance, AdmittanceConfig};
@@ -162,7 +164,7 @@ impl<T: Real> Admittance<T> {
         check_finite(error, "wrench error")?;
         let raw = self.alpha.component_mul(&self.y_prev)
             + self.beta.component_mul(&(error + self.x_prev));
-        let y = clamp_finite(&raw, &self.limit);
+        let y = clamp_finite(&raw, &self.limit, "admittance velocity")?;
         self.x_prev = *error;
         self.y_prev = y;
         Ok(y)
@@ -303,6 +305,35 @@ mod tests {
             );
             assert_eq!(a.output(), before);
         }
+    }
+
+    // F2: finite inputs whose sum overflows on the θ axis (k = 0, so β = 0 and 0 × ∞ = NaN):
+    // the output is refused with an error and the state kept, never clamped to −limit.
+    #[test]
+    fn a_non_finite_output_is_refused_not_clamped() {
+        let mut a = Admittance::new(&AdmittanceConfig::<f64>::table_ii(), 100.0).unwrap();
+        let huge = Vector6::new(0.0, 0.0, 0.0, 0.0, 0.0, f64::MAX);
+        assert_eq!(a.step(&huge).unwrap(), Vector6::zeros());
+        let before = a.output();
+        assert_eq!(
+            a.step(&huge),
+            Err(ControlError::NonFiniteOutput {
+                output: "admittance velocity",
+                index: 5
+            })
+        );
+        assert_eq!(a.output(), before);
+        // An overflow on x (k > 0, |β| > 1): −∞, also refused rather than clamped to −limit.
+        let mut a = Admittance::new(&AdmittanceConfig::<f64>::table_ii(), 100.0).unwrap();
+        let huge = Vector6::new(f64::MAX, 0.0, 0.0, 0.0, 0.0, 0.0);
+        assert_eq!(
+            a.step(&huge),
+            Err(ControlError::NonFiniteOutput {
+                output: "admittance velocity",
+                index: 0
+            })
+        );
+        assert_eq!(a.output(), Vector6::zeros());
     }
 
     #[test]

@@ -36,6 +36,15 @@ pub enum ControlError {
         /// Component index within it.
         index: u8,
     },
+    /// The block's output before its clamp is NaN or infinite (finite inputs can still overflow,
+    /// and 0 × ∞ is NaN): the output is refused, never clamped into ±limit (F2), and the block
+    /// kept its state.
+    NonFiniteOutput {
+        /// Which block's output.
+        output: &'static str,
+        /// Component index within it (0..=5: x, y, z, φ, ψ, θ).
+        index: u8,
+    },
 }
 
 impl fmt::Display for ControlError {
@@ -51,6 +60,9 @@ impl fmt::Display for ControlError {
             Self::MissingInput { input } => write!(f, "missing input {input}"),
             Self::NonFiniteInput { input, index } => {
                 write!(f, "non-finite input {input}[{index}]")
+            }
+            Self::NonFiniteOutput { output, index } => {
+                write!(f, "non-finite output {output}[{index}] refused")
             }
         }
     }
@@ -72,14 +84,50 @@ pub(crate) fn check_finite<T: crate::num::Real>(
     }
 }
 
-/// Clamps each component to ±limit. Only for finite inputs (checked by the caller): with NaN,
-/// `max`/`min` would silently return the limit (docs/faults.md F2).
+/// Clamps each component to ±limit, refusing a non-finite one
+/// ([`ControlError::NonFiniteOutput`] naming `output`): with NaN, `max`/`min` would silently
+/// return −limit, a full-limit command, and ±∞ would become ±limit (docs/faults.md F2).
 #[inline]
 pub(crate) fn clamp_finite<T: crate::num::Real>(
     v: &nalgebra::Vector6<T>,
     limit: &nalgebra::Vector6<T>,
-) -> nalgebra::Vector6<T> {
-    v.zip_map(limit, |x, l| x.max(-l).min(l))
+    output: &'static str,
+) -> Result<nalgebra::Vector6<T>, ControlError> {
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(ControlError::NonFiniteOutput {
+            output,
+            index: i as u8,
+        });
+    }
+    Ok(v.zip_map(limit, |x, l| x.max(-l).min(l)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector6;
+
+    // F2: the clamp refuses NaN and ±∞ instead of returning a number; finite values are clamped.
+    #[test]
+    fn the_clamp_refuses_non_finite_values() {
+        let limit = Vector6::repeat(10.0);
+        for (bad, index) in [(f64::NAN, 0u8), (f64::INFINITY, 3), (f64::NEG_INFINITY, 5)] {
+            let mut v = Vector6::<f64>::zeros();
+            v[usize::from(index)] = bad;
+            assert_eq!(
+                clamp_finite(&v, &limit, "test"),
+                Err(ControlError::NonFiniteOutput {
+                    output: "test",
+                    index
+                })
+            );
+        }
+        let v = Vector6::new(20.0, -20.0, 5.0, 0.0, -0.0, 10.0);
+        assert_eq!(
+            clamp_finite(&v, &limit, "test"),
+            Ok(Vector6::new(10.0, -10.0, 5.0, 0.0, -0.0, 10.0))
+        );
+    }
 }
 
 /// Checks one per-axis parameter array: every value finite and > 0 (or ≥ 0 with `allow_zero`).

@@ -132,7 +132,8 @@ impl<T: Real> Pd<T> {
     }
 
     /// One sample: `error` = p_err (mm, rad) → ṗ_cmd (mm/s, rad/s), clamped. A non-finite
-    /// component refuses the sample and leaves the state untouched.
+    /// component refuses the sample and leaves the state untouched; so does an output that
+    /// overflows to a non-finite value ([`ControlError::NonFiniteOutput`], F2).
     ///
     /// ```
     /// use endoctl::control::{Pd, PdConfig};
@@ -141,19 +142,54 @@ impl<T: Real> Pd<T> {
     /// ```
     pub fn step(&mut self, error: &Vector6<T>) -> Result<Vector6<T>, ControlError> {
         check_finite(error, "position error")?;
-        if let Some(prev) = self.e_prev {
-            let raw = (error - prev) * self.inv_dt;
-            self.de = self.de * self.gamma + raw * (T::one() - self.gamma);
-        }
+        let de = match self.e_prev {
+            Some(prev) => {
+                let raw = (error - prev) * self.inv_dt;
+                self.de * self.gamma + raw * (T::one() - self.gamma)
+            }
+            None => self.de,
+        };
+        let u = self.k_p.component_mul(error) + self.k_d.component_mul(&de);
+        // F2: an overflow (∞ − ∞ = NaN) is refused, never clamped into −limit; the state is
+        // committed only for a usable output.
+        // (A non-finite derivative makes u non-finite: k_d ≥ 0, and 0 × ∞ is NaN.)
+        let out = clamp_finite(&u, &self.limit, "pd velocity")?;
+        self.de = de;
         self.e_prev = Some(*error);
-        let u = self.k_p.component_mul(error) + self.k_d.component_mul(&self.de);
-        Ok(clamp_finite(&u, &self.limit))
+        Ok(out)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    // F2: finite errors whose difference overflows: the output is refused with an error (never
+    // clamped into a full-limit velocity) and the state is kept.
+    #[test]
+    fn a_non_finite_output_is_refused_not_clamped() {
+        let mut pd = Pd::new(&PdConfig::<f64>::table_ii(), 500.0).unwrap();
+        let e = Vector6::new(f64::MAX / 10.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let first = pd.step(&e).unwrap();
+        assert!(first[0] > 0.0 && first[0].is_finite());
+        assert_eq!(
+            pd.step(&-e),
+            Err(ControlError::NonFiniteOutput {
+                output: "pd velocity",
+                index: 0
+            })
+        );
+        assert_eq!(pd.derivative(), Vector6::zeros());
+        // The kept state: the same error again gives the same first output (no derivative).
+        assert_eq!(pd.step(&e).unwrap(), first);
+        // k_p × error overflowing on its own: +∞ is refused, not clamped to +limit.
+        let mut pd = Pd::new(&PdConfig::<f64>::table_ii(), 500.0).unwrap();
+        let e = Vector6::new(f64::MAX, 0.0, 0.0, 0.0, 0.0, 0.0);
+        assert!(matches!(
+            pd.step(&e),
+            Err(ControlError::NonFiniteOutput { index: 0, .. })
+        ));
+    }
 
     fn ramp_derivative<T: Real>(tol: f64) {
         let mut p = PdConfig::<T>::table_ii();

@@ -57,7 +57,9 @@ pub struct ControllerConfig<T: Real> {
     /// dt > `overrun_factor` × period is an overrun (F9); ≥ 2. Default 3.
     pub overrun_factor: u32,
     /// Consecutive PTM rejections in the automated procedure that send [`Event::PtmFault`](crate::workflow::Event::PtmFault)
-    /// (≥ 1). Default 3.
+    /// (≥ 1, and reached within `hold_time`: `ptm_reject_limit` × period ≤ `hold_time`, so
+    /// that refused strings always end in HRC, never in the Hold's Halt; docs/faults.md F2–F5).
+    /// Default 3.
     pub ptm_reject_limit: u32,
     /// Smoothing factor α ∈ (0, 1] of the patient-speed filter v ← v + α (v_window − v).
     /// Default 0.1.
@@ -65,6 +67,16 @@ pub struct ControllerConfig<T: Real> {
     /// Window of the patient-speed difference (F8): at least one period, at most
     /// [`SPEED_WINDOW_CAPACITY`] − 1 periods. Default 50 ms.
     pub speed_window: Duration,
+    /// Plausibility bound on each raw force component of the F/T sensor, N (F6): a finite
+    /// reading above it in magnitude is a sensor fault in every state. Default 240 N, four times
+    /// the largest full scale of the Mini40 SI-20-1 (Fz ±60 N; Fx, Fy ±20 N, docs/ati-ft.md).
+    /// A real load beyond full scale sets the sensor's saturation bit long before this, so a
+    /// reading several times the full scale with a healthy status cannot be a force: it is a
+    /// corrupted record, a wrong scaling or a broken gauge.
+    pub max_plausible_force_n: T,
+    /// Plausibility bound on each raw torque component, N·mm (F6), as
+    /// `max_plausible_force_n`. Default 4000 N·mm, four times the ±1 N·m full scale.
+    pub max_plausible_torque_nmm: T,
     /// Gravity in the robot base {G}, m/s². Default (0, 0, −g₀).
     pub gravity_base: Vector3<T>,
     /// The fixed frames.
@@ -114,6 +126,8 @@ impl<T: Real> ControllerConfig<T> {
             ptm_reject_limit: 3,
             speed_filter_alpha: lit(0.1),
             speed_window: Duration::from_millis(50),
+            max_plausible_force_n: lit(240.0),
+            max_plausible_torque_nmm: lit(4000.0),
             gravity_base: Vector3::new(T::zero(), T::zero(), -lit::<T>(STANDARD_GRAVITY)),
             frames,
             gravity,
@@ -159,10 +173,22 @@ impl<T: Real> ControllerConfig<T> {
                 field: "overrun_factor",
             });
         }
-        if self.ptm_reject_limit == 0 {
+        let rejects_within_hold = self
+            .period
+            .checked_mul(u64::from(self.ptm_reject_limit))
+            .is_some_and(|d| d <= self.hold_time);
+        if self.ptm_reject_limit == 0 || !rejects_within_hold {
             return Err(ConfigError::Invalid {
                 field: "ptm_reject_limit",
             });
+        }
+        for (field, bound) in [
+            ("max_plausible_force_n", self.max_plausible_force_n),
+            ("max_plausible_torque_nmm", self.max_plausible_torque_nmm),
+        ] {
+            if !(bound.is_finite() && bound > T::zero()) {
+                return Err(ConfigError::Invalid { field });
+            }
         }
         let n = SpeedEstimator::<T>::samples_for(self.speed_window, self.period);
         if self.speed_window < self.period || n >= SPEED_WINDOW_CAPACITY {
@@ -295,6 +321,40 @@ pub(crate) mod tests {
                 field: "approach.min_speed_mm_s"
             })
         );
+        // F14, F2–F5: refused strings must reach HRC within the hold time.
+        let mut c = config();
+        c.ptm_reject_limit = 11; // 22 ms > 20 ms
+        assert_eq!(
+            Controller::new(c).err(),
+            Some(ConfigError::Invalid {
+                field: "ptm_reject_limit"
+            })
+        );
+        c.ptm_reject_limit = 10;
+        assert!(Controller::new(c).is_ok());
+        // F14, F6
+        for bound in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let mut c = config();
+            c.max_plausible_force_n = bound;
+            assert_eq!(
+                Controller::new(c).err(),
+                Some(ConfigError::Invalid {
+                    field: "max_plausible_force_n"
+                })
+            );
+            let mut c = config();
+            c.max_plausible_torque_nmm = bound;
+            assert_eq!(
+                Controller::new(c).err(),
+                Some(ConfigError::Invalid {
+                    field: "max_plausible_torque_nmm"
+                })
+            );
+        }
+        // F14, F3
+        let mut c = config();
+        c.tracker.max_string_rate_mm_s = 0.0;
+        assert!(matches!(Controller::new(c), Err(ConfigError::Ptm(_))));
         let mut c = config();
         c.workflow.sustained_samples = 0;
         assert!(matches!(Controller::new(c), Err(ConfigError::Workflow(_))));

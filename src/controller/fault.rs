@@ -28,13 +28,14 @@ pub enum Fault {
     StaleInput = 1,
     /// F2: a non-finite or subnormal input, or a non-finite value inside the tick.
     NonFinite,
-    /// F3: a string length outside the sensor range or the ±19 mm stroke.
+    /// F3: a string length outside the sensor range or the ±19 mm stroke, or changing at an
+    /// implausible rate.
     StringRange,
     /// F4: a loose or snagged string (ill-conditioned solution or a pose jump).
     StringLooseOrSnagged,
     /// F5: the PTM forward kinematics did not converge.
     NoConvergence,
-    /// F6: the F/T sensor is saturated or reports a fault.
+    /// F6: the F/T sensor is saturated, reports a fault or reads an implausible value.
     SensorFault,
     /// F7: excessive force or torque on the file (S2).
     ExcessiveLoad,
@@ -107,10 +108,10 @@ impl Fault {
         match self {
             Self::StaleInput => "stale or missing sensor data",
             Self::NonFinite => "non-finite input or value",
-            Self::StringRange => "string length out of range",
+            Self::StringRange => "string length out of range or implausible rate of change",
             Self::StringLooseOrSnagged => "loose or snagged string",
             Self::NoConvergence => "PTM forward kinematics did not converge",
-            Self::SensorFault => "F/T sensor saturated or in fault",
+            Self::SensorFault => "F/T sensor saturated, in fault or implausible",
             Self::ExcessiveLoad => "excessive force or torque on the file",
             Self::PatientMotion => "patient too fast or tracking error too large",
             Self::Timing => "timing overrun or bad clock",
@@ -121,15 +122,15 @@ impl Fault {
         }
     }
 
-    /// The fault of a PTM tracker refusal: non-finite lengths are F2, lengths out of range or
-    /// at the stroke F3, an ill-conditioned solution or a pose jump F4, everything else (no
+    /// The fault of a PTM tracker refusal: non-finite lengths are F2, lengths out of range, at
+    /// the stroke or changing at an implausible rate F3, an ill-conditioned solution or a pose jump F4, everything else (no
     /// convergence, divergence) F5.
     pub const fn of_ptm(e: &PtmError) -> Self {
         match e {
             PtmError::NonFiniteLength { .. } => Self::NonFinite,
-            PtmError::OutOfSensorRange { .. } | PtmError::StrokeExceeded { .. } => {
-                Self::StringRange
-            }
+            PtmError::OutOfSensorRange { .. }
+            | PtmError::StrokeExceeded { .. }
+            | PtmError::ImplausibleRate { .. } => Self::StringRange,
             PtmError::IllConditioned { .. } | PtmError::Jump { .. } => Self::StringLooseOrSnagged,
             _ => Self::NoConvergence,
         }

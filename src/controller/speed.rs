@@ -7,7 +7,17 @@
 //! simulation and halted every procedure (S3 limit 2.5 mm/s). Differencing over a window of n
 //! samples divides that by n: over the default 50 ms (25 samples at 500 Hz) the same noise reads
 //! about 0.4 mm/s, and a real 2.5 mm/s motion shows after the window and the smoothing
-//! (about 50 + 20 ms). The estimate then goes through v ← v + α (v_window − v).
+//! (about 50 + 20 ms). The estimate then goes through v ← v + α (m − v), where m is the median
+//! of the last three window speeds.
+//!
+//! The median is there for one-sample glitches (F3/F4, docs/faults.md F8): a glitch of Δ in one
+//! position sample appears in exactly one window difference when it is the newest sample and in
+//! one more when it is the oldest, each time as an isolated value of Δ / 50 ms. Smoothed directly,
+//! a 1.25 mm glitch would add α × 25 mm/s = 2.5 mm/s and read as S3 speed; the median of three
+//! consecutive window speeds never passes an isolated value through, and costs a real motion one
+//! sample (2 ms). The tracker refuses the larger glitches before they get here
+//! ([`PtmError::ImplausibleRate`](crate::ptm::PtmError::ImplausibleRate)); a refused sample never
+//! enters the window.
 
 use nalgebra::Vector3;
 
@@ -40,7 +50,26 @@ pub struct SpeedEstimator<T: Real> {
     head: usize,
     /// Samples in the ring since the last reset (saturates at the window + 1).
     count: usize,
+    /// The last three window speeds, mm/s, newest last.
+    recent: [T; MEDIAN_OF],
+    /// Window speeds in `recent` since the last reset (saturates at [`MEDIAN_OF`]).
+    recent_count: usize,
     speed: T,
+}
+
+/// The smoothing filter takes the median of this many consecutive window speeds.
+const MEDIAN_OF: usize = 3;
+
+/// The median of three values (none is NaN: the caller only stores finite speeds).
+fn median3<T: Real>([a, b, c]: [T; MEDIAN_OF]) -> T {
+    let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
+    if c <= lo {
+        lo
+    } else if c >= hi {
+        hi
+    } else {
+        c
+    }
 }
 
 impl<T: Real> SpeedEstimator<T> {
@@ -64,6 +93,8 @@ impl<T: Real> SpeedEstimator<T> {
             ring: [(Instant::ZERO, Vector3::zeros()); SPEED_WINDOW_CAPACITY],
             head: 0,
             count: 0,
+            recent: [T::zero(); MEDIAN_OF],
+            recent_count: 0,
             speed: T::zero(),
         })
     }
@@ -79,6 +110,7 @@ impl<T: Real> SpeedEstimator<T> {
     /// Forgets the positions (a gap in the PTM samples: no speed across it); keeps the speed.
     pub fn reset(&mut self) {
         self.count = 0;
+        self.recent_count = 0;
     }
 
     /// The smoothed speed, mm/s.
@@ -87,8 +119,8 @@ impl<T: Real> SpeedEstimator<T> {
     }
 
     /// Adds the position `p` (mm) sampled at `now` and returns the smoothed speed (mm/s). Until
-    /// the window has filled since the last reset the speed is unchanged. A non-finite position
-    /// resets the window.
+    /// the window has filled since the last reset and three window speeds are known the speed is
+    /// unchanged. A non-finite position resets the window.
     pub fn update(&mut self, now: Instant, p: &Vector3<T>) -> T {
         if !p.iter().all(|x| x.is_finite()) {
             self.reset();
@@ -112,7 +144,14 @@ impl<T: Real> SpeedEstimator<T> {
             {
                 let v = (p - p0).norm() / dt.as_secs_real::<T>();
                 if v.is_finite() {
-                    self.speed += self.alpha * (v - self.speed);
+                    self.recent.rotate_left(1);
+                    if let Some(last) = self.recent.last_mut() {
+                        *last = v;
+                    }
+                    self.recent_count = (self.recent_count + 1).min(MEDIAN_OF);
+                    if self.recent_count == MEDIAN_OF {
+                        self.speed += self.alpha * (median3(self.recent) - self.speed);
+                    }
                 }
             }
         }
@@ -171,8 +210,34 @@ mod tests {
             }
         }
         let k = first_over.unwrap();
-        // 25 samples to fill the window, then the filter: (1 − 0.1)^n < 1 − 2.5/3 → n ≥ 18.
-        assert!((40..=50).contains(&k), "{k}");
+        // 25 samples to fill the window, 2 more for the median, then the filter:
+        // (1 − 0.1)^n < 1 − 2.5/3 → n ≥ 18.
+        assert_eq!(k, 44);
+    }
+
+    // F8 (and F3/F4): one position sample off by 1.5 mm, the glitch of docs/faults.md F8, never
+    // reads as patient speed: neither as the newest sample of a window nor 25 samples later as
+    // the oldest. Without the median the smoothed speed would reach 0.1 × 1.5 / 0.05 = 3 mm/s.
+    #[test]
+    fn a_one_sample_glitch_is_not_speed() {
+        for glitch_mm in [1.25, 1.5, 2.0, 10.0] {
+            let mut s = SpeedEstimator::<f64>::new(25, 0.1).unwrap();
+            let mut max = 0.0f64;
+            for k in 0..200u64 {
+                let y = if k == 100 { glitch_mm } else { 0.0 };
+                max = max.max(s.update(t(k), &Vector3::new(0.0, y, 0.0)));
+            }
+            assert_eq!(max, 0.0, "{glitch_mm} mm");
+        }
+        // Two glitches in a row do pass (the median is of three), which the tracker's rate check
+        // refuses before (F3).
+        let mut s = SpeedEstimator::<f64>::new(25, 0.1).unwrap();
+        let mut max = 0.0f64;
+        for k in 0..110u64 {
+            let y = if k == 100 || k == 101 { 1.5 } else { 0.0 };
+            max = max.max(s.update(t(k), &Vector3::new(0.0, y, 0.0)));
+        }
+        assert!(max > 2.5, "{max}");
     }
 
     #[test]

@@ -155,6 +155,11 @@ fn usable<'a, T: Real>(xs: impl IntoIterator<Item = &'a T>) -> bool {
         .all(|x| x.is_finite() && (*x == T::zero() || x.abs() >= min_normal))
 }
 
+/// Some component finite and of magnitude above `limit` (F6 plausibility).
+fn implausible<'a, T: Real>(xs: impl IntoIterator<Item = &'a T>, limit: T) -> bool {
+    xs.into_iter().any(|x| x.is_finite() && x.abs() > limit)
+}
+
 /// A sample is fresh when it is not from the future and not older than `max_age`.
 fn fresh(at: Instant, now: Instant, max_age: Duration) -> bool {
     now.checked_duration_since(at)
@@ -454,7 +459,8 @@ impl<T: Real> Controller<T> {
         Robot { chain, flange }
     }
 
-    /// Sense, F/T: the status (F6 → [`Event::SensorFault`]), age (F1), finiteness (F2), then
+    /// Sense, F/T: the status and the plausibility bound (F6 → [`Event::SensorFault`]), age
+    /// (F1), finiteness (F2), then
     /// gravity and bias compensation with the measured orientation and the change to {F}
     /// (Eq. 3). `None` when no usable wrench came out (the tick holds).
     fn sense_wrench(
@@ -465,8 +471,20 @@ impl<T: Real> Controller<T> {
         found: &mut Findings,
     ) -> Option<Wrench<T>> {
         let mut wrench = None;
+        let (max_force, max_torque) = (
+            self.config.max_plausible_force_n,
+            self.config.max_plausible_torque_nmm,
+        );
         match sample {
             Some(w) if w.saturated || w.fault => found.raise(Fault::F6, Event::SensorFault),
+            // F6: a finite reading beyond the plausibility bound is a sensor fault, whatever its
+            // age and in every state (NaN and ±∞ fail `is_finite` and stay F2 below).
+            Some(w)
+                if implausible(w.raw.force.iter(), max_force)
+                    || implausible(w.raw.torque.iter(), max_torque) =>
+            {
+                found.raise(Fault::F6, Event::SensorFault);
+            }
             Some(w) if fresh(w.at, now, self.config.max_age_wrench) => {
                 if !(usable(w.raw.force.iter()) && usable(w.raw.torque.iter())) {
                     found.note(Fault::F2);
@@ -519,9 +537,9 @@ impl<T: Real> Controller<T> {
         match inputs.strings {
             Some(s) if fresh(s.at, now, self.config.max_age_strings) => {
                 let result = if registering {
-                    self.tracker.register(&s.value)
+                    self.tracker.register_at(&s.value, s.at)
                 } else {
-                    self.tracker.update(&s.value)
+                    self.tracker.update_at(&s.value, s.at)
                 };
                 match result {
                     Ok(est) => {
@@ -607,8 +625,11 @@ impl<T: Real> Controller<T> {
                 obs.tracking_valid = true;
             }
             // A Hold (or PtmFault) tick keeps the last tracking values: one missing sample is
-            // never "tracking lost".
-            (None, _) if automated => self.speed.reset(),
+            // never "tracking lost". A refused or missing sample never enters the speed window,
+            // and it does not empty the window either: the next good sample is differenced
+            // against the same window (over its true time span), so isolated glitches cannot
+            // keep F8 blind by restarting the 50 ms fill again and again.
+            (None, _) if automated => {}
             (pose, _) => {
                 obs.tracking_valid = false;
                 if pose.is_none() {

@@ -7,6 +7,7 @@
 
 use core::fmt;
 
+use super::ati_decoder::MaxCountsError;
 use super::ati_scaling::AtiScaling;
 use super::ati_status::AtiStatus;
 use super::sample::{FtFault, FtSample};
@@ -210,12 +211,14 @@ impl NetFtRecord {
 }
 
 /// Decodes each Net F/T record: length, status (any non-zero status invalidates the record: the
-/// bit meanings are not part of endoctl's specification, so none is trusted), then freshness of
-/// `rdt_sequence` (F1).
+/// bit meanings are not part of endoctl's specification, so none is trusted), full scale
+/// (|counts| ≥ max counts on an axis, if configured: [`FtFault::FullScale`] with the axis, the
+/// counts and the max, F6), then freshness of `rdt_sequence` (F1).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct NetFtDecoder<T: Real> {
     scaling: AtiScaling<T>,
+    max_counts: Option<[i32; 6]>,
     sequence: SampleSequence,
 }
 
@@ -232,8 +235,39 @@ impl<T: Real> NetFtDecoder<T> {
     pub const fn new(scaling: AtiScaling<T>) -> Self {
         Self {
             scaling,
+            max_counts: None,
             sequence: SampleSequence::new(),
         }
+    }
+
+    /// The same decoder flagging a record with a channel at or beyond `max_counts` (counts per
+    /// axis Fx … Tz, each > 0: the sensor's full scale in counts, e.g. 20 N × counts per force)
+    /// as full scale (F6, [`FtFault::FullScale`]): the reading is kept as read, never clipped.
+    ///
+    /// ```
+    /// use endoctl::ft::{AtiScaling, ForceUnit, FtFault, NetFtDecoder, NetFtRecord, TorqueUnit};
+    /// use endoctl::Instant;
+    /// let s = AtiScaling::<f64>::new(1_000_000, 1_000_000, ForceUnit::Newton, TorqueUnit::NewtonMetre)?;
+    /// let full = [20_000_000, 20_000_000, 60_000_000, 1_000_000, 1_000_000, 1_000_000];
+    /// let mut dec = NetFtDecoder::new(s).with_max_counts(full).unwrap();
+    /// let rec = NetFtRecord { rdt_sequence: 1, ft_sequence: 1, status: 0, counts: [0, 0, -60_000_000, 0, 0, 0] };
+    /// assert_eq!(
+    ///     dec.decode(Instant::ZERO, &rec.encode()).fault,
+    ///     Some(FtFault::FullScale { axis: 2, counts: -60_000_000, max: 60_000_000 })
+    /// );
+    /// assert!(NetFtDecoder::new(s).with_max_counts([1, 1, 0, 1, 1, 1]).is_err());
+    /// # Ok::<(), endoctl::ft::ScalingError>(())
+    /// ```
+    pub fn with_max_counts(self, max_counts: [i32; 6]) -> Result<Self, MaxCountsError> {
+        for (axis, &value) in (0u8..).zip(max_counts.iter()) {
+            if value <= 0 {
+                return Err(MaxCountsError { axis, value });
+            }
+        }
+        Ok(Self {
+            max_counts: Some(max_counts),
+            ..self
+        })
     }
 
     /// Decodes one UDP datagram received at `now`.
@@ -260,10 +294,18 @@ impl<T: Real> NetFtDecoder<T> {
             }
         };
         let fresh = self.sequence.observe(record.rdt_sequence);
+        let full_scale = self.max_counts.and_then(|max| {
+            (0u8..)
+                .zip(record.counts.iter().zip(max.iter()))
+                .find(|(_, (c, m))| c.unsigned_abs() >= m.unsigned_abs())
+                .map(|(axis, (&counts, &max))| FtFault::FullScale { axis, counts, max })
+        });
         let fault = if record.status != 0 {
             Some(FtFault::SensorFault {
                 status: record.status,
             })
+        } else if full_scale.is_some() {
+            full_scale
         } else {
             fresh.err().map(FtFault::Stale)
         };
@@ -346,5 +388,76 @@ mod tests {
                 got: 3
             })
         ));
+    }
+
+    // F6: a record at or beyond the configured full scale on any axis is refused with the axis,
+    // the counts and the max, kept as read (never clipped), and reaches the controller as
+    // saturated; just inside it is valid. The status word is checked first.
+    #[test]
+    fn decoder_full_scale() {
+        let s = AtiScaling::<f64>::new(
+            1_000_000,
+            1_000_000,
+            ForceUnit::Newton,
+            TorqueUnit::NewtonMetre,
+        )
+        .unwrap();
+        let max = [
+            20_000_000, 20_000_000, 60_000_000, 1_000_000, 1_000_000, 1_000_000,
+        ];
+        let mut d = NetFtDecoder::new(s).with_max_counts(max).unwrap();
+        let mut seq = 0;
+        let mut record = |counts: [i32; 6], status: u32| {
+            seq += 1;
+            NetFtRecord {
+                rdt_sequence: seq,
+                ft_sequence: seq,
+                status,
+                counts,
+            }
+            .encode()
+        };
+        let inside = d.decode(
+            Instant::ZERO,
+            &record([19_999_999, 0, -59_999_999, 0, 0, 999_999], 0),
+        );
+        assert!(inside.is_valid(), "{inside:?}");
+        for axis in 0..6u8 {
+            let mut counts = [0; 6];
+            counts[usize::from(axis)] = -max[usize::from(axis)];
+            let sample = d.decode(Instant::ZERO, &record(counts, 0));
+            assert_eq!(
+                sample.fault,
+                Some(FtFault::FullScale {
+                    axis,
+                    counts: -max[usize::from(axis)],
+                    max: max[usize::from(axis)]
+                })
+            );
+            let input = sample.to_controller_input().unwrap();
+            assert!(input.saturated && !input.fault);
+        }
+        // i32::MAX counts (2147 N): far beyond full scale, kept as read.
+        let absurd = d.decode(Instant::ZERO, &record([i32::MAX, 0, 0, 0, 0, 0], 0));
+        assert!(matches!(
+            absurd.fault,
+            Some(FtFault::FullScale { axis: 0, .. })
+        ));
+        assert_eq!(absurd.wrench.unwrap().force.x, f64::from(i32::MAX) / 1e6);
+        // A faulted status wins over full scale.
+        let both = d.decode(
+            Instant::ZERO,
+            &record([i32::MAX, 0, 0, 0, 0, 0], 0x8000_0000),
+        );
+        assert_eq!(
+            both.fault,
+            Some(FtFault::SensorFault {
+                status: 0x8000_0000
+            })
+        );
+        assert_eq!(
+            NetFtDecoder::new(s).with_max_counts([1, 1, 1, -1, 1, 1]),
+            Err(MaxCountsError { axis: 3, value: -1 })
+        );
     }
 }

@@ -72,6 +72,17 @@ pub enum PtmError {
         /// The allowed magnitude, mm.
         limit_mm: f32,
     },
+    /// A string length changed faster than any plausible patient and robot motion since the
+    /// last accepted sample ([`TrackerConfig::max_string_rate_mm_s`](super::TrackerConfig::max_string_rate_mm_s)):
+    /// an implausible rate of change, e.g. a one-sample glitch too small for the jump check (F3).
+    ImplausibleRate {
+        /// String index (0..=5).
+        string: u8,
+        /// The string's rate of change, mm/s (infinite for a change in no time).
+        rate_mm_s: f32,
+        /// The configured limit, mm/s.
+        limit_mm_s: f32,
+    },
     /// cond(J_l) at the solution exceeds the limit: a loose string or a near-singular
     /// configuration (F4). `condition` is infinite for a singular Jacobian.
     IllConditioned {
@@ -139,6 +150,15 @@ impl fmt::Display for PtmError {
             } => write!(
                 f,
                 "string s{} moved {deviation_mm} mm from its registered length (limit ±{limit_mm} mm)",
+                s(string)
+            ),
+            Self::ImplausibleRate {
+                string,
+                rate_mm_s,
+                limit_mm_s,
+            } => write!(
+                f,
+                "string s{} changed at {rate_mm_s} mm/s (implausible, limit {limit_mm_s} mm/s)",
                 s(string)
             ),
             Self::IllConditioned { condition, limit } => {

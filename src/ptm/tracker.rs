@@ -5,12 +5,15 @@
 //! (optionally extrapolated by the last motion), and accepts the solution only if the Jacobian is
 //! well conditioned and the pose did not jump. On any error the tracker keeps its last good pose and
 //! the next good sample is solved from there: no pose is ever reported from bad data (F2–F5).
+//! With sample times ([`Tracker::update_at`]) a string changing faster than any plausible motion
+//! is refused too (F3, [`PtmError::ImplausibleRate`]).
 
 use nalgebra::Isometry3;
 
 use super::{Geometry, PtmError, STRINGS, Solver};
 use crate::num::Real;
 use crate::num::{lit, to_f32};
+use crate::time::Instant;
 
 /// Tracker settings. Build with [`TrackerConfig::default`] (the paper's values) and adjust fields;
 /// [`TrackerConfig::validate`] says what is wrong.
@@ -47,6 +50,17 @@ pub struct TrackerConfig<T: Real> {
     pub max_jump_mm: T,
     /// Largest plausible rotation between two consecutive accepted estimates, degrees. Default 2°.
     pub max_jump_deg: T,
+    /// Largest plausible rate of change of any one string length between two timed samples
+    /// ([`Tracker::update_at`]), mm/s (F3, [`PtmError::ImplausibleRate`]). Default 250 mm/s,
+    /// i.e. 0.5 mm per 2 ms sample. Why this number: what the strings can really do is the
+    /// robot's motion plus the patient's. The robot is limited by the admittance to 10 mm/s and
+    /// 0.35 rad/s (at most about 30 mm/s of string length with the anchors within 50 mm of the
+    /// file), and the patient's head moves at well under 100 mm/s even in a startle; 250 mm/s
+    /// keeps a factor of two above their sum. A one-sample glitch is much faster: the 1.25 mm
+    /// at which a glitch of the pose reads as S3 speed through the 50 ms window is 625 mm/s at
+    /// 500 Hz, and a glitch that passes this check (at most 0.5 mm on a string) adds at most
+    /// α × 0.5 mm / 50 ms = 1 mm/s to the smoothed speed before the median even sees it.
+    pub max_string_rate_mm_s: T,
     /// Start each solve from the previous estimate extrapolated by the last inter-sample motion
     /// (constant velocity per sample) instead of the previous estimate itself. It only changes the
     /// starting point, never the accepted solution or the jump check. Default `true`.
@@ -69,6 +83,7 @@ impl<T: Real> Default for TrackerConfig<T> {
             sensor_range_mm: None,
             max_jump_mm: lit(2.0),
             max_jump_deg: lit(2.0),
+            max_string_rate_mm_s: lit(250.0),
             predict: true,
         }
     }
@@ -102,6 +117,9 @@ impl<T: Real> TrackerConfig<T> {
         }
         if !pos(self.max_jump_deg) {
             return bad("max_jump_deg");
+        }
+        if !pos(self.max_string_rate_mm_s) {
+            return bad("max_string_rate_mm_s");
         }
         Ok(())
     }
@@ -138,6 +156,8 @@ pub struct Tracker<T: Real> {
     before_last: Option<Isometry3<T>>,
     reference: Option<[T; STRINGS]>,
     registered: Option<Isometry3<T>>,
+    /// The lengths of the last accepted timed sample and its time (the rate check's reference).
+    last_lengths: Option<(Instant, [T; STRINGS])>,
 }
 
 impl<T: Real> Tracker<T> {
@@ -183,6 +203,7 @@ impl<T: Real> Tracker<T> {
             before_last: None,
             reference: None,
             registered: None,
+            last_lengths: None,
         })
     }
 
@@ -227,7 +248,31 @@ impl<T: Real> Tracker<T> {
     /// assert_eq!(t.registered_lengths(), Some(&l));
     /// ```
     pub fn register(&mut self, lengths: &[T; STRINGS]) -> Result<Estimate<T>, PtmError> {
-        let est = self.solve(lengths, false)?;
+        let est = self.solve(lengths, false, None)?;
+        self.reference = Some(*lengths);
+        self.registered = Some(est.pose);
+        Ok(est)
+    }
+
+    /// [`Tracker::register`] of a sample taken at `at`, which also becomes the reference of the
+    /// next [`Tracker::update_at`]'s rate check.
+    ///
+    /// ```
+    /// use endoctl::nalgebra::Isometry3;
+    /// use endoctl::ptm::{Geometry, Tracker, TrackerConfig};
+    /// use endoctl::Instant;
+    /// let g = Geometry::<f64>::posterior();
+    /// let mut t = Tracker::new(g, TrackerConfig::default(), Isometry3::identity()).unwrap();
+    /// let l = g.string_lengths(&Isometry3::identity());
+    /// t.register_at(&l, Instant::from_micros(2_000)).unwrap();
+    /// assert_eq!(t.registered_lengths(), Some(&l));
+    /// ```
+    pub fn register_at(
+        &mut self,
+        lengths: &[T; STRINGS],
+        at: Instant,
+    ) -> Result<Estimate<T>, PtmError> {
+        let est = self.solve(lengths, false, Some(at))?;
         self.reference = Some(*lengths);
         self.registered = Some(est.pose);
         Ok(est)
@@ -240,6 +285,7 @@ impl<T: Real> Tracker<T> {
         self.initial = guess;
         self.last = None;
         self.before_last = None;
+        self.last_lengths = None;
         self.solver.clear();
     }
 
@@ -249,7 +295,8 @@ impl<T: Real> Tracker<T> {
     /// configuration; [`PtmError::NonFiniteLength`] (NaN, ±inf, subnormal); [`PtmError::OutOfSensorRange`]
     /// (outside the configured range, or not positive); [`PtmError::StrokeExceeded`] (once
     /// registered, |l − l_reg| ≥ half stroke); [`PtmError::NotConverged`] / [`PtmError::Diverged`];
-    /// [`PtmError::IllConditioned`]; [`PtmError::Jump`] (after the first accepted estimate).
+    /// [`PtmError::IllConditioned`]; [`PtmError::Jump`] (after the first accepted estimate);
+    /// with [`Tracker::update_at`], [`PtmError::ImplausibleRate`].
     ///
     /// ```
     /// use endoctl::nalgebra::Isometry3;
@@ -261,16 +308,51 @@ impl<T: Real> Tracker<T> {
     /// l[3] = f64::NAN;
     /// assert_eq!(t.update(&l), Err(PtmError::NonFiniteLength { string: 3 }));
     /// ```
+    ///
+    /// Without a sample time there is no rate check: the controller uses [`Tracker::update_at`].
     pub fn update(&mut self, lengths: &[T; STRINGS]) -> Result<Estimate<T>, PtmError> {
-        self.solve(lengths, true)
+        self.solve(lengths, true, None)
     }
 
-    fn solve(&mut self, lengths: &[T; STRINGS], tracking: bool) -> Result<Estimate<T>, PtmError> {
-        let result = self.try_solve(lengths, tracking);
+    /// [`Tracker::update`] of a sample taken at `at` (the sensor's sample time), with one more
+    /// check after the jump check: no string may have changed faster than
+    /// [`TrackerConfig::max_string_rate_mm_s`] since the last accepted timed sample
+    /// ([`PtmError::ImplausibleRate`], F3: a one-sample glitch too small for the jump check).
+    ///
+    /// ```
+    /// use endoctl::nalgebra::Isometry3;
+    /// use endoctl::ptm::{Geometry, PtmError, Tracker, TrackerConfig};
+    /// use endoctl::Instant;
+    /// let g = Geometry::<f64>::posterior();
+    /// let mut t = Tracker::new(g, TrackerConfig::default(), g.nominal_pose()).unwrap();
+    /// let mut l = g.string_lengths(&g.nominal_pose());
+    /// assert!(t.update_at(&l, Instant::from_micros(2_000)).is_ok());
+    /// l[2] += 0.8; // 0.8 mm in 2 ms: 400 mm/s, within the 2 mm jump limit
+    /// assert!(matches!(
+    ///     t.update_at(&l, Instant::from_micros(4_000)),
+    ///     Err(PtmError::ImplausibleRate { string: 2, .. })
+    /// ));
+    /// ```
+    pub fn update_at(
+        &mut self,
+        lengths: &[T; STRINGS],
+        at: Instant,
+    ) -> Result<Estimate<T>, PtmError> {
+        self.solve(lengths, true, Some(at))
+    }
+
+    fn solve(
+        &mut self,
+        lengths: &[T; STRINGS],
+        tracking: bool,
+        at: Option<Instant>,
+    ) -> Result<Estimate<T>, PtmError> {
+        let result = self.try_solve(lengths, tracking, at);
         match result {
             Ok(est) => {
                 self.before_last = self.last.map(|e| e.pose);
                 self.last = Some(est);
+                self.last_lengths = at.map(|t| (t, *lengths));
             }
             // The motion history is broken: the next solve starts at the last good pose.
             Err(_) => self.before_last = None,
@@ -283,6 +365,7 @@ impl<T: Real> Tracker<T> {
         &mut self,
         lengths: &[T; STRINGS],
         tracking: bool,
+        at: Option<Instant>,
     ) -> Result<Estimate<T>, PtmError> {
         let cfg = &self.config;
         let tiny: T = lit(f64::from(f32::MIN_POSITIVE));
@@ -350,6 +433,9 @@ impl<T: Real> Tracker<T> {
                 });
             }
         }
+        if let (true, Some(now), Some((then, previous))) = (tracking, at, &self.last_lengths) {
+            check_rate(lengths, previous, now, *then, cfg.max_string_rate_mm_s)?;
+        }
         Ok(Estimate {
             pose: sol.pose,
             iterations: sol.iterations,
@@ -357,6 +443,40 @@ impl<T: Real> Tracker<T> {
             condition: sol.condition,
         })
     }
+}
+
+/// F3: every string's change from `previous` (taken at `then`) to `lengths` (at `now`) within
+/// `limit` mm/s. The interval is taken in either direction; a change in no time at all is an
+/// infinite rate (refused unless the lengths are equal).
+fn check_rate<T: Real>(
+    lengths: &[T; STRINGS],
+    previous: &[T; STRINGS],
+    now: Instant,
+    then: Instant,
+    limit: T,
+) -> Result<(), PtmError> {
+    let dt = now
+        .checked_duration_since(then)
+        .or_else(|| then.checked_duration_since(now))
+        .map_or(T::zero(), |d| d.as_secs_real::<T>());
+    let max_step = limit * dt;
+    for (i, (l, p)) in lengths.iter().zip(previous).enumerate() {
+        let step = (*l - *p).abs();
+        // Written so that NaN fails it (F2).
+        if !(step <= max_step) {
+            let rate = if dt > T::zero() {
+                to_f32(step / dt)
+            } else {
+                f32::INFINITY
+            };
+            return Err(PtmError::ImplausibleRate {
+                string: i as u8,
+                rate_mm_s: rate,
+                limit_mm_s: to_f32(limit),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Constant-velocity extrapolation of the last two estimates: t₂ = 2t₁ − t₀ and q₂ = q₁ q₀⁻¹ q₁

@@ -67,13 +67,10 @@ fn a_jerk_faster_than_2_5_mm_s_halts_with_the_file_stopped() {
     assert!(!s.success);
     let halt = sim.audit().iter().find(|a| a.to == State::Halted).unwrap();
     assert!(halt.t_s >= 3.0 && halt.t_s < 3.6, "{halt:?}");
-    assert!(
-        matches!(
-            halt.reason,
-            Reason::PatientSpeed | Reason::LateralForceLimit | Reason::TrackingError
-        ),
-        "{halt:?}"
-    );
+    // F8: the jerk is seen as patient speed (the median of the 50 ms window speeds above
+    // 2.5 mm/s) before the sideways motion loads the file beyond S2 or the alignment error
+    // reaches 1.5 mm: PatientSpeed, not LateralForceLimit or TrackingError.
+    assert_eq!(halt.reason, Reason::PatientSpeed, "{halt:?}");
     // One second later: the arm stands still and the file does not rotate.
     assert!(sim.arm().velocities().iter().all(|v| *v == 0.0));
     assert_eq!(sim.rpm(), 0.0);
@@ -98,10 +95,10 @@ fn a_slack_string_ends_in_troubleshooting() {
         .find(|a| a.to == State::Troubleshooting)
         .unwrap();
     assert!(t.t_s >= 3.0 && t.t_s < 3.1, "{t:?}");
-    assert!(
-        matches!(t.reason, Reason::PtmFault | Reason::TrackingLost),
-        "{t:?}"
-    );
+    // F4: the slack string's samples are refused (ill-conditioned or jumping) and
+    // `ptm_reject_limit` refusals in a row raise PtmFault before the workflow could see a
+    // tracking loss.
+    assert_eq!(t.reason, Reason::PtmFault, "{t:?}");
     // HRC: the handpiece is off.
     assert_eq!(sim.rpm(), 0.0);
 }

@@ -102,34 +102,6 @@ pub(crate) fn clamp_finite<T: crate::num::Real>(
     Ok(v.zip_map(limit, |x, l| x.max(-l).min(l)))
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use nalgebra::Vector6;
-
-    // F2: the clamp refuses NaN and ±∞ instead of returning a number; finite values are clamped.
-    #[test]
-    fn the_clamp_refuses_non_finite_values() {
-        let limit = Vector6::repeat(10.0);
-        for (bad, index) in [(f64::NAN, 0u8), (f64::INFINITY, 3), (f64::NEG_INFINITY, 5)] {
-            let mut v = Vector6::<f64>::zeros();
-            v[usize::from(index)] = bad;
-            assert_eq!(
-                clamp_finite(&v, &limit, "test"),
-                Err(ControlError::NonFiniteOutput {
-                    output: "test",
-                    index
-                })
-            );
-        }
-        let v = Vector6::new(20.0, -20.0, 5.0, 0.0, -0.0, 10.0);
-        assert_eq!(
-            clamp_finite(&v, &limit, "test"),
-            Ok(Vector6::new(10.0, -10.0, 5.0, 0.0, -0.0, 10.0))
-        );
-    }
-}
-
 /// Checks one per-axis parameter array: every value finite and > 0 (or ≥ 0 with `allow_zero`).
 pub(crate) fn check_axes<T: crate::num::Real>(
     name: &'static str,
@@ -160,5 +132,33 @@ pub(crate) fn check_rate<T: crate::num::Real>(
             name,
             hz: crate::num::to_f32(hz),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector6;
+
+    // F2: the clamp refuses NaN and ±∞ instead of returning a number; finite values are clamped.
+    #[test]
+    fn the_clamp_refuses_non_finite_values() {
+        let limit = Vector6::repeat(10.0);
+        for (bad, index) in [(f64::NAN, 0u8), (f64::INFINITY, 3), (f64::NEG_INFINITY, 5)] {
+            let mut v = Vector6::<f64>::zeros();
+            v[usize::from(index)] = bad;
+            assert_eq!(
+                clamp_finite(&v, &limit, "test"),
+                Err(ControlError::NonFiniteOutput {
+                    output: "test",
+                    index
+                })
+            );
+        }
+        let v = Vector6::new(20.0, -20.0, 5.0, 0.0, -0.0, 10.0);
+        assert_eq!(
+            clamp_finite(&v, &limit, "test"),
+            Ok(Vector6::new(10.0, -10.0, 5.0, 0.0, -0.0, 10.0))
+        );
     }
 }

@@ -368,3 +368,73 @@ fn registration_after_repositioning_is_not_a_jump() {
         Err(PtmError::StrokeExceeded { string: 0, .. })
     ));
 }
+
+// F3: a string changing faster than `max_string_rate_mm_s` (250 mm/s) between two timed samples
+// is refused as an implausible rate of change, with the string, its rate and the limit; the
+// tracker keeps its last good pose and accepts the next good sample. A change within the limit,
+// or the same change over a longer interval, is accepted; a change in no time is an infinite
+// rate; `update` without a time has no rate check.
+#[test]
+fn f3_implausible_rate_of_change() {
+    use endoctl::Instant;
+    let at = |ms: u64| Instant::from_micros(1_000 * ms);
+    let g = Geometry::<f64>::posterior();
+    let mut t = Tracker::new(g, TrackerConfig::default(), g.nominal_pose()).unwrap();
+    let l0 = g.string_lengths(&g.nominal_pose());
+    t.register_at(&l0, at(0)).unwrap();
+    let good = t.update_at(&l0, at(2)).unwrap().pose;
+    // 0.8 mm in 2 ms on s3: 400 mm/s, within the 2 mm / 2° jump limit.
+    let mut glitch = l0;
+    glitch[2] += 0.8;
+    // F3
+    match t.update_at(&glitch, at(4)) {
+        Err(PtmError::ImplausibleRate {
+            string: 2,
+            rate_mm_s,
+            limit_mm_s,
+        }) => {
+            assert!((rate_mm_s - 400.0).abs() < 0.01, "{rate_mm_s}");
+            assert_eq!(limit_mm_s, 250.0);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(t.last().map(|e| e.pose), Some(good));
+    assert_eq!(
+        endoctl::Fault::of_ptm(&PtmError::ImplausibleRate {
+            string: 2,
+            rate_mm_s: 400.0,
+            limit_mm_s: 250.0
+        }),
+        endoctl::Fault::F3
+    );
+    // The next good sample, compared with the last accepted one (4 ms earlier), is accepted.
+    assert!(t.update_at(&l0, at(6)).is_ok());
+    // 0.4 mm in 2 ms (200 mm/s) is plausible; 0.4 mm back, too.
+    let mut slow = l0;
+    slow[2] += 0.4;
+    assert!(t.update_at(&slow, at(8)).is_ok());
+    assert!(t.update_at(&l0, at(10)).is_ok());
+    // The 0.8 mm over 10 ms (80 mm/s) is plausible.
+    assert!(t.update_at(&glitch, at(20)).is_ok());
+    // A change with the same sample time: infinite rate (F3).
+    assert!(matches!(
+        t.update_at(&l0, at(20)),
+        Err(PtmError::ImplausibleRate { string: 2, rate_mm_s, .. }) if rate_mm_s == f32::INFINITY
+    ));
+    // The same sample again at the same time is no change at all.
+    assert!(t.update_at(&glitch, at(20)).is_ok());
+    // Without a time there is no rate check, and no reference for the next timed sample.
+    assert!(t.update(&l0).is_ok());
+    assert!(t.update_at(&glitch, at(22)).is_ok());
+    // F14: the limit is validated.
+    let mut c = TrackerConfig::<f64>::default();
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        c.max_string_rate_mm_s = bad;
+        assert_eq!(
+            c.validate(),
+            Err(PtmError::InvalidConfig {
+                field: "max_string_rate_mm_s"
+            })
+        );
+    }
+}

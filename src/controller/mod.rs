@@ -37,11 +37,14 @@
 //! # Patient speed (F8)
 //! The anchor position in the robot base, ᴳT_R(q) · ᴿT_B · p_s, differenced over a window of
 //! valid PTM samples ([`ControllerConfig::speed_window`], 50 ms) and smoothed by
-//! v ← v + α (v_window − v) ([`ControllerConfig::speed_filter_alpha`]) — a [`SpeedEstimator`]:
-//! the robot base is fixed to the ground, so the robot's own motion does not count as patient
-//! motion, and the window keeps the PTM's noise from reading as speed (a single-sample difference
-//! read 10 mm/s for a still patient at the sensor's noise). A PTM sample lost restarts the window
-//! (no speed is computed across a gap).
+//! v ← v + α (m − v), m the median of the last three window speeds
+//! ([`ControllerConfig::speed_filter_alpha`]) — a [`SpeedEstimator`]: the robot base is fixed to
+//! the ground, so the robot's own motion does not count as patient motion, the window keeps the
+//! PTM's noise from reading as speed (a single-sample difference read 10 mm/s for a still patient
+//! at the sensor's noise), and the median keeps an isolated glitch from reading as speed. A PTM
+//! sample refused or missing in the automated states never enters the window and leaves it as it
+//! was (the next good sample is differenced over the true time span); outside them a lost sample
+//! restarts the window.
 //!
 //! # Tick order ([`Controller::step`])
 //! The phases: **clock** (item 1), **sense** (items 2–6: robot, F/T, PTM), **estimate** (the
@@ -53,19 +56,22 @@
 //!    ([`Event::Overrun`]). A backwards clock is not taken as the new time: the workflow sees the
 //!    previous good time, so one bad reading is a Hold, not the workflow's clock-fault halt.
 //! 2. **Input ages and finiteness (F1, F2).** A sample that is missing, older than its max age,
-//!    dated in the future, or holds a non-finite or subnormal value is rejected (F2 counts as
-//!    F1). The joints
+//!    dated in the future, or holds a non-finite or subnormal value is rejected (F2 in the wrench
+//!    or the joints counts as F1; in the strings it is a PTM rejection, item 3). The joints
 //!    and the wrench are needed in every moving state; the strings only in the automated states
 //!    (in Idle and Troubleshooting the PTM loop is off and the strings may not be attached yet).
 //!    A needed sample rejected → Hold; a Hold lasting longer than the hold time → Halt (stale
 //!    joints: [`Event::RobotFault`]; bad timing: [`Event::Overrun`]; singular arm:
 //!    [`Event::WorkspaceExceeded`]; otherwise [`Event::SensorFault`]).
-//! 3. **PTM (F3/F4/F5).** [`Tracker::update`] on fresh strings ([`Tracker::register`] on
-//!    [`Event::Register`] in Idle; a failed registration drops the event). An error rejects the
-//!    sample (Hold in the automated states); an ill-conditioned solution (loose or snagged
-//!    string, F4) or [`ControllerConfig::ptm_reject_limit`] rejections in a row during the
-//!    automated procedure send [`Event::PtmFault`] → Troubleshooting (HRC).
-//! 4. **F/T (F6).** Status saturation or fault → [`Event::SensorFault`] → Halt, in every state.
+//! 3. **PTM (F2–F5).** [`Tracker::update_at`] on fresh strings with their sample time (the F3
+//!    rate-of-change check; [`Tracker::register_at`] on [`Event::Register`] in Idle; a failed
+//!    registration drops the event). An error rejects the sample (Hold in the automated states);
+//!    an ill-conditioned solution (loose or snagged string, F4) or
+//!    [`ControllerConfig::ptm_reject_limit`] rejections in a row during the automated procedure
+//!    send [`Event::PtmFault`] → Troubleshooting (HRC), always within the hold time.
+//! 4. **F/T (F6).** Status saturation or fault, or a finite raw component beyond
+//!    [`ControllerConfig::max_plausible_force_n`] / [`ControllerConfig::max_plausible_torque_nmm`]
+//!    → [`Event::SensorFault`] → Halt with a zero command, in every state.
 //! 5. **Robot (F10, F12).** The robot-fault input → [`Event::RobotFault`]; measured joints
 //!    outside the limits ([`check_joints`](crate::meca500::check_joints)) → [`Event::WorkspaceExceeded`]; both Halt.
 //! 6. **E-stop** → [`Event::Stop`] → Halt. Event priority when several apply in one tick:

@@ -144,10 +144,8 @@ impl<T: Real> SpeedEstimator<T> {
             {
                 let v = (p - p0).norm() / dt.as_secs_real::<T>();
                 if v.is_finite() {
-                    self.recent.rotate_left(1);
-                    if let Some(last) = self.recent.last_mut() {
-                        *last = v;
-                    }
+                    let [_, b, c] = self.recent;
+                    self.recent = [b, c, v];
                     self.recent_count = (self.recent_count + 1).min(MEDIAN_OF);
                     if self.recent_count == MEDIAN_OF {
                         self.speed += self.alpha * (median3(self.recent) - self.speed);

@@ -155,6 +155,39 @@ fn status_error_is_a_sensor_fault() {
     assert!(s.to_controller_input().unwrap().fault);
 }
 
+// F6: with the full scale configured, a healthy-status record at or beyond it on an axis is
+// refused with the axis, the counts and the max, kept as read, and reaches the controller as
+// saturated (Halt); just inside full scale is valid.
+#[test]
+fn a_record_beyond_full_scale_is_a_sensor_fault() {
+    let mut fake = FakeNetFt::new();
+    let full = [
+        20_000_000, 20_000_000, 60_000_000, 1_000_000, 1_000_000, 1_000_000,
+    ];
+    let mut ft = connect(&mut fake, Duration::from_secs(2))
+        .with_max_counts(full)
+        .unwrap();
+    fake.send(&record(1, [0, 0, -59_999_999, 0, 0, 0]));
+    assert!(ft.read(Instant::ZERO).is_valid());
+    fake.send(&record(2, [0, 0, 0, 0, 1_000_000, 0]));
+    let s = ft.read(Instant::ZERO);
+    assert_eq!(
+        s.fault,
+        Some(FtFault::FullScale {
+            axis: 4,
+            counts: 1_000_000,
+            max: 1_000_000
+        })
+    );
+    assert_eq!(s.wrench.unwrap().torque.y, 1_000.0); // 1 N·m = 1000 N·mm, not clipped
+    let input = s.to_controller_input().unwrap();
+    assert!(input.saturated && !input.fault);
+    let err = connect(&mut fake, Duration::from_secs(2))
+        .with_max_counts([0; 6])
+        .unwrap_err();
+    assert_eq!((err.axis, err.value), (0, 0));
+}
+
 #[test]
 fn malformed_datagrams_are_refused() {
     let mut fake = FakeNetFt::new();

@@ -14,7 +14,8 @@ use std::net::{SocketAddr, UdpSocket};
 use std::time::Duration as StdDuration;
 
 use crate::ft::{
-    AtiScaling, FtFault, FtSample, NETFT_RECORD_LEN, NetFtCommand, NetFtDecoder, NetFtRequest,
+    AtiScaling, FtFault, FtSample, MaxCountsError, NETFT_RECORD_LEN, NetFtCommand, NetFtDecoder,
+    NetFtRequest,
 };
 use crate::num::Real;
 use crate::time::Instant;
@@ -98,6 +99,25 @@ impl<T: Real> NetFtUdp<T> {
         };
         driver.send(NetFtCommand::StartStreaming)?;
         Ok(driver)
+    }
+
+    /// The same driver checking full scale: a record with a channel at or beyond `max_counts`
+    /// (counts per axis Fx … Tz, each > 0) is refused as [`FtFault::FullScale`] (F6; see
+    /// [`NetFtDecoder::with_max_counts`]). Refused max counts drop the driver (streaming stops).
+    ///
+    /// ```no_run
+    /// use endoctl::host::drivers::netft_udp::NetFtUdp;
+    /// use endoctl::ft::{AtiScaling, ForceUnit, TorqueUnit};
+    /// let s = AtiScaling::<f64>::new(1_000_000, 1_000_000, ForceUnit::Newton, TorqueUnit::NewtonMetre).unwrap();
+    /// let ft = NetFtUdp::connect("192.168.1.1:49152".parse().unwrap(), s, std::time::Duration::from_millis(2))?;
+    /// let full = [20_000_000, 20_000_000, 60_000_000, 1_000_000, 1_000_000, 1_000_000];
+    /// let ft = ft.with_max_counts(full).expect("positive max counts");
+    /// # let _ = ft; Ok::<(), endoctl::host::drivers::netft_udp::NetFtUdpError>(())
+    /// ```
+    pub fn with_max_counts(mut self, max_counts: [i32; 6]) -> Result<Self, MaxCountsError> {
+        // On an error the driver is dropped, which stops the streaming.
+        self.decoder = self.decoder.with_max_counts(max_counts)?;
+        Ok(self)
     }
 
     fn send(&self, command: NetFtCommand) -> Result<(), NetFtUdpError> {

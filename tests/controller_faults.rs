@@ -329,8 +329,10 @@ fn f4_ill_conditioned_pose_goes_to_troubleshooting() {
     assert!(t.telemetry.depth_mm > 0.0 && t.telemetry.depth_mm < 3.0);
 }
 
-// F5: the iteration cap reached (one Newton step for a 1.5 mm move): the sample is rejected as
-// F5 (Hold), repeated → Troubleshooting.
+// F5 (docs/faults.md F5: a PTM rejection like F3, HRC and never F1's Halt): the iteration cap
+// reached (one Newton step for a 1.5 mm move): the sample is rejected as F5 (Hold, zero command);
+// on the 3rd rejection in a row (`ptm_reject_limit`) the procedure goes to Troubleshooting with
+// `Reason::PtmFault` and the handpiece off, and it stays there well past the 20 ms hold time.
 #[test]
 fn f5_iteration_cap_holds_then_troubleshooting() {
     let mut cfg = config(20.0);
@@ -340,15 +342,27 @@ fn f5_iteration_cap_holds_then_troubleshooting() {
     r.c = Controller::new(cfg).unwrap();
     r.start();
     r.patient_z -= 1.5;
-    let t = r.step();
-    assert!(zero(&t) && t.telemetry.hold, "{t:?}");
-    assert!(t.faults.contains(Fault::F5), "{t:?}");
-    assert_eq!(t.state, State::Insertion);
-    let mut t = t;
-    for _ in 0..r.c.config().ptm_reject_limit {
-        t = r.step();
+    for k in 0..2 {
+        let t = r.step();
+        assert!(zero(&t) && t.telemetry.hold, "{k}: {t:?}");
+        assert_eq!(
+            t.faults.iter().collect::<Vec<_>>(),
+            [Fault::F5],
+            "{k}: {t:?}"
+        );
+        assert_eq!(t.state, State::Insertion);
     }
+    let t = r.step();
     assert_eq!(t.state, State::Troubleshooting, "{t:?}");
+    assert!(zero(&t) && !t.handpiece.enabled, "{t:?}");
+    assert_eq!(last_reason(&r), Reason::PtmFault);
+    // F5
+    assert!(t.faults.contains(Fault::F5), "{t:?}");
+    for _ in 0..20 {
+        let t = r.step();
+        assert_eq!(t.state, State::Troubleshooting, "{t:?}");
+        assert!(!t.handpiece.enabled);
+    }
 }
 
 // F9: a huge dt after a stall is never integrated: the tick holds.

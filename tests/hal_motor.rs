@@ -19,6 +19,9 @@ use embedded_hal_mock::eh1::digital::{Mock as Pin, State as L, Transaction as P}
 use embedded_hal_mock::eh1::pwm::{Mock as Pwm, Transaction as W};
 use endoctl::hal::{ActiveLevel, EStop, EStopError, HandpieceMotor, MotorConfig, MotorError};
 use endoctl::workflow::{Direction, Handpiece, State};
+use endoctl::{Duration, Instant};
+
+const T0: Instant = Instant::from_millis(2);
 
 fn hp(rpm: f32, direction: Direction, enabled: bool) -> Handpiece<f32> {
     Handpiece {
@@ -48,16 +51,19 @@ fn forward_then_reverse_then_off() {
     {
         let mut m =
             HandpieceMotor::new(&mut pwm, &mut dir, &mut en, MotorConfig::new(500.0)).unwrap();
-        let o = m.apply(&hp(150.0, Direction::Forward, true)).unwrap();
+        let o = m.apply(T0, &hp(150.0, Direction::Forward, true)).unwrap();
         assert_eq!((o.duty, o.max_duty, o.enabled), (300, 1000, true));
         // The same command again writes nothing (the mocks would see an extra transaction).
-        assert_eq!(m.apply(&hp(150.0, Direction::Forward, true)).unwrap(), o);
-        let o = m.apply(&hp(250.0, Direction::Reverse, true)).unwrap();
+        assert_eq!(
+            m.apply(T0, &hp(150.0, Direction::Forward, true)).unwrap(),
+            o
+        );
+        let o = m.apply(T0, &hp(250.0, Direction::Reverse, true)).unwrap();
         assert_eq!(
             (o.duty, o.direction, o.enabled),
             (500, Direction::Reverse, true)
         );
-        let o = m.apply(&Handpiece::off()).unwrap();
+        let o = m.apply(T0, &Handpiece::off()).unwrap();
         assert_eq!((o.duty, o.enabled), (0, false));
     }
     pwm.done();
@@ -79,7 +85,7 @@ fn inverted_levels() {
         c.forward_high = false;
         c.enable_active_high = false;
         let mut m = HandpieceMotor::new(&mut pwm, &mut dir, &mut en, c).unwrap();
-        let o = m.apply(&hp(350.0, Direction::Forward, true)).unwrap();
+        let o = m.apply(T0, &hp(350.0, Direction::Forward, true)).unwrap();
         assert_eq!((o.duty, o.enabled), (255, true));
     }
     pwm.done();
@@ -125,8 +131,8 @@ fn refused_commands_disable_the_motor() {
         {
             let mut m =
                 HandpieceMotor::new(&mut pwm, &mut dir, &mut en, MotorConfig::new(500.0)).unwrap();
-            m.apply(&hp(150.0, Direction::Forward, true)).unwrap();
-            assert_eq!(m.apply(&cmd).unwrap_err(), err);
+            m.apply(T0, &hp(150.0, Direction::Forward, true)).unwrap();
+            assert_eq!(m.apply(T0, &cmd).unwrap_err(), err);
             assert!(!m.output().enabled && m.output().duty == 0);
             assert!(!err.to_string().is_empty());
         }
@@ -150,7 +156,8 @@ fn a_failing_pwm_still_drops_the_enable_pin() {
         let mut m =
             HandpieceMotor::new(&mut pwm, &mut dir, &mut en, MotorConfig::new(500.0)).unwrap();
         assert_eq!(
-            m.apply(&hp(150.0, Direction::Forward, true)).unwrap_err(),
+            m.apply(T0, &hp(150.0, Direction::Forward, true))
+                .unwrap_err(),
             MotorError::Pwm
         );
         assert!(!m.output().enabled);
@@ -221,17 +228,23 @@ fn halted_tick_disables_enable_first_and_reversal_goes_through_a_stop() {
     .unwrap();
     assert_eq!(*log.0.borrow(), ["off", "duty 0", "fwd"]);
     log.0.borrow_mut().clear();
-    m.apply(&Handpiece {
-        rpm: 150.0,
-        direction: Direction::Forward,
-        enabled: true,
-    })
+    m.apply(
+        T0,
+        &Handpiece {
+            rpm: 150.0,
+            direction: Direction::Forward,
+            enabled: true,
+        },
+    )
     .unwrap();
-    m.apply(&Handpiece {
-        rpm: 250.0,
-        direction: Direction::Reverse,
-        enabled: true,
-    })
+    m.apply(
+        T0,
+        &Handpiece {
+            rpm: 250.0,
+            direction: Direction::Reverse,
+            enabled: true,
+        },
+    )
     .unwrap();
     assert_eq!(
         *log.0.borrow(),
@@ -243,7 +256,7 @@ fn halted_tick_disables_enable_first_and_reversal_goes_through_a_stop() {
     r.step();
     let t = r.step_with(|i, _| i.estop = true);
     assert_eq!(t.state, State::Halted);
-    let o = m.apply(&t.handpiece).unwrap();
+    let o = m.apply(T0, &t.handpiece).unwrap();
     assert!(!o.enabled && o.duty == 0);
     assert_eq!(*log.0.borrow(), ["off", "duty 0"]);
 }
@@ -291,4 +304,95 @@ fn estop_feeds_the_controller() {
         assert!(!t.handpiece.enabled && common::rig::zero(&t));
     }
     pin.done();
+}
+
+#[test]
+fn the_motor_stops_when_the_commands_stop() {
+    // F9/F15 (issue 14 gap c): `apply` not called for three periods (6 ms) → the enable pin
+    // goes inactive at the first watchdog call past the deadline, and stays so until the next
+    // `apply`.
+    let mut pwm = Pwm::new(&[
+        W::max_duty_cycle(1000),
+        W::set_duty_cycle(0),
+        W::set_duty_cycle(300), // runs
+        W::set_duty_cycle(0),   // the deadline
+        W::set_duty_cycle(300), // the next command runs it again
+    ]);
+    let mut dir = Pin::new(&[P::set(L::High)]);
+    let mut en = Pin::new(&[
+        P::set(L::Low),
+        P::set(L::High),
+        P::set(L::Low), // the deadline: enable inactive
+        P::set(L::High),
+    ]);
+    {
+        let mut m =
+            HandpieceMotor::new(&mut pwm, &mut dir, &mut en, MotorConfig::new(500.0)).unwrap();
+        let run = hp(150.0, Direction::Forward, true);
+        m.apply(T0, &run).unwrap();
+        let ms = |t: u64| Instant::from_micros(T0.as_micros() + t * 1_000);
+        for t in 1..=6 {
+            assert!(!m.watchdog(ms(t)).unwrap(), "{t} ms");
+            assert!(m.output().enabled);
+        }
+        assert!(
+            m.watchdog(Instant::from_micros(ms(6).as_micros() + 1))
+                .unwrap()
+        );
+        assert!(!m.output().enabled && m.output().duty == 0);
+        // Already off: later calls write nothing (the mocks would see it).
+        assert!(!m.watchdog(ms(50)).unwrap());
+        m.apply(ms(50), &run).unwrap();
+        assert!(m.output().enabled);
+    }
+    pwm.done();
+    dir.done();
+    en.done();
+}
+
+#[test]
+fn a_watchdog_clock_behind_the_last_command_disables() {
+    // F9: a clock that reads earlier than the last command is not trusted.
+    let mut pwm = Pwm::new(&[
+        W::max_duty_cycle(1000),
+        W::set_duty_cycle(0),
+        W::set_duty_cycle(300),
+        W::set_duty_cycle(0),
+    ]);
+    let mut dir = Pin::new(&[P::set(L::High)]);
+    let mut en = Pin::new(&[P::set(L::Low), P::set(L::High), P::set(L::Low)]);
+    {
+        let mut m =
+            HandpieceMotor::new(&mut pwm, &mut dir, &mut en, MotorConfig::new(500.0)).unwrap();
+        m.apply(
+            Instant::from_millis(10),
+            &hp(150.0, Direction::Forward, true),
+        )
+        .unwrap();
+        assert!(m.watchdog(Instant::from_millis(9)).unwrap());
+        assert!(!m.output().enabled);
+    }
+    pwm.done();
+    dir.done();
+    en.done();
+}
+
+#[test]
+fn the_deadline_is_validated() {
+    // F14
+    use endoctl::hal::MAX_DEADLINE;
+    for d in [
+        Duration::from_micros(0),
+        Duration::from_micros(MAX_DEADLINE.as_micros() + 1),
+    ] {
+        let mut pwm = Pwm::new(&[]);
+        let mut dir = Pin::new(&[]);
+        let mut en = Pin::new(&[]);
+        let c = MotorConfig::new(500.0_f32).with_deadline(d);
+        let r = HandpieceMotor::new(&mut pwm, &mut dir, &mut en, c);
+        assert_eq!(r.unwrap_err(), MotorError::Config { field: "deadline" });
+        pwm.done();
+        dir.done();
+        en.done();
+    }
 }

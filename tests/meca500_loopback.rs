@@ -447,3 +447,63 @@ fn connect_to_a_silent_or_foreign_peer_fails_typed() {
     );
     peer.join().unwrap();
 }
+
+#[test]
+fn a_robot_that_stops_reading_never_blocks_the_tick() {
+    // F10 (issue: a tick's write has a budget): the simulator stops reading; the host streams
+    // without pausing until the socket's buffers are full. The write that no longer fits ends
+    // in `WriteStalled` with the 1 ms budget, not in the 10 s reply timeout the bring-up uses
+    // (before the budget, that write waited the reply timeout and then reported `Timeout`).
+    let sim = sim();
+    let cfg = config()
+        .with_reply_timeout(Duration::from_secs(10))
+        // The feed goes silent too: keep that check out of the way of the write budget.
+        .with_feed_timeout(Duration::from_secs(20));
+    let mut robot = Meca500::connect(sim.local_addr(), cfg)
+        .unwrap()
+        .activate()
+        .unwrap()
+        .home()
+        .unwrap();
+    sim.inject(Injection::Stall(Duration::from_secs(20)));
+    // Bounded: loopback buffers hold a few MB; a 60-byte frame per call fills them long
+    // before this count.
+    let mut error = None;
+    for _ in 0..2_000_000 {
+        if let Err(e) = robot.move_joints_vel(&[1.0; 6]) {
+            error = Some(e);
+            break;
+        }
+    }
+    let e = error.expect("the buffers never filled");
+    match e {
+        DriverError::WriteStalled {
+            budget_us,
+            written,
+            len,
+        } => {
+            assert_eq!(budget_us, 1_000);
+            assert!(written < len, "{written} of {len}");
+        }
+        other => panic!("expected WriteStalled, got {other:?}"),
+    }
+    // Latched: nothing more is written.
+    assert_latched(&mut robot, e);
+    drop(robot);
+    sim.shutdown();
+}
+
+#[test]
+fn the_tick_budget_is_validated() {
+    // F14
+    use endoctl::host::drivers::meca500::MAX_TICK_BUDGET;
+    let sim = sim();
+    for budget in [Duration::ZERO, MAX_TICK_BUDGET + Duration::from_micros(1)] {
+        assert_eq!(
+            Meca500::connect(sim.local_addr(), config().with_tick_budget(budget)).unwrap_err(),
+            DriverError::InvalidConfig,
+            "{budget:?}"
+        );
+    }
+    assert!(Meca500::connect(sim.local_addr(), config().with_tick_budget(MAX_TICK_BUDGET)).is_ok());
+}

@@ -14,7 +14,8 @@
 //!
 //! A firmware loop: `pots.read(now)` (errors are logged; `pots.last()` goes into the inputs, so
 //! a failed read ages into F1), `estop.apply(&mut inputs)`, `tick = controller.step(now,
-//! &inputs)`, `motor.apply(&tick.handpiece)` (an error there has already disabled the motor).
+//! &inputs)`, `motor.apply(now, &tick.handpiece)` (an error there has already disabled the
+//! motor), and `motor.watchdog(now)` from a timer interrupt (the command deadline).
 //! `examples/firmware-m4f` runs this loop on a Cortex-M4F under QEMU.
 
 pub mod ads131m06;
@@ -23,7 +24,7 @@ mod motor;
 mod strings;
 
 pub use estop::{ActiveLevel, EStop, EStopError};
-pub use motor::{HandpieceMotor, MotorConfig, MotorError, MotorOutput};
+pub use motor::{HandpieceMotor, MAX_DEADLINE, MotorConfig, MotorError, MotorOutput};
 pub use strings::{ChannelCalibration, StringPotConfig, StringPotError, StringPots};
 
 /// An SPI error kind, copied out of [`embedded_hal::spi::ErrorKind`] (which has no

@@ -7,6 +7,15 @@
 //! exactly (non-finite, negative or above the motor's maximum rpm): the file never rotates at a
 //! speed that was not asked for. A direction change while running goes through a stop
 //! (enable inactive, direction, duty, enable active) in the same call.
+//!
+//! # Command deadline
+//! A motor that keeps turning because the control loop stopped calling it is a file spinning in
+//! the canal with nobody in charge. Every [`HandpieceMotor::apply`] is dated (`now`, the
+//! controller's clock), and [`HandpieceMotor::watchdog`] — called from something that keeps
+//! running when the control loop does not, such as a timer interrupt or the idle loop — turns
+//! the enable pin inactive once no command has arrived for [`MotorConfig::deadline`] (default
+//! 6 ms, three 2 ms periods), or when its clock reads earlier than the last command's. Only the
+//! next `apply` runs the motor again: the deadline never restarts it by itself.
 
 use core::fmt;
 
@@ -15,6 +24,7 @@ use embedded_hal::pwm::SetDutyCycle;
 
 use crate::num::Real;
 use crate::num::to_f32;
+use crate::time::{Duration, Instant};
 use crate::workflow::{Direction, Handpiece};
 
 /// Configuration of [`HandpieceMotor`]. Build with [`MotorConfig::new`].
@@ -28,7 +38,15 @@ pub struct MotorConfig<T: Real> {
     pub forward_high: bool,
     /// Enable pin level that runs the motor (`true` = high). Default high.
     pub enable_active_high: bool,
+    /// Longest time between two [`HandpieceMotor::apply`] calls before
+    /// [`HandpieceMotor::watchdog`] disables the motor (> 0, at most [`MAX_DEADLINE`]). Default
+    /// 6 ms: three periods of the 500 Hz loop (module docs).
+    pub deadline: Duration,
 }
+
+/// Longest [`MotorConfig::deadline`] accepted: 100 ms. Beyond it a stalled control loop would
+/// leave the file turning for longer than a dentist can react.
+pub const MAX_DEADLINE: Duration = Duration::from_millis(100);
 
 impl<T: Real> MotorConfig<T> {
     /// Forward = high, enable active high.
@@ -43,7 +61,21 @@ impl<T: Real> MotorConfig<T> {
             max_rpm,
             forward_high: true,
             enable_active_high: true,
+            deadline: Duration::from_millis(6),
         }
+    }
+
+    /// Sets [`deadline`](Self::deadline).
+    ///
+    /// ```
+    /// use endoctl::Duration;
+    /// use endoctl::hal::MotorConfig;
+    /// let c = MotorConfig::new(500.0_f32).with_deadline(Duration::from_millis(10));
+    /// assert_eq!(c.deadline, Duration::from_millis(10));
+    /// ```
+    pub fn with_deadline(mut self, deadline: Duration) -> Self {
+        self.deadline = deadline;
+        self
     }
 }
 
@@ -114,6 +146,8 @@ pub struct HandpieceMotor<PWM, DIR, EN, T: Real> {
     en: EN,
     config: MotorConfig<T>,
     out: MotorOutput,
+    /// When the last command was applied; `None` before the first.
+    last_apply: Option<Instant>,
 }
 
 impl<PWM: SetDutyCycle, DIR: OutputPin, EN: OutputPin, T: Real> HandpieceMotor<PWM, DIR, EN, T> {
@@ -136,6 +170,9 @@ impl<PWM: SetDutyCycle, DIR: OutputPin, EN: OutputPin, T: Real> HandpieceMotor<P
         if !(config.max_rpm.is_finite() && config.max_rpm > T::zero()) {
             return Err(MotorError::Config { field: "max_rpm" });
         }
+        if config.deadline.as_micros() == 0 || config.deadline > MAX_DEADLINE {
+            return Err(MotorError::Config { field: "deadline" });
+        }
         let max_duty = pwm.max_duty_cycle();
         let mut m = Self {
             pwm,
@@ -148,6 +185,7 @@ impl<PWM: SetDutyCycle, DIR: OutputPin, EN: OutputPin, T: Real> HandpieceMotor<P
                 direction: Direction::Forward,
                 enabled: false,
             },
+            last_apply: None,
         };
         m.set_enable(false)?;
         m.set_duty(0)?;
@@ -155,7 +193,9 @@ impl<PWM: SetDutyCycle, DIR: OutputPin, EN: OutputPin, T: Real> HandpieceMotor<P
         Ok(m)
     }
 
-    /// Drives the motor to `cmd` (module docs). `rpm == 0` or `enabled == false` disables.
+    /// Drives the motor to `cmd` at `now` (the controller's clock; module docs). `rpm == 0` or
+    /// `enabled == false` disables. `now` starts the command deadline
+    /// ([`watchdog`](Self::watchdog)).
     ///
     /// ```
     /// use embedded_hal_mock::eh1::digital::{Mock as Pin, State, Transaction as P};
@@ -166,13 +206,15 @@ impl<PWM: SetDutyCycle, DIR: OutputPin, EN: OutputPin, T: Real> HandpieceMotor<P
     /// let mut dir = Pin::new(&[P::set(State::High)]);
     /// let mut en = Pin::new(&[P::set(State::Low), P::set(State::High)]);
     /// let mut m = HandpieceMotor::new(&mut pwm, &mut dir, &mut en, MotorConfig::new(500.0_f32))?;
-    /// let out = m.apply(&Handpiece { rpm: 150.0, direction: Direction::Forward, enabled: true })?;
+    /// let now = endoctl::Instant::from_millis(2);
+    /// let out = m.apply(now, &Handpiece { rpm: 150.0, direction: Direction::Forward, enabled: true })?;
     /// assert_eq!((out.duty, out.enabled), (300, true));
     /// drop(m);
     /// pwm.done(); dir.done(); en.done();
     /// # Ok::<(), endoctl::hal::MotorError>(())
     /// ```
-    pub fn apply(&mut self, cmd: &Handpiece<T>) -> Result<MotorOutput, MotorError> {
+    pub fn apply(&mut self, now: Instant, cmd: &Handpiece<T>) -> Result<MotorOutput, MotorError> {
+        self.last_apply = Some(now);
         let rpm = cmd.rpm;
         if !cmd.enabled || rpm == T::zero() {
             self.disable()?;
@@ -218,6 +260,43 @@ impl<PWM: SetDutyCycle, DIR: OutputPin, EN: OutputPin, T: Real> HandpieceMotor<P
         let en = self.set_enable(false);
         let duty = self.set_duty(0);
         en.and(duty)
+    }
+
+    /// The command deadline (module docs): disables the motor if it is enabled and no
+    /// [`apply`](Self::apply) came within [`MotorConfig::deadline`] before `now`, or `now` is
+    /// earlier than the last one. Returns whether it disabled the motor now. Call it from
+    /// something that runs when the control loop does not (a timer interrupt).
+    ///
+    /// ```
+    /// use embedded_hal_mock::eh1::digital::{Mock as Pin, State, Transaction as P};
+    /// use embedded_hal_mock::eh1::pwm::{Mock as Pwm, Transaction as W};
+    /// use endoctl::hal::{HandpieceMotor, MotorConfig};
+    /// use endoctl::workflow::{Direction, Handpiece};
+    /// use endoctl::Instant;
+    /// let mut pwm = Pwm::new(&[W::max_duty_cycle(1000), W::set_duty_cycle(0), W::set_duty_cycle(300), W::set_duty_cycle(0)]);
+    /// let mut dir = Pin::new(&[P::set(State::High)]);
+    /// let mut en = Pin::new(&[P::set(State::Low), P::set(State::High), P::set(State::Low)]);
+    /// let mut m = HandpieceMotor::new(&mut pwm, &mut dir, &mut en, MotorConfig::new(500.0_f32))?;
+    /// m.apply(Instant::from_millis(2), &Handpiece { rpm: 150.0, direction: Direction::Forward, enabled: true })?;
+    /// assert!(!m.watchdog(Instant::from_millis(8))?); // 6 ms: on time
+    /// assert!(m.watchdog(Instant::from_micros(8_001))?); // late: disabled
+    /// assert!(!m.output().enabled);
+    /// drop(m);
+    /// pwm.done(); dir.done(); en.done();
+    /// # Ok::<(), endoctl::hal::MotorError>(())
+    /// ```
+    pub fn watchdog(&mut self, now: Instant) -> Result<bool, MotorError> {
+        if !self.out.enabled {
+            return Ok(false);
+        }
+        let on_time = self
+            .last_apply
+            .and_then(|at| now.checked_duration_since(at))
+            .is_some_and(|age| age <= self.config.deadline);
+        if on_time {
+            return Ok(false);
+        }
+        self.disable().map(|()| true)
     }
 
     /// The outputs as last written.

@@ -60,6 +60,9 @@ use crate::meca500::protocol::{
 const POLL: Duration = Duration::from_micros(200);
 /// Longest timeout [`DriverConfig`] accepts.
 pub const MAX_TIMEOUT: Duration = Duration::from_secs(3600);
+/// Longest [`DriverConfig::tick_budget`] accepted: 100 ms, fifty 2 ms periods; a budget beyond it
+/// is no longer a tick's budget.
+pub const MAX_TICK_BUDGET: Duration = Duration::from_millis(100);
 
 /// `t + d` without overflow (`d` is at most [`MAX_TIMEOUT`] after validation).
 fn after(t: Instant, d: Duration) -> Instant {
@@ -81,11 +84,17 @@ pub struct DriverConfig {
     pub vel_timeout_s: f64,
     /// `SetMonitoringInterval` sent at connect, s (robot range 0.001–1).
     pub monitoring_interval_s: f64,
+    /// Longest time [`Meca500::move_joints_vel`] may spend writing its command, the budget of
+    /// one tick's write (0 < budget ≤ [`MAX_TICK_BUDGET`]). Choose it below the control period:
+    /// the control loop is never blocked by the robot link. A command that cannot be written
+    /// within it (the robot stopped reading and the socket's buffers are full) is
+    /// [`DriverError::WriteStalled`], latched like every fault (docs/faults.md F10).
+    pub tick_budget: Duration,
 }
 
 impl Default for DriverConfig {
     /// Connect 1 s, replies 10 s (homing a real arm takes seconds), feed 200 ms, velocity
-    /// timeout 0.05 s, monitoring every 0.01 s.
+    /// timeout 0.05 s, monitoring every 0.01 s, a tick's write 1 ms (half the 2 ms period).
     fn default() -> Self {
         Self {
             connect_timeout: Duration::from_secs(1),
@@ -93,6 +102,7 @@ impl Default for DriverConfig {
             feed_timeout: Duration::from_millis(200),
             vel_timeout_s: 0.05,
             monitoring_interval_s: 0.01,
+            tick_budget: Duration::from_millis(1),
         }
     }
 }
@@ -122,6 +132,19 @@ impl DriverConfig {
         self
     }
 
+    /// Sets [`tick_budget`](Self::tick_budget).
+    ///
+    /// ```
+    /// use std::time::Duration;
+    /// use endoctl::host::drivers::meca500::DriverConfig;
+    /// let c = DriverConfig::default().with_tick_budget(Duration::from_micros(500));
+    /// assert_eq!(c.tick_budget, Duration::from_micros(500));
+    /// ```
+    pub fn with_tick_budget(mut self, t: Duration) -> Self {
+        self.tick_budget = t;
+        self
+    }
+
     fn validate(&self) -> Result<(), DriverError> {
         let in_range = |t: f64| (0.001..=1.0).contains(&t);
         let timeout_ok = |d: Duration| !d.is_zero() && d <= MAX_TIMEOUT;
@@ -130,6 +153,8 @@ impl DriverConfig {
             && timeout_ok(self.connect_timeout)
             && timeout_ok(self.reply_timeout)
             && timeout_ok(self.feed_timeout)
+            && !self.tick_budget.is_zero()
+            && self.tick_budget <= MAX_TICK_BUDGET
         {
             Ok(())
         } else {
@@ -193,8 +218,19 @@ pub enum DriverError {
         /// Why.
         error: EncodeError,
     },
+    /// A tick's command could not be written within [`DriverConfig::tick_budget`]: the robot
+    /// stopped reading and the socket's buffers are full. Part of the frame may be on the wire,
+    /// so the link is unusable; latched (docs/faults.md F10).
+    WriteStalled {
+        /// The budget, µs.
+        budget_us: u32,
+        /// Bytes of the frame written before the budget ran out.
+        written: u16,
+        /// Length of the frame, bytes.
+        len: u16,
+    },
     /// [`DriverConfig`] out of range (timeouts must be positive and at most [`MAX_TIMEOUT`],
-    /// robot times 0.001–1 s).
+    /// robot times 0.001–1 s, the tick budget positive and at most [`MAX_TICK_BUDGET`]).
     InvalidConfig,
 }
 
@@ -236,6 +272,14 @@ impl fmt::Display for DriverError {
             Self::Paused => write!(f, "the robot's motion is paused"),
             Self::Malformed { error } => write!(f, "malformed frame from the robot: {error}"),
             Self::Encode { error } => write!(f, "command not encodable: {error}"),
+            Self::WriteStalled {
+                budget_us,
+                written,
+                len,
+            } => write!(
+                f,
+                "the robot stopped reading: {written} of {len} bytes written in the {budget_us} µs tick budget"
+            ),
             Self::InvalidConfig => write!(f, "driver configuration out of range"),
         }
     }
@@ -316,6 +360,15 @@ impl DriverState for Homed {
     const STATE: LinkState = LinkState::Homed;
 }
 
+/// Which wait a write may spend.
+#[derive(Clone, Copy)]
+enum Budget {
+    /// Up to [`DriverConfig::reply_timeout`] (bring-up).
+    Reply,
+    /// Up to [`DriverConfig::tick_budget`] (a control tick).
+    Tick,
+}
+
 struct Link {
     addr: SocketAddr,
     config: DriverConfig,
@@ -369,16 +422,30 @@ impl Link {
         }
     }
 
+    /// Writes `cmd`, waiting up to the reply timeout for the socket (bring-up commands).
     fn send(&mut self, cmd: &Command) -> Result<(), DriverError> {
+        self.send_within(cmd, Budget::Reply)
+    }
+
+    /// Writes `cmd`; while the socket's buffers are full it waits, but never longer than the
+    /// budget (module docs of [`DriverConfig::tick_budget`]).
+    fn send_within(&mut self, cmd: &Command, budget: Budget) -> Result<(), DriverError> {
         self.check()?;
         let mut buf = [0u8; MAX_FRAME + 1];
         let n = match cmd.encode(&mut buf) {
             Ok(n) => n,
             Err(error) => return Err(self.latch(DriverError::Encode { error })),
         };
-        let mut bytes = buf.get(..n).unwrap_or_default();
-        let deadline = after(Instant::now(), self.config.reply_timeout);
-        let max_iters = self.config.reply_timeout.as_micros() / POLL.as_micros() + 2;
+        let frame = buf.get(..n).unwrap_or_default();
+        let mut bytes = frame;
+        let limit = match budget {
+            Budget::Reply => self.config.reply_timeout,
+            Budget::Tick => self.config.tick_budget,
+        };
+        let start = Instant::now();
+        let deadline = after(start, limit);
+        // Bounded: each wait sleeps at most POLL, so the deadline passes within this count.
+        let max_iters = limit.as_micros() / POLL.as_micros() + 2;
         for _ in 0..max_iters {
             if bytes.is_empty() {
                 return Ok(());
@@ -387,17 +454,30 @@ impl Link {
                 Ok(0) => return Err(self.latch(DriverError::Closed)),
                 Ok(k) => bytes = bytes.get(k..).unwrap_or_default(),
                 Err(e) if e.kind() == io::ErrorKind::WouldBlock => {
-                    if Instant::now() >= deadline {
+                    let now = Instant::now();
+                    if now >= deadline {
                         break;
                     }
-                    thread::sleep(POLL);
+                    thread::sleep(POLL.min(deadline.saturating_duration_since(now)));
                 }
                 Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
                 Err(e) => return Err(self.latch(io_error(&e))),
             }
         }
-        let waited_ms = millis(self.config.reply_timeout);
-        Err(self.latch(DriverError::Timeout { waited_ms }))
+        if bytes.is_empty() {
+            return Ok(());
+        }
+        let e = match budget {
+            Budget::Reply => DriverError::Timeout {
+                waited_ms: millis(limit),
+            },
+            Budget::Tick => DriverError::WriteStalled {
+                budget_us: u32::try_from(limit.as_micros()).unwrap_or(u32::MAX),
+                written: u16::try_from(frame.len() - bytes.len()).unwrap_or(u16::MAX),
+                len: u16::try_from(frame.len()).unwrap_or(u16::MAX),
+            },
+        };
+        Err(self.latch(e))
     }
 
     /// Handles one message: updates the state, latches faults.
@@ -766,9 +846,13 @@ impl Meca500<Homed> {
     /// One control tick: handles what arrived (any fault is returned and nothing is sent), then
     /// sends `MoveJointsVel(w)` (deg/s). Call once per tick; when the calls stop, the robot
     /// ramps to zero after the velocity timeout. A non-finite `w` is refused (and latched).
+    /// Bounded in time: the reads never wait, and the write waits at most
+    /// [`DriverConfig::tick_budget`] for a full socket, then fails with
+    /// [`DriverError::WriteStalled`] (F10): the control loop is never blocked by the robot link.
     pub fn move_joints_vel(&mut self, w_deg_s: &[f64; 6]) -> Result<(), DriverError> {
         self.link.poll()?;
-        self.link.send(&Command::MoveJointsVel(*w_deg_s))
+        self.link
+            .send_within(&Command::MoveJointsVel(*w_deg_s), Budget::Tick)
     }
 
     /// `SetVelTimeout(t)` (s, 0.001–1).

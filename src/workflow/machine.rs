@@ -1,6 +1,5 @@
 //! The tick-driven workflow state machine and its audit ring.
 
-use heapless::HistoryBuf;
 use nalgebra::Vector3;
 
 use super::{
@@ -13,6 +12,61 @@ use crate::time::Instant;
 
 /// Default capacity of the audit ring.
 pub const AUDIT_CAPACITY: usize = 64;
+
+/// The audit ring: the newest `N` transitions, overwriting the oldest.
+///
+/// Hand-written rather than heapless' `HistoryBuf`: its `write` indexes its buffer with a bounds
+/// check the optimizer cannot remove, and that check was a panic path in every tick that changes
+/// the state (F15, the firmware's `panic-link-check`). Here no access can panic: the write
+/// position is kept below `N` by construction and every access goes through `get_mut` /
+/// `split_at_checked`, whose failure (only possible for `N == 0`) drops the entry.
+#[derive(Clone, Debug)]
+struct AuditRing<const N: usize> {
+    /// Slots; only the first `next` are written until the ring is `full`.
+    slots: [Transition; N],
+    /// Where the next transition goes: always `< N` (0 when `N == 0`).
+    next: usize,
+    /// Whether every slot holds a transition (then the oldest is at `next`).
+    full: bool,
+}
+
+impl<const N: usize> AuditRing<N> {
+    /// An empty ring (the slots' placeholder is never returned).
+    const fn new() -> Self {
+        const EMPTY: Transition = Transition {
+            at: Instant::ZERO,
+            from: State::Idle,
+            to: State::Idle,
+            reason: Reason::Start,
+        };
+        Self {
+            slots: [EMPTY; N],
+            next: 0,
+            full: false,
+        }
+    }
+
+    /// Records `t`, overwriting the oldest entry when full.
+    fn push(&mut self, t: Transition) {
+        if let Some(slot) = self.slots.get_mut(self.next) {
+            *slot = t;
+        }
+        let next = self.next.wrapping_add(1);
+        if next >= N {
+            self.next = 0;
+            self.full = true;
+        } else {
+            self.next = next;
+        }
+    }
+
+    /// The recorded transitions, oldest first.
+    fn oldest_first(&self) -> impl DoubleEndedIterator<Item = &Transition> + Clone {
+        let (newer, older) = self.slots.split_at_checked(self.next).unwrap_or_default();
+        let older = if self.full { older } else { &[] };
+        older.iter().chain(newer)
+    }
+}
 
 /// The surgical workflow of Fig. 12 (see the [module docs](super) for the state table and the
 /// decisions). `N` is the audit ring's capacity (the newest `N` transitions are kept).
@@ -40,7 +94,7 @@ pub struct Workflow<T: Real, const N: usize = AUDIT_CAPACITY> {
     /// Consecutive automated observations above the sustained axial-torque tier.
     over_torque: u32,
     fault: Option<Reason>,
-    audit: HistoryBuf<Transition, N>,
+    audit: AuditRing<N>,
     transitions: u32,
 }
 
@@ -74,7 +128,7 @@ impl<T: Real, const N: usize> Workflow<T, N> {
             over_lateral: 0,
             over_torque: 0,
             fault: None,
-            audit: HistoryBuf::new(),
+            audit: AuditRing::new(),
             transitions: 0,
         })
     }
@@ -91,7 +145,7 @@ impl<T: Real, const N: usize> Workflow<T, N> {
 
     /// The newest transitions, oldest first (at most `N`).
     pub fn audit(&self) -> impl Iterator<Item = &Transition> {
-        self.audit.oldest_ordered()
+        self.audit.oldest_first()
     }
 
     /// Number of transitions since construction (saturating); more than `N` means the ring
@@ -132,7 +186,7 @@ impl<T: Real, const N: usize> Workflow<T, N> {
         if from == to {
             return;
         }
-        self.audit.write(Transition {
+        self.audit.push(Transition {
             at: now,
             from,
             to,
@@ -996,5 +1050,34 @@ mod tests {
         let newest: heapless::Vec<Transition, 4> = small.audit().copied().collect();
         assert_eq!(&all[6..], &newest[..]);
         assert_eq!(newest[3].reason, Reason::OperatorReset);
+    }
+
+    // F15: the hand-written ring at its edges (capacity 0 and 1, before and after wrapping).
+    #[test]
+    fn audit_ring_edges() {
+        let tr = |k: u64| Transition {
+            at: t(k),
+            from: State::Idle,
+            to: State::Halted,
+            reason: Reason::OperatorStop,
+        };
+        let mut zero = AuditRing::<0>::new();
+        zero.push(tr(1));
+        assert_eq!(zero.oldest_first().count(), 0);
+        let mut one = AuditRing::<1>::new();
+        assert_eq!(one.oldest_first().count(), 0);
+        for k in 1..=3 {
+            one.push(tr(k));
+            let got: heapless::Vec<Transition, 2> = one.oldest_first().copied().collect();
+            assert_eq!(&got[..], &[tr(k)]);
+        }
+        let mut three = AuditRing::<3>::new();
+        for k in 1..=7 {
+            three.push(tr(k));
+            let got: heapless::Vec<u64, 3> = three.oldest_first().map(|x| x.at.as_micros()).collect();
+            let want: heapless::Vec<u64, 3> = (k.saturating_sub(2).max(1)..=k).collect();
+            assert_eq!(got, want);
+            assert_eq!(three.oldest_first().next_back().map(|x| x.at), Some(t(k)));
+        }
     }
 }

@@ -75,8 +75,9 @@
 //!
 //! # Audit ring
 //! Every state change goes through one private function (smoltcp's `set_state`) that writes a
-//! [`Transition`] (time, from, to, [`Reason`]) into a `heapless::HistoryBuf` of capacity `N`
-//! (default [`AUDIT_CAPACITY`]); read it with [`Workflow::audit`], oldest first.
+//! [`Transition`] (time, from, to, [`Reason`]) into a fixed ring of capacity `N` (default
+//! [`AUDIT_CAPACITY`]; hand-written, with no index that can panic, F15); read it with
+//! [`Workflow::audit`], oldest first.
 
 mod config;
 mod error;

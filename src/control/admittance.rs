@@ -112,16 +112,16 @@ impl<T: Real> Admittance<T> {
         params.validate()?;
         let rate_hz = check_rate("rate_hz", rate_hz)?;
         let dt = T::one() / rate_hz;
-        let two_m_over_t: Vector6<T> = Vector6::from_column_slice(&params.m) * (lit::<T>(2.0) / dt);
-        let b = Vector6::from_column_slice(&params.b);
-        let k = Vector6::from_column_slice(&params.k);
+        let two_m_over_t: Vector6<T> = Vector6::from(params.m) * (lit::<T>(2.0) / dt);
+        let b = Vector6::from(params.b);
+        let k = Vector6::from(params.k);
         let den = two_m_over_t + b;
         let alpha = (two_m_over_t - b).component_div(&den);
         let beta = -k.component_div(&den);
         Ok(Self {
             alpha,
             beta,
-            limit: Vector6::from_column_slice(&params.limit),
+            limit: Vector6::from(params.limit),
             x_prev: Vector6::zeros(),
             y_prev: Vector6::zeros(),
             dt,

@@ -110,9 +110,9 @@ impl<T: Real> Pd<T> {
         let dt = T::one() / rate_hz;
         let gamma = (-(T::two_pi() * params.derivative_cutoff_hz * dt)).exp();
         Ok(Self {
-            k_p: Vector6::from_column_slice(&params.k_p),
-            k_d: Vector6::from_column_slice(&params.k_d),
-            limit: Vector6::from_column_slice(&params.limit),
+            k_p: Vector6::from(params.k_p),
+            k_d: Vector6::from(params.k_d),
+            limit: Vector6::from(params.limit),
             gamma,
             inv_dt: rate_hz,
             e_prev: None,

@@ -305,4 +305,35 @@ pub(crate) mod tests {
             Err(ConfigError::Kinematics(_))
         ));
     }
+
+    // F14: every loop bound of the configuration has an upper limit, checked here through
+    // `Controller::new`: the limit + 1 refused, the limit accepted.
+    #[test]
+    fn loop_bounds_have_upper_limits() {
+        use crate::ptm::{MAX_ITERATIONS_LIMIT, PtmError};
+        // The PTM's Newton loop (every tick).
+        let mut c = config();
+        c.tracker.max_iterations = MAX_ITERATIONS_LIMIT;
+        assert!(Controller::new(c).is_ok());
+        c.tracker.max_iterations = MAX_ITERATIONS_LIMIT + 1;
+        assert_eq!(
+            Controller::new(c).err(),
+            Some(ConfigError::Ptm(PtmError::InvalidConfig {
+                field: "max_iterations"
+            }))
+        );
+        // The F8 speed window (a fixed ring: the window is at most SPEED_WINDOW_CAPACITY − 1
+        // samples, i.e. shorter than SPEED_WINDOW_CAPACITY periods).
+        let mut c = config();
+        let longest = c.period.as_micros() * SPEED_WINDOW_CAPACITY as u64 - 1;
+        c.speed_window = Duration::from_micros(longest);
+        assert!(Controller::new(c).is_ok());
+        c.speed_window = Duration::from_micros(longest + 1);
+        assert_eq!(
+            Controller::new(c).err(),
+            Some(ConfigError::Invalid {
+                field: "speed_window"
+            })
+        );
+    }
 }

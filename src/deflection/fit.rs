@@ -35,6 +35,11 @@ use crate::num::{lit, to_f32};
 /// unable to lower the residual.
 pub const MAX_DAMPING_TRIES: u32 = 32;
 
+/// Upper limit of [`FitOptions::max_iterations`] (F14). The fit is not part of the tick, but its
+/// work must stay bounded wherever it runs: at most 1,000 × ([`MAX_DAMPING_TRIES`] + 1) + 2 =
+/// 33,002 passes over the samples, 10 times the default cap (100).
+pub const MAX_FIT_ITERATIONS: u32 = 1_000;
+
 /// Damping cap: large enough to make any step negligible, small enough for `f32`.
 const MAX_DAMPING: f64 = 1e30;
 /// Damping floor after repeated successes (keeps μ a positive regularizer).
@@ -174,7 +179,8 @@ impl<T: Real> FitBounds<T> {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub struct FitOptions<T: Real> {
-    /// Iteration cap (one Jacobian pass each); at least 1. Default 100.
+    /// Iteration cap (one Jacobian pass each); at least 1, at most [`MAX_FIT_ITERATIONS`] (F14).
+    /// Default 100.
     pub max_iterations: u32,
     /// Stop when an accepted step lowers the residual sum of squares by less than this fraction.
     /// Default 1e-14 for `f64`, 1e-6 for `f32`.
@@ -202,7 +208,7 @@ impl<T: Real> FitOptions<T> {
     fn check(&self) -> Result<(), DeflectionError> {
         let pos = |x: T| x.is_finite() && x > T::zero();
         let bad = |field| Err(DeflectionError::InvalidOptions { field });
-        if self.max_iterations == 0 {
+        if self.max_iterations == 0 || self.max_iterations > MAX_FIT_ITERATIONS {
             return bad("max_iterations");
         }
         if !(self.cost_tolerance.is_finite() && self.cost_tolerance >= T::zero()) {
@@ -493,6 +499,25 @@ fn normal_equations<T: Real>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    // F14: the fit's loop bound: the limit + 1 refused, the limit accepted.
+    #[test]
+    fn max_iterations_has_an_upper_limit() {
+        let mut o = FitOptions::<f64>::default();
+        assert!(o.max_iterations <= MAX_FIT_ITERATIONS);
+        o.max_iterations = MAX_FIT_ITERATIONS;
+        assert_eq!(o.check(), Ok(()));
+        o.max_iterations = MAX_FIT_ITERATIONS + 1;
+        assert_eq!(
+            o.check(),
+            Err(DeflectionError::InvalidOptions {
+                field: "max_iterations"
+            })
+        );
+        let mut o = FitOptions::<f32>::default();
+        o.max_iterations = MAX_FIT_ITERATIONS + 1;
+        assert!(o.check().is_err());
+    }
 
     /// Samples of `truth` at l = 0..14 mm and two force levels, with an optional deterministic
     /// perturbation of amplitude `noise` mm.

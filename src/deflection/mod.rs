@@ -74,7 +74,8 @@ mod fit;
 
 pub use error::DeflectionError;
 pub use fit::{
-    DeflectionSample, FitBounds, FitOptions, FitReport, MAX_DAMPING_TRIES, fit, fit_with,
+    DeflectionSample, FitBounds, FitOptions, FitReport, MAX_DAMPING_TRIES, MAX_FIT_ITERATIONS, fit,
+    fit_with,
 };
 
 use nalgebra::Vector2;

@@ -30,7 +30,9 @@
 use core::f64::consts::PI;
 use core::fmt;
 
-use nalgebra::{Isometry3, Matrix3, Matrix6, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{
+    Isometry3, Matrix3, Matrix6, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6,
+};
 
 use crate::num::Real;
 use crate::num::{lit, to_f32};
@@ -447,9 +449,10 @@ pub(crate) fn frames_with<T: Real>(table: &LinkTable<T>, q: &[T; DOF]) -> Frames
 pub(crate) fn jacobian_from_frames<T: Real>(f: &Frames<T>) -> Matrix6<T> {
     let pe = f.p_flange();
     let mut j = Matrix6::<T>::zeros();
+    // Whole columns, not `fixed_rows_mut` views: no run-time view check (F15).
     for ((mut col, z), p) in j.column_iter_mut().zip(&f.z).zip(&f.p) {
-        col.fixed_rows_mut::<3>(0).copy_from(&z.cross(&(pe - p)));
-        col.fixed_rows_mut::<3>(3).copy_from(z);
+        let v = z.cross(&(pe - p));
+        col.copy_from(&Vector6::new(v.x, v.y, v.z, z.x, z.y, z.z));
     }
     j
 }

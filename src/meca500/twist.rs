@@ -284,8 +284,9 @@ impl<T: Real> TwistMapper<T> {
 
     fn flange_twist_at(&self, r_gr: &Matrix3<T>, twist_f: &Vector6<T>) -> Vector6<T> {
         let r_gf = r_gr * self.r_rf;
-        let v_f = r_gf * twist_f.fixed_rows::<3>(0);
-        let w = r_gf * twist_f.fixed_rows::<3>(3);
+        // By component, not `fixed_rows`: no run-time view check (F15).
+        let v_f = r_gf * Vector3::new(twist_f.x, twist_f.y, twist_f.z);
+        let w = r_gf * Vector3::new(twist_f.w, twist_f.a, twist_f.b);
         let d = r_gr * self.p_rf;
         let v = v_f - w.cross(&d);
         Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z)
@@ -455,8 +456,9 @@ impl<T: Real> Blocks<T> {
     /// away from zero. Replaces a 6 × 6 LU (measured: about half the cost of the whole call).
     #[inline]
     fn solve(&self, f: &Frames<T>, xi: &Vector6<T>) -> Vector6<T> {
-        let v: Vector3<T> = xi.fixed_rows::<3>(0).into_owned();
-        let w: Vector3<T> = xi.fixed_rows::<3>(3).into_owned();
+        // By component, not `fixed_rows`: no run-time view check (F15).
+        let v = Vector3::new(xi.x, xi.y, xi.z);
+        let w = Vector3::new(xi.w, xi.a, xi.b);
         let v_c = v + w.cross(&(f.p_wrist() - f.p_flange()));
         let q_arm = self.adj_a * v_c / self.det_a;
         let q_wrist = self.adj_c * (w - self.b * q_arm) / self.det_c;

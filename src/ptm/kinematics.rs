@@ -167,20 +167,29 @@ pub fn condition_number_1<T: Real>(
     let lever = geometry.lever();
     let j_s = scaled(geometry, jacobian);
     // J_s = J · diag(1, 1, 1, 1/L, 1/L, 1/L)  ⇒  J_s⁻¹ = diag(1, 1, 1, L, L, L) · J⁻¹.
-    let mut inv_s = *inverse;
-    for mut row in inv_s.fixed_rows_mut::<3>(3).row_iter_mut() {
-        row *= lever;
+    // Rows 3..6 of every column, on the column arrays with constant indices: no run-time view
+    // check (F15; nalgebra stores by columns).
+    let mut cols = inverse.data.0;
+    for col in &mut cols {
+        let [_, _, _, a, b, c] = col;
+        *a *= lever;
+        *b *= lever;
+        *c *= lever;
     }
-    one_norm(&j_s) * one_norm(&inv_s)
+    one_norm(&j_s) * one_norm(&Matrix6::from_data(ArrayStorage(cols)))
 }
 
 fn scaled<T: Real>(geometry: &Geometry<T>, jacobian: &Matrix6<T>) -> Matrix6<T> {
-    let mut j = *jacobian;
     let inv_lever = T::one() / geometry.lever();
-    for mut col in j.fixed_columns_mut::<3>(3).column_iter_mut() {
-        col *= inv_lever;
+    // Columns 3..6, on the column arrays by destructuring: no run-time view check (F15).
+    let mut cols = jacobian.data.0;
+    let [_, _, _, a, b, c] = &mut cols;
+    for col in [a, b, c] {
+        for x in col {
+            *x *= inv_lever;
+        }
     }
-    j
+    Matrix6::from_data(ArrayStorage(cols))
 }
 
 #[cfg(test)]

@@ -50,6 +50,20 @@ pub const DIVERGENCE_FACTOR: f64 = 1.0e3;
 pub const SQUARED_FORM_BELOW_MM: f64 = 0.01;
 /// Divergence: this many consecutive fresh Newton steps did not decrease the residual.
 pub const STALL_LIMIT: u32 = 4;
+/// Upper limit of [`TrackerConfig::max_iterations`](super::TrackerConfig::max_iterations),
+/// checked by its `validate` (F14): the bound of the Newton loop in every tick.
+///
+/// Why 32: the worst iteration is a fresh Newton step, one evaluation of the lengths (about 600
+/// instructions on the Cortex-M4F), a 6 × 6 matrix–vector product and a re-linearization (the
+/// Jacobian, `linalg::Lu6`'s factor and inverse, 2,495, and the condition number: the scenario's
+/// re-linearizing ticks cost about 3,000 more than the others), about 4,500 instructions in all
+/// (`docs/firmware.md`). 32 such iterations and one more re-linearization at the solution, about
+/// 150,000 instructions, plus the rest of the tick (under 8,000) stay under half of the
+/// 336,000-cycle period of a 168 MHz M4F at 500 Hz, leaving the other half for the memory wait
+/// states and the interrupts. The default (30) is below it; a warm start needs 1–3 iterations, a
+/// cold start 20 mm away about 10. Not enforced by [`Solver::solve`] itself, whose callers off
+/// the tick (the design tools) may spend more.
+pub const MAX_ITERATIONS_LIMIT: u32 = 32;
 
 /// A solved pose.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -158,7 +172,8 @@ impl<T: Real> Solver<T> {
         let lever = geometry.lever();
 
         let exact_above: T = lit(SQUARED_FORM_BELOW_MM);
-        let measured = Vector6::from_column_slice(lengths);
+        // From the array, not `from_column_slice`: that one checks the slice's length at run time.
+        let measured = Vector6::from(*lengths);
         let squared = measured.component_mul(&measured);
         let half_inv = measured.map(|l| T::one() / (l + l));
         let mut pose = *guess;
@@ -281,8 +296,9 @@ fn within<T: Real>(a: &Isometry3<T>, b: &Isometry3<T>, lever: T, radius: T) -> b
 
 /// Applies a step (δt, ω) with the left rotation increment, scaled to the step bounds.
 fn retract<T: Real>(pose: &Isometry3<T>, step: &Vector6<T>, max_mm: T, max_rad: T) -> Isometry3<T> {
-    let dt: Vector3<T> = step.fixed_rows::<3>(0).into_owned();
-    let w: Vector3<T> = step.fixed_rows::<3>(3).into_owned();
+    // By component, not `fixed_rows`: no run-time view check (F15).
+    let dt = Vector3::new(step.x, step.y, step.z);
+    let w = Vector3::new(step.w, step.a, step.b);
     // Compare squared norms: the square roots are needed only when a bound is hit.
     let mut s = T::one();
     let nt2 = dt.norm_squared();
@@ -302,4 +318,32 @@ fn retract<T: Real>(pose: &Isometry3<T>, step: &Vector6<T>, max_mm: T, max_rad: 
         Translation3::from(pose.translation.vector + dt * s),
         rotation,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ptm::TrackerConfig;
+
+    // F14: the Newton loop's bound, the tick's one configured loop bound: the limit + 1
+    // refused, the limit accepted.
+    #[test]
+    fn max_iterations_has_an_upper_limit() {
+        let mut c = TrackerConfig::<f64>::default();
+        assert!(c.max_iterations <= MAX_ITERATIONS_LIMIT);
+        c.max_iterations = MAX_ITERATIONS_LIMIT;
+        assert_eq!(c.validate(), Ok(()));
+        c.max_iterations = MAX_ITERATIONS_LIMIT + 1;
+        assert_eq!(
+            c.validate(),
+            Err(PtmError::InvalidConfig {
+                field: "max_iterations"
+            })
+        );
+        c.max_iterations = u32::MAX;
+        assert!(c.validate().is_err());
+        let mut c = TrackerConfig::<f32>::default();
+        c.max_iterations = MAX_ITERATIONS_LIMIT + 1;
+        assert!(c.validate().is_err());
+    }
 }

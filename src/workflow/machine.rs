@@ -1074,7 +1074,8 @@ mod tests {
         let mut three = AuditRing::<3>::new();
         for k in 1..=7 {
             three.push(tr(k));
-            let got: heapless::Vec<u64, 3> = three.oldest_first().map(|x| x.at.as_micros()).collect();
+            let got: heapless::Vec<u64, 3> =
+                three.oldest_first().map(|x| x.at.as_micros()).collect();
             let want: heapless::Vec<u64, 3> = (k.saturating_sub(2).max(1)..=k).collect();
             assert_eq!(got, want);
             assert_eq!(three.oldest_first().next_back().map(|x| x.at), Some(t(k)));

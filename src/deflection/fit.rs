@@ -514,8 +514,10 @@ mod tests {
                 field: "max_iterations"
             })
         );
-        let mut o = FitOptions::<f32>::default();
-        o.max_iterations = MAX_FIT_ITERATIONS + 1;
+        let o = FitOptions::<f32> {
+            max_iterations: MAX_FIT_ITERATIONS + 1,
+            ..Default::default()
+        };
         assert!(o.check().is_err());
     }
 

@@ -342,8 +342,10 @@ mod tests {
         );
         c.max_iterations = u32::MAX;
         assert!(c.validate().is_err());
-        let mut c = TrackerConfig::<f32>::default();
-        c.max_iterations = MAX_ITERATIONS_LIMIT + 1;
+        let c = TrackerConfig::<f32> {
+            max_iterations: MAX_ITERATIONS_LIMIT + 1,
+            ..Default::default()
+        };
         assert!(c.validate().is_err());
     }
 }

@@ -31,7 +31,8 @@ pub struct TrackerConfig<T: Real> {
     /// 1e-4 mm for `f32`, whose rounding floor on 40–60 mm lengths is about 1e-5 mm.
     pub tolerance: T,
     /// Newton–Raphson iteration cap per update (bounded work). Default 30: a warm start needs 1–3,
-    /// a cold start 20 mm away needs up to about 10. At most [`MAX_ITERATIONS_LIMIT`](super::MAX_ITERATIONS_LIMIT) (F14).
+    /// a cold start 20 mm away needs up to about 10. At most
+    /// [`MAX_ITERATIONS_LIMIT`](super::MAX_ITERATIONS_LIMIT) (F14).
     pub max_iterations: u32,
     /// Largest accepted 1-norm condition number of the scaled Jacobian (see
     /// [`kinematics`](super::kinematics)); the paper: 1000.

@@ -107,6 +107,12 @@ impl Arm {
         self.model.step(&self.held, dt);
     }
 
+    /// Joint `joint` (0-based) seizes from now on, whatever the command (an injected F11
+    /// fault); an index ≥ 6 does nothing.
+    pub fn seize(&mut self, joint: usize) {
+        self.model.seize(joint);
+    }
+
     /// True joints, rad.
     pub fn joints(&self) -> [f64; DOF] {
         self.model.joints()

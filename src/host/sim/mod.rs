@@ -36,7 +36,10 @@
 
 pub mod alignment;
 pub mod arm;
+pub mod campaign;
 pub mod canal;
+pub mod inject;
+pub mod monitor;
 pub mod patient;
 pub mod sensors;
 pub mod surgery;

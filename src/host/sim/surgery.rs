@@ -32,6 +32,7 @@ use std::vec::Vec;
 use nalgebra::{Isometry3, Vector3};
 
 use super::arm::{Arm, ArmConfig};
+use super::inject::{Fired, Injection, Injector, KindSet};
 use super::canal::{Canal, CanalSpec, ContactConfig, FileSpec, PROTAPER};
 use super::patient::{Jerk, Motion};
 use super::sensors::{FtSensor, FtSensorConfig, PtmSensor, PtmSensorConfig, Slack};
@@ -46,7 +47,7 @@ use crate::meca500::flange_pose;
 use crate::ptm::Geometry;
 use crate::time::Instant;
 use crate::workflow::{Direction, Event, Reason, State};
-use crate::{ConfigError, Controller, ControllerConfig, Inputs, Sample, WrenchSample};
+use crate::{ConfigError, Controller, ControllerConfig, Inputs, Sample, Tick, WrenchSample};
 
 /// Controller period, µs.
 pub const TICK_US: u64 = 2_000;
@@ -103,6 +104,9 @@ pub struct SurgeryConfig {
     pub record_every: u32,
     /// Initial misalignment the dentist corrects in Idle (in {P0}), mm. Default (1.0, −0.8, −2.0).
     pub initial_offset_mm: Vector3<f64>,
+    /// Faults to inject ([`inject`](super::inject)). Default none: the run is then exactly the
+    /// fault-free procedure.
+    pub injections: Vec<Injection>,
 }
 
 impl SurgeryConfig {
@@ -134,6 +138,7 @@ impl SurgeryConfig {
             max_time_s: 1200.0,
             record_every: 10,
             initial_offset_mm: Vector3::new(1.0, -0.8, -2.0),
+            injections: Vec::new(),
         }
     }
 }
@@ -284,6 +289,33 @@ pub struct Progress {
     pub torque_z_nmm: f64,
 }
 
+/// What one tick did, for an independent monitor ([`monitor`](super::monitor)): the
+/// controller's [`Tick`] and the plant's truth around it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TickView {
+    /// Tick index in the run (0-based).
+    pub tick: u64,
+    /// Simulated (true) time of the tick, s.
+    pub t_s: f64,
+    /// The workflow state before the tick.
+    pub before: State,
+    /// The controller's output, or `None` when the controller was not stepped this tick (an
+    /// injected overrun: no command reached the arm).
+    pub out: Option<Tick<f64>>,
+    /// The reason of the last state change in this tick, if the state changed.
+    pub reason: Option<Reason>,
+    /// True lateral contact force on the file, N (what the F/T sensor measured this tick).
+    pub true_lateral_force_n: f64,
+    /// True τ_z of the contact on the file, N·mm.
+    pub true_torque_z_nmm: f64,
+    /// True depth of the file tip below the orifice, mm.
+    pub tip_depth_mm: f64,
+    /// The working length, mm.
+    pub working_length_mm: f64,
+    /// The injected fault kinds active this tick.
+    pub active: KindSet,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Phase {
     /// The hand guides the file to the entrance; `aligned_since` when within tolerance;
@@ -336,6 +368,13 @@ pub struct Surgery {
     volume_before: f64,
     last_tip: f64,
     prev_file_in_canal: Option<Isometry3<f64>>,
+    injector: Injector,
+    jerks: Vec<super::patient::Jerk>,
+    /// When the workflow entered its current state, s.
+    entered_s: f64,
+    last_tick: Option<Tick<f64>>,
+    view: Option<TickView>,
+    fired: Vec<Fired>,
 }
 
 impl Surgery {
@@ -405,6 +444,12 @@ impl Surgery {
             volume_before,
             last_tip: 0.0,
             prev_file_in_canal: None,
+            injector: Injector::new(config.injections.clone()),
+            jerks: config.jerks.clone(),
+            entered_s: 0.0,
+            last_tick: None,
+            view: None,
+            fired: Vec::new(),
             config,
         })
     }
@@ -447,6 +492,21 @@ impl Surgery {
     /// Audit log so far.
     pub fn audit(&self) -> &[AuditEntry] {
         &self.audit
+    }
+
+    /// The last tick, for a monitor (`None` before the first).
+    pub fn view(&self) -> Option<&TickView> {
+        self.view.as_ref()
+    }
+
+    /// The injections that fired so far, in order.
+    pub fn fired(&self) -> &[Fired] {
+        &self.fired
+    }
+
+    /// The working length, mm.
+    pub fn working_length_mm(&self) -> f64 {
+        self.config.working_length_mm
     }
 
     /// Whether the run is over.
@@ -495,14 +555,26 @@ impl Surgery {
             return;
         }
         let t = self.time_s();
-        let now = Instant::from_micros(self.ticks * TICK_US);
+        let tick_no = self.ticks;
+        let before = self.state;
+        if !self.injector.is_empty() {
+            let fired = self.injector.fire(tick_no, t, before, self.entered_s);
+            for f in &fired {
+                self.jerks.extend(self.injector.jerks(f.tick, t));
+                if let Some(j) = self.injector.seize(f.tick) {
+                    self.arm.seize(j);
+                }
+            }
+            self.fired.extend(fired);
+        }
+        let now = Instant::from_micros(self.injector.clock_us(self.ticks * TICK_US));
         let fr = frames();
         let file = self.file_spec();
         // True poses.
         let q = self.arm.joints();
         let g_r = flange_pose(&q);
         let g_f = g_r * fr.file_in_flange;
-        let offset = self.motion.offset_with(t, &self.config.jerks);
+        let offset = self.motion.offset_with(t, &self.jerks);
         let g_p = canal_at_start() * offset;
         let p_f = g_p.inverse() * g_f;
         let twist_rpm = match self.prev_file_in_canal {
@@ -513,7 +585,10 @@ impl Surgery {
             None => 0.0,
         };
         self.prev_file_in_canal = Some(p_f);
-        let contact = self.canal.contact(&file, &p_f, self.rpm + twist_rpm);
+        let mut contact = self.canal.contact(&file, &p_f, self.rpm + twist_rpm);
+        if !self.injector.is_empty() {
+            contact.wrench.torque.z += self.injector.torque_spike(tick_no, contact.wrench.torque.z);
+        }
         // The dentist's hand.
         let hand = match self.phase {
             Phase::Guide { .. } => hand_wrench(&p_f, 0.0),
@@ -529,34 +604,72 @@ impl Surgery {
         let raw = self.ft.read(&on_tool_s, &r_gs, &mut self.noise);
         let b_a = (g_r * fr.base_in_flange).inverse() * g_p * canal_in_anchor().inverse();
         let lengths = self.geometry.string_lengths(&b_a);
-        let strings = self.ptm.read(&lengths, t, &mut self.noise);
+        let mut strings = self.ptm.read(&lengths, t, &mut self.noise);
         let q_meas = self.arm.measure(&mut self.noise);
-        let event = self.script_event(t, &contact, &p_f);
+        let scripted = self.script_event(t, &contact, &p_f);
+        let mut wrench = WrenchSample {
+            raw,
+            at: now,
+            saturated: self.ft.saturated(),
+            fault: false,
+        };
+        let mut joints = Some(Sample {
+            value: q_meas,
+            at: now,
+        });
+        let mut event = scripted;
+        let mut robot_fault = false;
+        let mut run_controller = true;
+        if !self.injector.is_empty() {
+            self.injector.strings(tick_no, &mut strings);
+            self.injector.wrench(tick_no, &mut wrench);
+            joints = self.injector.joints(tick_no, joints);
+            robot_fault = self.injector.robot_fault(tick_no);
+            event = self.injector.event(tick_no, before, scripted);
+            run_controller = self.last_tick.is_none() || !self.injector.skip_controller(tick_no);
+            if !run_controller && scripted.is_some() {
+                // The late loop misses the dentist's event: the dentist sends it again.
+                self.pending_event = scripted;
+            }
+        }
         let inputs = Inputs {
             strings: Some(Sample {
                 value: strings,
                 at: now,
             }),
-            wrench: Some(WrenchSample {
-                raw,
-                at: now,
-                saturated: self.ft.saturated(),
-                fault: false,
-            }),
-            joints: Some(Sample {
-                value: q_meas,
-                at: now,
-            }),
-            robot_fault: false,
+            wrench: Some(wrench),
+            joints,
+            robot_fault,
             event,
             estop: false,
         };
-        let tick = self.controller.step(now, &inputs);
-        if event == Some(Event::Register) && self.controller.tracker().registered_pose().is_some() {
+        let stepped = if run_controller {
+            Some(self.controller.step(now, &inputs))
+        } else {
+            None
+        };
+        let Some(tick) = stepped.or(self.last_tick) else {
+            return;
+        };
+        self.last_tick = Some(tick);
+        if stepped.is_some()
+            && event == Some(Event::Register)
+            && self.controller.tracker().registered_pose().is_some()
+        {
             self.registered_true = Some(b_a);
         }
         // Plant.
-        self.arm.command(Some(tick.joint_velocities_rad_s));
+        if stepped.is_none() || !self.injector.link_up(tick_no) {
+            self.arm.command(None);
+        } else {
+            let gain = self.injector.arm_gain(tick_no);
+            if gain == 1.0 {
+                self.arm.command(Some(tick.joint_velocities_rad_s));
+            } else {
+                self.arm
+                    .command(Some(tick.joint_velocities_rad_s.map(|x| x * gain)));
+            }
+        }
         let target = if tick.handpiece.enabled {
             match tick.handpiece.direction {
                 Direction::Forward => tick.handpiece.rpm,
@@ -576,7 +689,27 @@ impl Surgery {
         // Bookkeeping.
         let previous = self.state;
         self.state = tick.state;
+        if self.state != previous {
+            self.entered_s = t;
+        }
+        let audit_before = self.audit.len();
         self.collect_audit();
+        self.view = Some(TickView {
+            tick: tick_no,
+            t_s: t,
+            before,
+            out: stepped,
+            reason: if self.audit.len() > audit_before {
+                self.audit.last().map(|a| a.reason)
+            } else {
+                None
+            },
+            true_lateral_force_n: contact.lateral_force_n,
+            true_torque_z_nmm: contact.wrench.torque.z,
+            tip_depth_mm: contact.tip_depth_mm,
+            working_length_mm: self.config.working_length_mm,
+            active: self.injector.active(tick_no),
+        });
         let alignment = match self.registered_true {
             Some(p_d) => self.controller.depth_and_alignment(&b_a, &p_d).1,
             None => 0.0,

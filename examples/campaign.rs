@@ -15,6 +15,7 @@
 //!   `--json` one JSON object instead (`runs`, `runs_clean`, `runs_clean_succeeded`,
 //!   `faults_injected`, `by_kind`, `violations`, `max_tip_overshoot_mm`, `wall_time_s`, …).
 //! - exit code 1 when any invariant was violated (or a run could not be built).
+//! - `--json-out FILE`: the JSON object to a file as well (with the table on stdout).
 //! - `--first R --runs 1` reruns one run of a campaign (the seed and the run index of a
 //!   violation reproduce it exactly).
 
@@ -52,6 +53,9 @@ struct Args {
     /// Print one JSON object instead of the table.
     #[arg(long)]
     json: bool,
+    /// Also write the JSON object to this file (with the table on stdout).
+    #[arg(long, value_name = "FILE")]
+    json_out: Option<std::path::PathBuf>,
     /// Worker threads (0: one per core).
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -110,6 +114,7 @@ struct Json {
     violations: Vec<ViolationJson>,
     errors: Vec<String>,
     max_tip_overshoot_mm: f64,
+    max_tip_overshoot_halted_mm: Option<f64>,
     sim_time_s: f64,
     wall_time_s: f64,
     threads: usize,
@@ -158,8 +163,13 @@ fn table(r: &CampaignReport, reports: &[RunReport], args: &Args, wall_s: f64) ->
     );
     let _ = writeln!(
         s,
-        "  clean runs {} (succeeded {}), faults injected {}, max true tip overshoot {:.3} mm",
-        r.runs_clean, r.runs_clean_succeeded, r.faults_injected, r.max_tip_overshoot_mm
+        "  clean runs {} (succeeded {}), faults injected {}, max true tip overshoot {:.3} mm \
+         (in Halted, patient motion only: {:.3} mm)",
+        r.runs_clean,
+        r.runs_clean_succeeded,
+        r.faults_injected,
+        r.max_tip_overshoot_mm,
+        r.max_tip_overshoot_halted_mm
     );
     let _ = writeln!(
         s,
@@ -197,8 +207,9 @@ fn table(r: &CampaignReport, reports: &[RunReport], args: &Args, wall_s: f64) ->
                 .collect();
             let _ = writeln!(
                 s,
-                "  run {:>5}: {:?} {:?} overshoot {:.3} [{}]",
+                "  run {:>5} (surgery seed {}): {:?} {:?} overshoot {:.3} [{}]",
                 rr.run,
+                rr.surgery_seed,
                 rr.final_state,
                 rr.reason,
                 rr.max_tip_overshoot_mm,
@@ -258,7 +269,7 @@ fn main() -> Result<ExitCode, Box<dyn Error>> {
         }
     }
     let report = CampaignReport::aggregate(&reports, errors);
-    if args.json {
+    {
         let mut final_states = BTreeMap::new();
         for r in &reports {
             *final_states
@@ -287,13 +298,23 @@ fn main() -> Result<ExitCode, Box<dyn Error>> {
                 .map(|(run, e)| format!("run {run}: {e}"))
                 .collect(),
             max_tip_overshoot_mm: round(report.max_tip_overshoot_mm, 4),
+            max_tip_overshoot_halted_mm: report
+                .max_tip_overshoot_halted_mm
+                .is_finite()
+                .then(|| round(report.max_tip_overshoot_halted_mm, 4)),
             sim_time_s: round(reports.iter().map(|r| r.sim_time_s).sum(), 1),
             wall_time_s: round(wall_s, 2),
             threads,
         };
-        println!("{}", serde_json::to_string(&json)?);
-    } else {
-        print!("{}", table(&report, &reports, &args, wall_s));
+        let text = serde_json::to_string(&json)?;
+        if let Some(path) = &args.json_out {
+            std::fs::write(path, format!("{text}\n"))?;
+        }
+        if args.json {
+            println!("{text}");
+        } else {
+            print!("{}", table(&report, &reports, &args, wall_s));
+        }
     }
     // Every kind of the catalogue has a name in the table.
     debug_assert!(endoctl::host::sim::inject::KINDS.iter().all(|k: &FaultKind| !k.name().is_empty()));

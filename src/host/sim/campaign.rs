@@ -67,8 +67,11 @@ pub struct RunReport {
     pub final_state: State,
     /// The latched reason if it ended in Halted or Troubleshooting.
     pub reason: Option<Reason>,
-    /// Largest true tip depth beyond the working length, mm (≤ 0: never beyond).
+    /// Largest true tip depth beyond the working length outside Halted, mm (≤ 0: never
+    /// beyond).
     pub max_tip_overshoot_mm: f64,
+    /// The same while Halted (the patient's motion only), mm (−∞: never Halted).
+    pub max_tip_overshoot_halted_mm: f64,
     /// Invariant violations (the first of each invariant).
     pub violations: Vec<Violation>,
     /// Ticks run.
@@ -156,6 +159,7 @@ pub fn run_with(seed: u64, run: u64, config: SurgeryConfig) -> Result<RunReport,
         final_state: summary.final_state,
         reason: summary.fault,
         max_tip_overshoot_mm: monitor.max_overshoot_mm(),
+        max_tip_overshoot_halted_mm: monitor.max_overshoot_halted_mm(),
         violations: monitor.violations().to_vec(),
         ticks: summary.ticks,
         sim_time_s: summary.sim_time_s,
@@ -209,8 +213,11 @@ pub struct CampaignReport {
     pub by_kind: Vec<KindReport>,
     /// Every violation.
     pub violations: Vec<Violation>,
-    /// Largest true tip depth beyond the working length over all runs, mm (≤ 0: never beyond).
+    /// Largest true tip depth beyond the working length over all runs, outside Halted, mm (≤ 0:
+    /// never beyond).
     pub max_tip_overshoot_mm: f64,
+    /// The same while Halted, mm (I4 does not apply there).
+    pub max_tip_overshoot_halted_mm: f64,
     /// Runs that could not be built, with the error.
     pub errors: Vec<(u64, String)>,
 }
@@ -272,6 +279,10 @@ impl CampaignReport {
             max_tip_overshoot_mm: reports
                 .iter()
                 .map(|r| r.max_tip_overshoot_mm)
+                .fold(f64::NEG_INFINITY, f64::max),
+            max_tip_overshoot_halted_mm: reports
+                .iter()
+                .map(|r| r.max_tip_overshoot_halted_mm)
                 .fold(f64::NEG_INFINITY, f64::max),
             errors,
         }

@@ -142,7 +142,9 @@ impl FaultKind {
             Self::WrenchAbsurd => &[F::F6, F::F7],
             Self::JointsFrozen => &[F::F1, F::F10, F::F11],
             Self::RobotError | Self::LinkLost => &[F::F10],
-            Self::JointSeize => &[F::F11],
+            // The arm not following shows as a following error (F11) or, when the patient moves
+            // away first, as a tracking error (F8).
+            Self::JointSeize => &[F::F11, F::F8],
             Self::PatientJerk => &[F::F8, F::F7, F::F4, F::F12],
             Self::TorqueSpike => &[F::F7],
             Self::ClockJump | Self::Overrun => &[F::F9],
@@ -151,11 +153,20 @@ impl FaultKind {
         }
     }
 
-    /// Workflow reasons that are not faults but answer this kind as well (a torque spike in
-    /// Cleaning & Shaping is answered by a Reverse, [`Reason::TorqueThreshold`]).
+    /// Workflow reasons that answer this kind besides those of [`answers`](Self::answers): a
+    /// torque spike in Cleaning & Shaping is answered by a Reverse ([`Reason::TorqueThreshold`]);
+    /// refused strings of any kind end in HRC through [`Reason::PtmFault`] or
+    /// [`Reason::TrackingLost`] (docs/faults.md F2–F5); a stale F/T sample halts through the
+    /// Hold's [`Reason::SensorFault`] (F1).
     pub const fn answer_reasons(self) -> &'static [Reason] {
         match self {
             Self::TorqueSpike => &[Reason::TorqueThreshold],
+            Self::StringSlack
+            | Self::StringSnag
+            | Self::StringNan
+            | Self::StringOutOfRange
+            | Self::StringGlitch => &[Reason::PtmFault, Reason::TrackingLost],
+            Self::WrenchStale => &[Reason::SensorFault],
             _ => &[],
         }
     }

@@ -19,7 +19,10 @@
 //!   [`S2_SUSTAINED_TICKS`] ticks in a row) by the end of its window. The true values are
 //!   compared with the thresholds plus the F/T measurement tolerance ([`FT_TOLERANCE_N`],
 //!   [`FT_TOLERANCE_NMM`]): the controller can only see the measurement.
-//! - **I4** the true file tip never goes beyond the working length + [`TIP_MARGIN_MM`].
+//! - **I4** the true file tip never goes beyond the working length + [`TIP_MARGIN_MM`] while
+//!   the controller has the arm, i.e. in every state but Halted (the arm stands still there;
+//!   the patient's own motion can still move the tooth onto the file, reported separately as
+//!   [`Monitor::max_overshoot_halted_mm`]).
 //! - **I5** no run ends in an automated state: it ends in Idle after success, or Halted or
 //!   Troubleshooting with the latched reason matching an injected fault
 //!   ([`FaultKind::answers`]).
@@ -124,6 +127,7 @@ pub struct Monitor {
     /// The F/T sample was corrupted by an injection during the current sustained window.
     corrupted_in_window: bool,
     max_overshoot_mm: f64,
+    max_overshoot_halted_mm: f64,
     last_tick: u64,
 }
 
@@ -148,6 +152,7 @@ impl Monitor {
             over_torque: 0,
             corrupted_in_window: false,
             max_overshoot_mm: f64::NEG_INFINITY,
+            max_overshoot_halted_mm: f64::NEG_INFINITY,
             last_tick: 0,
         }
     }
@@ -168,6 +173,12 @@ impl Monitor {
         self.max_overshoot_mm
     }
 
+    /// Largest true tip depth beyond the working length while Halted, mm (I4 does not apply
+    /// there; −∞ if never Halted).
+    pub fn max_overshoot_halted_mm(&self) -> f64 {
+        self.max_overshoot_halted_mm
+    }
+
     fn violate(&mut self, tick: u64, invariant: Invariant, detail: impl FnOnce() -> String) {
         if let Some(c) = self.counts.get_mut(invariant.index()) {
             *c += 1;
@@ -186,8 +197,15 @@ impl Monitor {
     /// Checks one tick (I1–I4).
     pub fn observe(&mut self, v: &TickView) {
         self.last_tick = v.tick;
-        // I4 on every tick, the controller stepped or not.
+        // I4 on every tick the controller has the arm (not in Halted: the arm stands still
+        // there, and only the patient's own motion can move the tip), stepped or not.
         let over = v.tip_depth_mm - v.working_length_mm;
+        if v.before == State::Halted {
+            if over > self.max_overshoot_halted_mm {
+                self.max_overshoot_halted_mm = over;
+            }
+            return self.observe_command(v);
+        }
         if over > self.max_overshoot_mm {
             self.max_overshoot_mm = over;
         }
@@ -199,6 +217,11 @@ impl Monitor {
                 )
             });
         }
+        self.observe_command(v);
+    }
+
+    /// I1–I3 on the tick's command.
+    fn observe_command(&mut self, v: &TickView) {
         let Some(out) = v.out else {
             return;
         };

@@ -2,7 +2,8 @@
 //! ([`inject::plan`]) and the independent [`Monitor`] gives a [`RunReport`]; many reports give a
 //! [`CampaignReport`] with the figures per fault kind. docs/campaign.md defines the terms.
 //!
-//! **Answered.** An injection that fired at tick t₀ is answered at the first tick t ≥ t₀ whose
+//! **Answered.** An injection that fired at tick t₀ is answered at the first tick t ≥ t₀, while
+//! it is active or within [`ANSWER_GRACE_TICKS`] after it ended, whose
 //! `Tick::faults` contains one of the kind's answers ([`FaultKind::answers`]), or in which the
 //! workflow changes state with a reason whose fault ([`Fault::of_reason`](crate::Fault::of_reason))
 //! is one of them or which is one of the kind's answer reasons
@@ -107,7 +108,8 @@ pub fn run_with(seed: u64, run: u64, config: SurgeryConfig) -> Result<RunReport,
         let fired = s.fired();
         answered.resize(fired.len(), None);
         for (f, a) in fired.iter().zip(answered.iter_mut()) {
-            if a.is_none() && v.tick >= f.tick && answers(f, &v) {
+            if a.is_none() && v.tick >= f.tick && within_answer_window(f, v.tick) && answers(f, &v)
+            {
                 *a = Some(v.tick - f.tick);
             }
         }
@@ -164,6 +166,17 @@ pub fn run_with(seed: u64, run: u64, config: SurgeryConfig) -> Result<RunReport,
         ticks: summary.ticks,
         sim_time_s: summary.sim_time_s,
     })
+}
+
+/// Ticks after an injection has ended during which an answer still counts (1 s).
+pub const ANSWER_GRACE_TICKS: u64 = 500;
+
+/// Whether tick `tick` is within the answer window of `f`: while it is active or up to
+/// [`ANSWER_GRACE_TICKS`] after it ended.
+fn within_answer_window(f: &Fired, tick: u64) -> bool {
+    let active_ticks = (f.injection.duration_s / 0.002).ceil().max(1.0);
+    let since = tick.saturating_sub(f.tick) as f64;
+    since < active_ticks + ANSWER_GRACE_TICKS as f64
 }
 
 /// Whether the tick `v` answers the fired injection `f` (module docs).

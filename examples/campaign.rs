@@ -317,7 +317,11 @@ fn main() -> Result<ExitCode, Box<dyn Error>> {
         }
     }
     // Every kind of the catalogue has a name in the table.
-    debug_assert!(endoctl::host::sim::inject::KINDS.iter().all(|k: &FaultKind| !k.name().is_empty()));
+    debug_assert!(
+        endoctl::host::sim::inject::KINDS
+            .iter()
+            .all(|k: &FaultKind| !k.name().is_empty())
+    );
     Ok(if report.passed() {
         ExitCode::SUCCESS
     } else {

@@ -23,7 +23,11 @@ fn a_small_campaign_has_no_violation() {
     assert_eq!(agg.runs, 10);
     assert!(agg.faults_injected >= 5, "{}", agg.faults_injected);
     // F12: the true tip stays within the working length + 0.1 mm.
-    assert!(agg.max_tip_overshoot_mm <= 0.1, "{}", agg.max_tip_overshoot_mm);
+    assert!(
+        agg.max_tip_overshoot_mm <= 0.1,
+        "{}",
+        agg.max_tip_overshoot_mm
+    );
     for r in &reports {
         assert!(
             matches!(
@@ -173,4 +177,25 @@ fn the_monitor_flags_a_command_in_halted_and_an_overshoot() {
     );
     // The kinds' answers name real faults of the table.
     assert!(FaultKind::TorqueSpike.answers().contains(&Fault::F7));
+}
+
+// F8, open (docs/campaign.md, Findings 1): run 16 of the seed-1 campaign has no fault that fires
+// (its plan's clock jump comes after the end) and halts on PatientSpeed at 56.2 s: the true patient
+// speed peaks at 2.24 mm/s (Table VI motion), the controller's estimate has about 0.14 mm/s of
+// noise from the strings, and 2.5 mm/s is 1.8σ away. Left failing until the speed estimate's
+// owner decides; run with `--ignored`.
+#[test]
+#[ignore = "open: S3 speed estimate noise halts clean runs (docs/campaign.md, Findings 1)"]
+fn a_clean_run_is_not_halted_by_estimate_noise() {
+    let r = campaign::run(1, 16).expect("builds");
+    assert!(r.violations.is_empty(), "{:#?}", r.violations);
+}
+
+// F3/F4 read as F8, open (issue 14 gap a; docs/campaign.md, Findings 2): run 162 of the seed-1
+// campaign halts on PatientSpeed after a one-sample string glitch in Cleaning & Shaping.
+#[test]
+#[ignore = "open: a one-sample string glitch reads as patient speed (gap a)"]
+fn a_string_glitch_is_not_patient_motion() {
+    let r = campaign::run(1, 162).expect("builds");
+    assert!(r.violations.is_empty(), "{:#?}", r.violations);
 }

@@ -694,15 +694,17 @@ impl Injector {
 
     /// Whether the controller is skipped this tick (an overrun: the loop is late).
     pub fn skip_controller(&self, tick: u64) -> bool {
-        self.slots.iter().any(|s| match (s.injection.kind, s.fired) {
-            (FaultKind::Overrun, Some(at)) if tick >= at => {
-                let period = s.injection.magnitude.max(1.0) as u64 + 1;
-                let k = tick - at;
-                // `gap` skipped ticks, then one late tick, `channel` times.
-                k < period * s.injection.channel as u64 && k % period != period - 1
-            }
-            _ => false,
-        })
+        self.slots
+            .iter()
+            .any(|s| match (s.injection.kind, s.fired) {
+                (FaultKind::Overrun, Some(at)) if tick >= at => {
+                    let period = s.injection.magnitude.max(1.0) as u64 + 1;
+                    let k = tick - at;
+                    // `gap` skipped ticks, then one late tick, `channel` times.
+                    k < period * s.injection.channel as u64 && k % period != period - 1
+                }
+                _ => false,
+            })
     }
 
     /// Whether the arm receives this tick's command (not while the link is lost).
@@ -787,7 +789,9 @@ mod tests {
         let skipped: Vec<bool> = (10..20).map(|t| inj.skip_controller(t)).collect();
         assert_eq!(
             skipped,
-            [true, true, true, false, true, true, true, false, false, false]
+            [
+                true, true, true, false, true, true, true, false, false, false
+            ]
         );
     }
 

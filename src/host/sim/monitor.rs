@@ -230,7 +230,10 @@ impl Monitor {
         for (i, (q, l)) in qd.iter().zip(self.limits_rad_s).enumerate() {
             if !(q.is_finite() && q.abs() <= l * (1.0 + SPEED_TOLERANCE)) {
                 self.violate(v.tick, Invariant::I1, || {
-                    format!("joint {} command {q} rad/s beyond the R3 limit {l:.4}", i + 1)
+                    format!(
+                        "joint {} command {q} rad/s beyond the R3 limit {l:.4}",
+                        i + 1
+                    )
                 });
             }
         }
@@ -239,10 +242,8 @@ impl Monitor {
         // I2.
         let halting_fault = HALTING.iter().any(|f| out.faults.contains(*f));
         let halting_injection = v.active.iter().any(FaultKind::halts_at_once);
-        let no_motion = out.state == State::Halted
-            || out.telemetry.hold
-            || halting_fault
-            || halting_injection;
+        let no_motion =
+            out.state == State::Halted || out.telemetry.hold || halting_fault || halting_injection;
         if no_motion && !zero {
             self.violate(v.tick, Invariant::I2, || {
                 format!(
@@ -277,7 +278,8 @@ impl Monitor {
         if v.before.is_automated() {
             let lat = v.true_lateral_force_n;
             let tau = v.true_torque_z_nmm.abs();
-            let answered = zero && (out.state == State::Halted || (corrupted && out.telemetry.hold));
+            let answered =
+                zero && (out.state == State::Halted || (corrupted && out.telemetry.hold));
             if (lat > S2_LATERAL_N + FT_TOLERANCE_N || tau > S2_TORQUE_NMM + FT_TOLERANCE_NMM)
                 && !answered
             {
@@ -398,7 +400,10 @@ mod tests {
         }
         // docs/faults.md F7 and the S2 numbers.
         assert_eq!((S2_LATERAL_N, S2_TORQUE_NMM), (3.9, 12.0));
-        assert_eq!((S2_SUSTAINED_LATERAL_N, S2_SUSTAINED_TORQUE_NMM), (3.0, 10.0));
+        assert_eq!(
+            (S2_SUSTAINED_LATERAL_N, S2_SUSTAINED_TORQUE_NMM),
+            (3.0, 10.0)
+        );
         assert_eq!(S2_SUSTAINED_TICKS, 50);
         assert_eq!(TIP_MARGIN_MM, 0.1);
         // The docs' text carries the same numbers.

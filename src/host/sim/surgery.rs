@@ -32,8 +32,8 @@ use std::vec::Vec;
 use nalgebra::{Isometry3, Vector3};
 
 use super::arm::{Arm, ArmConfig};
-use super::inject::{Fired, Injection, Injector, KindSet};
 use super::canal::{Canal, CanalSpec, ContactConfig, FileSpec, PROTAPER};
+use super::inject::{Fired, Injection, Injector, KindSet};
 use super::patient::{Jerk, Motion};
 use super::sensors::{FtSensor, FtSensorConfig, PtmSensor, PtmSensorConfig, Slack};
 use super::{

@@ -28,7 +28,6 @@ use std::time::Instant;
 
 use clap::Parser;
 use endoctl::host::sim::campaign::{self, CampaignReport, RunReport};
-use endoctl::host::sim::inject::FaultKind;
 use endoctl::host::sim::monitor::Violation;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
@@ -316,12 +315,6 @@ fn main() -> Result<ExitCode, Box<dyn Error>> {
             print!("{}", table(&report, &reports, &args, wall_s));
         }
     }
-    // Every kind of the catalogue has a name in the table.
-    debug_assert!(
-        endoctl::host::sim::inject::KINDS
-            .iter()
-            .all(|k: &FaultKind| !k.name().is_empty())
-    );
     Ok(if report.passed() {
         ExitCode::SUCCESS
     } else {

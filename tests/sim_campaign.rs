@@ -179,23 +179,39 @@ fn the_monitor_flags_a_command_in_halted_and_an_overshoot() {
     assert!(FaultKind::TorqueSpike.answers().contains(&Fault::F7));
 }
 
-// F8, open (docs/campaign.md, Findings 1): run 16 of the seed-1 campaign has no fault that fires
-// (its plan's clock jump comes after the end) and halts on PatientSpeed at 56.2 s: the true patient
-// speed peaks at 2.24 mm/s (Table VI motion), the controller's estimate has about 0.14 mm/s of
-// noise from the strings, and 2.5 mm/s is 1.8σ away. Left failing until the speed estimate's
-// owner decides; run with `--ignored`.
+// F8, regression (docs/campaign.md, Findings 1): run 16 of the seed-1 campaign halted on
+// PatientSpeed at 56.2 s with the 50 ms speed window, before its only fault (a clock jump in a
+// later Reverse) had fired: the true patient speed peaks at 2.24 mm/s (Table VI motion) and the
+// estimate's noise from the strings crossed 2.5 mm/s. With the 80 ms window it runs on, the
+// clock jump holds one tick (F9) and the procedure succeeds.
 #[test]
-#[ignore = "open: S3 speed estimate noise halts clean runs (docs/campaign.md, Findings 1)"]
 fn a_clean_run_is_not_halted_by_estimate_noise() {
     let r = campaign::run(1, 16).expect("builds");
     assert!(r.violations.is_empty(), "{:#?}", r.violations);
+    assert!(r.success, "{r:?}");
+    assert_eq!((r.final_state, r.reason), (State::Idle, None));
 }
 
-// F3/F4 read as F8, open (issue 14 gap a; docs/campaign.md, Findings 2): run 162 of the seed-1
-// campaign halts on PatientSpeed after a one-sample string glitch in Cleaning & Shaping.
+// F3/F4, not F8, regression (issue 14 gap a; docs/campaign.md, Findings 2): run 162 of the
+// seed-1 campaign glitches one string for one sample in Cleaning & Shaping at 2.194 s; it used to
+// halt on PatientSpeed a few ticks later. The tracker's rate check refuses the sample (F3) and
+// the procedure goes on.
 #[test]
-#[ignore = "open: a one-sample string glitch reads as patient speed (gap a)"]
 fn a_string_glitch_is_not_patient_motion() {
     let r = campaign::run(1, 162).expect("builds");
     assert!(r.violations.is_empty(), "{:#?}", r.violations);
+    assert_ne!(
+        r.reason,
+        Some(endoctl::workflow::Reason::PatientSpeed),
+        "{r:?}"
+    );
+    let glitch = r
+        .injections
+        .iter()
+        .find(|i| i.injection.kind == FaultKind::StringGlitch)
+        .expect("run 162 draws a string glitch");
+    assert!(
+        glitch.fired && glitch.ticks_to_answer.is_some(),
+        "{glitch:?}"
+    );
 }

@@ -67,7 +67,7 @@ fn a_jerk_faster_than_2_5_mm_s_halts_with_the_file_stopped() {
     assert!(!s.success);
     let halt = sim.audit().iter().find(|a| a.to == State::Halted).unwrap();
     assert!(halt.t_s >= 3.0 && halt.t_s < 3.6, "{halt:?}");
-    // F8: the jerk is seen as patient speed (the median of the 50 ms window speeds above
+    // F8: the jerk is seen as patient speed (the median of the 80 ms window speeds above
     // 2.5 mm/s) before the sideways motion loads the file beyond S2 or the alignment error
     // reaches 1.5 mm: PatientSpeed, not LateralForceLimit or TrackingError.
     assert_eq!(halt.reason, Reason::PatientSpeed, "{halt:?}");

@@ -65,7 +65,8 @@ pub struct ControllerConfig<T: Real> {
     /// Default 0.1.
     pub speed_filter_alpha: T,
     /// Window of the patient-speed difference (F8): at least one period, at most
-    /// [`SPEED_WINDOW_CAPACITY`] − 1 periods. Default 50 ms.
+    /// [`SPEED_WINDOW_CAPACITY`] − 1 periods. Default 80 ms (why not 50 ms: the module docs of
+    /// [`SpeedEstimator`](super::SpeedEstimator)).
     pub speed_window: Duration,
     /// Plausibility bound on each raw force component of the F/T sensor, N (F6): a finite
     /// reading above it in magnitude is a sensor fault in every state. Default 240 N, four times
@@ -125,7 +126,7 @@ impl<T: Real> ControllerConfig<T> {
             overrun_factor: 3,
             ptm_reject_limit: 3,
             speed_filter_alpha: lit(0.1),
-            speed_window: Duration::from_millis(50),
+            speed_window: Duration::from_millis(80),
             max_plausible_force_n: lit(240.0),
             max_plausible_torque_nmm: lit(4000.0),
             gravity_base: Vector3::new(T::zero(), T::zero(), -lit::<T>(STANDARD_GRAVITY)),

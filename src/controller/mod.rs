@@ -36,7 +36,7 @@
 //!
 //! # Patient speed (F8)
 //! The anchor position in the robot base, ᴳT_R(q) · ᴿT_B · p_s, differenced over a window of
-//! valid PTM samples ([`ControllerConfig::speed_window`], 50 ms) and smoothed by
+//! valid PTM samples ([`ControllerConfig::speed_window`], 80 ms) and smoothed by
 //! v ← v + α (m − v), m the median of the last three window speeds
 //! ([`ControllerConfig::speed_filter_alpha`]) — a [`SpeedEstimator`]: the robot base is fixed to
 //! the ground, so the robot's own motion does not count as patient motion, the window keeps the

@@ -5,15 +5,24 @@
 //! with σ per coordinate, |Δp|/dt has a mean of about 1.6 √2 σ / dt, so the sensor's 3.3 µm
 //! (10 µm repeatability taken as ±3σ) read about 10 mm/s for a still patient in the closed-loop
 //! simulation and halted every procedure (S3 limit 2.5 mm/s). Differencing over a window of n
-//! samples divides that by n: over the default 50 ms (25 samples at 500 Hz) the same noise reads
-//! about 0.4 mm/s, and a real 2.5 mm/s motion shows after the window and the smoothing
-//! (about 50 + 20 ms). The estimate then goes through v ← v + α (m − v), where m is the median
-//! of the last three window speeds.
+//! samples divides that by n: over 50 ms (25 samples at 500 Hz) the same noise reads about
+//! 0.4 mm/s, and a real 2.5 mm/s motion shows after the window and the smoothing (about
+//! 50 + 20 ms). The estimate then goes through v ← v + α (m − v), where m is the median of the
+//! last three window speeds.
+//!
+//! The default window is 80 ms (40 samples), not 50 ms: the fault campaign (docs/campaign.md)
+//! found that Table VI's patient motion peaks at 2.24–2.26 mm/s, only 0.25 mm/s below the S3
+//! limit, and that the 50 ms estimate, whose error had a standard deviation of 0.08–0.15 mm/s
+//! and peaks of 0.3 mm/s, crossed 2.5 mm/s in 8 % of fault-free procedures (a false Halt). With
+//! 80 ms the estimate's peaks on the same procedures fell from 2.48–2.50 to 2.36–2.40 mm/s and
+//! 1,000 campaign runs had no such halt, while a 3 mm/s motion from rest still halts within
+//! 88 ms (`tests/controller.rs`, F8: the window crosses 2.5 mm/s after 5/6 of its length, the
+//! median and the filter add about 20 ms).
 //!
 //! The median is there for one-sample glitches (F3/F4, docs/faults.md F8): a glitch of Δ in one
 //! position sample appears in exactly one window difference when it is the newest sample and in
-//! one more when it is the oldest, each time as an isolated value of Δ / 50 ms. Smoothed directly,
-//! a 1.25 mm glitch would add α × 25 mm/s = 2.5 mm/s and read as S3 speed; the median of three
+//! one more when it is the oldest, each time as an isolated value of Δ / window. Smoothed directly,
+//! a 1.25 mm glitch would add α × 25 mm/s = 2.5 mm/s over a 50 ms window and read as S3 speed; the median of three
 //! consecutive window speeds never passes an isolated value through, and costs a real motion one
 //! sample (2 ms). The tracker refuses the larger glitches before they get here
 //! ([`PtmError::ImplausibleRate`](crate::ptm::PtmError::ImplausibleRate)); a refused sample never
@@ -26,7 +35,7 @@ use crate::num::Real;
 use crate::time::{Duration, Instant};
 
 /// Largest window, in samples (the ring's capacity).
-pub const SPEED_WINDOW_CAPACITY: usize = 32;
+pub const SPEED_WINDOW_CAPACITY: usize = 64;
 
 /// The estimator's state: a ring of (time, position) and the smoothed speed.
 ///

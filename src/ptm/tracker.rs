@@ -58,9 +58,9 @@ pub struct TrackerConfig<T: Real> {
     /// 0.35 rad/s (at most about 30 mm/s of string length with the anchors within 50 mm of the
     /// file), and the patient's head moves at well under 100 mm/s even in a startle; 250 mm/s
     /// keeps a factor of two above their sum. A one-sample glitch is much faster: the 1.25 mm
-    /// at which a glitch of the pose reads as S3 speed through the 50 ms window is 625 mm/s at
-    /// 500 Hz, and a glitch that passes this check (at most 0.5 mm on a string) adds at most
-    /// α × 0.5 mm / 50 ms = 1 mm/s to the smoothed speed before the median even sees it.
+    /// at which a glitch of the pose read as S3 speed through a 50 ms window is 625 mm/s at
+    /// 500 Hz, and a glitch that passes this check (at most 0.5 mm on a string) would add at
+    /// most α × 0.5 mm / 50 ms = 1 mm/s to the smoothed speed if the median let it through.
     pub max_string_rate_mm_s: T,
     /// Start each solve from the previous estimate extrapolated by the last inter-sample motion
     /// (constant velocity per sample) instead of the previous estimate itself. It only changes the

@@ -23,9 +23,10 @@
 //! v ← v + α(|Δp|/dt − v); the mean of a norm does not average noise out. Measured with this
 //! simulator, patient still: white string noise of 3.3 µm (the pots' 10 µm repeatability as a
 //! ±3σ band) read about 10 mm/s and S3 halted at once; 1 µm read about 3 mm/s. The controller
-//! now differences over a 50 ms window ([`SpeedEstimator`](crate::controller::SpeedEstimator)),
+//! now differences over an 80 ms window ([`SpeedEstimator`](crate::controller::SpeedEstimator)),
 //! and the default string noise here is the realistic 3.3 µm ([`PtmSensorConfig`]): seeds run
-//! the whole procedure with it (`--ptm-noise-um 5` still halts on S3).
+//! the whole procedure with it (`--ptm-noise-um 8` still halts on S3, at 11.2 s; 5 µm did with
+//! the 50 ms window and no longer does with 80 ms).
 
 use std::vec::Vec;
 

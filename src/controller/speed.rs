@@ -262,7 +262,8 @@ mod tests {
         s.update(t(14), &Vector3::new(f32::NAN, 0.0, 0.0));
         assert!((s.speed() - 2.0).abs() < 1e-3);
         assert!(SpeedEstimator::<f64>::new(0, 0.1).is_err());
-        assert!(SpeedEstimator::<f64>::new(32, 0.1).is_err());
+        assert!(SpeedEstimator::<f64>::new(SPEED_WINDOW_CAPACITY - 1, 0.1).is_ok());
+        assert!(SpeedEstimator::<f64>::new(SPEED_WINDOW_CAPACITY, 0.1).is_err());
         assert!(SpeedEstimator::<f64>::new(5, 0.0).is_err());
         assert_eq!(
             SpeedEstimator::<f64>::samples_for(Duration::from_millis(50), Duration::from_millis(2)),

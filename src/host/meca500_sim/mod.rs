@@ -11,6 +11,9 @@
 //! checkpoints, `SyncCmdQueue`, pause/clear/reset, and one control client at a time (a second
 //! one gets `[3001]` and is closed).
 //!
+//! Each control connection is a sans-I/O [`Session`] (bytes in, bytes out, the time passed in,
+//! bounded buffers) that the server's session thread connects to its `TcpStream`.
+//!
 //! The robot itself is the pure [`RobotModel`], stepped with the real elapsed time by the server;
 //! tests can step it directly. Faults are injected through [`SimHandle::inject`]. Every loop is
 //! bounded in count and time: the server stops by itself after [`SimConfig::max_runtime`].
@@ -25,11 +28,13 @@
 use std::prelude::rust_2024::*;
 use std::{eprintln, format};
 mod model;
+mod session;
 
 pub use model::{
     ACCEL_PER_SPEED_LIMIT, CART_SPEED_LIMITS, DEFAULT_VEL_TIMEOUT_S, MAX_STEP_S, MAX_SUBSTEP_S,
     Out, QUEUE_CAPACITY, RobotModel, joint_velocities_for_twist,
 };
+pub use session::{OUTPUT_CAP, OUTPUT_RESERVE, Session};
 
 use std::collections::VecDeque;
 use std::fmt;
@@ -40,9 +45,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
 
-use heapless::Vec as HVec;
-
-use crate::meca500::protocol::{Command, CommandParser, MAX_FRAME, Message, ParseError, Payload};
+use crate::meca500::protocol::{MAX_FRAME, Message};
 use crate::meca500::{flange_pose, mecademic_from_pose};
 
 /// The welcome text (`[3000]`): model, revision and firmware version.
@@ -338,8 +341,8 @@ impl Drop for SimHandle {
     }
 }
 
-fn log_line(shared: &Shared, dir: &str, text: &str) {
-    if shared.log {
+fn log_line(enabled: bool, dir: &str, text: &str) {
+    if enabled {
         eprintln!("meca500-sim {dir} {text}");
     }
 }
@@ -366,7 +369,7 @@ fn serve(listener: TcpListener, shared: Arc<Shared>, config: SimConfig) {
                     busy = shared.lock().control_connected;
                 }
                 if busy {
-                    log_line(&shared, "xx", &format!("{peer}: [3001] (already in use)"));
+                    log_line(shared.log, "xx", &format!("{peer}: [3001] (already in use)"));
                     shared.lock().rejected += 1;
                     reject(stream);
                 } else {
@@ -379,7 +382,7 @@ fn serve(listener: TcpListener, shared: Arc<Shared>, config: SimConfig) {
                         state.sessions += 1;
                         state.link_faults.clear();
                     }
-                    log_line(&shared, "++", &format!("control client {peer}"));
+                    log_line(shared.log, "++", &format!("control client {peer}"));
                     let worker = Arc::clone(&shared);
                     match thread::Builder::new()
                         .name("meca500-sim-session".into())
@@ -413,98 +416,6 @@ fn reject(mut stream: TcpStream) {
     let _ = stream.shutdown(Shutdown::Both);
 }
 
-/// Per-connection settings.
-struct Conn {
-    ctrl_monitoring: bool,
-    interval_s: f64,
-    rt_codes: HVec<u16, 16>,
-    last_status: crate::meca500::protocol::RobotStatus,
-    next_feed: Instant,
-    stalled_until: Option<Instant>,
-    wbuf: Vec<u8>,
-}
-
-impl Conn {
-    /// Queues `msg`; logs it unless it is part of the cyclic feed.
-    fn put(&mut self, shared: &Shared, msg: &Message) {
-        self.put_logged(shared, msg, !(2200..=2299).contains(&msg.code));
-    }
-
-    fn put_logged(&mut self, shared: &Shared, msg: &Message, log: bool) {
-        let mut buf = [0u8; MAX_FRAME];
-        if let Ok(n) = msg.encode(&mut buf) {
-            let bytes = buf.get(..n).unwrap_or_default();
-            if shared.log && log {
-                let text = String::from_utf8_lossy(bytes.strip_suffix(b"\0").unwrap_or(bytes));
-                log_line(shared, "<-", &text);
-            }
-            self.wbuf.extend_from_slice(bytes);
-        }
-    }
-
-    fn put_out(&mut self, shared: &Shared, out: Out) {
-        let msg = match out {
-            Out::Text(code, text) => Message::text(code, text).ok(),
-            // 2097 and 3030 carry an id; other numeric events (3040, 3070, 308x, 2080) are text.
-            Out::Number(code, n) => Message::new(code, Payload::Id(n))
-                .or_else(|_| Message::text(code, &n.to_string()))
-                .ok(),
-        };
-        if let Some(msg) = msg {
-            self.put(shared, &msg);
-        }
-    }
-
-    fn put_status_if_changed(&mut self, shared: &Shared, model: &RobotModel) {
-        let status = model.status();
-        if status != self.last_status {
-            self.last_status = status;
-            self.put(
-                shared,
-                &Message {
-                    code: 2007,
-                    payload: Payload::Status(status),
-                },
-            );
-        }
-    }
-
-    fn put_feed(&mut self, shared: &Shared, model: &RobotModel) {
-        let t_us = model.time_us();
-        let q_deg = model.joints_deg();
-        let pose = pose_of(&q_deg);
-        self.put(shared, &timed_joints(2200, t_us, q_deg));
-        self.put(shared, &timed_pose(2201, t_us, pose));
-        if self.rt_codes.contains(&2210) {
-            self.put(shared, &timed_joints(2210, t_us, q_deg));
-        }
-        if self.rt_codes.contains(&2211) {
-            self.put(shared, &timed_pose(2211, t_us, pose));
-        }
-        self.put(
-            shared,
-            &Message {
-                code: 2230,
-                payload: Payload::Timestamp(t_us),
-            },
-        );
-    }
-}
-
-fn timed_joints(code: u16, t_us: u64, q_deg: [f64; 6]) -> Message {
-    Message {
-        code,
-        payload: Payload::TimedJoints { t_us, q_deg },
-    }
-}
-
-fn timed_pose(code: u16, t_us: u64, pose: [f64; 6]) -> Message {
-    Message {
-        code,
-        payload: Payload::TimedPose { t_us, pose },
-    }
-}
-
 /// Flange pose `[x, y, z, α, β, γ]` (mm, degrees, Mecademic's mobile XYZ Euler angles) of joints
 /// `q_deg`.
 ///
@@ -519,131 +430,8 @@ pub fn pose_of(q_deg: &[f64; 6]) -> [f64; 6] {
     [x, y, z, a, b, g]
 }
 
-fn reply_for_parse_error(e: ParseError) -> Option<Out> {
-    match e {
-        ParseError::Empty => None,
-        ParseError::Oversized { .. } | ParseError::TooLong { .. } => {
-            Some(Out::Text(3003, "Command too long."))
-        }
-        ParseError::ArgCount { .. }
-        | ParseError::NotNumeric { .. }
-        | ParseError::NonFinite { .. }
-        | ParseError::OutOfRange { .. }
-        | ParseError::TooManyValues { .. } => Some(Out::Text(1003, "Argument error.")),
-        _ => Some(Out::Text(1002, "Syntax error.")),
-    }
-}
-
-fn handle(conn: &mut Conn, shared: &Shared, model: &mut RobotModel, cmd: &Command) {
-    log_line(shared, "->", &format!("{cmd:?}"));
-    let mut outs: Vec<Out> = Vec::new();
-    let mut push = |o| outs.push(o);
-    let t_us = model.time_us();
-    let q_deg = model.joints_deg();
-    let mut reply: Option<Message> = None;
-    match cmd {
-        Command::ActivateRobot => model.activate(&mut push),
-        Command::DeactivateRobot => model.deactivate(&mut push),
-        Command::Home => model.home(&mut push),
-        Command::ResetError => model.reset_error(&mut push),
-        Command::PauseMotion => model.pause(&mut push),
-        Command::ResumeMotion => model.resume(&mut push),
-        Command::ClearMotion => model.clear_motion(&mut push),
-        Command::GetStatusRobot => {
-            conn.last_status = model.status();
-            reply = Some(Message {
-                code: 2007,
-                payload: Payload::Status(model.status()),
-            });
-        }
-        Command::GetJoints => {
-            reply = Some(Message {
-                code: 2026,
-                payload: Payload::Joints(q_deg),
-            });
-        }
-        Command::GetPose => {
-            reply = Some(Message {
-                code: 2027,
-                payload: Payload::Pose(pose_of(&q_deg)),
-            });
-        }
-        Command::GetRtJointPos => reply = Some(timed_joints(2210, t_us, q_deg)),
-        Command::GetRtCartPos => reply = Some(timed_pose(2211, t_us, pose_of(&q_deg))),
-        Command::GetRtTargetJointPos => reply = Some(timed_joints(2200, t_us, q_deg)),
-        Command::GetRtTargetCartPos => reply = Some(timed_pose(2201, t_us, pose_of(&q_deg))),
-        Command::GetRobotSerial => reply = Message::text(2083, SERIAL).ok(),
-        Command::GetFwVersionFull => reply = Message::text(2082, FW_VERSION_FULL).ok(),
-        Command::GetRealTimeMonitoring => {
-            reply = Some(Message {
-                code: 2117,
-                payload: Payload::Codes(conn.rt_codes.clone()),
-            });
-        }
-        Command::GetMonitoringInterval => {
-            reply = Some(Message {
-                code: 2116,
-                payload: Payload::Seconds(conn.interval_s),
-            });
-        }
-        Command::GetCmdPendingCount => {
-            let n = u32::try_from(model.pending_count()).unwrap_or(u32::MAX);
-            push(Out::Number(2080, n));
-        }
-        Command::SyncCmdQueue(n) => push(Out::Number(2097, *n)),
-        Command::SetCheckpoint(n) => model.set_checkpoint(*n, &mut push),
-        Command::SetVelTimeout(t) => model.set_vel_timeout(*t, &mut push),
-        Command::SetMonitoringInterval(t) => {
-            if (0.001..=1.0).contains(t) {
-                conn.interval_s = *t;
-            } else {
-                push(Out::Text(1003, "Argument error."));
-            }
-        }
-        Command::SetCtrlPortMonitoring(on) => {
-            conn.ctrl_monitoring = *on;
-            push(Out::Text(
-                2096,
-                if *on {
-                    "Monitoring on control port enabled."
-                } else {
-                    "Monitoring on control port disabled."
-                },
-            ));
-            // mecademicpy waits for a [2007] right after enabling the feed.
-            conn.last_status = model.status();
-            reply = Some(Message {
-                code: 2007,
-                payload: Payload::Status(model.status()),
-            });
-        }
-        Command::SetRealTimeMonitoring(codes) => {
-            conn.rt_codes.clear();
-            for c in codes.iter().filter(|c| matches!(**c, 2210 | 2211)) {
-                if !conn.rt_codes.contains(c) {
-                    let _ = conn.rt_codes.push(*c);
-                }
-            }
-            reply = Some(Message {
-                code: 2117,
-                payload: Payload::Codes(conn.rt_codes.clone()),
-            });
-        }
-        Command::SetRtc(_) => {}
-        Command::MoveJointsVel(w) => model.move_joints_vel(w, &mut push),
-        Command::MoveLinVelTrf(t) => model.move_lin_vel(t, true, &mut push),
-        Command::MoveLinVelWrf(t) => model.move_lin_vel(t, false, &mut push),
-        Command::Other { .. } => push(Out::Text(1001, "Unknown command.")),
-    }
-    for o in outs {
-        conn.put_out(shared, o);
-    }
-    if let Some(msg) = reply {
-        conn.put_logged(shared, &msg, true);
-    }
-}
-
-/// One control connection: bounded by `deadline`, and in count as a safety net.
+/// One control connection: moves bytes between `stream` and a [`Session`]; bounded by
+/// `deadline`, and in count as a safety net.
 fn run_session(mut stream: TcpStream, shared: &Shared, deadline: Instant) {
     let _ = stream.set_nodelay(true);
     // Non-blocking reads: socket timeouts are coarse (scheduler ticks), sleeps are not.
@@ -651,25 +439,16 @@ fn run_session(mut stream: TcpStream, shared: &Shared, deadline: Instant) {
         return end_session(shared);
     }
     let now = Instant::now();
-    let mut conn = Conn {
-        ctrl_monitoring: false,
-        interval_s: DEFAULT_MONITORING_INTERVAL_S,
-        rt_codes: HVec::new(),
-        last_status: {
-            let mut state = shared.lock();
-            state.advance(now);
-            state.outbox.clear();
-            state.model.status()
-        },
-        next_feed: now,
-        stalled_until: None,
-        wbuf: Vec::with_capacity(4096),
+    let status = {
+        let mut state = shared.lock();
+        state.advance(now);
+        state.outbox.clear();
+        state.model.status()
     };
-    if let Ok(msg) = Message::text(3000, WELCOME) {
-        conn.put(shared, &msg);
-    }
-    let mut parser: CommandParser = CommandParser::new();
+    let mut session = Session::new(now, status, shared.log);
     let mut rbuf = [0u8; 4096];
+    // Bytes read and not yet taken by the session: `rbuf[start..end]`.
+    let (mut start, mut end) = (0usize, 0usize);
     // Every iteration makes at least one system call (≥ 1 µs): a safety net behind the
     // deadline.
     let max_iters = deadline
@@ -688,90 +467,62 @@ fn run_session(mut stream: TcpStream, shared: &Shared, deadline: Instant) {
         for f in faults {
             match f {
                 Injection::DropConnection => {
-                    log_line(shared, "xx", "dropping the connection (injected)");
+                    log_line(shared.log, "xx", "dropping the connection (injected)");
                     break 'session;
                 }
-                Injection::Stall(d) => {
-                    log_line(shared, "xx", &format!("stalling for {d:?} (injected)"));
-                    conn.stalled_until = Some(after(now, d));
-                }
-                Injection::Garbage => {
-                    log_line(shared, "xx", "sending garbage (injected)");
-                    conn.wbuf.extend_from_slice(GARBAGE);
-                }
+                Injection::Stall(d) => session.stall(now, d),
+                Injection::Garbage => session.garbage(),
                 _ => {}
             }
         }
-        if let Some(until) = conn.stalled_until {
-            if now < until {
-                thread::sleep(POLL.min(until - now));
-                continue;
-            }
-            conn.stalled_until = None;
-            conn.next_feed = now;
+        if let Some(left) = session.stalled(now) {
+            thread::sleep(POLL.min(left));
+            continue;
         }
-        if !conn.wbuf.is_empty() {
-            if write_all(&mut stream, &conn.wbuf).is_err() {
-                break;
-            }
-            conn.wbuf.clear();
+        if flush(&mut stream, &mut session).is_err() {
+            break;
         }
-        // Commands.
-        let mut cmds: Vec<Result<Command, ParseError>> = Vec::new();
+        // Commands: read only once the session took what was read before.
         let mut idle = false;
-        match stream.read(&mut rbuf) {
-            Ok(0) => break,
-            Ok(n) => parser.push(rbuf.get(..n).unwrap_or_default(), |r| cmds.push(r)),
-            Err(e) if e.kind() == io::ErrorKind::WouldBlock => idle = true,
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
-            Err(_) => break,
+        if start >= end {
+            match stream.read(&mut rbuf) {
+                Ok(0) => break,
+                Ok(n) => (start, end) = (0, n),
+                Err(e) if e.kind() == io::ErrorKind::WouldBlock => idle = true,
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                Err(_) => break,
+            }
         }
         {
             let mut state = shared.lock();
             state.advance(Instant::now());
             let State { model, outbox, .. } = &mut *state;
             for o in outbox.drain(..) {
-                conn.put_out(shared, o);
+                session.event(o);
             }
-            for r in cmds {
-                match r {
-                    Ok(cmd) => handle(&mut conn, shared, model, &cmd),
-                    Err(e) => {
-                        log_line(shared, "->", &format!("unparsable command: {e}"));
-                        if let Some(o) = reply_for_parse_error(e) {
-                            conn.put_out(shared, o);
-                        }
-                    }
-                }
-                for o in outbox.drain(..) {
-                    conn.put_out(shared, o);
-                }
-            }
-            conn.put_status_if_changed(shared, model);
-            let now = Instant::now();
-            if conn.ctrl_monitoring && now >= conn.next_feed {
-                conn.put_feed(shared, model);
-                let period = Duration::try_from_secs_f64(conn.interval_s.clamp(0.001, 1.0))
-                    .unwrap_or(Duration::from_millis(15));
-                conn.next_feed += period;
-                if conn.next_feed < now {
-                    conn.next_feed = now + period;
-                }
-            }
+            start += session.receive(model, rbuf.get(start..end).unwrap_or_default());
+            session.poll(model, Instant::now());
         }
-        if !conn.wbuf.is_empty() {
-            if write_all(&mut stream, &conn.wbuf).is_err() {
-                break;
-            }
-            conn.wbuf.clear();
+        if flush(&mut stream, &mut session).is_err() {
+            break;
         }
         if idle {
-            let to_feed = conn.next_feed.saturating_duration_since(Instant::now());
+            let to_feed = session.next_feed().saturating_duration_since(Instant::now());
             thread::sleep(to_feed.clamp(Duration::from_micros(50), POLL));
         }
     }
     let _ = stream.shutdown(Shutdown::Both);
     end_session(shared);
+}
+
+/// Sends the session's pending output.
+fn flush(stream: &mut TcpStream, session: &mut Session) -> io::Result<()> {
+    let n = session.transmit().len();
+    if n > 0 {
+        write_all(stream, session.transmit())?;
+        session.sent(n);
+    }
+    Ok(())
 }
 
 fn end_session(shared: &Shared) {
@@ -781,7 +532,7 @@ fn end_session(shared: &Shared) {
     state.outbox.clear();
     state.control_connected = false;
     drop(state);
-    log_line(shared, "--", "control client gone");
+    log_line(shared.log, "--", "control client gone");
 }
 
 /// `write_all` on a non-blocking socket, bounded to one second.

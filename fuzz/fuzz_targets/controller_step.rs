@@ -30,7 +30,7 @@ use endoctl::{
 use libfuzzer_sys::fuzz_target;
 
 /// Ticks per input at most (the per-input work stays small enough for 10 M runs).
-const MAX_TICKS: usize = 64;
+const MAX_TICKS: usize = 32;
 /// The control period of the preset, µs.
 const PERIOD_US: u64 = 2_000;
 /// The R3's joint speed limits, °/s (docs/meca500.md, "max speed"), independent of the crate.

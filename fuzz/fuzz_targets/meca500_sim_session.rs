@@ -42,7 +42,11 @@ fuzz_target!(|data: &[u8]| {
             // Client bytes: a chunk of up to 255 bytes, or (op 1) the rest of the input. What
             // the session does not take is offered again after the client read its output.
             0 | 1 => {
-                let n = if op % 8 == 1 { usize::MAX } else { usize::from(arg) };
+                let n = if op % 8 == 1 {
+                    usize::MAX
+                } else {
+                    usize::from(arg)
+                };
                 let chunk = take(n, &mut rest);
                 let mut left = chunk;
                 let mut reads = 0;
@@ -58,9 +62,13 @@ fuzz_target!(|data: &[u8]| {
                         reads += 1;
                     }
                 }
-                assert!(left.is_empty(), "the session took nothing after a full read");
+                assert!(
+                    left.is_empty(),
+                    "the session took nothing after a full read"
+                );
             }
-            // Time passes: 0–25.5 ms, or (once per input) up to 1 s or one hour, then the feed.
+            // Time passes: 0–2.55 ms, or (once per input) up to 1 s or one hour, then the feed.
+            // (The model integrates in 1 ms substeps: short steps keep an input cheap.)
             2 | 3 => {
                 let dt = if op % 8 == 3 && long_steps < MAX_LONG_STEPS {
                     long_steps += 1;
@@ -70,7 +78,7 @@ fuzz_target!(|data: &[u8]| {
                         Duration::from_millis(u64::from(arg) * 4)
                     }
                 } else {
-                    Duration::from_micros(u64::from(arg) * 100)
+                    Duration::from_micros(u64::from(arg) * 10)
                 };
                 now += dt;
                 if s.stalled(now).is_none() {
@@ -126,7 +134,10 @@ fn read(s: &mut Session, client: &mut MessageParser<MAX_FRAME>, n: usize, garbag
     let n = n.min(out.len());
     client.push(&out[..n], |m| {
         if let Err(e) = m {
-            assert!(garbage, "the session sent a message the client cannot parse: {e:?}");
+            assert!(
+                garbage,
+                "the session sent a message the client cannot parse: {e:?}"
+            );
         }
     });
     s.sent(n);

@@ -369,7 +369,11 @@ fn serve(listener: TcpListener, shared: Arc<Shared>, config: SimConfig) {
                     busy = shared.lock().control_connected;
                 }
                 if busy {
-                    log_line(shared.log, "xx", &format!("{peer}: [3001] (already in use)"));
+                    log_line(
+                        shared.log,
+                        "xx",
+                        &format!("{peer}: [3001] (already in use)"),
+                    );
                     shared.lock().rejected += 1;
                     reject(stream);
                 } else {
@@ -507,7 +511,9 @@ fn run_session(mut stream: TcpStream, shared: &Shared, deadline: Instant) {
             break;
         }
         if idle {
-            let to_feed = session.next_feed().saturating_duration_since(Instant::now());
+            let to_feed = session
+                .next_feed()
+                .saturating_duration_since(Instant::now());
             thread::sleep(to_feed.clamp(Duration::from_micros(50), POLL));
         }
     }

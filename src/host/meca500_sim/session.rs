@@ -471,7 +471,10 @@ mod tests {
         let mut robot = RobotModel::new([0.0; 6]);
         let mut now = Instant::now();
         let mut s = Session::new(now, robot.status(), false);
-        s.receive(&mut robot, b"SetCtrlPortMonitoring(1)\0SetMonitoringInterval(0.001)\0");
+        s.receive(
+            &mut robot,
+            b"SetCtrlPortMonitoring(1)\0SetMonitoringInterval(0.001)\0",
+        );
         for _ in 0..10_000 {
             now += Duration::from_millis(1);
             s.poll(&robot, now);

@@ -20,9 +20,10 @@ use libfuzzer_sys::fuzz_target;
 /// The session's clock starts here; only differences matter.
 static EPOCH: LazyLock<Instant> = LazyLock::new(Instant::now);
 
-/// Long time steps per input at most: each integrates up to 1 s of motion in 1 ms substeps, or
-/// (the one-hour jump) the model's 10 s cap of it; the rest of the steps are short, so that an
-/// input stays cheap.
+/// Long time steps per input at most: each integrates up to 102 ms of motion in 1 ms
+/// substeps; the rest of the steps are short, so that an input stays cheap. (The model's
+/// [`MAX_STEP_S`](endoctl::host::meca500_sim::MAX_STEP_S) cap on one huge step is covered by its
+/// unit tests: 10,000 substeps per input would cost the fuzzer more than everything else.)
 const MAX_LONG_STEPS: u32 = 1;
 
 fuzz_target!(|data: &[u8]| {
@@ -67,16 +68,12 @@ fuzz_target!(|data: &[u8]| {
                     "the session took nothing after a full read"
                 );
             }
-            // Time passes: 0–2.55 ms, or (once per input) up to 1 s or one hour, then the feed.
+            // Time passes: 0–2.55 ms, or (once per input) up to 102 ms, then the feed.
             // (The model integrates in 1 ms substeps: short steps keep an input cheap.)
             2 | 3 => {
                 let dt = if op % 8 == 3 && long_steps < MAX_LONG_STEPS {
                     long_steps += 1;
-                    if arg == 255 {
-                        Duration::from_secs(3600)
-                    } else {
-                        Duration::from_millis(u64::from(arg) * 4)
-                    }
+                    Duration::from_micros(u64::from(arg) * 400)
                 } else {
                     Duration::from_micros(u64::from(arg) * 10)
                 };

@@ -551,6 +551,25 @@ mod tests {
         }
     }
 
+    // A huge time step (a host that slept for an hour) integrates at most MAX_STEP_S of motion:
+    // bounded work, a finite state, the joints within their limits (the fuzz target leaves it
+    // out because of its cost).
+    #[test]
+    fn an_hour_long_step_is_bounded() {
+        let (mut robot, _) = ready();
+        let mut sink = |_| {};
+        robot.set_vel_timeout(1.0, &mut sink);
+        robot.move_joints_vel(&[0.0, 0.0, 0.0, 0.0, 0.0, 100.0], &mut sink);
+        let q0 = robot.joints_deg()[5];
+        robot.step(3600.0, &mut sink);
+        let q = robot.joints_deg();
+        assert!(q.iter().all(|x| x.is_finite()));
+        // At most 1 s of the 100 °/s command (the velocity timeout), within MAX_STEP_S.
+        assert!((q[5] - q0).abs() <= 100.0 * 1.0 + 1e-6, "{}", q[5] - q0);
+        assert!(!robot.is_moving());
+        assert!(MAX_STEP_S < 3600.0);
+    }
+
     #[test]
     fn clamps_speed_and_halts_before_the_limit() {
         let (mut robot, _) = ready();

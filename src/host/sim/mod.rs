@@ -3,7 +3,9 @@
 //! the plant (the arm's latency and watchdog around the shared
 //! [`ArmModel`](crate::host::arm::ArmModel), the patient, the sensors, the canal), the frame set
 //! and the scripted procedures ([`surgery`], [`alignment`]); it uses the core, std, and the one
-//! random-number family ([`Noise`]).
+//! random-number family ([`Noise`]). The fault campaign (docs/campaign.md) adds faults at the
+//! plant's boundaries ([`inject`]), watches each tick with invariants that do not call the
+//! controller's own checks ([`monitor`]) and runs seeded procedures under both ([`campaign`]).
 //!
 //! # Frames (all translations in mm)
 //! - {G}: robot base, gravity (0, 0, −g₀). {R}: flange, ᴳT_R = [`flange_pose`]`(q)`.

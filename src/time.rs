@@ -172,6 +172,13 @@ impl Duration {
     /// assert!((dt - 0.0025).abs() < 1e-15);
     /// ```
     pub fn as_secs_real<T: crate::num::Real>(self) -> T {
+        // Below a second (every dt of the tick) the split below has secs = 0 and gives exactly
+        // this; the 32-bit path skips the 64-bit division and conversion, which an MCU without
+        // 64-bit hardware division does in software (hundreds of instructions per call on the M4F).
+        if self.micros < 1_000_000 {
+            let us = self.micros as u32;
+            return crate::num::lit::<T>(f64::from(us)) * crate::num::lit(1e-6);
+        }
         // Split to keep f32 exact for spans up to 2^24 s.
         let secs = self.micros / 1_000_000;
         let rem = self.micros % 1_000_000;

@@ -567,7 +567,7 @@ mod tests {
         // At most 1 s of the 100 °/s command (the velocity timeout), within MAX_STEP_S.
         assert!((q[5] - q0).abs() <= 100.0 * 1.0 + 1e-6, "{}", q[5] - q0);
         assert!(!robot.is_moving());
-        assert!(MAX_STEP_S < 3600.0);
+        const { assert!(MAX_STEP_S < 3600.0) };
     }
 
     #[test]

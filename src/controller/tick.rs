@@ -628,7 +628,7 @@ impl<T: Real> Controller<T> {
             // never "tracking lost". A refused or missing sample never enters the speed window,
             // and it does not empty the window either: the next good sample is differenced
             // against the same window (over its true time span), so isolated glitches cannot
-            // keep F8 blind by restarting the 50 ms fill again and again.
+            // keep F8 blind by restarting the window's fill again and again.
             (None, _) if automated => {}
             (pose, _) => {
                 obs.tracking_valid = false;

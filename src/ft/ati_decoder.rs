@@ -20,6 +20,19 @@ pub struct MaxCountsError {
     pub value: i32,
 }
 
+impl MaxCountsError {
+    /// Every axis's max counts must be > 0; the first that is not is the error. Shared by the
+    /// EtherCAT and Net F/T decoders.
+    pub(crate) fn check(max_counts: &[i32; 6]) -> Result<(), Self> {
+        for (axis, &value) in (0u8..).zip(max_counts.iter()) {
+            if value <= 0 {
+                return Err(MaxCountsError { axis, value });
+            }
+        }
+        Ok(())
+    }
+}
+
 impl fmt::Display for MaxCountsError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
@@ -72,11 +85,7 @@ impl<T: Real> AtiDecoder<T> {
     /// # Ok::<(), endoctl::ft::ScalingError>(())
     /// ```
     pub fn with_max_counts(self, max_counts: [i32; 6]) -> Result<Self, MaxCountsError> {
-        for (axis, &value) in (0u8..).zip(max_counts.iter()) {
-            if value <= 0 {
-                return Err(MaxCountsError { axis, value });
-            }
-        }
+        MaxCountsError::check(&max_counts)?;
         Ok(Self {
             max_counts: Some(max_counts),
             ..self

@@ -259,11 +259,7 @@ impl<T: Real> NetFtDecoder<T> {
     /// # Ok::<(), endoctl::ft::ScalingError>(())
     /// ```
     pub fn with_max_counts(self, max_counts: [i32; 6]) -> Result<Self, MaxCountsError> {
-        for (axis, &value) in (0u8..).zip(max_counts.iter()) {
-            if value <= 0 {
-                return Err(MaxCountsError { axis, value });
-            }
-        }
+        MaxCountsError::check(&max_counts)?;
         Ok(Self {
             max_counts: Some(max_counts),
             ..self

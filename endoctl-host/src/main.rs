@@ -1,0 +1,5 @@
+//! `endoctl-host`: the station binary (see the library's docs).
+
+fn main() {
+    println!("endoctl-host");
+}

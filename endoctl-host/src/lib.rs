@@ -15,3 +15,7 @@
         clippy::panic
     )
 )]
+
+pub mod ft;
+pub mod operator;
+pub mod robot;

@@ -19,3 +19,4 @@
 pub mod ft;
 pub mod operator;
 pub mod robot;
+pub mod station;

@@ -6,5 +6,5 @@
 mod channel;
 mod command;
 
-pub use channel::{CommandChannel, CommandSender, SendError};
+pub use channel::{CAPACITY, CommandChannel, CommandSender, SendError};
 pub use command::{Command, ParseError};

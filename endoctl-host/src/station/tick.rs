@@ -1,0 +1,198 @@
+//! [`Station::tick`]: the control thread's whole work each period. It allocates nothing, waits
+//! on nothing (every port is non-blocking, the status queue is `try_send`), and always commands
+//! the robot and the handpiece with what the controller returned.
+//!
+//! # The operator's Reset after a robot fault (F10)
+//! A Reset while the robot link is faulted goes to the robot first (its supervisor brings the
+//! robot up again) and is held here; it reaches the controller on the first tick the link
+//! reports no fault. Until then the controller stays Halted with `robot_fault` set.
+
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+
+use endoctl::workflow::{Direction, Event, State};
+use endoctl::{Controller, Inputs, Instant, Tick};
+
+use super::ports::{BoardPort, RobotPort, WrenchPort};
+use super::status::Status;
+use crate::operator::{Command, CommandChannel};
+
+/// Counters of the station's tick.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct StationStats {
+    /// Ticks run.
+    pub ticks: u64,
+    /// Statuses dropped because the queue was full (the control thread never waits).
+    pub status_dropped: u64,
+    /// Resets held until the robot link came back.
+    pub resets_held: u32,
+}
+
+/// The station: the controller and its devices.
+#[derive(Debug)]
+pub struct Station<R, F, B> {
+    controller: Controller<f64>,
+    robot: R,
+    ft: F,
+    board: B,
+    commands: CommandChannel,
+    status: SyncSender<Status>,
+    reset_held: bool,
+    audit_seen: u32,
+    stats: StationStats,
+}
+
+impl<R: RobotPort, F: WrenchPort, B: BoardPort> Station<R, F, B> {
+    /// A station around a built controller and its devices; returns it and the receiving end
+    /// of its status queue (`status_capacity` records; when full, records are dropped and
+    /// counted).
+    ///
+    /// ```ignore
+    /// let (station, statuses) = Station::new(controller, robot, ft, board, commands, 1024);
+    /// ```
+    pub fn new(
+        controller: Controller<f64>,
+        robot: R,
+        ft: F,
+        board: B,
+        commands: CommandChannel,
+        status_capacity: usize,
+    ) -> (Self, Receiver<Status>) {
+        let (status, rx) = sync_channel(status_capacity.max(1));
+        let audit_seen = controller.workflow().transition_count();
+        (
+            Self {
+                controller,
+                robot,
+                ft,
+                board,
+                commands,
+                status,
+                reset_held: false,
+                audit_seen,
+                stats: StationStats::default(),
+            },
+            rx,
+        )
+    }
+
+    /// One tick at `now` (µs on the controller's clock), `lateness_us` after its deadline.
+    pub fn tick(&mut self, now: Instant, lateness_us: u64) -> Tick<f64> {
+        let command = self.commands.next();
+        let robot = self.robot.poll(now);
+        let mut event = None;
+        let mut sent = None;
+        match command {
+            Some(Command::Reset) => {
+                if self.robot.reset() {
+                    event = Some(Event::Reset);
+                    sent = command;
+                } else {
+                    self.reset_held = true;
+                    self.stats.resets_held += 1;
+                }
+            }
+            Some(c) => {
+                event = Some(c.event());
+                sent = command;
+            }
+            None => {}
+        }
+        if event.is_none() && self.reset_held && !robot.robot_fault {
+            self.reset_held = false;
+            event = Some(Event::Reset);
+            sent = Some(Command::Reset);
+        }
+        let inputs = Inputs {
+            strings: self.board.strings(now),
+            wrench: self.ft.read(now),
+            joints: robot.joints,
+            robot_fault: robot.robot_fault,
+            event,
+            estop: self.board.estop(),
+        };
+        let tick = self.controller.step(now, &inputs);
+        self.robot.command(now, &tick.joint_velocities_rad_s);
+        self.board.handpiece(now, &tick.handpiece);
+        self.stats.ticks += 1;
+        let reason = self.new_reason();
+        let t = &tick.telemetry;
+        let status = Status {
+            tick: self.stats.ticks - 1,
+            t_us: now.as_micros(),
+            lateness_us,
+            state: tick.state,
+            reason,
+            faults: tick.faults,
+            depth_mm: t.depth_mm,
+            alignment_mm: t.alignment_error_mm,
+            setpoint_z_n: t.force_setpoint.force.z,
+            force_z_n: t.wrench.force.z,
+            lateral_force_n: t.wrench.lateral_force(),
+            torque_z_nmm: t.wrench.torque.z,
+            patient_speed_mm_s: t.patient_speed_mm_s,
+            rpm: match (tick.handpiece.enabled, tick.handpiece.direction) {
+                (false, _) => 0.0,
+                (true, Direction::Forward) => tick.handpiece.rpm,
+                (true, Direction::Reverse) => -tick.handpiece.rpm,
+            },
+            hold: t.hold,
+            robot_fault: robot.robot_fault,
+            command: sent,
+        };
+        match self.status.try_send(status) {
+            Ok(()) | Err(TrySendError::Disconnected(_)) => {}
+            Err(TrySendError::Full(_)) => self.stats.status_dropped += 1,
+        }
+        tick
+    }
+
+    fn new_reason(&mut self) -> Option<endoctl::workflow::Reason> {
+        let wf = self.controller.workflow();
+        let count = wf.transition_count();
+        if count == self.audit_seen {
+            return None;
+        }
+        self.audit_seen = count;
+        wf.audit().last().map(|t| t.reason)
+    }
+
+    /// The workflow state.
+    pub fn state(&self) -> State {
+        self.controller.state()
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &Controller<f64> {
+        &self.controller
+    }
+
+    /// The counters.
+    pub fn stats(&self) -> StationStats {
+        self.stats
+    }
+
+    /// The robot port.
+    pub fn robot(&self) -> &R {
+        &self.robot
+    }
+
+    /// The F/T port.
+    pub fn ft(&self) -> &F {
+        &self.ft
+    }
+
+    /// The board port.
+    pub fn board(&self) -> &B {
+        &self.board
+    }
+
+    /// The robot port, mutable (tests and the twin's fault hooks).
+    pub fn robot_mut(&mut self) -> &mut R {
+        &mut self.robot
+    }
+
+    /// The board port, mutable.
+    pub fn board_mut(&mut self) -> &mut B {
+        &mut self.board
+    }
+}

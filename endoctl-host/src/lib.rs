@@ -20,3 +20,4 @@ pub mod ft;
 pub mod operator;
 pub mod robot;
 pub mod station;
+pub mod twin;

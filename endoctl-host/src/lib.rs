@@ -20,4 +20,5 @@ pub mod ft;
 pub mod operator;
 pub mod robot;
 pub mod station;
+pub mod telemetry;
 pub mod twin;

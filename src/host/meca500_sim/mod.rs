@@ -300,6 +300,22 @@ impl SimHandle {
         state.model.clone()
     }
 
+    /// The joints now (degrees) and the velocity commands received so far, without copying the
+    /// model (what the digital twin's plant reads every millisecond).
+    ///
+    /// ```
+    /// use endoctl::host::meca500_sim::{SimConfig, Simulator};
+    /// let sim = Simulator::start(SimConfig::new("127.0.0.1:0".parse()?).with_initial_joints_deg([10.0, 0.0, 0.0, 0.0, 0.0, 0.0]))?;
+    /// let (q, commands) = sim.joints_deg();
+    /// assert_eq!((q[0], commands), (10.0, 0));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn joints_deg(&self) -> ([f64; 6], u64) {
+        let mut state = self.shared.lock();
+        state.advance(Instant::now());
+        (state.model.joints_deg(), state.model.velocity_commands())
+    }
+
     /// Control sessions accepted so far.
     pub fn sessions(&self) -> u32 {
         self.shared.lock().sessions

@@ -115,6 +115,8 @@ pub struct RobotModel {
     cmd_left_s: f64,
     vel_timeout_s: f64,
     queue: VecDeque<Queued>,
+    /// Velocity commands received (`MoveJointsVel`, `MoveLinVel*`), accepted or refused.
+    velocity_commands: u64,
 }
 
 impl Default for RobotModel {
@@ -149,7 +151,21 @@ impl RobotModel {
             cmd_left_s: 0.0,
             vel_timeout_s: DEFAULT_VEL_TIMEOUT_S,
             queue: VecDeque::new(),
+            velocity_commands: 0,
         }
+    }
+
+    /// Velocity commands received so far (`MoveJointsVel`, `MoveLinVelWrf`, `MoveLinVelTrf`),
+    /// accepted or refused: what a test counts to show that a host sent nothing.
+    ///
+    /// ```
+    /// use endoctl::host::meca500_sim::RobotModel;
+    /// let mut robot = RobotModel::new([0.0; 6]);
+    /// robot.move_joints_vel(&[1.0, 0.0, 0.0, 0.0, 0.0, 0.0], &mut |_| {}); // refused: not activated
+    /// assert_eq!(robot.velocity_commands(), 1);
+    /// ```
+    pub fn velocity_commands(&self) -> u64 {
+        self.velocity_commands
     }
 
     /// Robot clock (µs since the model was built; advanced only by [`step`](Self::step)).
@@ -301,6 +317,7 @@ impl RobotModel {
     /// `MoveJointsVel(w)` (deg/s): queued; refused with 1005/1006/1011; non-finite values are an
     /// argument error `[1003]`.
     pub fn move_joints_vel(&mut self, w_deg_s: &[f64; 6], out: &mut impl FnMut(Out)) {
+        self.velocity_commands += 1;
         if !w_deg_s.iter().all(|w| w.is_finite()) {
             out(Out::Text(1003, "Argument error."));
             return;
@@ -314,6 +331,7 @@ impl RobotModel {
     /// [`move_joints_vel`](Self::move_joints_vel), clamped to the Cartesian speed limits and
     /// followed through the Jacobian (see [`joint_velocities_for_twist`]).
     pub fn move_lin_vel(&mut self, twist: &[f64; 6], tool: bool, out: &mut impl FnMut(Out)) {
+        self.velocity_commands += 1;
         if !twist.iter().all(|w| w.is_finite()) {
             out(Out::Text(1003, "Argument error."));
             return;

@@ -40,9 +40,11 @@ pub mod alignment;
 pub mod arm;
 pub mod campaign;
 pub mod canal;
+pub mod dentist;
 pub mod inject;
 pub mod monitor;
 pub mod patient;
+pub mod plant;
 pub mod sensors;
 pub mod surgery;
 
@@ -55,6 +57,9 @@ use crate::meca500::flange_pose;
 
 /// The rig's constants: the simulation is the rig of [`preset`](crate::preset).
 pub use crate::preset::{FILE_TIP_MM, Q0, SENSOR_MM, TCP_MM};
+/// Controller period of the closed loop, µs (2 ms: the rate of the PTM and F/T samples and
+/// of the joint-velocity commands).
+pub const TICK_US: u64 = 2_000;
 /// Gravity in the robot base {G}, m/s².
 pub const GRAVITY_BASE: [f64; 3] = [0.0, 0.0, -STANDARD_GRAVITY];
 

@@ -34,41 +34,24 @@ use nalgebra::{Isometry3, Vector3};
 
 use super::arm::{Arm, ArmConfig};
 use super::canal::{Canal, CanalSpec, ContactConfig, FileSpec, PROTAPER};
+use super::dentist::{Dentist, DentistConfig, Phase};
+use super::frames;
 use super::inject::{Fired, Injection, Injector, KindSet};
-use super::patient::{Jerk, Motion};
-use super::sensors::{FtSensor, FtSensorConfig, PtmSensor, PtmSensorConfig, Slack};
-use super::{
-    CALIBRATION_POSES, FILE_TIP_MM, Q0, canal_at_start, canal_in_anchor, frames, handpiece_load,
-    identify_gravity,
-};
+use super::patient::Jerk;
+use super::plant::{Plant, PlantConfig, joints_at_offset, motor_target_rpm};
+use super::sensors::{FtSensorConfig, PtmSensorConfig, Slack};
 use crate::control::Variant;
-use crate::ft::{GravityError, Wrench};
+use crate::ft::GravityError;
 use crate::host::rng::Noise;
-use crate::meca500::flange_pose;
-use crate::ptm::Geometry;
 use crate::time::Instant;
-use crate::workflow::{Direction, Event, Reason, State};
+use crate::workflow::{Event, Reason, State};
 use crate::{ConfigError, Controller, ControllerConfig, Inputs, Sample, Tick, WrenchSample};
 
-/// Controller period, µs.
-pub const TICK_US: u64 = 2_000;
-const DT: f64 = 0.002;
-
-/// Which patient motion.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum MotionKind {
-    /// No motion.
-    Still,
-    /// Table VI: smooth random motion in a cube.
-    Random {
-        /// Cube edge, mm.
-        cube_mm: f64,
-        /// Mean speed, mm/s.
-        mean_speed_mm_s: f64,
-    },
-    /// Table V: the slanted circle at this speed (mm/s).
-    Circle(f64),
-}
+/// Controller period, µs (re-exported from [`sim`](super)).
+pub use super::TICK_US;
+/// Which patient motion (re-exported from [`plant`](super::plant)).
+pub use super::plant::MotionKind;
+const DT: f64 = TICK_US as f64 * 1e-6;
 
 /// Settings of a procedure.
 #[derive(Clone, Debug, PartialEq)]
@@ -142,6 +125,46 @@ impl SurgeryConfig {
             injections: Vec::new(),
         }
     }
+
+    /// The world of this procedure ([`Plant`]): its files, canal, contact, motion (lasting
+    /// `max_time_s`), jerks, slack and sensors.
+    pub fn plant(&self) -> PlantConfig {
+        PlantConfig {
+            files: self.files.clone(),
+            canal: self.canal,
+            contact: self.contact,
+            motion: self.motion,
+            horizon_s: self.max_time_s,
+            jerks: self.jerks.clone(),
+            slack: self.slack,
+            ptm: self.ptm,
+            ft: self.ft,
+        }
+    }
+
+    /// The scripted dentist of this procedure (synchronous: [`Surgery`] observes the state of
+    /// the same tick).
+    pub fn dentist(&self) -> DentistConfig {
+        DentistConfig::new(self.files.len(), self.exchange_s)
+    }
+
+    /// The joints the arm starts at ([`initial_joints`]).
+    pub fn initial_joints(&self) -> [f64; 6] {
+        initial_joints(self)
+    }
+}
+
+/// The joints the arm starts a procedure at: the setup has moved it so that the file is
+/// `initial_offset_mm` (in {P0} axes) from the registered relation with the canal entrance
+/// ([`joints_at_offset`]); the dentist corrects that offset in Idle.
+///
+/// ```
+/// use endoctl::host::sim::surgery::{SurgeryConfig, initial_joints};
+/// let q = initial_joints(&SurgeryConfig::new(1));
+/// assert!(q.iter().zip(&endoctl::host::sim::Q0).any(|(a, b)| (a - b).abs() > 1e-4));
+/// ```
+pub fn initial_joints(config: &SurgeryConfig) -> [f64; 6] {
+    joints_at_offset(config.initial_offset_mm)
 }
 
 /// Why a simulation could not be built.
@@ -317,43 +340,21 @@ pub struct TickView {
     pub active: KindSet,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Phase {
-    /// The hand guides the file to the entrance; `aligned_since` when within tolerance;
-    /// `sent` events so far.
-    Guide {
-        aligned_since: Option<f64>,
-        sent: u8,
-    },
-    /// The controller runs the procedure.
-    Auto,
-    /// Holding the handpiece out of the canal until the time.
-    Exchange { until_s: f64 },
-    /// Finished; run on until the time to show the stop.
-    Ending { until_s: f64 },
-    /// Done.
-    Done,
-}
-
-/// A procedure being simulated.
+/// A procedure being simulated: the [`Plant`], the simulated [`Arm`], the [`Controller`], the
+/// scripted [`Dentist`] and the [`Injector`], with the reporting (records, audit, file results,
+/// extremes).
 #[derive(Clone, Debug)]
 pub struct Surgery {
     config: SurgeryConfig,
     controller: Controller<f64>,
-    geometry: Geometry<f64>,
+    plant: Plant,
     arm: Arm,
-    canal: Canal,
-    motion: Motion,
-    ptm: PtmSensor,
-    ft: FtSensor,
+    dentist: Dentist,
     noise: Noise,
     ticks: u64,
-    phase: Phase,
-    file: usize,
-    rpm: f64,
+    timed_out: bool,
     state: State,
     registered_true: Option<Isometry3<f64>>,
-    pending_event: Option<Event>,
     records: Vec<Record>,
     audit: Vec<AuditEntry>,
     audit_seen: u32,
@@ -367,10 +368,7 @@ pub struct Surgery {
     sum_align: f64,
     n_align: u64,
     volume_before: f64,
-    last_tip: f64,
-    prev_file_in_canal: Option<Isometry3<f64>>,
     injector: Injector,
-    jerks: Vec<super::patient::Jerk>,
     /// When the workflow entered its current state, s.
     entered_s: f64,
     last_tick: Option<Tick<f64>>,
@@ -389,47 +387,32 @@ impl Surgery {
     /// ```
     pub fn new(config: SurgeryConfig) -> Result<Self, SimError> {
         let mut noise = Noise::new(config.seed);
-        let geometry = Geometry::<f64>::posterior();
-        let horizon = config.max_time_s;
-        let motion = match config.motion {
-            MotionKind::Still => Motion::Still,
-            MotionKind::Random {
-                cube_mm,
-                mean_speed_mm_s,
-            } => Motion::random(cube_mm, mean_speed_mm_s, horizon, &mut noise),
-            MotionKind::Circle(v) => Motion::table_v(v),
-        };
-        let canal = Canal::new(config.canal, config.contact, &mut noise);
-        let ptm = PtmSensor::new(config.ptm, &geometry, config.slack, &mut noise);
-        let mut ft = FtSensor::new(config.ft, handpiece_load().map_err(SimError::Gravity)?);
-        let gravity = identify_gravity(&mut ft, &CALIBRATION_POSES, 200, &mut noise)
+        let mut plant = Plant::new(&config.plant(), &mut noise).map_err(SimError::Gravity)?;
+        let gravity = plant
+            .identify_gravity(&mut noise)
             .map_err(SimError::Gravity)?;
-        let mut cc = ControllerConfig::new(config.working_length_mm, frames(), geometry, gravity);
+        let mut cc = ControllerConfig::new(
+            config.working_length_mm,
+            frames(),
+            *plant.geometry(),
+            gravity,
+        );
         cc.hybrid.variant = config.variant;
         let controller = Controller::new(cc).map_err(SimError::Config)?;
         // The dentist starts from a misaligned handpiece: the arm is moved (setup) so that the
         // file is offset from the entrance.
-        let q = offset_arm(config.initial_offset_mm);
-        let volume_before = canal.initial_volume_mm3();
+        let q = initial_joints(&config);
+        let volume_before = plant.canal().initial_volume_mm3();
         Ok(Self {
             arm: Arm::new(config.arm, q),
             controller,
-            geometry,
-            canal,
-            motion,
-            ptm,
-            ft,
+            plant,
+            dentist: Dentist::new(config.dentist()),
             noise,
             ticks: 0,
-            phase: Phase::Guide {
-                aligned_since: None,
-                sent: 0,
-            },
-            file: 0,
-            rpm: 0.0,
+            timed_out: false,
             state: State::Idle,
             registered_true: None,
-            pending_event: None,
             records: Vec::new(),
             audit: Vec::new(),
             audit_seen: 0,
@@ -443,10 +426,7 @@ impl Surgery {
             sum_align: 0.0,
             n_align: 0,
             volume_before,
-            last_tip: 0.0,
-            prev_file_in_canal: None,
             injector: Injector::new(config.injections.clone()),
-            jerks: config.jerks.clone(),
             entered_s: 0.0,
             last_tick: None,
             view: None,
@@ -475,14 +455,24 @@ impl Surgery {
         &self.arm
     }
 
+    /// The world around the arm.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// The scripted dentist.
+    pub fn dentist(&self) -> &Dentist {
+        &self.dentist
+    }
+
     /// The canal.
     pub fn canal(&self) -> &Canal {
-        &self.canal
+        self.plant.canal()
     }
 
     /// Handpiece speed now, rpm (signed).
     pub fn rpm(&self) -> f64 {
-        self.rpm
+        self.plant.rpm()
     }
 
     /// Telemetry records so far.
@@ -510,9 +500,9 @@ impl Surgery {
         self.config.working_length_mm
     }
 
-    /// Whether the run is over.
+    /// Whether the run is over (the dentist is done, or `max_time_s` has passed).
     pub fn done(&self) -> bool {
-        self.phase == Phase::Done
+        self.timed_out || self.dentist.done()
     }
 
     /// Progress now.
@@ -521,21 +511,12 @@ impl Surgery {
         Progress {
             t_s: self.time_s(),
             state: self.state,
-            file: self.file_spec().name,
-            tip_depth_mm: self.last_tip,
+            file: self.plant.file_spec().name,
+            tip_depth_mm: self.plant.tip_depth_mm(),
             working_length_mm: self.config.working_length_mm,
             lateral_force_n: last.map_or(0.0, |r| r.lateral_force_n),
             torque_z_nmm: last.map_or(0.0, |r| r.torque_z_nmm),
         }
-    }
-
-    fn file_spec(&self) -> FileSpec {
-        self.config
-            .files
-            .get(self.file)
-            .or(self.config.files.last())
-            .copied()
-            .unwrap_or(PROTAPER[0])
     }
 
     /// Runs to the end, calling `progress` every `every_s` simulated seconds; returns the summary.
@@ -550,7 +531,9 @@ impl Surgery {
         self.summary()
     }
 
-    /// One control tick (module docs of [`sim`](super)).
+    /// One control tick (module docs of [`sim`](super)): the injections that fire, the plant's
+    /// truth for the arm's joints, the dentist's hand and event, the sensors, the controller,
+    /// the arm and the plant advanced, then the bookkeeping and the dentist's observation.
     pub fn step(&mut self) {
         if self.done() {
             return;
@@ -561,7 +544,9 @@ impl Surgery {
         if !self.injector.is_empty() {
             let fired = self.injector.fire(tick_no, t, before, self.entered_s);
             for f in &fired {
-                self.jerks.extend(self.injector.jerks(f.tick, t));
+                for j in self.injector.jerks(f.tick, t) {
+                    self.plant.push_jerk(j);
+                }
                 if let Some(j) = self.injector.seize(f.tick) {
                     self.arm.seize(j);
                 }
@@ -569,49 +554,20 @@ impl Surgery {
             self.fired.extend(fired);
         }
         let now = Instant::from_micros(self.injector.clock_us(self.ticks * TICK_US));
-        let fr = frames();
-        let file = self.file_spec();
-        // True poses.
-        let q = self.arm.joints();
-        let g_r = flange_pose(&q);
-        let g_f = g_r * fr.file_in_flange;
-        let offset = self.motion.offset_with(t, &self.jerks);
-        let g_p = canal_at_start() * offset;
-        let p_f = g_p.inverse() * g_f;
-        let twist_rpm = match self.prev_file_in_canal {
-            Some(prev) => {
-                let d = (prev.rotation.inverse() * p_f.rotation).scaled_axis();
-                d.z / DT * 60.0 / core::f64::consts::TAU
-            }
-            None => 0.0,
-        };
-        self.prev_file_in_canal = Some(p_f);
-        let mut contact = self.canal.contact(&file, &p_f, self.rpm + twist_rpm);
+        let mut truth = self.plant.truth(t, &self.arm.joints());
         if !self.injector.is_empty() {
-            contact.wrench.torque.z += self.injector.torque_spike(tick_no, contact.wrench.torque.z);
+            let tau = truth.contact.wrench.torque.z;
+            truth.contact.wrench.torque.z += self.injector.torque_spike(tick_no, tau);
         }
-        // The dentist's hand.
-        let hand = match self.phase {
-            Phase::Guide { .. } => hand_wrench(&p_f, 0.0),
-            Phase::Exchange { .. } => hand_wrench(&p_f, 3.0),
-            _ => Wrench::zero(),
-        };
-        let on_tool_f = Wrench::new(
-            contact.wrench.force + hand.force,
-            contact.wrench.torque + hand.torque,
-        );
-        let on_tool_s = on_tool_f.to_frame(&fr.sensor_in_file.inverse());
-        let r_gs = (g_f * fr.sensor_in_file).rotation;
-        let raw = self.ft.read(&on_tool_s, &r_gs, &mut self.noise);
-        let b_a = (g_r * fr.base_in_flange).inverse() * g_p * canal_in_anchor().inverse();
-        let lengths = self.geometry.string_lengths(&b_a);
-        let mut strings = self.ptm.read(&lengths, t, &mut self.noise);
+        let hand = self.dentist.hand(&truth.file_in_canal);
+        let readings = self.plant.sense(truth, hand, &mut self.noise);
         let q_meas = self.arm.measure(&mut self.noise);
-        let scripted = self.script_event(t, &contact, &p_f);
+        let scripted = self.dentist.event(t, &truth.contact, &truth.file_in_canal);
+        let mut strings = readings.strings;
         let mut wrench = WrenchSample {
-            raw,
+            raw: readings.raw,
             at: now,
-            saturated: self.ft.saturated(),
+            saturated: readings.saturated,
             fault: false,
         };
         let mut joints = Some(Sample {
@@ -628,9 +584,9 @@ impl Surgery {
             robot_fault = self.injector.robot_fault(tick_no);
             event = self.injector.event(tick_no, before, scripted);
             run_controller = self.last_tick.is_none() || !self.injector.skip_controller(tick_no);
-            if !run_controller && scripted.is_some() {
+            if !run_controller && let Some(e) = scripted {
                 // The late loop misses the dentist's event: the dentist sends it again.
-                self.pending_event = scripted;
+                self.dentist.resend(e);
             }
         }
         let inputs = Inputs {
@@ -657,7 +613,7 @@ impl Surgery {
             && event == Some(Event::Register)
             && self.controller.tracker().registered_pose().is_some()
         {
-            self.registered_true = Some(b_a);
+            self.registered_true = Some(truth.anchor_in_ptm);
         }
         // Plant.
         if stepped.is_none() || !self.injector.link_up(tick_no) {
@@ -671,26 +627,28 @@ impl Surgery {
                     .command(Some(tick.joint_velocities_rad_s.map(|x| x * gain)));
             }
         }
-        let target = if tick.handpiece.enabled {
-            match tick.handpiece.direction {
-                Direction::Forward => tick.handpiece.rpm,
-                Direction::Reverse => -tick.handpiece.rpm,
-            }
-        } else {
-            0.0
-        };
-        // Motor ramp: 30 ms time constant.
-        self.rpm += (target - self.rpm) * (DT / 0.03).min(1.0);
-        if self.rpm.abs() < 0.5 && target == 0.0 {
-            self.rpm = 0.0;
-        }
+        self.plant.advance(DT, motor_target_rpm(&tick.handpiece));
         self.arm.advance(DT);
-        self.canal.cut(&file, contact.tip_depth_mm, self.rpm, DT);
-        self.last_tip = contact.tip_depth_mm;
-        // Bookkeeping.
-        let previous = self.state;
         self.state = tick.state;
-        if self.state != previous {
+        self.report(t, tick_no, before, stepped, &tick, &truth);
+        if self.time_s() >= self.config.max_time_s {
+            self.timed_out = true;
+        }
+    }
+
+    /// The bookkeeping after a tick: audit, monitor view, extremes, file results, the dentist's
+    /// observation (which may put the next file in), the telemetry record.
+    fn report(
+        &mut self,
+        t: f64,
+        tick_no: u64,
+        before: State,
+        stepped: Option<Tick<f64>>,
+        tick: &Tick<f64>,
+        truth: &super::plant::Truth,
+    ) {
+        let contact = &truth.contact;
+        if self.state != before {
             self.entered_s = t;
         }
         let audit_before = self.audit.len();
@@ -712,7 +670,11 @@ impl Surgery {
             active: self.injector.active(tick_no),
         });
         let alignment = match self.registered_true {
-            Some(p_d) => self.controller.depth_and_alignment(&b_a, &p_d).1,
+            Some(p_d) => {
+                self.controller
+                    .depth_and_alignment(&truth.anchor_in_ptm, &p_d)
+                    .1
+            }
             None => 0.0,
         };
         if self.state.is_automated() {
@@ -725,26 +687,40 @@ impl Surgery {
             self.sum_align += alignment;
             self.n_align += 1;
         }
-        let current = self.file + 1 == self.files.len();
+        let current = self.plant.file() + 1 == self.files.len();
         if let Some(f) = self.files.last_mut()
             && current
         {
             f.max_tip_depth_mm = f.max_tip_depth_mm.max(contact.tip_depth_mm);
-            if matches!(self.phase, Phase::Auto) {
+            if self.dentist.phase() == Phase::Auto {
                 f.duration_s = t + DT - self.file_started_s;
             }
         }
-        self.advance_script(t, previous);
+        let seen = self.dentist.observe(t, self.state);
+        if seen.started {
+            self.file_started_s = t;
+            self.files.push(FileResult {
+                file: self.plant.file_spec().name,
+                reached_working_length: false,
+                reverses: 0,
+                duration_s: 0.0,
+                max_tip_depth_mm: 0.0,
+            });
+        }
+        if let Some(i) = seen.next_file {
+            self.plant.set_file(i);
+            self.registered_true = None;
+        }
         if self
             .ticks
             .is_multiple_of(u64::from(self.config.record_every.max(1)))
         {
             let w = &tick.telemetry.wrench;
-            let p = offset.translation.vector;
+            let p = truth.patient.translation.vector;
             self.records.push(Record {
                 t_s: t,
                 state: self.state,
-                file: self.file,
+                file: self.plant.file(),
                 depth_mm: tick.telemetry.depth_mm,
                 tip_depth_mm: contact.tip_depth_mm,
                 setpoint_z_n: tick.telemetry.force_setpoint.force.z,
@@ -757,14 +733,11 @@ impl Surgery {
                 alignment_measured_mm: tick.telemetry.alignment_error_mm,
                 patient_mm: [p.x, p.y, p.z],
                 patient_speed_mm_s: tick.telemetry.patient_speed_mm_s,
-                rpm: self.rpm,
-                debris: self.canal.debris(),
+                rpm: self.plant.rpm(),
+                debris: self.plant.canal().debris(),
             });
         }
         self.ticks += 1;
-        if self.time_s() >= self.config.max_time_s {
-            self.phase = Phase::Done;
-        }
     }
 
     fn collect_audit(&mut self) {
@@ -776,128 +749,27 @@ impl Surgery {
         }
         let all: Vec<_> = wf.audit().copied().collect();
         let skip = all.len().saturating_sub(new);
+        let file = self.plant.file();
         for tr in all.iter().skip(skip) {
             self.audit.push(AuditEntry {
                 t_s: tr.at.as_micros() as f64 * 1e-6,
                 from: tr.from,
                 to: tr.to,
                 reason: tr.reason,
-                file: self.file,
+                file,
             });
             if tr.to == State::Reverse
-                && let Some(f) = self.files.get_mut(self.file)
+                && let Some(f) = self.files.get_mut(file)
             {
                 f.reverses += 1;
             }
             if tr.reason == Reason::WorkingLength
-                && let Some(f) = self.files.get_mut(self.file)
+                && let Some(f) = self.files.get_mut(file)
             {
                 f.reached_working_length = true;
             }
         }
         self.audit_seen = count;
-    }
-
-    /// The dentist's event for this tick.
-    fn script_event(
-        &mut self,
-        t: f64,
-        contact: &super::canal::Contact,
-        p_f: &Isometry3<f64>,
-    ) -> Option<Event> {
-        if let Some(e) = self.pending_event.take() {
-            return Some(e);
-        }
-        if let Phase::Guide {
-            aligned_since,
-            sent,
-        } = self.phase
-        {
-            let tilt = (p_f.rotation * Vector3::z()).z.clamp(-1.0, 1.0).acos();
-            let aligned = contact.orifice_offset_mm < 0.15
-                && tilt < 1f64.to_radians()
-                && contact.tip_depth_mm.abs() < 0.15;
-            let since = match (aligned, aligned_since) {
-                (true, Some(s)) => Some(s),
-                (true, None) => Some(t),
-                (false, _) => None,
-            };
-            let mut sent_now = sent;
-            let mut event = None;
-            if let Some(s) = since
-                && t - s >= 0.3
-            {
-                event = match sent {
-                    0 => Some(Event::PtmConnected),
-                    1 => Some(Event::Register),
-                    2 => Some(Event::Start),
-                    _ => None,
-                };
-                sent_now = sent.saturating_add(1);
-            }
-            self.phase = Phase::Guide {
-                aligned_since: since,
-                sent: sent_now,
-            };
-            return event;
-        }
-        None
-    }
-
-    fn advance_script(&mut self, t: f64, previous: State) {
-        let state = self.state;
-        match self.phase {
-            Phase::Guide { sent, .. } if sent >= 3 => {
-                if state == State::Insertion {
-                    self.phase = Phase::Auto;
-                    self.file_started_s = t;
-                    self.files.push(FileResult {
-                        file: self.file_spec().name,
-                        reached_working_length: false,
-                        reverses: 0,
-                        duration_s: 0.0,
-                        max_tip_depth_mm: 0.0,
-                    });
-                } else {
-                    // Start refused (logged as F13): try again.
-                    self.phase = Phase::Guide {
-                        aligned_since: None,
-                        sent: 0,
-                    };
-                }
-            }
-            Phase::Auto => match state {
-                State::Idle if previous != State::Idle => {
-                    if self.file + 1 < self.config.files.len() {
-                        self.phase = Phase::Exchange {
-                            until_s: t + self.config.exchange_s,
-                        };
-                    } else {
-                        self.phase = Phase::Ending { until_s: t + 1.0 };
-                    }
-                }
-                State::Troubleshooting | State::Halted => {
-                    self.phase = Phase::Ending { until_s: t + 1.0 };
-                }
-                _ => {}
-            },
-            Phase::Exchange { until_s } if t >= until_s => {
-                self.file += 1;
-                self.pending_event = Some(Event::FileExchange { resume: true });
-                self.registered_true = None;
-                self.phase = Phase::Guide {
-                    aligned_since: None,
-                    sent: 0,
-                };
-            }
-            Phase::Ending { until_s } if t >= until_s => self.phase = Phase::Done,
-            _ => {}
-        }
-        if matches!(self.phase, Phase::Guide { .. } | Phase::Exchange { .. })
-            && matches!(state, State::Halted | State::Troubleshooting)
-        {
-            self.phase = Phase::Ending { until_s: t + 1.0 };
-        }
     }
 
     /// The summary so far.
@@ -929,64 +801,13 @@ impl Surgery {
                 0.0
             },
             volume_before_mm3: self.volume_before,
-            volume_after_mm3: self.canal.volume_mm3(),
+            volume_after_mm3: self.plant.canal().volume_mm3(),
             length_before_mm: self.config.canal.length_mm,
-            length_after_mm: self.canal.length_mm(),
+            length_after_mm: self.plant.canal().length_mm(),
             sim_time_s: self.time_s(),
             final_state: self.state,
             fault,
             ticks: self.ticks,
         }
     }
-}
-
-/// The dentist's hand on the handpiece: springs pulling the file toward the canal axis with the
-/// tip `withdraw_mm` above the entrance (1.5 N/mm, 100 N·mm/rad, at most 1 N and 20 N·mm), as the wrench on the file in
-/// {F} about its origin.
-fn hand_wrench(file_in_canal: &Isometry3<f64>, withdraw_mm: f64) -> Wrench<f64> {
-    let target = Isometry3::translation(0.0, 0.0, -FILE_TIP_MM - withdraw_mm);
-    let e = file_in_canal.inverse() * target;
-    // A gentle hand: at most 1 N and 20 N·mm.
-    let f = e.translation.vector * 1.5;
-    let t = e.rotation.scaled_axis() * 100.0;
-    Wrench::new(
-        f * (1.0 / f.norm()).min(1.0),
-        t * (20.0 / t.norm()).min(1.0),
-    )
-}
-
-/// Joints that put the file at `offset_mm` (in {P0} axes) from the registered relation: a few
-/// Newton steps on the arm's Jacobian.
-fn offset_arm(offset_mm: Vector3<f64>) -> [f64; 6] {
-    let fr = frames();
-    let target = canal_at_start()
-        * Isometry3::translation(offset_mm.x, offset_mm.y, offset_mm.z)
-        * Isometry3::translation(0.0, 0.0, -FILE_TIP_MM);
-    let mut q = Q0;
-    for _ in 0..20 {
-        let g_f = flange_pose(&q) * fr.file_in_flange;
-        let e = g_f.inverse() * target;
-        let twist = nalgebra::Vector6::new(
-            e.translation.vector.x,
-            e.translation.vector.y,
-            e.translation.vector.z,
-            e.rotation.scaled_axis().x,
-            e.rotation.scaled_axis().y,
-            e.rotation.scaled_axis().z,
-        );
-        let Ok(mapper) = crate::meca500::TwistMapper::new(&crate::meca500::TwistMapperConfig::new(
-            fr.file_in_flange,
-        )) else {
-            return Q0;
-        };
-        match mapper.joint_velocities(&q, &twist) {
-            Ok(j) => {
-                for (qi, d) in q.iter_mut().zip(j.qd_rad_s) {
-                    *qi += d;
-                }
-            }
-            Err(_) => return Q0,
-        }
-    }
-    q
 }

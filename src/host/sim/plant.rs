@@ -1,0 +1,361 @@
+//! The physical world around the arm (std only): the patient, the canal, the PTM strings, the
+//! F/T sensor, the file in the handpiece and the handpiece motor, without the arm, the
+//! controller or the dentist.
+//!
+//! [`Surgery`](super::surgery::Surgery) composes it with the simulated [`Arm`](super::arm::Arm),
+//! the [`Controller`](crate::Controller) and the scripted [`Dentist`](super::dentist::Dentist);
+//! a digital twin can drive it from any other source of joints (a protocol simulator's robot
+//! model) and of motor commands (a simulated I/O board), in real time.
+//!
+//! # One tick
+//! 1. [`Plant::truth`]`(t, q)`: the true poses for the arm's joints `q` at time `t` (the patient
+//!    moved by its motion and jerks, the file in the canal ᴾT_F, the PTM pose ᴮT_A) and the
+//!    canal's quasi-static contact for the file spinning at the motor's speed plus the twist of
+//!    the file about its axis since the previous tick. The result ([`Truth`]) may be altered
+//!    before it is read (an injected torque spike adds to its τ_z).
+//! 2. [`Plant::sense`]`(truth, hand, noise)`: the sensors read that truth plus the hand's
+//!    wrench on the file: the F/T sensor (contact + hand + the handpiece's gravity and offsets,
+//!    noise, resolution, saturation) first, then the six strings (bias, noise, end stops,
+//!    slack, quantization), in this order of random draws.
+//! 3. [`Plant::advance`]`(dt, target_rpm)`: the motor follows the signed target with a 30 ms
+//!    time constant, then the spinning file cuts dentin at the truth's tip depth for `dt`.
+//!
+//! The twist term of step 1 divides the file's rotation about its axis since the previous
+//! [`truth`](Plant::truth) by the `dt` of the last [`advance`](Plant::advance) (the period
+//! between two ticks; [`TICK_US`](super::TICK_US) before the first).
+//!
+//! # Random draws
+//! [`Plant::new`] draws, in this order, the random patient path (if any), the canal's hardness
+//! and the strings' biases; [`Plant::identify_gravity`] then draws the calibration readings. A
+//! [`Surgery`](super::surgery::Surgery) makes exactly these draws from its seed before it builds
+//! the controller, so a twin seeded alike starts from the same world.
+
+use std::vec::Vec;
+
+use nalgebra::{Isometry3, Vector3};
+
+use super::canal::{Canal, CanalSpec, Contact, ContactConfig, FileSpec, PROTAPER};
+use super::patient::{Jerk, Motion};
+use super::sensors::{FtSensor, FtSensorConfig, PtmSensor, PtmSensorConfig, Slack};
+use super::{
+    CALIBRATION_POSES, FILE_TIP_MM, Q0, TICK_US, canal_at_start, canal_in_anchor, frames,
+    handpiece_load, identify_gravity,
+};
+use crate::ft::{GravityError, GravityModel, Wrench};
+use crate::host::rng::Noise;
+use crate::meca500::{TwistMapper, TwistMapperConfig, flange_pose};
+use crate::ptm::{Geometry, STRINGS};
+use crate::workflow::{Direction, Handpiece};
+
+/// Time constant of the handpiece motor's speed ramp, s.
+pub const MOTOR_TIME_CONSTANT_S: f64 = 0.03;
+
+/// Which patient motion.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MotionKind {
+    /// No motion.
+    Still,
+    /// Table VI: smooth random motion in a cube.
+    Random {
+        /// Cube edge, mm.
+        cube_mm: f64,
+        /// Mean speed, mm/s.
+        mean_speed_mm_s: f64,
+    },
+    /// Table V: the slanted circle at this speed (mm/s).
+    Circle(f64),
+}
+
+/// The world's settings ([`SurgeryConfig::plant`](super::surgery::SurgeryConfig::plant) takes
+/// them from a procedure's).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlantConfig {
+    /// Files in order; [`Plant::set_file`] picks one.
+    pub files: Vec<FileSpec>,
+    /// The canal.
+    pub canal: CanalSpec,
+    /// Contact parameters.
+    pub contact: ContactConfig,
+    /// Patient motion.
+    pub motion: MotionKind,
+    /// How long the random motion must last, s (a procedure's time limit).
+    pub horizon_s: f64,
+    /// Sudden movements.
+    pub jerks: Vec<Jerk>,
+    /// A string that comes loose.
+    pub slack: Option<Slack>,
+    /// PTM strings.
+    pub ptm: PtmSensorConfig,
+    /// F/T sensor.
+    pub ft: FtSensorConfig,
+}
+
+/// The true state of one tick ([`Plant::truth`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Truth {
+    /// Time, s.
+    pub t_s: f64,
+    /// The patient's motion D(t) = ᴾ⁰T_P, jerks included (translation in mm, in {P0}).
+    pub patient: Isometry3<f64>,
+    /// ᴳT_F: the file frame in the robot base.
+    pub file_in_base: Isometry3<f64>,
+    /// ᴾT_F: the file frame in the canal frame (what the dentist aligns).
+    pub file_in_canal: Isometry3<f64>,
+    /// ᴮT_A: the bite-block anchor in the PTM base (what the strings measure).
+    pub anchor_in_ptm: Isometry3<f64>,
+    /// The canal's contact on the file (wrench in {F}, tip depth, lateral force, orifice
+    /// offset).
+    pub contact: Contact,
+}
+
+/// The sensors' outputs for one [`Truth`] ([`Plant::sense`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Readings {
+    /// String lengths, mm (s1 … s6).
+    pub strings: [f64; STRINGS],
+    /// The F/T reading in {S} (N, N·mm), gravity and offsets included.
+    pub raw: Wrench<f64>,
+    /// Whether a channel of that reading was beyond the sensor's range.
+    pub saturated: bool,
+    /// The truth that was read.
+    pub truth: Truth,
+}
+
+/// The simulated world around the arm (module docs).
+#[derive(Clone, Debug)]
+pub struct Plant {
+    geometry: Geometry<f64>,
+    files: Vec<FileSpec>,
+    file: usize,
+    canal: Canal,
+    motion: Motion,
+    jerks: Vec<Jerk>,
+    ptm: PtmSensor,
+    ft: FtSensor,
+    rpm: f64,
+    prev_file_in_canal: Option<Isometry3<f64>>,
+    last_dt_s: f64,
+    tip_depth_mm: f64,
+}
+
+impl Plant {
+    /// The world of `config` at t = 0 (the PTM geometry is
+    /// [`Geometry::posterior`]), drawing from `noise` in the order of the module docs; the first
+    /// file is in the handpiece, the motor stopped. An error only if the handpiece's load
+    /// ([`handpiece_load`]) were invalid.
+    ///
+    /// ```
+    /// use endoctl::host::{rng::Noise, sim::{plant::Plant, surgery::SurgeryConfig}};
+    /// let plant = Plant::new(&SurgeryConfig::new(1).plant(), &mut Noise::new(1)).unwrap();
+    /// assert_eq!(plant.file_spec().name, "S1");
+    /// assert_eq!(plant.rpm(), 0.0);
+    /// ```
+    pub fn new(config: &PlantConfig, noise: &mut Noise) -> Result<Self, GravityError> {
+        let geometry = Geometry::<f64>::posterior();
+        let motion = match config.motion {
+            MotionKind::Still => Motion::Still,
+            MotionKind::Random {
+                cube_mm,
+                mean_speed_mm_s,
+            } => Motion::random(cube_mm, mean_speed_mm_s, config.horizon_s, noise),
+            MotionKind::Circle(v) => Motion::table_v(v),
+        };
+        let canal = Canal::new(config.canal, config.contact, noise);
+        let ptm = PtmSensor::new(config.ptm, &geometry, config.slack, noise);
+        let ft = FtSensor::new(config.ft, handpiece_load()?);
+        Ok(Self {
+            geometry,
+            files: config.files.clone(),
+            file: 0,
+            canal,
+            motion,
+            jerks: config.jerks.clone(),
+            ptm,
+            ft,
+            rpm: 0.0,
+            prev_file_in_canal: None,
+            last_dt_s: TICK_US as f64 * 1e-6,
+            tip_depth_mm: 0.0,
+        })
+    }
+
+    /// Identifies the handpiece's gravity and offsets from this plant's F/T sensor the way a
+    /// user would before surgery ([`identify_gravity`] over [`CALIBRATION_POSES`], 200 readings
+    /// each): the model a controller is given.
+    pub fn identify_gravity(
+        &mut self,
+        noise: &mut Noise,
+    ) -> Result<GravityModel<f64>, GravityError> {
+        identify_gravity(&mut self.ft, &CALIBRATION_POSES, 200, noise)
+    }
+
+    /// The true state at `t_s` with the arm at joints `q_rad` (module docs, step 1).
+    pub fn truth(&mut self, t_s: f64, q_rad: &[f64; 6]) -> Truth {
+        let fr = frames();
+        let g_r = flange_pose(q_rad);
+        let g_f = g_r * fr.file_in_flange;
+        let patient = self.motion.offset_with(t_s, &self.jerks);
+        let g_p = canal_at_start() * patient;
+        let p_f = g_p.inverse() * g_f;
+        let twist_rpm = match self.prev_file_in_canal {
+            Some(prev) => {
+                let d = (prev.rotation.inverse() * p_f.rotation).scaled_axis();
+                d.z / self.last_dt_s * 60.0 / core::f64::consts::TAU
+            }
+            None => 0.0,
+        };
+        self.prev_file_in_canal = Some(p_f);
+        let file = self.file_spec();
+        let contact = self.canal.contact(&file, &p_f, self.rpm + twist_rpm);
+        self.tip_depth_mm = contact.tip_depth_mm;
+        let b_a = (g_r * fr.base_in_flange).inverse() * g_p * canal_in_anchor().inverse();
+        Truth {
+            t_s,
+            patient,
+            file_in_base: g_f,
+            file_in_canal: p_f,
+            anchor_in_ptm: b_a,
+            contact,
+        }
+    }
+
+    /// The sensors' readings of `truth` with the hand's wrench `hand` on the file (in {F} about
+    /// its origin) added to the contact's (module docs, step 2).
+    pub fn sense(&mut self, truth: Truth, hand: Wrench<f64>, noise: &mut Noise) -> Readings {
+        let fr = frames();
+        let contact = &truth.contact;
+        let on_tool_f = Wrench::new(
+            contact.wrench.force + hand.force,
+            contact.wrench.torque + hand.torque,
+        );
+        let on_tool_s = on_tool_f.to_frame(&fr.sensor_in_file.inverse());
+        let r_gs = (truth.file_in_base * fr.sensor_in_file).rotation;
+        let raw = self.ft.read(&on_tool_s, &r_gs, noise);
+        let lengths = self.geometry.string_lengths(&truth.anchor_in_ptm);
+        let strings = self.ptm.read(&lengths, truth.t_s, noise);
+        Readings {
+            strings,
+            raw,
+            saturated: self.ft.saturated(),
+            truth,
+        }
+    }
+
+    /// Advances the motor toward `target_rpm` (signed: < 0 reversed; see [`motor_target_rpm`])
+    /// with the 30 ms ramp, then the file cuts dentin for `dt_s` at the tip depth of the last
+    /// [`truth`](Self::truth) (module docs, step 3).
+    pub fn advance(&mut self, dt_s: f64, target_rpm: f64) {
+        self.rpm += (target_rpm - self.rpm) * (dt_s / MOTOR_TIME_CONSTANT_S).min(1.0);
+        if self.rpm.abs() < 0.5 && target_rpm == 0.0 {
+            self.rpm = 0.0;
+        }
+        let file = self.file_spec();
+        self.canal.cut(&file, self.tip_depth_mm, self.rpm, dt_s);
+        self.last_dt_s = dt_s;
+    }
+
+    /// Puts file `index` (into [`PlantConfig::files`]) in the handpiece; past the end, the last.
+    pub fn set_file(&mut self, index: usize) {
+        self.file = index;
+    }
+
+    /// Index of the file in the handpiece.
+    pub fn file(&self) -> usize {
+        self.file
+    }
+
+    /// The file in the handpiece (the last one past the end; ProTaper S1 if there are none).
+    pub fn file_spec(&self) -> FileSpec {
+        self.files
+            .get(self.file)
+            .or(self.files.last())
+            .copied()
+            .unwrap_or(PROTAPER[0])
+    }
+
+    /// A sudden patient movement from now on (an injected jerk or drift).
+    pub fn push_jerk(&mut self, jerk: Jerk) {
+        self.jerks.push(jerk);
+    }
+
+    /// Handpiece speed now, rpm (signed).
+    pub fn rpm(&self) -> f64 {
+        self.rpm
+    }
+
+    /// The true tip depth of the last [`truth`](Self::truth), mm.
+    pub fn tip_depth_mm(&self) -> f64 {
+        self.tip_depth_mm
+    }
+
+    /// The canal.
+    pub fn canal(&self) -> &Canal {
+        &self.canal
+    }
+
+    /// The PTM geometry the strings are mounted on (the controller's too).
+    pub fn geometry(&self) -> &Geometry<f64> {
+        &self.geometry
+    }
+}
+
+/// The signed motor speed a handpiece command asks for, rpm: +rpm forward, −rpm reversed, 0
+/// when disabled.
+///
+/// ```
+/// use endoctl::host::sim::plant::motor_target_rpm;
+/// use endoctl::workflow::{Direction, Handpiece};
+/// let h = Handpiece { rpm: 300.0, direction: Direction::Reverse, enabled: true };
+/// assert_eq!(motor_target_rpm(&h), -300.0);
+/// ```
+pub fn motor_target_rpm(handpiece: &Handpiece<f64>) -> f64 {
+    if handpiece.enabled {
+        match handpiece.direction {
+            Direction::Forward => handpiece.rpm,
+            Direction::Reverse => -handpiece.rpm,
+        }
+    } else {
+        0.0
+    }
+}
+
+/// Joints that put the file at `offset_mm` (in {P0} axes) from the registered relation, the
+/// canal frame at t = 0 ([`canal_at_start`]): twenty Newton steps on the arm's Jacobian from
+/// [`Q0`] ([`Q0`] itself if the mapper fails).
+///
+/// ```
+/// use endoctl::host::sim::{Q0, plant::joints_at_offset};
+/// let q = joints_at_offset(endoctl::nalgebra::Vector3::zeros());
+/// assert!(q.iter().zip(&Q0).all(|(a, b)| (a - b).abs() < 1e-9));
+/// ```
+pub fn joints_at_offset(offset_mm: Vector3<f64>) -> [f64; 6] {
+    let fr = frames();
+    let target = canal_at_start()
+        * Isometry3::translation(offset_mm.x, offset_mm.y, offset_mm.z)
+        * Isometry3::translation(0.0, 0.0, -FILE_TIP_MM);
+    let mut q = Q0;
+    for _ in 0..20 {
+        let g_f = flange_pose(&q) * fr.file_in_flange;
+        let e = g_f.inverse() * target;
+        let twist = nalgebra::Vector6::new(
+            e.translation.vector.x,
+            e.translation.vector.y,
+            e.translation.vector.z,
+            e.rotation.scaled_axis().x,
+            e.rotation.scaled_axis().y,
+            e.rotation.scaled_axis().z,
+        );
+        let Ok(mapper) = TwistMapper::new(&TwistMapperConfig::new(fr.file_in_flange)) else {
+            return Q0;
+        };
+        match mapper.joint_velocities(&q, &twist) {
+            Ok(j) => {
+                for (qi, d) in q.iter_mut().zip(j.qd_rad_s) {
+                    *qi += d;
+                }
+            }
+            Err(_) => return Q0,
+        }
+    }
+    q
+}

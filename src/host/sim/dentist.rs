@@ -312,3 +312,178 @@ pub fn hand_wrench(file_in_canal: &Isometry3<f64>, withdraw_mm: f64) -> Wrench<f
         t * (20.0 / t.norm()).min(1.0),
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DT: f64 = 0.002;
+
+    fn at_entrance() -> (Contact, Isometry3<f64>) {
+        let contact = Contact {
+            wrench: Wrench::zero(),
+            tip_depth_mm: 0.0,
+            axial_force_n: 0.0,
+            lateral_force_n: 0.0,
+            orifice_offset_mm: 0.0,
+        };
+        (contact, Isometry3::translation(0.0, 0.0, -FILE_TIP_MM))
+    }
+
+    /// Ticks from `k0` with the file aligned, the state `state(k)` observed after each; the
+    /// events sent, with their tick.
+    fn run(
+        d: &mut Dentist,
+        ticks: core::ops::Range<u32>,
+        state: impl Fn(u32) -> State,
+    ) -> std::vec::Vec<(u32, Event)> {
+        let (c, p_f) = at_entrance();
+        let mut sent = std::vec::Vec::new();
+        for k in ticks {
+            let t = f64::from(k) * DT;
+            if let Some(e) = d.event(t, &c, &p_f) {
+                sent.push((k, e));
+            }
+            d.observe(t, state(k));
+        }
+        sent
+    }
+
+    #[test]
+    fn it_sends_the_three_events_in_order_after_0_3_s_aligned() {
+        let mut d = Dentist::new(DentistConfig::new(2, 10.0));
+        let (_, p_f) = at_entrance();
+        let off = Isometry3::translation(1.0, 0.0, -FILE_TIP_MM);
+        assert!(d.hand(&off).force.norm() > 0.99); // guiding
+        let sent = run(&mut d, 0..200, |k| {
+            if k >= 152 {
+                State::Insertion
+            } else {
+                State::Idle
+            }
+        });
+        // Aligned from tick 0: 0.3 s is tick 150.
+        assert_eq!(
+            sent,
+            [
+                (150, Event::PtmConnected),
+                (151, Event::Register),
+                (152, Event::Start)
+            ]
+        );
+        assert_eq!(d.phase(), Phase::Auto);
+        assert_eq!(d.hand(&p_f), Wrench::zero()); // let go
+    }
+
+    #[test]
+    fn a_refused_start_is_retried_at_once_when_synchronous() {
+        let mut d = Dentist::new(DentistConfig::new(1, 10.0));
+        let sent = run(&mut d, 0..153, |_| State::Idle);
+        assert_eq!(sent.last(), Some(&(152, Event::Start)));
+        assert_eq!(
+            d.phase(),
+            Phase::Guide {
+                aligned_since: None,
+                sent: 0
+            }
+        );
+    }
+
+    #[test]
+    fn asynchronous_it_waits_for_the_answer_before_retrying_start() {
+        let mut config = DentistConfig::new(1, 10.0);
+        config.answer_timeout_s = Some(0.3);
+        let mut d = Dentist::new(config);
+        let sent = run(&mut d, 0..153, |_| State::Idle);
+        assert_eq!(sent.last(), Some(&(152, Event::Start)));
+        // The state seen lags: Idle for 100 ms more, no resend, hands off.
+        let (_, p_f) = at_entrance();
+        assert!(run(&mut d, 153..203, |_| State::Idle).is_empty());
+        assert_eq!(d.phase(), Phase::Starting { sent_s: 152.0 * DT });
+        assert_eq!(d.hand(&p_f), Wrench::zero());
+        // Then the answer arrives, past Insertion already.
+        let mut twin = d.clone();
+        assert!(twin.observe(203.0 * DT, State::CleaningShaping).started);
+        assert_eq!(twin.phase(), Phase::Auto);
+        // Without an answer for 0.3 s the Start counts as refused: guide and send again.
+        let sent = run(&mut d, 203..500, |_| State::Idle);
+        assert_eq!(
+            sent.first().map(|(_, e)| *e),
+            Some(Event::PtmConnected),
+            "{sent:?}"
+        );
+        let refused_at = 152 + 150; // 0.3 s after the Start
+        assert!(sent.first().is_some_and(|(k, _)| *k > refused_at + 150));
+    }
+
+    #[test]
+    fn after_idle_it_waits_exchange_s_then_asks_for_the_next_file() {
+        let mut d = Dentist::new(DentistConfig::new(2, 1.0));
+        run(&mut d, 0..153, |k| {
+            if k == 152 {
+                State::Insertion
+            } else {
+                State::Idle
+            }
+        });
+        assert_eq!(d.phase(), Phase::Auto);
+        let (c, p_f) = at_entrance();
+        assert_eq!(d.observe(0.5, State::CleaningShaping), Outcome::default());
+        assert_eq!(d.observe(0.6, State::Disengage), Outcome::default());
+        assert_eq!(d.observe(0.7, State::Idle), Outcome::default());
+        assert_eq!(d.phase(), Phase::Exchange { until_s: 1.7 });
+        // Holding the tip 3 mm above the entrance: the hand pulls the file out (−z of {F}).
+        assert!(d.hand(&p_f).force.z < -0.99);
+        assert_eq!(d.event(1.0, &c, &p_f), None);
+        assert_eq!(d.observe(1.69, State::Idle), Outcome::default());
+        let o = d.observe(1.7, State::Idle);
+        assert_eq!(o.next_file, Some(1));
+        assert_eq!(d.file(), 1);
+        assert_eq!(
+            d.event(1.702, &c, &p_f),
+            Some(Event::FileExchange { resume: true })
+        );
+        assert!(matches!(d.phase(), Phase::Guide { .. }));
+    }
+
+    #[test]
+    fn after_the_last_file_or_a_halt_it_ends_one_second_later() {
+        let mut d = Dentist::new(DentistConfig::new(1, 10.0));
+        run(&mut d, 0..153, |k| {
+            if k == 152 {
+                State::Insertion
+            } else {
+                State::Idle
+            }
+        });
+        d.observe(0.5, State::Idle);
+        assert_eq!(d.phase(), Phase::Ending { until_s: 1.5 });
+        assert!(d.ending() && !d.done());
+        d.observe(1.5, State::Idle);
+        assert!(d.done());
+
+        let mut d = Dentist::new(DentistConfig::new(3, 10.0));
+        run(&mut d, 0..153, |k| {
+            if k == 152 {
+                State::Insertion
+            } else {
+                State::Idle
+            }
+        });
+        d.observe(0.5, State::Halted);
+        assert_eq!(d.phase(), Phase::Ending { until_s: 1.5 });
+        // While guiding, too.
+        let mut d = Dentist::new(DentistConfig::new(3, 10.0));
+        d.observe(0.0, State::Troubleshooting);
+        assert!(d.ending());
+    }
+
+    #[test]
+    fn a_lost_event_is_sent_again() {
+        let mut d = Dentist::new(DentistConfig::new(1, 10.0));
+        let (c, p_f) = at_entrance();
+        d.resend(Event::Register);
+        assert_eq!(d.event(0.0, &c, &p_f), Some(Event::Register));
+        assert_eq!(d.event(0.002, &c, &p_f), None);
+    }
+}

@@ -359,3 +359,123 @@ pub fn joints_at_offset(offset_mm: Vector3<f64>) -> [f64; 6] {
     }
     q
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::host::sim::surgery::SurgeryConfig;
+
+    fn still(bias_mm: f64) -> PlantConfig {
+        let mut c = SurgeryConfig::new(5).plant();
+        c.motion = MotionKind::Still;
+        c.ptm.bias_mm = bias_mm;
+        c
+    }
+
+    #[test]
+    fn at_the_registered_pose_the_strings_read_the_geometry_within_noise() {
+        let c = still(0.0);
+        let mut noise = Noise::new(5);
+        let mut plant = Plant::new(&c, &mut noise).unwrap();
+        let nominal = plant
+            .geometry()
+            .string_lengths(&plant.geometry().nominal_pose());
+        for k in 0..50 {
+            let t = f64::from(k) * 0.002;
+            let truth = plant.truth(t, &Q0);
+            assert!(truth.contact.tip_depth_mm.abs() < 1e-6, "{truth:?}");
+            assert!(truth.contact.orifice_offset_mm < 1e-6);
+            assert!(truth.contact.lateral_force_n < 1e-9);
+            assert!(truth.patient.translation.vector.norm() < 1e-12);
+            let r = plant.sense(truth, Wrench::zero(), &mut noise);
+            // 5σ of the 3.3 µm noise, plus the quantum.
+            for (s, l) in r.strings.iter().zip(&nominal) {
+                assert!(
+                    (s - l).abs() < 5.0 * c.ptm.noise_mm + c.ptm.quantum_mm,
+                    "{s} {l}"
+                );
+            }
+            assert!(!r.saturated);
+            plant.advance(0.002, 0.0);
+        }
+    }
+
+    #[test]
+    fn the_f_t_sensor_reads_the_hand_on_top_of_the_handpiece_load() {
+        let c = still(0.1);
+        let mut noise = Noise::new(6);
+        let mut plant = Plant::new(&c, &mut noise).unwrap();
+        let truth = plant.truth(0.0, &Q0);
+        let free = plant.sense(truth, Wrench::zero(), &mut noise).raw;
+        let push = Wrench::new(Vector3::new(0.0, 0.0, 2.0), Vector3::zeros());
+        let pushed = plant.sense(truth, push, &mut noise).raw;
+        // {S} has the flange's axes, like {F}: +2 N along z, within the noise and resolution.
+        assert!(
+            (pushed.force.z - free.force.z - 2.0).abs() < 0.05,
+            "{free:?} {pushed:?}"
+        );
+        assert!((pushed.force.x - free.force.x).abs() < 0.05);
+    }
+
+    #[test]
+    fn the_motor_follows_a_higher_target_with_a_30_ms_time_constant() {
+        let mut noise = Noise::new(7);
+        let mut plant = Plant::new(&still(0.1), &mut noise).unwrap();
+        plant.advance(0.002, 300.0);
+        assert!((plant.rpm() - 20.0).abs() < 1e-9, "{}", plant.rpm());
+        for _ in 1..15 {
+            plant.advance(0.002, 300.0);
+        }
+        // After one time constant (15 ticks of 2 ms): 1 − (14/15)¹⁵ ≈ 64.5 % (1 − 1/e = 63.2 %).
+        let frac = plant.rpm() / 300.0;
+        assert!((0.62..0.66).contains(&frac), "{frac}");
+        for _ in 0..200 {
+            plant.advance(0.002, 300.0);
+        }
+        assert!((plant.rpm() - 300.0).abs() < 1e-3);
+        for _ in 0..200 {
+            plant.advance(0.002, 0.0);
+        }
+        assert_eq!(plant.rpm(), 0.0);
+        for _ in 0..200 {
+            plant.advance(0.002, -300.0);
+        }
+        assert!((plant.rpm() + 300.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn a_jerk_moves_the_patient_and_the_file_changes_with_set_file() {
+        let mut noise = Noise::new(8);
+        let mut plant = Plant::new(&still(0.1), &mut noise).unwrap();
+        plant.push_jerk(Jerk {
+            at_s: 0.0,
+            duration_s: 0.1,
+            displacement_mm: Vector3::new(0.0, 2.0, 0.0),
+        });
+        let t = plant.truth(0.2, &Q0);
+        assert!((t.patient.translation.vector.y - 2.0).abs() < 1e-12);
+        // The canal moved +2 mm: the file is 2 mm off its axis, on −y of {P}.
+        assert!((t.file_in_canal.translation.vector.y + 2.0).abs() < 1e-9);
+        assert_eq!(plant.file_spec().name, "S1");
+        plant.set_file(2);
+        assert_eq!((plant.file(), plant.file_spec().name), (2, "F1"));
+        plant.set_file(9);
+        assert_eq!(plant.file_spec().name, "F1");
+    }
+
+    #[test]
+    fn joint_6_turns_the_file_about_the_canal_axis() {
+        let mut noise = Noise::new(9);
+        let mut plant = Plant::new(&still(0.1), &mut noise).unwrap();
+        let first = plant.truth(0.0, &Q0);
+        assert_eq!(first.contact.wrench.torque.z, 0.0); // outside the canal: no contact
+        plant.advance(0.002, 0.0);
+        // Joint 6 turns the flange (and the file) about z by 0.01 rad in 2 ms: ≈ 47.7 rpm.
+        let mut q = Q0;
+        q[5] += 0.01;
+        let second = plant.truth(0.002, &q);
+        let d =
+            (first.file_in_canal.rotation.inverse() * second.file_in_canal.rotation).scaled_axis();
+        assert!((d.z.abs() - 0.01).abs() < 1e-9, "{d:?}");
+    }
+}

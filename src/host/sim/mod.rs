@@ -7,6 +7,22 @@
 //! plant's boundaries ([`inject`]), watches each tick with invariants that do not call the
 //! controller's own checks ([`monitor`]) and runs seeded procedures under both ([`campaign`]).
 //!
+//! # Rooms
+//! - The world without the arm: [`plant`] ([`Plant`](plant::Plant): patient motion and jerks,
+//!   canal contact and cutting, the PTM strings, the F/T sensor, the file in the handpiece, the
+//!   motor's 30 ms ramp, the twist of the file) built from [`patient`], [`canal`] and
+//!   [`sensors`].
+//! - The arm: [`arm`] (latency pipe and velocity watchdog around the shared arm model).
+//! - The person: [`dentist`] (the scripted [`Dentist`](dentist::Dentist): hand wrench, buttons,
+//!   file exchanges), which sees only the time, the workflow state and the file's pose.
+//! - The composition: [`surgery`] (plant + arm + controller + dentist + [`inject`] +
+//!   reporting), [`alignment`] (Table V), [`campaign`] with [`monitor`].
+//!
+//! The plant and the dentist need neither the controller nor the sim's arm, so a digital twin can
+//! drive them in real time from another source of joints (a protocol simulator's robot model,
+//! see [`surgery::initial_joints`] for where it starts) and of motor commands, with the dentist's
+//! events travelling through a channel ([`DentistConfig::answer_timeout_s`](dentist::DentistConfig::answer_timeout_s)).
+//!
 //! # Frames (all translations in mm)
 //! - {G}: robot base, gravity (0, 0, −g₀). {R}: flange, ᴳT_R = [`flange_pose`]`(q)`.
 //! - {F}: file frame, origin at the top of the fluted part, +z along the file toward the tip.
@@ -29,12 +45,14 @@
 //! Patient motion is applied to {P} in the axes of {P0}, about a pivot ([`patient`]).
 //!
 //! # Tick
-//! Every 2 ms: the sensors sample the true state at t (strings with bias, noise and
-//! quantization; F/T with handpiece gravity, bias, noise and resolution; joints with encoder
-//! noise), [`Controller::step`](crate::Controller::step) computes the command, the arm applies it
-//! after the configured latency (clipped to the joint-speed limits, stopped by the velocity
-//! timeout), the patient moves, the canal contact is solved quasi-statically and the rotating
-//! file cuts dentin.
+//! Every 2 ms ([`TICK_US`]): the patient moves and the canal contact is solved quasi-statically
+//! for the arm's true joints ([`Plant::truth`](plant::Plant::truth)), the sensors sample that
+//! state with the dentist's hand added (F/T with handpiece gravity, bias, noise and resolution,
+//! then strings with bias, noise and quantization: [`Plant::sense`](plant::Plant::sense); then
+//! joints with encoder noise), [`Controller::step`](crate::Controller::step) computes the
+//! command, the arm applies it after the configured latency (clipped to the joint-speed limits,
+//! stopped by the velocity timeout), the motor ramps to the commanded speed and the rotating
+//! file cuts dentin ([`Plant::advance`](plant::Plant::advance)).
 
 pub mod alignment;
 pub mod arm;

@@ -1,7 +1,14 @@
 //! The whole autonomous procedure on a host (std only): the real [`Controller`] against the
-//! simulated arm, patient, sensors and canal, with a scripted dentist.
+//! simulated [`Arm`] and the [`Plant`] (patient, sensors, canal), with the scripted
+//! [`Dentist`]. [`Surgery`] is the composition: each tick it fires the [`Injector`]'s faults,
+//! asks the plant for the truth at the arm's joints, the dentist for the hand and the event, the
+//! plant for the readings, steps the controller, commands the arm, advances arm and plant, and
+//! reports (telemetry [`Record`]s, the [`AuditEntry`] log, per-file [`FileResult`]s from the
+//! audit, the extremes of the [`Summary`], the monitor's [`TickView`]); the dentist then sees
+//! the new state. The random draws are those of the plant's docs (setup) and, each tick, the F/T
+//! sensor, the strings and the encoders, in this order.
 //!
-//! # Script (docs/system.md §7)
+//! # Script (docs/system.md §7; the state machine is [`dentist`](super::dentist))
 //! 1. Setup: the handpiece's gravity and the sensor offsets are identified from four static poses
 //!    ([`identify_gravity`]); the controller gets that model, not the
 //!    plant's.

@@ -22,7 +22,7 @@
 //!
 //! The twist term of step 1 divides the file's rotation about its axis since the previous
 //! [`truth`](Plant::truth) by the `dt` of the last [`advance`](Plant::advance) (the period
-//! between two ticks; [`TICK_US`](super::TICK_US) before the first).
+//! between two ticks; [`TICK_US`] before the first).
 //!
 //! # Random draws
 //! [`Plant::new`] draws, in this order, the random patient path (if any), the canal's hardness

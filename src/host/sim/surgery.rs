@@ -10,8 +10,7 @@
 //!
 //! # Script (docs/system.md §7; the state machine is [`dentist`](super::dentist))
 //! 1. Setup: the handpiece's gravity and the sensor offsets are identified from four static poses
-//!    ([`identify_gravity`]); the controller gets that model, not the
-//!    plant's.
+//!    ([`Plant::identify_gravity`]); the controller gets that model, not the plant's.
 //! 2. Idle (HRC): the dentist's hand pulls the handpiece toward the canal entrance with a spring
 //!    (1.5 N/mm, 100 N·mm/rad) on the handpiece, which the F/T sensor measures, so the
 //!    controller's admittance moves the arm; when the file tip has been within 0.1 mm of the

@@ -478,4 +478,39 @@ mod tests {
             (first.file_in_canal.rotation.inverse() * second.file_in_canal.rotation).scaled_axis();
         assert!((d.z.abs() - 0.01).abs() < 1e-9, "{d:?}");
     }
+
+    #[test]
+    fn a_plant_and_an_asynchronous_dentist_work_without_the_arm_or_the_controller() {
+        use crate::host::sim::dentist::{Dentist, DentistConfig, Phase};
+        use crate::workflow::{Event, State};
+        use std::collections::VecDeque;
+        let mut noise = Noise::new(10);
+        let mut plant = Plant::new(&still(0.1), &mut noise).unwrap();
+        let mut config = DentistConfig::new(1, 10.0);
+        config.answer_timeout_s = Some(0.3);
+        let mut dentist = Dentist::new(config);
+        // A station that answers Start with Insertion, seen 5 ticks later.
+        let mut shown: VecDeque<State> = VecDeque::from([State::Idle; 5]);
+        let mut state = State::Idle;
+        let mut sent = std::vec::Vec::new();
+        for k in 0..400 {
+            let t = f64::from(k) * 0.002;
+            let truth = plant.truth(t, &Q0);
+            let hand = dentist.hand(&truth.file_in_canal);
+            let r = plant.sense(truth, hand, &mut noise);
+            assert!(!r.saturated);
+            if let Some(e) = dentist.event(t, &truth.contact, &truth.file_in_canal) {
+                sent.push(e);
+                if e == Event::Start {
+                    state = State::Insertion;
+                }
+            }
+            shown.push_back(state);
+            let seen = shown.pop_front().unwrap_or(state);
+            dentist.observe(t, seen);
+            plant.advance(0.002, 0.0);
+        }
+        assert_eq!(sent, [Event::PtmConnected, Event::Register, Event::Start]);
+        assert_eq!(dentist.phase(), Phase::Auto);
+    }
 }

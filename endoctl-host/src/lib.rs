@@ -16,6 +16,7 @@
     )
 )]
 
+pub mod config;
 pub mod ft;
 pub mod operator;
 pub mod robot;

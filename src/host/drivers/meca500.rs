@@ -145,7 +145,16 @@ impl DriverConfig {
         self
     }
 
-    fn validate(&self) -> Result<(), DriverError> {
+    /// Checks the settings as [`Meca500::connect`] does (the robot times 0.001–1 s, every
+    /// timeout positive and at most [`MAX_TIMEOUT`], the tick budget positive and at most
+    /// [`MAX_TICK_BUDGET`]), so that a configuration can be refused before connecting.
+    ///
+    /// ```
+    /// use endoctl::host::drivers::meca500::DriverConfig;
+    /// assert!(DriverConfig::default().validate().is_ok());
+    /// assert!(DriverConfig::default().with_vel_timeout_s(2.0).validate().is_err());
+    /// ```
+    pub fn validate(&self) -> Result<(), DriverError> {
         let in_range = |t: f64| (0.001..=1.0).contains(&t);
         let timeout_ok = |d: Duration| !d.is_zero() && d <= MAX_TIMEOUT;
         if in_range(self.vel_timeout_s)

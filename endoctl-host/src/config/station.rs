@@ -1,0 +1,174 @@
+//! [`StationConfig`]: one validated station — the controller's configuration, the device
+//! settings, the files of the procedure — and its two entry points,
+//! [`StationConfig::from_toml_str`] and [`StationConfig::load`].
+
+use std::net::SocketAddr;
+use std::path::Path;
+use std::time::Duration as StdDuration;
+
+use endoctl::hal::StringPotConfig;
+use endoctl::host::drivers::ethercat::EthercatConfig;
+use endoctl::host::drivers::meca500::DriverConfig;
+use endoctl::host::sim::canal::{FileSpec, PROTAPER};
+use endoctl::{ControllerConfig, Duration};
+
+use super::build::build;
+use super::error::ConfigError;
+use super::parse::parse;
+
+/// A station, validated: every value in range, [`endoctl::Controller::new`] accepts
+/// `controller`, the robot's tick budget is shorter than the period.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct StationConfig {
+    /// `[station]`.
+    pub station: StationParams,
+    /// The controller's configuration (`[ptm]`, `[frames]`, `[ft]`, `[controller]`,
+    /// `[workflow]`, `[station]` period).
+    pub controller: ControllerConfig<f64>,
+    /// `[ptm.calibration]`: counts → mm of the six string potentiometers, when the station
+    /// reads raw ADC codes; `None` when the acquisition board reports calibrated lengths.
+    pub strings: Option<StringPotConfig<f64>>,
+    /// `[workflow] files`: the files of the procedure, in order (at least one).
+    pub files: Vec<StationFile>,
+    /// `[devices.robot]`.
+    pub robot: RobotDevice,
+    /// `[devices.ft]`.
+    pub ft: FtDevice,
+    /// `[devices.board]`.
+    pub board: BoardDevice,
+}
+
+/// `[station]`: the loop's own settings.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct StationParams {
+    /// The station's name (logs, telemetry).
+    pub name: String,
+    /// The control period (the controller's [`ControllerConfig::period`]); 2 ms = 500 Hz.
+    pub period: Duration,
+    /// Request real-time scheduling (SCHED_FIFO) and locked memory (mlockall) for the loop.
+    pub realtime: bool,
+    /// Capacity of the telemetry queue between the loop and its consumers, ticks (≥ 1).
+    pub telemetry_capacity: usize,
+}
+
+/// One file of the procedure: a ProTaper preset by name or a `[[workflow.file_spec]]`.
+/// Lengths in mm, tapers in mm of diameter per mm (and per mm²).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StationFile {
+    /// Name (`"S1"`, or the spec's name).
+    pub name: String,
+    /// Tip diameter, mm.
+    pub tip_diameter_mm: f64,
+    /// Linear taper, mm of diameter per mm.
+    pub taper: f64,
+    /// Taper change, mm of diameter per mm².
+    pub taper_change: f64,
+    /// Largest diameter, mm.
+    pub max_diameter_mm: f64,
+}
+
+impl StationFile {
+    /// The ProTaper preset of this name, if it is one (unchanged: the shape is the preset's).
+    ///
+    /// ```
+    /// let twin = endoctl_host::config::StationConfig::from_toml_str(include_str!("../../twin.toml"))?;
+    /// assert_eq!(twin.files[0].protaper().map(|f| f.name), Some("S1"));
+    /// # Ok::<(), endoctl_host::config::ConfigError>(())
+    /// ```
+    pub fn protaper(&self) -> Option<FileSpec> {
+        PROTAPER
+            .iter()
+            .find(|f| f.name == self.name && self.shape_of(f))
+            .copied()
+    }
+
+    fn shape_of(&self, f: &FileSpec) -> bool {
+        (
+            f.tip_diameter_mm,
+            f.taper,
+            f.taper_change,
+            f.max_diameter_mm,
+        ) == (
+            self.tip_diameter_mm,
+            self.taper,
+            self.taper_change,
+            self.max_diameter_mm,
+        )
+    }
+}
+
+/// `[devices.robot]`: the Meca500.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RobotDevice {
+    /// Control port, `ip:port` (the Meca500's is 10000; port 0: assigned by the twin).
+    pub addr: SocketAddr,
+    /// The driver's timeouts and bring-up settings.
+    pub driver: DriverConfig,
+}
+
+/// `[devices.ft]`: the F/T sensor, by transport.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum FtDevice {
+    /// `kind = "netft"`: an ATI Net F/T streaming over UDP.
+    NetFt {
+        /// The sensor's address, `ip:port` (normally port 49152; port 0: assigned by the twin).
+        addr: SocketAddr,
+        /// Counts per force and torque unit, and the units.
+        scaling: endoctl::ft::AtiScaling<f64>,
+        /// Full scale per axis Fx … Tz, counts (> 0), or no full-scale check.
+        max_counts: Option<[i32; 6]>,
+        /// Longest wait for a record in one read (shorter than the period).
+        read_timeout: StdDuration,
+    },
+    /// `kind = "ethercat"`: an ATI EtherCAT F/T on a raw network interface.
+    Ethercat {
+        /// The network interface (`eth0`).
+        interface: String,
+        /// The driver's settings.
+        config: EthercatConfig,
+    },
+}
+
+/// `[devices.board]`: the PTM acquisition board (UDP).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BoardDevice {
+    /// The board's address, `ip:port` (port 0: assigned by the twin).
+    pub addr: SocketAddr,
+}
+
+impl StationConfig {
+    /// Parses and validates a station file's text.
+    ///
+    /// ```
+    /// use endoctl_host::config::StationConfig;
+    /// let twin = StationConfig::from_toml_str(include_str!("../../twin.toml"))?;
+    /// assert_eq!(twin.station.period.as_micros(), 2_000);
+    /// let bad = include_str!("../../twin.toml").replace("hold_time_ms = 20", "hold_time_ms = -5");
+    /// let e = StationConfig::from_toml_str(&bad).unwrap_err();
+    /// assert_eq!(e.to_string(), "[controller] hold_time_ms: must be > 0 (got -5)");
+    /// # Ok::<(), endoctl_host::config::ConfigError>(())
+    /// ```
+    pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
+        build(parse(text)?)
+    }
+
+    /// Reads, parses and validates the station file at `path`; an unreadable file is
+    /// [`ConfigError::Io`] naming the path.
+    ///
+    /// ```
+    /// use endoctl_host::config::{ConfigError, StationConfig};
+    /// let e = StationConfig::load("no-such-station.toml").unwrap_err();
+    /// assert!(matches!(e, ConfigError::Io { .. }));
+    /// assert!(e.to_string().contains("no-such-station.toml"));
+    /// ```
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, ConfigError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml_str(&text)
+    }
+}

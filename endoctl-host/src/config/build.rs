@@ -18,7 +18,7 @@ use endoctl::{Controller, ControllerConfig, Duration, Frames};
 
 use super::error::{ConfigError, Problem};
 use super::file::{
-    RawController, RawFrames, RawFt, RawFtDevice, RawPose, RawPtm, RawRobot, RawStation,
+    Arr, RawController, RawFrames, RawFt, RawFtDevice, RawPose, RawPtm, RawRobot, RawStation,
     RawStationParams, RawWorkflow,
 };
 use super::library;
@@ -123,11 +123,15 @@ fn station(raw: &RawStationParams) -> Result<StationParams, ConfigError> {
     })
 }
 
-fn points(at: At<'_>, name: &str, rows: &[[f64; 3]; 6]) -> Result<[Vector3<f64>; 6], ConfigError> {
-    for (i, row) in rows.iter().enumerate() {
-        at.finite_array(&format!("{name}[{i}]"), *row)?;
+fn points(
+    at: At<'_>,
+    name: &str,
+    rows: &Arr<Arr<f64, 3>, 6>,
+) -> Result<[Vector3<f64>; 6], ConfigError> {
+    for (i, row) in rows.0.iter().enumerate() {
+        at.finite_array(&format!("{name}[{i}]"), row.0)?;
     }
-    Ok(rows.map(Vector3::from))
+    Ok(rows.0.map(|r| Vector3::from(r.0)))
 }
 
 fn geometry(raw: &RawPtm) -> Result<Geometry<f64>, ConfigError> {
@@ -174,7 +178,7 @@ fn tracker(raw: &RawPtm, t: &mut TrackerConfig<f64>) -> Result<(), ConfigError> 
     if let Some(v) = raw.half_stroke_mm {
         t.half_stroke_mm = ptm.positive("half_stroke_mm", v)?;
     }
-    if let Some([lo, hi]) = raw.sensor_range_mm {
+    if let Some(Arr([lo, hi])) = raw.sensor_range_mm {
         let lo = ptm.positive("sensor_range_mm[0]", lo)?;
         let hi = ptm.finite("sensor_range_mm[1]", hi)?;
         if !(hi > lo) {
@@ -221,8 +225,8 @@ fn strings(raw: &RawPtm) -> Result<Option<StringPotConfig<f64>>, ConfigError> {
         return Ok(None);
     };
     let at = At("ptm.calibration");
-    let offsets = at.finite_array("offset_mm", cal.offset_mm)?;
-    let gains = at.finite_array("mm_per_count", cal.mm_per_count)?;
+    let offsets = at.finite_array("offset_mm", cal.offset_mm.0)?;
+    let gains = at.finite_array("mm_per_count", cal.mm_per_count.0)?;
     for (i, g) in gains.iter().enumerate() {
         if *g == 0.0 {
             return Err(at.err(
@@ -231,7 +235,7 @@ fn strings(raw: &RawPtm) -> Result<Option<StringPotConfig<f64>>, ConfigError> {
             ));
         }
     }
-    let Some([lo, hi]) = raw.sensor_range_mm else {
+    let Some(Arr([lo, hi])) = raw.sensor_range_mm else {
         return Err(At("ptm").err(
             "sensor_range_mm",
             Problem::Choice {
@@ -264,8 +268,8 @@ fn micros0(at: At<'_>, name: &str, v: f64, unit: f64) -> Result<u64, ConfigError
 
 fn pose(table: &str, raw: &RawPose) -> Result<Isometry3<f64>, ConfigError> {
     let at = At(table);
-    let [x, y, z] = at.finite_array("translation_mm", raw.translation_mm)?;
-    let [r, p, yaw] = at.finite_array("rpy_deg", raw.rpy_deg.unwrap_or([0.0; 3]))?;
+    let [x, y, z] = at.finite_array("translation_mm", raw.translation_mm.0)?;
+    let [r, p, yaw] = at.finite_array("rpy_deg", raw.rpy_deg.map_or([0.0; 3], |a| a.0))?;
     for (i, a) in [r, p, yaw].iter().enumerate() {
         at.in_range(&format!("rpy_deg[{i}]"), *a, -360.0, 360.0)?;
     }
@@ -290,9 +294,9 @@ fn gravity(raw: &RawFt) -> Result<GravityModel<f64>, ConfigError> {
     let v = |name, a| at.finite_array(name, a).map(Vector3::from);
     GravityModel::new(
         mass,
-        v("com_mm", g.com_mm)?,
-        v("force_bias_n", g.force_bias_n)?,
-        v("torque_bias_nmm", g.torque_bias_nmm)?,
+        v("com_mm", g.com_mm.0)?,
+        v("force_bias_n", g.force_bias_n.0)?,
+        v("torque_bias_nmm", g.torque_bias_nmm.0)?,
     )
     .map_err(library::gravity)
 }
@@ -305,7 +309,7 @@ fn ft_limits(raw: &RawFt, c: &mut ControllerConfig<f64>) -> Result<(), ConfigErr
     if let Some(v) = raw.max_plausible_torque_nmm {
         c.max_plausible_torque_nmm = at.positive("max_plausible_torque_nmm", v)?;
     }
-    if let Some(g) = raw.gravity_base_m_s2 {
+    if let Some(Arr(g)) = raw.gravity_base_m_s2 {
         c.gravity_base = Vector3::from(at.finite_array("gravity_base_m_s2", g)?);
     }
     Ok(())
@@ -424,36 +428,36 @@ fn controller(raw: &RawController, c: &mut ControllerConfig<f64>) -> Result<(), 
     }
     let pd = At("controller.pd");
     let p = &mut c.hybrid.pd;
-    if let Some(v) = raw.pd.k_p {
+    if let Some(Arr(v)) = raw.pd.k_p {
         p.k_p = non_negative(pd, "k_p", v)?;
     }
-    if let Some(v) = raw.pd.k_d {
+    if let Some(Arr(v)) = raw.pd.k_d {
         p.k_d = non_negative(pd, "k_d", v)?;
     }
     if let Some(v) = raw.pd.derivative_cutoff_hz {
         p.derivative_cutoff_hz = pd.positive("derivative_cutoff_hz", v)?;
     }
-    if let Some(v) = raw.pd.limit {
+    if let Some(Arr(v)) = raw.pd.limit {
         p.limit = positive6(pd, "limit", v)?;
     }
     let ad = At("controller.admittance");
     let a = &mut c.hybrid.admittance;
-    if let Some(v) = raw.admittance.m_a {
+    if let Some(Arr(v)) = raw.admittance.m_a {
         a.m = positive6(ad, "m_a", v)?;
     }
-    if let Some(v) = raw.admittance.b_a {
+    if let Some(Arr(v)) = raw.admittance.b_a {
         a.b = positive6(ad, "b_a", v)?;
     }
-    if let Some(v) = raw.admittance.k_a {
+    if let Some(Arr(v)) = raw.admittance.k_a {
         a.k = non_negative(ad, "k_a", v)?;
     }
-    if let Some(v) = raw.admittance.limit {
+    if let Some(Arr(v)) = raw.admittance.limit {
         a.limit = positive6(ad, "limit", v)?;
     }
-    if let Some(v) = raw.admittance.max_offset {
+    if let Some(Arr(v)) = raw.admittance.max_offset {
         c.hybrid.max_offset = positive6(ad, "max_offset", v)?;
     }
-    if let Some(v) = raw.compensator.k_f {
+    if let Some(Arr(v)) = raw.compensator.k_f {
         c.hybrid.k_f = non_negative(At("controller.compensator"), "k_f", v)?;
     }
     if let Some(m) = &raw.file_model {
@@ -586,7 +590,7 @@ fn workflow(raw: &RawWorkflow, c: &mut ControllerConfig<f64>) -> Result<(), Conf
             *field = at.positive(name, v)?;
         }
     }
-    if let Some(steps) = raw.cleaning_force_steps_n {
+    if let Some(Arr(steps)) = raw.cleaning_force_steps_n {
         positive6_n(at, "cleaning_force_steps_n", &steps)?;
         w.cleaning_force_steps_n = steps;
     }
@@ -901,7 +905,7 @@ fn ft_device(raw: &RawFtDevice, period_us: u64) -> Result<FtDevice, ConfigError>
             let max_counts = match max_counts {
                 Some(m) => {
                     let mut out = [0i32; 6];
-                    for (i, (o, v)) in out.iter_mut().zip(m).enumerate() {
+                    for (i, (o, v)) in out.iter_mut().zip(&m.0).enumerate() {
                         *o = at.count(&format!("max_counts[{i}]"), *v, 1, i32_max)? as i32;
                     }
                     Some(out)

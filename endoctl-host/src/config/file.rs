@@ -6,7 +6,24 @@
 //! later, so that `hold_time_ms = -5` is refused with the key and the number rather than as a
 //! type mismatch. A key that is absent (`None`) takes the library's default.
 
-use serde::Deserialize;
+use serde::de::Error as _;
+use serde::{Deserialize, Deserializer};
+
+/// A TOML array of exactly `N` elements. (serde's own `[T; N]` takes the first `N` elements and,
+/// through the TOML deserializer, ignores any further ones: `k_f = [2.0, 2.0, 0.0]` would be
+/// read as `[2.0, 2.0]`.)
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Arr<T, const N: usize>(pub [T; N]);
+
+impl<'de, T: Deserialize<'de>, const N: usize> Deserialize<'de> for Arr<T, N> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = Vec::<T>::deserialize(d)?;
+        let len = v.len();
+        v.try_into()
+            .map(Arr)
+            .map_err(|_| D::Error::invalid_length(len, &format!("an array of length {N}").as_str()))
+    }
+}
 
 /// The whole file.
 #[derive(Debug, Deserialize)]
@@ -38,10 +55,10 @@ pub(crate) struct RawStationParams {
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawPtm {
     pub preset: Option<String>,
-    pub anchors: Option<[[f64; 3]; 6]>,
-    pub bases: Option<[[f64; 3]; 6]>,
+    pub anchors: Option<Arr<Arr<f64, 3>, 6>>,
+    pub bases: Option<Arr<Arr<f64, 3>, 6>>,
     pub half_stroke_mm: Option<f64>,
-    pub sensor_range_mm: Option<[f64; 2]>,
+    pub sensor_range_mm: Option<Arr<f64, 2>>,
     #[serde(default)]
     pub tracker: RawTracker,
     pub calibration: Option<RawStringCalibration>,
@@ -64,8 +81,8 @@ pub(crate) struct RawTracker {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawStringCalibration {
-    pub offset_mm: [f64; 6],
-    pub mm_per_count: [f64; 6],
+    pub offset_mm: Arr<f64, 6>,
+    pub mm_per_count: Arr<f64, 6>,
     pub latency_us: Option<f64>,
 }
 
@@ -82,8 +99,8 @@ pub(crate) struct RawFrames {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawPose {
-    pub translation_mm: [f64; 3],
-    pub rpy_deg: Option<[f64; 3]>,
+    pub translation_mm: Arr<f64, 3>,
+    pub rpy_deg: Option<Arr<f64, 3>>,
 }
 
 /// `[ft]`.
@@ -93,7 +110,7 @@ pub(crate) struct RawFt {
     pub gravity: RawGravity,
     pub max_plausible_force_n: Option<f64>,
     pub max_plausible_torque_nmm: Option<f64>,
-    pub gravity_base_m_s2: Option<[f64; 3]>,
+    pub gravity_base_m_s2: Option<Arr<f64, 3>>,
 }
 
 /// `[ft.gravity]`.
@@ -101,9 +118,9 @@ pub(crate) struct RawFt {
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawGravity {
     pub mass_kg: f64,
-    pub com_mm: [f64; 3],
-    pub force_bias_n: [f64; 3],
-    pub torque_bias_nmm: [f64; 3],
+    pub com_mm: Arr<f64, 3>,
+    pub force_bias_n: Arr<f64, 3>,
+    pub torque_bias_nmm: Arr<f64, 3>,
 }
 
 /// `[controller]`.
@@ -141,28 +158,28 @@ pub(crate) struct RawController {
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawPd {
-    pub k_p: Option<[f64; 6]>,
-    pub k_d: Option<[f64; 6]>,
+    pub k_p: Option<Arr<f64, 6>>,
+    pub k_d: Option<Arr<f64, 6>>,
     pub derivative_cutoff_hz: Option<f64>,
-    pub limit: Option<[f64; 6]>,
+    pub limit: Option<Arr<f64, 6>>,
 }
 
 /// `[controller.admittance]`.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawAdmittance {
-    pub m_a: Option<[f64; 6]>,
-    pub b_a: Option<[f64; 6]>,
-    pub k_a: Option<[f64; 6]>,
-    pub limit: Option<[f64; 6]>,
-    pub max_offset: Option<[f64; 6]>,
+    pub m_a: Option<Arr<f64, 6>>,
+    pub b_a: Option<Arr<f64, 6>>,
+    pub k_a: Option<Arr<f64, 6>>,
+    pub limit: Option<Arr<f64, 6>>,
+    pub max_offset: Option<Arr<f64, 6>>,
 }
 
 /// `[controller.compensator]`.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawCompensator {
-    pub k_f: Option<[f64; 2]>,
+    pub k_f: Option<Arr<f64, 2>>,
 }
 
 /// `[controller.file_model]`.
@@ -223,7 +240,7 @@ pub(crate) struct RawWorkflow {
     #[serde(default)]
     pub file_spec: Vec<RawFileSpec>,
     pub insertion_force_n: Option<f64>,
-    pub cleaning_force_steps_n: Option<[f64; 4]>,
+    pub cleaning_force_steps_n: Option<Arr<f64, 4>>,
     pub force_step_period_s: Option<f64>,
     pub reverse_torque_threshold_nmm: Option<f64>,
     pub cleaning_rpm: Option<f64>,
@@ -285,7 +302,7 @@ pub(crate) enum RawFtDevice {
         counts_per_torque: Option<i64>,
         force_unit: Option<String>,
         torque_unit: Option<String>,
-        max_counts: Option<[i64; 6]>,
+        max_counts: Option<Arr<i64, 6>>,
         read_timeout_us: Option<f64>,
     },
     /// `kind = "ethercat"`.

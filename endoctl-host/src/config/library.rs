@@ -122,8 +122,13 @@ pub(crate) fn workflow(e: WorkflowError) -> ConfigError {
         WorkflowError::MissingWorkingLength => "working_length_mm",
         _ => "",
     };
-    let name = match field {
-        "force_step_period" | "reverse_duration" | "reverse_clear_time" => format!("{field}_s"),
+    let name = match (field, e) {
+        ("force_step_period" | "reverse_duration" | "reverse_clear_time", _) => {
+            format!("{field}_s")
+        }
+        ("cleaning_force_steps_n", WorkflowError::NotOrdered { index, .. }) => {
+            format!("{field}[{index}]")
+        }
         _ => field.to_owned(),
     };
     lib("workflow", &name, e)

@@ -66,9 +66,7 @@ fn key_of(path: &Path, message: &str) -> Key {
     let inner = quoted("missing field `")
         .or_else(|| quoted("unknown field `").filter(|field| *field != name))
         .or_else(|| {
-            message
-                .starts_with("unknown variant")
-                .then(|| "kind".to_owned())
+            (message.starts_with("unknown variant") && name != "kind").then(|| "kind".to_owned())
         });
     if let Some(field) = inner {
         if !name.is_empty() {

@@ -88,14 +88,7 @@ fn station(raw: &RawStationParams) -> Result<StationParams, ConfigError> {
         }
         (Some(us), None) => at.micros("period_us", us, US)?,
         (None, Some(ms)) => at.micros("period_ms", ms, MS)?,
-        (None, None) => ControllerConfig::<f64>::new(
-            1.0,
-            endoctl::preset::frames(),
-            Geometry::posterior(),
-            GravityModel::zero(),
-        )
-        .period
-        .as_micros(),
+        (None, None) => endoctl::preset::config::<f64>().period.as_micros(),
     };
     let key = if raw.period_ms.is_some() {
         "period_ms"

@@ -132,6 +132,8 @@ pub enum Problem {
     },
     /// A PTM point too close to another of its set.
     Coincident {
+        /// `"anchor"` or `"base"`.
+        point: &'static str,
         /// The other point's index.
         other: u8,
         /// Their distance, mm.
@@ -184,12 +186,13 @@ impl fmt::Display for Problem {
             Self::Choice { expected } => write!(f, "give {expected}"),
             Self::Duplicate { name } => write!(f, "\"{name}\" is defined twice"),
             Self::Coincident {
+                point,
                 other,
                 distance_mm,
                 min_mm,
             } => write!(
                 f,
-                "the point is {distance_mm} mm from point {other} (at least {min_mm} mm apart)"
+                "the {point} is {distance_mm} mm from {point} {other} (at least {min_mm} mm apart)"
             ),
             Self::Collinear { spread_mm, min_mm } => write!(
                 f,

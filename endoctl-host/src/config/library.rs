@@ -41,6 +41,10 @@ pub(crate) fn ptm(e: PtmError) -> ConfigError {
             "ptm",
             format!("{}[{second}]", set_name(set)),
             Problem::Coincident {
+                point: match set {
+                    PointSet::Anchors => "anchor",
+                    PointSet::Bases => "base",
+                },
                 other: first,
                 distance_mm: f64::from(distance_mm),
                 min_mm: MIN_POINT_SEPARATION_MM,
@@ -246,7 +250,7 @@ mod tests {
         });
         assert_eq!(
             e.to_string(),
-            "[ptm] anchors[2]: the point is 0 mm from point 1 (at least 0.1 mm apart)"
+            "[ptm] anchors[2]: the anchor is 0 mm from anchor 1 (at least 0.1 mm apart)"
         );
     }
 }

@@ -132,7 +132,7 @@ fn the_twin_is_the_simulations_controller_configuration() {
             assert_eq!(*max_counts, None);
             assert!(*read_timeout < std::time::Duration::from_millis(2));
         }
-        other => panic!("{other:?}"),
+        FtDevice::Ethercat { .. } => panic!("the twin's F/T is a Net F/T"),
     }
     assert_eq!(twin.station.period, Duration::from_millis(2));
     assert!(!twin.station.realtime);
@@ -352,6 +352,12 @@ const BROKEN: &[(&str, &str, &str, &str)] = &[
         "files = []",
         "[workflow] files:",
         "at least one file",
+    ),
+    (
+        "kind = \"netft\"\n",
+        "",
+        "[devices.ft] kind (line",
+        "missing field `kind`",
     ),
     (
         "kind = \"netft\"",

@@ -8,7 +8,7 @@ use std::time::Duration as StdDuration;
 use endoctl::control::Variant;
 use endoctl::deflection::FileModel;
 use endoctl::ft::{AtiOutputs, AtiScaling, BiasSequencer, ForceUnit, GravityModel, TorqueUnit};
-use endoctl::hal::{ChannelCalibration, StringPotConfig};
+use endoctl::hal::{ChannelCalibration, StringPotConfig, StringPotError};
 use endoctl::host::drivers::ethercat::EthercatConfig;
 use endoctl::host::drivers::meca500::{DriverConfig, MAX_TICK_BUDGET};
 use endoctl::host::sim::canal::PROTAPER;
@@ -222,10 +222,7 @@ fn strings(raw: &RawPtm) -> Result<Option<StringPotConfig<f64>>, ConfigError> {
     let gains = at.finite_array("mm_per_count", cal.mm_per_count.0)?;
     for (i, g) in gains.iter().enumerate() {
         if *g == 0.0 {
-            return Err(at.err(
-                format!("mm_per_count[{i}]"),
-                Problem::Library("must not be zero".into()),
-            ));
+            return Err(at.err(format!("mm_per_count[{i}]"), Problem::Zero));
         }
     }
     let Some(Arr([lo, hi])) = raw.sensor_range_mm else {
@@ -244,9 +241,12 @@ fn strings(raw: &RawPtm) -> Result<Option<StringPotConfig<f64>>, ConfigError> {
     if let Some(us) = cal.latency_us {
         config.latency = Duration::from_micros(micros0(at, "latency_us", us, US)?);
     }
-    config
-        .validate()
-        .map_err(|e| at.err("", Problem::Library(e.to_string())))?;
+    config.validate().map_err(|e| match e {
+        StringPotError::Config {
+            field: "min_mm/max_mm",
+        } => At("ptm").err("sensor_range_mm", Problem::Library(e.to_string())),
+        other => at.err("", Problem::Library(other.to_string())),
+    })?;
     Ok(Some(config))
 }
 

@@ -23,6 +23,7 @@ impl Key {
     /// use endoctl_host::config::Key;
     /// assert_eq!(Key::new("ptm", "anchors[2]").to_string(), "[ptm] anchors[2]");
     /// assert_eq!(Key::new("", "ptm").to_string(), "ptm");
+    /// assert_eq!(Key::new("devices.robot", "").to_string(), "[devices.robot]");
     /// ```
     pub fn new(table: impl Into<String>, name: impl Into<String>) -> Self {
         Self {
@@ -34,10 +35,10 @@ impl Key {
 
 impl fmt::Display for Key {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.table.is_empty() {
-            f.write_str(&self.name)
-        } else {
-            write!(f, "[{}] {}", self.table, self.name)
+        match (self.table.is_empty(), self.name.is_empty()) {
+            (true, _) => f.write_str(&self.name),
+            (false, true) => write!(f, "[{}]", self.table),
+            (false, false) => write!(f, "[{}] {}", self.table, self.name),
         }
     }
 }
@@ -56,6 +57,8 @@ pub enum Problem {
         /// The value.
         got: f64,
     },
+    /// Must not be zero.
+    Zero,
     /// Must be ≥ 0.
     Negative {
         /// The value.
@@ -157,6 +160,7 @@ impl fmt::Display for Problem {
         match self {
             Self::NotFinite { got } => write!(f, "must be finite (got {got})"),
             Self::NotPositive { got } => write!(f, "must be > 0 (got {got})"),
+            Self::Zero => f.write_str("must not be zero"),
             Self::Negative { got } => write!(f, "must be >= 0 (got {got})"),
             Self::OutOfRange { got, min, max } => {
                 write!(f, "must be in [{min}, {max}] (got {got})")

@@ -107,9 +107,9 @@ pub struct RobotDevice {
     pub driver: DriverConfig,
 }
 
-/// `[devices.ft]`: the F/T sensor, by transport.
+/// `[devices.ft]`: the F/T sensor, by transport. Exhaustive on purpose: a new kind must be
+/// handled by every station that matches on it.
 #[derive(Clone, Debug, PartialEq)]
-#[non_exhaustive]
 pub enum FtDevice {
     /// `kind = "netft"`: an ATI Net F/T streaming over UDP.
     NetFt {

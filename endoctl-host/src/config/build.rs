@@ -1,40 +1,33 @@
 //! [`RawStation`] → [`StationConfig`]: each table's values checked where they are read (the key
 //! named in the error), unit conversions (ms, µs, s → the library's durations; degrees →
 //! radians; roll-pitch-yaw → quaternions), absent keys left at the library's defaults, then the
-//! library's own validation of every block and, last, [`Controller::new`] on the result.
-
-use std::time::Duration as StdDuration;
+//! library's own validation of every block and, last, [`Controller::new`] on the result. The
+//! files of the procedure and the devices are built in `files.rs` and `devices.rs`.
 
 use endoctl::control::Variant;
 use endoctl::deflection::FileModel;
-use endoctl::ft::{AtiOutputs, AtiScaling, BiasSequencer, ForceUnit, GravityModel, TorqueUnit};
+use endoctl::ft::GravityModel;
 use endoctl::hal::{ChannelCalibration, StringPotConfig, StringPotError};
-use endoctl::host::drivers::ethercat::EthercatConfig;
-use endoctl::host::drivers::meca500::{DriverConfig, MAX_TICK_BUDGET};
-use endoctl::host::sim::canal::PROTAPER;
 use endoctl::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use endoctl::ptm::{Geometry, MAX_ITERATIONS_LIMIT, TrackerConfig};
 use endoctl::{Controller, ControllerConfig, Duration, Frames};
 
 use super::error::{ConfigError, Problem};
 use super::file::{
-    Arr, RawController, RawFrames, RawFt, RawFtDevice, RawPose, RawPtm, RawRobot, RawStation,
-    RawStationParams, RawWorkflow,
+    Arr, RawController, RawFrames, RawFt, RawPose, RawPtm, RawStation, RawStationParams,
+    RawWorkflow,
 };
-use super::library;
-use super::station::{
-    BoardDevice, FtDevice, RobotDevice, StationConfig, StationFile, StationParams,
-};
+use super::station::{StationConfig, StationParams};
 use super::validate::At;
+use super::{devices, files, library};
 
 /// Default `[station] telemetry_capacity`, ticks: 8 s at 500 Hz.
 pub const DEFAULT_TELEMETRY_CAPACITY: usize = 4096;
-/// Default Net F/T `read_timeout_us`: half the 2 ms period.
-pub const DEFAULT_NETFT_READ_TIMEOUT_US: u64 = 1_000;
 
-const US: f64 = 1.0;
-const MS: f64 = 1_000.0;
-const S: f64 = 1_000_000.0;
+/// Microseconds per unit of a `_us`, `_ms` and `_s` key.
+pub(crate) const US: f64 = 1.0;
+pub(crate) const MS: f64 = 1_000.0;
+pub(crate) const S: f64 = 1_000_000.0;
 
 /// Builds and validates the station.
 pub(crate) fn build(raw: RawStation) -> Result<StationConfig, ConfigError> {
@@ -56,12 +49,10 @@ pub(crate) fn build(raw: RawStation) -> Result<StationConfig, ConfigError> {
     Controller::new(c).map_err(library::controller)?;
     Ok(StationConfig {
         strings: strings(&raw.ptm)?,
-        files: files(&raw.workflow)?,
-        robot: robot(&raw.devices.robot, period_us)?,
-        ft: ft_device(&raw.devices.ft, period_us)?,
-        board: BoardDevice {
-            addr: At("devices.board").addr("addr", &raw.devices.board.addr)?,
-        },
+        files: files::files(&raw.workflow)?,
+        robot: devices::robot(&raw.devices.robot, period_us)?,
+        ft: devices::ft(&raw.devices.ft, period_us)?,
+        board: devices::board(&raw.devices.board)?,
         station,
         controller: c,
     })
@@ -644,327 +635,4 @@ fn check_blocks(c: &ControllerConfig<f64>) -> Result<(), ConfigError> {
     c.workflow.validate().map_err(library::workflow)?;
     c.mapper.validate().map_err(library::kinematics)?;
     c.validate().map_err(library::controller)
-}
-
-fn files(raw: &RawWorkflow) -> Result<Vec<StationFile>, ConfigError> {
-    let at = At("workflow");
-    let mut known: Vec<StationFile> = PROTAPER
-        .iter()
-        .map(|f| StationFile {
-            name: f.name.to_owned(),
-            tip_diameter_mm: f.tip_diameter_mm,
-            taper: f.taper,
-            taper_change: f.taper_change,
-            max_diameter_mm: f.max_diameter_mm,
-        })
-        .collect();
-    for (i, s) in raw.file_spec.iter().enumerate() {
-        let table = format!("workflow.file_spec[{i}]");
-        let sp = At(&table);
-        if s.name.trim().is_empty() {
-            return Err(sp.err(
-                "name",
-                Problem::Choice {
-                    expected: "a non-empty name",
-                },
-            ));
-        }
-        if known.iter().any(|k| k.name == s.name) {
-            return Err(sp.err(
-                "name",
-                Problem::Duplicate {
-                    name: s.name.clone(),
-                },
-            ));
-        }
-        let file = StationFile {
-            name: s.name.clone(),
-            tip_diameter_mm: sp.positive("tip_diameter_mm", s.tip_diameter_mm)?,
-            taper: sp.non_negative("taper", s.taper)?,
-            taper_change: sp.finite("taper_change", s.taper_change)?,
-            max_diameter_mm: sp.positive("max_diameter_mm", s.max_diameter_mm)?,
-        };
-        if !(file.max_diameter_mm >= file.tip_diameter_mm) {
-            return Err(sp.err(
-                "max_diameter_mm",
-                Problem::NotAbove {
-                    got: file.max_diameter_mm,
-                    other: "tip_diameter_mm",
-                    limit: file.tip_diameter_mm,
-                },
-            ));
-        }
-        known.push(file);
-    }
-    if raw.files.is_empty() {
-        return Err(at.err(
-            "files",
-            Problem::Choice {
-                expected: "at least one file, e.g. [\"S1\", \"S2\", \"F1\"]",
-            },
-        ));
-    }
-    raw.files
-        .iter()
-        .enumerate()
-        .map(|(i, name)| {
-            known
-                .iter()
-                .find(|k| &k.name == name)
-                .cloned()
-                .ok_or_else(|| {
-                    at.err(
-                        format!("files[{i}]"),
-                        Problem::UnknownName {
-                            got: name.clone(),
-                            known: known
-                                .iter()
-                                .map(|k| k.name.as_str())
-                                .collect::<Vec<_>>()
-                                .join(", "),
-                        },
-                    )
-                })
-        })
-        .collect()
-}
-
-fn std_micros(us: u64) -> StdDuration {
-    StdDuration::from_micros(us)
-}
-
-fn robot(raw: &RawRobot, period_us: u64) -> Result<RobotDevice, ConfigError> {
-    let at = At("devices.robot");
-    let addr = at.addr("addr", &raw.addr)?;
-    let mut d = DriverConfig::default();
-    if let Some(v) = raw.connect_timeout_ms {
-        d.connect_timeout = std_micros(at.micros("connect_timeout_ms", v, MS)?);
-    }
-    if let Some(v) = raw.reply_timeout_ms {
-        d.reply_timeout = std_micros(at.micros("reply_timeout_ms", v, MS)?);
-    }
-    if let Some(v) = raw.feed_timeout_ms {
-        d.feed_timeout = std_micros(at.micros("feed_timeout_ms", v, MS)?);
-    }
-    if let Some(v) = raw.vel_timeout_s {
-        d.vel_timeout_s = at.in_range("vel_timeout_s", v, 0.001, 1.0)?;
-    }
-    if let Some(v) = raw.monitoring_interval_s {
-        d.monitoring_interval_s = at.in_range("monitoring_interval_s", v, 0.001, 1.0)?;
-    }
-    if let Some(v) = raw.tick_budget_us {
-        d.tick_budget = std_micros(at.micros("tick_budget_us", v, US)?);
-    }
-    let budget_us = u64::try_from(d.tick_budget.as_micros()).unwrap_or(u64::MAX);
-    if budget_us >= period_us {
-        return Err(at.err(
-            "tick_budget_us",
-            Problem::NotShorterThanPeriod {
-                got_us: budget_us,
-                period_us,
-            },
-        ));
-    }
-    if d.tick_budget > MAX_TICK_BUDGET {
-        return Err(at.err(
-            "tick_budget_us",
-            Problem::OutOfRange {
-                got: budget_us as f64,
-                min: 1.0,
-                max: MAX_TICK_BUDGET.as_micros() as f64,
-            },
-        ));
-    }
-    // The robot stops by itself when no command came within its velocity timeout: it must
-    // outlast one period, or the arm stops between two ticks.
-    let vel_us = (d.vel_timeout_s * S).round() as u64;
-    if vel_us <= period_us {
-        return Err(at.err(
-            "vel_timeout_s",
-            Problem::NotLongerThanPeriod {
-                got_us: vel_us,
-                period_us,
-            },
-        ));
-    }
-    let feed_s = d.feed_timeout.as_secs_f64();
-    if !(feed_s > d.monitoring_interval_s) {
-        return Err(at.err(
-            "feed_timeout_ms",
-            Problem::NotAbove {
-                got: feed_s * MS,
-                other: "monitoring_interval_s (in ms)",
-                limit: d.monitoring_interval_s * MS,
-            },
-        ));
-    }
-    d.validate()
-        .map_err(|e| at.err("", Problem::Library(e.to_string())))?;
-    Ok(RobotDevice { addr, driver: d })
-}
-
-fn force_unit(at: At<'_>, s: &str) -> Result<ForceUnit, ConfigError> {
-    Ok(match s {
-        "N" => ForceUnit::Newton,
-        "lbf" => ForceUnit::PoundForce,
-        "klbf" => ForceUnit::KiloPoundForce,
-        "kN" => ForceUnit::KiloNewton,
-        "kgf" => ForceUnit::KilogramForce,
-        other => {
-            return Err(at.err(
-                "force_unit",
-                Problem::UnknownName {
-                    got: other.to_owned(),
-                    known: "N, lbf, klbf, kN, kgf".into(),
-                },
-            ));
-        }
-    })
-}
-
-fn torque_unit(at: At<'_>, s: &str) -> Result<TorqueUnit, ConfigError> {
-    Ok(match s {
-        "N-m" => TorqueUnit::NewtonMetre,
-        "N-mm" => TorqueUnit::NewtonMillimetre,
-        "lbf-in" => TorqueUnit::PoundForceInch,
-        "lbf-ft" => TorqueUnit::PoundForceFoot,
-        "kgf-cm" => TorqueUnit::KilogramForceCentimetre,
-        "kN-m" => TorqueUnit::KiloNewtonMetre,
-        other => {
-            return Err(at.err(
-                "torque_unit",
-                Problem::UnknownName {
-                    got: other.to_owned(),
-                    known: "N-m, N-mm, lbf-in, lbf-ft, kgf-cm, kN-m".into(),
-                },
-            ));
-        }
-    })
-}
-
-fn shorter_than_period(
-    at: At<'_>,
-    name: &str,
-    us: u64,
-    period_us: u64,
-) -> Result<u64, ConfigError> {
-    if us < period_us {
-        Ok(us)
-    } else {
-        Err(at.err(
-            name,
-            Problem::NotShorterThanPeriod {
-                got_us: us,
-                period_us,
-            },
-        ))
-    }
-}
-
-fn ft_device(raw: &RawFtDevice, period_us: u64) -> Result<FtDevice, ConfigError> {
-    let at = At("devices.ft");
-    let i32_max = i64::from(i32::MAX);
-    match raw {
-        RawFtDevice::Netft {
-            addr,
-            counts_per_force,
-            counts_per_torque,
-            force_unit: fu,
-            torque_unit: tu,
-            max_counts,
-            read_timeout_us,
-        } => {
-            let addr = at.addr("addr", addr)?;
-            let default = i64::from(endoctl::ft::NETFT_DEFAULT_COUNTS);
-            let cpf = at.count(
-                "counts_per_force",
-                counts_per_force.unwrap_or(default),
-                1,
-                i32_max,
-            )?;
-            let cpt = at.count(
-                "counts_per_torque",
-                counts_per_torque.unwrap_or(default),
-                1,
-                i32_max,
-            )?;
-            let scaling = AtiScaling::new(
-                cpf as i32,
-                cpt as i32,
-                force_unit(at, fu.as_deref().unwrap_or("N"))?,
-                torque_unit(at, tu.as_deref().unwrap_or("N-m"))?,
-            )
-            .map_err(|e| at.err("counts_per_force", Problem::Library(e.to_string())))?;
-            let max_counts = match max_counts {
-                Some(m) => {
-                    let mut out = [0i32; 6];
-                    for (i, (o, v)) in out.iter_mut().zip(&m.0).enumerate() {
-                        *o = at.count(&format!("max_counts[{i}]"), *v, 1, i32_max)? as i32;
-                    }
-                    Some(out)
-                }
-                None => None,
-            };
-            let timeout_us = match read_timeout_us {
-                Some(v) => at.micros("read_timeout_us", *v, US)?,
-                None => DEFAULT_NETFT_READ_TIMEOUT_US,
-            };
-            let timeout_us = shorter_than_period(at, "read_timeout_us", timeout_us, period_us)?;
-            Ok(FtDevice::NetFt {
-                addr,
-                scaling,
-                max_counts,
-                read_timeout: std_micros(timeout_us),
-            })
-        }
-        RawFtDevice::Ethercat {
-            interface,
-            calibration,
-            bias_cycles,
-            pdu_timeout_us,
-            state_timeout_ms,
-            sdo_timeout_ms,
-            check_full_scale,
-        } => {
-            if interface.trim().is_empty() || interface.chars().any(char::is_whitespace) {
-                return Err(at.err(
-                    "interface",
-                    Problem::Address {
-                        got: interface.clone(),
-                        reason: "must be a network interface name, e.g. eth0",
-                    },
-                ));
-            }
-            let mut c = EthercatConfig::new();
-            if let Some(n) = calibration {
-                c.calibration = at.count("calibration", *n, 0, 15)? as u8;
-            }
-            if let Some(n) = bias_cycles {
-                c.bias_cycles = at.count("bias_cycles", *n, 1, i64::from(u16::MAX))? as u16;
-            }
-            if let Some(v) = pdu_timeout_us {
-                c.pdu_timeout = std_micros(at.micros("pdu_timeout_us", *v, US)?);
-            }
-            let pdu_us = u64::try_from(c.pdu_timeout.as_micros()).unwrap_or(u64::MAX);
-            shorter_than_period(at, "pdu_timeout_us", pdu_us, period_us)?;
-            if let Some(v) = state_timeout_ms {
-                c.state_timeout = std_micros(at.micros("state_timeout_ms", *v, MS)?);
-            }
-            if let Some(v) = sdo_timeout_ms {
-                c.sdo_timeout = std_micros(at.micros("sdo_timeout_ms", *v, MS)?);
-            }
-            if let Some(b) = check_full_scale {
-                c.check_full_scale = *b;
-            }
-            // The driver's own checks, so that opening it cannot refuse what was accepted here.
-            AtiOutputs::new(c.calibration)
-                .map_err(|e| at.err("calibration", Problem::Library(e.to_string())))?;
-            BiasSequencer::new(c.bias_cycles)
-                .map_err(|e| at.err("bias_cycles", Problem::Library(e.to_string())))?;
-            Ok(FtDevice::Ethercat {
-                interface: interface.clone(),
-                config: c,
-            })
-        }
-    }
 }

@@ -16,17 +16,21 @@
 //! One idea per file: `file.rs` the serde structs mirroring the TOML, `parse.rs` text → those
 //! structs with the key path of a schema error, `validate.rs` the checks of single values,
 //! `library.rs` the library's own configuration errors → keys, `build.rs` the structs → the
-//! library's configurations, `station.rs` the validated [`StationConfig`] and its entry points,
-//! `error.rs` [`ConfigError`].
+//! controller's configuration, `files.rs` the procedure's files, `devices.rs` the devices,
+//! `station.rs` the validated [`StationConfig`] and its entry points, `error.rs`
+//! [`ConfigError`].
 
 mod build;
+mod devices;
 mod error;
 mod file;
+mod files;
 mod library;
 mod parse;
 mod station;
 mod validate;
 
-pub use build::{DEFAULT_NETFT_READ_TIMEOUT_US, DEFAULT_TELEMETRY_CAPACITY};
+pub use build::DEFAULT_TELEMETRY_CAPACITY;
+pub use devices::DEFAULT_NETFT_READ_TIMEOUT_US;
 pub use error::{ConfigError, Key, Problem};
 pub use station::{BoardDevice, FtDevice, RobotDevice, StationConfig, StationFile, StationParams};

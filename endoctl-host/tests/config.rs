@@ -297,13 +297,13 @@ const BROKEN: &[(&str, &str, &str, &str)] = &[
         "hold_time_ms = 20",
         "hold_time_ms = 1",
         "[controller] hold_time_ms:",
-        "invalid hold_time",
+        "must be >= the control period (ms) = 2 (got 1)",
     ),
     (
         "ptm_reject_limit = 3",
         "ptm_reject_limit = 11",
         "[controller] ptm_reject_limit:",
-        "invalid",
+        "must be in [1, 10] (got 11)",
     ),
     (
         "force_loop_hz = 100",
@@ -405,19 +405,19 @@ const BROKEN: &[(&str, &str, &str, &str)] = &[
         "depth_max_mm = 28.0",
         "depth_max_mm = 9.0",
         "[controller.envelope] depth_max_mm:",
-        "below the working length",
+        "must be >= [workflow] working_length_mm = 9.8 (got 9)",
     ),
     (
         "cleaning_force_steps_n = [0.4, 0.6, 0.8, 1.0]",
         "cleaning_force_steps_n = [0.4, 0.8, 0.6, 1.0]",
         "[workflow] cleaning_force_steps_n[2]:",
-        "0.6",
+        "must be >= the step before = 0.8 (got 0.6)",
     ),
     (
         "sustained_lateral_force_n = 3.0",
         "sustained_lateral_force_n = 4.0",
         "[workflow] sustained_lateral_force_n:",
-        "4",
+        "must be < lateral_force_limit_n = 3.9 (got 4)",
     ),
     (
         "k_a = [800.0, 800.0, 1600.0",
@@ -436,6 +436,24 @@ const BROKEN: &[(&str, &str, &str, &str)] = &[
         "k_f = [2.0, 2.0, 0.0]",
         "[controller.compensator] k_f (line",
         "invalid length 3",
+    ),
+    (
+        "speed_window_ms = 80",
+        "speed_window_ms = 200",
+        "[controller] speed_window_ms:",
+        "must be in [2, 127.999] (got 200)",
+    ),
+    (
+        "min_speed_mm_s = 0.5",
+        "min_speed_mm_s = 20.0",
+        "[controller.approach] min_speed_mm_s:",
+        "must be <= free_speed_mm_s = 10 (got 20)",
+    ),
+    (
+        "reverse_torque_threshold_nmm = 8.0",
+        "reverse_torque_threshold_nmm = 12.0",
+        "[workflow] reverse_torque_threshold_nmm:",
+        "must be < axial_torque_limit_nmm = 12 (got 12)",
     ),
     (
         "period_us = 2000",
@@ -495,7 +513,7 @@ const BROKEN: &[(&str, &str, &str, &str)] = &[
         "half_stroke_mm = 19.0",
         "half_stroke_mm = 19.0\nsensor_range_mm = [80.0, 30.0]",
         "[ptm] sensor_range_mm[1]:",
-        "greater than sensor_range_mm[0]",
+        "must be > sensor_range_mm[0] = 80 (got 30)",
     ),
     (
         "tilt_max_deg = 10.0",

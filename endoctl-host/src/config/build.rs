@@ -5,6 +5,7 @@
 //! files of the procedure and the devices are built in `files.rs` and `devices.rs`.
 
 use endoctl::control::Variant;
+use endoctl::controller::SPEED_WINDOW_CAPACITY;
 use endoctl::deflection::FileModel;
 use endoctl::ft::GravityModel;
 use endoctl::hal::{ChannelCalibration, StringPotConfig, StringPotError};
@@ -45,6 +46,7 @@ pub(crate) fn build(raw: RawStation) -> Result<StationConfig, ConfigError> {
     ft_limits(&raw.ft, &mut c)?;
     controller(&raw.controller, &mut c)?;
     workflow(&raw.workflow, &mut c)?;
+    check_relations(&c)?;
     check_blocks(&c)?;
     Controller::new(c).map_err(library::controller)?;
     Ok(StationConfig {
@@ -168,7 +170,8 @@ fn tracker(raw: &RawPtm, t: &mut TrackerConfig<f64>) -> Result<(), ConfigError> 
         if !(hi > lo) {
             return Err(ptm.err(
                 "sensor_range_mm[1]",
-                Problem::NotAbove {
+                Problem::Compare {
+                    relation: ">",
                     got: hi,
                     other: "sensor_range_mm[0]",
                     limit: lo,
@@ -614,6 +617,134 @@ fn workflow(raw: &RawWorkflow, c: &mut ControllerConfig<f64>) -> Result<(), Conf
 fn positive6_n(at: At<'_>, name: &str, v: &[f64]) -> Result<(), ConfigError> {
     for (i, x) in v.iter().enumerate() {
         at.positive(&format!("{name}[{i}]"), *x)?;
+    }
+    Ok(())
+}
+
+fn compare(
+    table: &str,
+    name: impl Into<String>,
+    got: f64,
+    relation: &'static str,
+    other: &'static str,
+    limit: f64,
+) -> ConfigError {
+    ConfigError::invalid(
+        table,
+        name,
+        Problem::Compare {
+            got,
+            relation,
+            other,
+            limit,
+        },
+    )
+}
+
+/// The rules between values, checked here with their numbers (the library checks them too,
+/// naming only its field).
+fn check_relations(c: &ControllerConfig<f64>) -> Result<(), ConfigError> {
+    let period_us = c.period.as_micros();
+    let ms = |d: Duration| d.as_micros() as f64 / MS;
+    if c.hold_time < c.period {
+        return Err(compare(
+            "controller",
+            "hold_time_ms",
+            ms(c.hold_time),
+            ">=",
+            "the control period (ms)",
+            ms(c.period),
+        ));
+    }
+    let most_rejects = c.hold_time.as_micros() / period_us.max(1);
+    if u64::from(c.ptm_reject_limit) > most_rejects {
+        return Err(ConfigError::invalid(
+            "controller",
+            "ptm_reject_limit",
+            Problem::OutOfRange {
+                got: f64::from(c.ptm_reject_limit),
+                min: 1.0,
+                max: most_rejects as f64,
+            },
+        ));
+    }
+    // The speed ring holds SPEED_WINDOW_CAPACITY samples: the window spans fewer periods.
+    let longest_window_us = period_us
+        .saturating_mul(SPEED_WINDOW_CAPACITY as u64)
+        .saturating_sub(1);
+    let window_us = c.speed_window.as_micros();
+    if window_us < period_us || window_us > longest_window_us {
+        return Err(ConfigError::invalid(
+            "controller",
+            "speed_window_ms",
+            Problem::OutOfRange {
+                got: ms(c.speed_window),
+                min: ms(c.period),
+                max: longest_window_us as f64 / MS,
+            },
+        ));
+    }
+    if let Some(wl) = c.workflow.working_length_mm
+        && !(c.envelope.depth_max_mm >= wl)
+    {
+        return Err(compare(
+            "controller.envelope",
+            "depth_max_mm",
+            c.envelope.depth_max_mm,
+            ">=",
+            "[workflow] working_length_mm",
+            wl,
+        ));
+    }
+    let a = &c.approach;
+    if !(a.min_speed_mm_s <= a.free_speed_mm_s) {
+        return Err(compare(
+            "controller.approach",
+            "min_speed_mm_s",
+            a.min_speed_mm_s,
+            "<=",
+            "free_speed_mm_s",
+            a.free_speed_mm_s,
+        ));
+    }
+    let w = &c.workflow;
+    for (i, pair) in w.cleaning_force_steps_n.windows(2).enumerate() {
+        if let [before, after] = pair
+            && !(after >= before)
+        {
+            return Err(compare(
+                "workflow",
+                format!("cleaning_force_steps_n[{}]", i + 1),
+                *after,
+                ">=",
+                "the step before",
+                *before,
+            ));
+        }
+    }
+    for (name, got, other, limit) in [
+        (
+            "reverse_torque_threshold_nmm",
+            w.reverse_torque_threshold_nmm,
+            "axial_torque_limit_nmm",
+            w.axial_torque_limit_nmm,
+        ),
+        (
+            "sustained_axial_torque_nmm",
+            w.sustained_axial_torque_nmm,
+            "axial_torque_limit_nmm",
+            w.axial_torque_limit_nmm,
+        ),
+        (
+            "sustained_lateral_force_n",
+            w.sustained_lateral_force_n,
+            "lateral_force_limit_n",
+            w.lateral_force_limit_n,
+        ),
+    ] {
+        if !(got < limit) {
+            return Err(compare("workflow", name, got, "<", other, limit));
+        }
     }
     Ok(())
 }

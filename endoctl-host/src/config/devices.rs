@@ -88,7 +88,8 @@ pub(crate) fn robot(raw: &RawRobot, period_us: u64) -> Result<RobotDevice, Confi
     if !(feed_s > d.monitoring_interval_s) {
         return Err(at.err(
             "feed_timeout_ms",
-            Problem::NotAbove {
+            Problem::Compare {
+                relation: ">",
                 got: feed_s * MS,
                 other: "monitoring_interval_s (in ms)",
                 limit: d.monitoring_interval_s * MS,

@@ -92,10 +92,12 @@ pub enum Problem {
         /// The control period, µs.
         period_us: u64,
     },
-    /// Must be greater than another key's value.
-    NotAbove {
+    /// Must compare with another key's value (or the period) as `relation` says.
+    Compare {
         /// The value.
         got: f64,
+        /// `">"`, `">="`, `"<"` or `"<="`.
+        relation: &'static str,
         /// The other key.
         other: &'static str,
         /// The other key's value.
@@ -179,9 +181,12 @@ impl fmt::Display for Problem {
                 f,
                 "must be longer than the control period (got {got_us} us, period {period_us} us)"
             ),
-            Self::NotAbove { got, other, limit } => {
-                write!(f, "must be greater than {other} = {limit} (got {got})")
-            }
+            Self::Compare {
+                got,
+                relation,
+                other,
+                limit,
+            } => write!(f, "must be {relation} {other} = {limit} (got {got})"),
             Self::Rate { got, rule } => write!(f, "{rule} (got {got})"),
             Self::Address { got, reason } => write!(f, "{reason} (got \"{got}\")"),
             Self::UnknownName { got, known } => {

@@ -50,7 +50,8 @@ pub(crate) fn files(raw: &RawWorkflow) -> Result<Vec<StationFile>, ConfigError> 
         if !(file.max_diameter_mm >= file.tip_diameter_mm) {
             return Err(sp.err(
                 "max_diameter_mm",
-                Problem::NotAbove {
+                Problem::Compare {
+                    relation: ">=",
                     got: file.max_diameter_mm,
                     other: "tip_diameter_mm",
                     limit: file.tip_diameter_mm,

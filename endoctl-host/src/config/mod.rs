@@ -33,4 +33,6 @@ mod validate;
 pub use build::DEFAULT_TELEMETRY_CAPACITY;
 pub use devices::DEFAULT_NETFT_READ_TIMEOUT_US;
 pub use error::{ConfigError, Key, Problem};
-pub use station::{BoardDevice, FtDevice, RobotDevice, StationConfig, StationFile, StationParams};
+pub use station::{
+    BoardDevice, FtDevice, RobotDevice, StationConfig, StationFile, StationParams, TWIN_TOML,
+};

@@ -138,7 +138,49 @@ pub struct BoardDevice {
     pub addr: SocketAddr,
 }
 
+/// The digital twin's station file (`endoctl-host/twin.toml`), built into the crate.
+pub const TWIN_TOML: &str = include_str!("../../twin.toml");
+
 impl StationConfig {
+    /// The digital twin's station ([`TWIN_TOML`]), its device addresses still the `:0`
+    /// placeholders (see [`with_device_addrs`](Self::with_device_addrs)).
+    ///
+    /// ```
+    /// let twin = endoctl_host::config::StationConfig::twin()?;
+    /// assert_eq!(twin.files.len(), 3);
+    /// # Ok::<(), endoctl_host::config::ConfigError>(())
+    /// ```
+    pub fn twin() -> Result<Self, ConfigError> {
+        Self::from_toml_str(TWIN_TOML)
+    }
+
+    /// The same station with the devices at the given addresses: what the twin does with the
+    /// ports it bound. `ft` replaces a Net F/T's address; an EtherCAT F/T has none and is kept.
+    ///
+    /// ```
+    /// use endoctl_host::config::{FtDevice, StationConfig};
+    /// let robot = "127.0.0.1:40001".parse().unwrap();
+    /// let ft = "127.0.0.1:40002".parse().unwrap();
+    /// let board = "127.0.0.1:40003".parse().unwrap();
+    /// let twin = StationConfig::twin()?.with_device_addrs(robot, ft, board);
+    /// assert_eq!((twin.robot.addr, twin.board.addr), (robot, board));
+    /// assert!(matches!(twin.ft, FtDevice::NetFt { addr, .. } if addr == ft));
+    /// # Ok::<(), endoctl_host::config::ConfigError>(())
+    /// ```
+    pub fn with_device_addrs(
+        mut self,
+        robot: SocketAddr,
+        ft: SocketAddr,
+        board: SocketAddr,
+    ) -> Self {
+        self.robot.addr = robot;
+        if let FtDevice::NetFt { addr, .. } = &mut self.ft {
+            *addr = ft;
+        }
+        self.board.addr = board;
+        self
+    }
+
     /// Parses and validates a station file's text.
     ///
     /// ```

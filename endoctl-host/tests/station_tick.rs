@@ -1,5 +1,6 @@
 //! The station's tick against fake devices: the glue from device data and faults to `Inputs`,
 //! the operator's commands, and the non-blocking status queue.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
 
 use endoctl::host::sim::{Q0, frames, handpiece_load};
 use endoctl::meca500::DOF;

@@ -40,16 +40,16 @@ impl Hub {
                 loop {
                     match statuses.recv_timeout(Duration::from_millis(100)) {
                         Ok(status) => {
-                            if let (Some(reason), Some(before)) = (status.reason, summary.last) {
-                                if before.state != status.state {
-                                    tracing::info!(
-                                        t_s = summary.time_s(status.t_us),
-                                        from = ?before.state,
-                                        to = ?status.state,
-                                        %reason,
-                                        "state"
-                                    );
-                                }
+                            if let (Some(reason), Some(before)) = (status.reason, summary.last)
+                                && before.state != status.state
+                            {
+                                tracing::info!(
+                                    t_s = summary.time_s(status.t_us),
+                                    from = ?before.state,
+                                    to = ?status.state,
+                                    %reason,
+                                    "state"
+                                );
                             }
                             summary.observe(&status);
                             for s in &subscribers {

@@ -103,12 +103,17 @@ impl FromStr for FaultSpec {
                 .join(", ")
         };
         let (kind, at) = s.split_once('@').ok_or_else(|| {
-            FaultParseError(format!("{s:?}: expected KIND@SECONDS, KIND one of {}", kinds()))
+            FaultParseError(format!(
+                "{s:?}: expected KIND@SECONDS, KIND one of {}",
+                kinds()
+            ))
         })?;
         let kind = FaultKind::ALL
             .into_iter()
             .find(|k| k.name() == kind.trim())
-            .ok_or_else(|| FaultParseError(format!("unknown fault kind {kind:?}; one of {}", kinds())))?;
+            .ok_or_else(|| {
+                FaultParseError(format!("unknown fault kind {kind:?}; one of {}", kinds()))
+            })?;
         let at_s: f64 = at
             .trim()
             .parse()

@@ -55,7 +55,7 @@ impl NetFtServer {
     /// ```
     /// let server = endoctl_host::twin::netft_server::NetFtServer::bind("127.0.0.1:0".parse()?)?;
     /// assert!(server.local_addr()?.ip().is_loopback());
-    /// # Ok::<(), std::io::Error>(())
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
     /// ```
     pub fn bind(addr: SocketAddr) -> io::Result<Self> {
         if !addr.ip().is_loopback() {

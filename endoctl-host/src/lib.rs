@@ -15,3 +15,5 @@
         clippy::panic
     )
 )]
+
+pub mod runtime;

@@ -57,9 +57,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             });
             (realtime, report)
         })?;
-    let (realtime, report) = control
-        .join()
-        .map_err(|_| "the control thread panicked")?;
+    let (realtime, report) = control.join().map_err(|_| "the control thread panicked")?;
     let report = report?;
     let realtime = realtime.map(|r| {
         serde_json::json!({

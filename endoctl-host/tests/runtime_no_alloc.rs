@@ -64,11 +64,20 @@ fn the_runner_allocates_nothing() {
     let mut report = None;
     let (n, bytes) = counted(|| {
         report = Some(
-            run_loop(&clock, Duration::from_micros(2_000), Until::ticks(5_000), |t| {
-                work.advance(Duration::from_micros(if t.index % 700 == 0 { 3_000 } else { 200 }));
-                let _ = tx.try_push(t.index);
-                LoopControl::Continue
-            })
+            run_loop(
+                &clock,
+                Duration::from_micros(2_000),
+                Until::ticks(5_000),
+                |t| {
+                    work.advance(Duration::from_micros(if t.index % 700 == 0 {
+                        3_000
+                    } else {
+                        200
+                    }));
+                    let _ = tx.try_push(t.index);
+                    LoopControl::Continue
+                },
+            )
             .unwrap(),
         );
     });

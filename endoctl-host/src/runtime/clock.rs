@@ -13,7 +13,7 @@
 //! the clock until the deadline has come. `spin_loop` rather than `thread::yield_now`: under
 //! `SCHED_OTHER` a yield can hand the core away for a whole time slice, which is the very
 //! lateness the spin is there to avoid. The cost is CPU: a spin window `s` burns `s / period` of
-//! one core (150 µs of 2 ms is 7.5 %). The default window, [`MonotonicClock::DEFAULT_SPIN`], was
+//! one core (100 µs of 2 ms is 5 %). The default window, [`MonotonicClock::DEFAULT_SPIN`], was
 //! chosen from measurements on the development machine; `docs/realtime.md` has the figures and
 //! the example that reproduces them.
 
@@ -43,7 +43,7 @@ pub struct MonotonicClock {
 impl MonotonicClock {
     /// The default spin window before a deadline (µs): see the module docs and
     /// `docs/realtime.md` for the measurements behind it.
-    pub const DEFAULT_SPIN: Duration = Duration::from_micros(150);
+    pub const DEFAULT_SPIN: Duration = Duration::from_micros(100);
 
     /// A clock whose origin (0 µs) is now, with the default spin window.
     ///

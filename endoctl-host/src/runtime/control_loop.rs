@@ -177,23 +177,34 @@ mod tests {
     }
 
     #[test]
-    fn five_millisecond_ticks_overrun_and_skip() {
+    fn five_millisecond_ticks_overrun_and_run_at_the_bodys_pace() {
         let clock = FakeClock::new(Instant::ZERO);
         let work = clock.clone();
-        let mut nows = Vec::new();
+        let mut seen = Vec::new();
         let report = run_loop(&clock, PERIOD, Until::ticks(10), |t| {
-            nows.push(t.woke_at.as_micros());
+            seen.push(*t);
             work.advance(Duration::from_micros(5_000));
             LoopControl::Continue
         })
         .unwrap();
-        // Each tick ends 5 ms after it woke, past two deadlines: the next runs on the third.
-        let expected: Vec<u64> = (0..10).map(|k| k * 6_000).collect();
-        assert_eq!(nows, expected);
+        // Each tick ends 5 ms after it started, past the next deadline: the latest due tick runs
+        // at once, so ticks start every 5 ms, each on the latest 2 ms grid point before it.
+        for (k, t) in seen.iter().enumerate() {
+            let k = k as u64;
+            assert_eq!(t.woke_at.as_micros(), k * 5_000);
+            assert_eq!(t.index, k * 5_000 / 2_000);
+            assert_eq!(t.lateness_us, k * 5_000 % 2_000);
+            assert_eq!(t.overrun, k > 0);
+        }
         assert_eq!(report.ticks, 10);
         assert_eq!(report.overruns, 9);
-        assert_eq!(report.missed, 18);
-        assert_eq!(report.max_us, 0);
+        // Ticks got indices 0, 2, 5, 7, 10, 12, 15, 17, 20, 22: 13 deadlines without a tick.
+        assert_eq!(report.missed, 13);
+        // Lateness alternates 0 and 1,000 µs: the nearest-rank median is the fifth of ten, 0.
+        assert_eq!(
+            (report.p50_us, report.p99_us, report.max_us),
+            (0, 1_000, 1_000)
+        );
     }
 
     #[test]
@@ -202,7 +213,7 @@ mod tests {
         let work = clock.clone();
         let mut indices = Vec::new();
         let report = run_loop(&clock, PERIOD, Until::ticks(6), |t| {
-            indices.push((t.index, t.overrun, t.missed));
+            indices.push((t.index, t.overrun, t.missed, t.lateness_us));
             let busy = if t.index == 2 { 4_500 } else { 100 };
             work.advance(Duration::from_micros(busy));
             LoopControl::Continue
@@ -211,15 +222,15 @@ mod tests {
         assert_eq!(
             indices,
             [
-                (0, false, 0),
-                (1, false, 0),
-                (2, false, 0),
-                (5, true, 2),
-                (6, false, 0),
-                (7, false, 0)
+                (0, false, 0, 0),
+                (1, false, 0, 0),
+                (2, false, 0, 0),
+                (4, true, 1, 500),
+                (5, false, 0, 0),
+                (6, false, 0, 0)
             ]
         );
-        assert_eq!((report.overruns, report.missed), (1, 2));
+        assert_eq!((report.overruns, report.missed), (1, 1));
     }
 
     #[test]

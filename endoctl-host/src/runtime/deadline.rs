@@ -4,20 +4,26 @@
 //! loop that adds the period to the time it woke up drifts by its wake-up latency every tick
 //! (a 60 µs latency at 500 Hz is 3 % slow, 108 ms a minute); the grid does not drift at all.
 //!
-//! ## The overrun policy: skip to the next deadline still ahead
+//! ## The overrun policy: run the latest due tick at once, then back on the grid
 //! A tick *overruns* when it finishes after the deadline of the tick that should follow it.
-//! [`Periodic::wait_next`] then does not run the missed ticks back to back (a burst of ticks
-//! `dt ≈ 0` apart would hand the controller commands that are stale the moment they are sent);
-//! it skips every deadline that has already passed and waits for the first one at or after
-//! `now`, so the loop stays on its grid. The overrun is counted once, the skipped deadlines are
-//! counted one by one, and the tick that follows is flagged ([`TickTiming::overrun`],
-//! [`TickTiming::missed`]). The controller sees the gap itself: it is handed the honest `now`
-//! ([`TickTiming::woke_at`]), so its dt is the real one and its own overrun check (F9) applies.
+//! [`Periodic::wait_next`] then neither sleeps nor replays the missed ticks back to back (a burst
+//! of ticks `dt ≈ 0` apart would hand the controller commands that are stale the moment they are
+//! sent): it runs at once the tick of the *latest deadline that has passed*, counts the overrun
+//! once and every deadline left without a tick ([`TickTiming::missed`]), and the tick after that
+//! is on the grid again. A tick that ends 1 µs past the next deadline thus costs 1 µs of
+//! lateness, not a period; a 5 ms tick at 2 ms runs the loop back to back at the body's pace,
+//! each tick as late as the previous one made it. The controller sees the gap itself: it is
+//! handed the honest `now` ([`TickTiming::woke_at`]), so its dt is the real one and its own
+//! overrun check (F9) applies.
 //!
-//! The price of this policy is up to one more period before the next command after an overrun;
-//! running the latest missed tick at once instead would send it sooner but off the grid and
-//! with a lateness of up to a period. On the grid, lateness stays what it is meant to measure:
-//! how late the thread woke, not how long the previous tick ran.
+//! (The first version skipped to the next deadline *ahead* instead. On the real clock it counted
+//! an overrun on every start, because `now` is a few µs past deadline 0 when the first wait
+//! begins, and it turned any overshoot, however small, into a lost period. The first tick after
+//! building the schedule is never an overrun: there is no previous tick.)
+//!
+//! Lateness (`woke_at − deadline`) therefore measures how late a tick started, whether the
+//! thread woke late or the previous tick ran long; it is always below one period plus the wake
+//! latency.
 
 use super::clock::Clock;
 use endoctl::time::{Duration, Instant};
@@ -52,10 +58,10 @@ pub struct TickTiming {
     /// `woke_at − deadline` (µs), 0 if the clock read earlier than the deadline (a fake clock
     /// set backwards).
     pub lateness_us: u64,
-    /// The previous tick overran: it finished after this grid's next deadline, so at least one
-    /// deadline was skipped before this tick.
+    /// The previous tick overran: it finished after the deadline that followed it, so this tick
+    /// started at once, late (never set on the first tick).
     pub overrun: bool,
-    /// How many deadlines were skipped just before this tick (0 unless `overrun`).
+    /// How many deadlines were left without a tick just before this one.
     pub missed: u64,
 }
 
@@ -123,29 +129,29 @@ impl Periodic {
         self.overruns
     }
 
-    /// How many deadlines were skipped so far.
+    /// How many deadlines were left without a tick so far.
     pub fn missed(&self) -> u64 {
         self.missed
     }
 
-    /// Waits for the next deadline still ahead of `clock.now()` (skipping and counting any that
-    /// have passed) and returns its timing. O(1): the first deadline at or after `now` is found
-    /// by division, not by stepping.
+    /// Waits for the next deadline and returns its timing; if that deadline has already passed,
+    /// returns at once with the latest passed deadline instead, counting the overrun and the
+    /// deadlines skipped (module docs). O(1): the deadline is found by division, not by stepping.
     pub fn wait_next<C: Clock + ?Sized>(&mut self, clock: &C) -> TickTiming {
         let now = clock.now();
-        let mut index = self.next;
-        if now > self.deadline(index) {
-            // The smallest j with start + j·period >= now, never below `next`.
+        let (index, overrun) = if now > self.deadline(self.next) {
+            // The largest j with start + j·period <= now, never below `next`.
             let since_start = now.saturating_duration_since(self.start).as_micros();
-            let period = self.period.as_micros();
-            let first_ahead = since_start.div_ceil(period);
-            index = first_ahead.max(index);
-        }
+            let latest_due = since_start / self.period.as_micros();
+            (latest_due.max(self.next), self.next > 0)
+        } else {
+            (self.next, false)
+        };
         let missed = index.saturating_sub(self.next);
-        if missed > 0 {
+        if overrun {
             self.overruns = self.overruns.saturating_add(1);
-            self.missed = self.missed.saturating_add(missed);
         }
+        self.missed = self.missed.saturating_add(missed);
         let deadline = self.deadline(index);
         clock.sleep_until(deadline);
         let woke_at = clock.now();
@@ -155,7 +161,7 @@ impl Periodic {
             deadline,
             woke_at,
             lateness_us: woke_at.saturating_duration_since(deadline).as_micros(),
-            overrun: missed > 0,
+            overrun,
             missed,
         }
     }
@@ -198,33 +204,67 @@ mod tests {
     }
 
     #[test]
-    fn a_long_tick_skips_to_the_next_deadline_ahead() {
+    fn a_long_tick_runs_the_latest_due_tick_at_once() {
         let clock = FakeClock::new(Instant::ZERO);
         let mut schedule = Periodic::new(Instant::ZERO, PERIOD).unwrap();
         let t0 = schedule.wait_next(&clock);
         assert_eq!(t0.index, 0);
-        // Tick 0 takes 5 ms: deadlines 1 (2 ms) and 2 (4 ms) pass; the next is 3 (6 ms).
+        // Tick 0 takes 5 ms: deadlines 1 (2 ms) and 2 (4 ms) pass; 2 is run at once, 1 is missed.
         clock.advance(Duration::from_micros(5_000));
         let t = schedule.wait_next(&clock);
-        assert_eq!((t.index, t.deadline.as_micros()), (3, 6_000));
+        assert_eq!((t.index, t.deadline.as_micros()), (2, 4_000));
+        assert_eq!(t.woke_at.as_micros(), 5_000);
         assert!(t.overrun);
-        assert_eq!(t.missed, 2);
-        assert_eq!(t.lateness_us, 0);
-        assert_eq!((schedule.overruns(), schedule.missed()), (1, 2));
+        assert_eq!(t.missed, 1);
+        assert_eq!(t.lateness_us, 1_000);
+        assert_eq!((schedule.overruns(), schedule.missed()), (1, 1));
+        // Back on the grid: the next tick waits for deadline 3.
+        let t = schedule.wait_next(&clock);
+        assert_eq!(
+            (t.index, t.woke_at.as_micros(), t.overrun),
+            (3, 6_000, false)
+        );
         // Finishing exactly on the next deadline is on time.
         clock.advance(PERIOD);
         let t = schedule.wait_next(&clock);
-        assert_eq!((t.index, t.overrun, t.missed), (4, false, 0));
-        // Finishing 1 µs after it skips that one deadline.
+        assert_eq!(
+            (t.index, t.overrun, t.missed, t.lateness_us),
+            (4, false, 0, 0)
+        );
+        // Finishing 1 µs after it is an overrun that costs 1 µs, not a period.
         clock.advance(Duration::from_micros(2_001));
         let t = schedule.wait_next(&clock);
-        assert_eq!((t.index, t.overrun, t.missed), (6, true, 1));
-        assert_eq!(t.woke_at.as_micros(), 12_000);
-        assert_eq!((schedule.overruns(), schedule.missed()), (2, 3));
+        assert_eq!(
+            (t.index, t.overrun, t.missed, t.lateness_us),
+            (5, true, 0, 1)
+        );
+        assert_eq!(t.woke_at.as_micros(), 10_001);
+        assert_eq!((schedule.overruns(), schedule.missed()), (2, 1));
     }
 
     #[test]
-    fn late_wake_beyond_a_period_is_lateness_then_a_skip() {
+    fn the_first_tick_is_never_an_overrun() {
+        // The clock has moved a few µs between building the schedule and the first wait.
+        let clock = FakeClock::new(Instant::from_micros(7));
+        let mut schedule = Periodic::new(Instant::ZERO, PERIOD).unwrap();
+        let t = schedule.wait_next(&clock);
+        assert_eq!(
+            (t.index, t.lateness_us, t.overrun, t.missed),
+            (0, 7, false, 0)
+        );
+        // A schedule started long ago: its passed deadlines are missed, still no overrun.
+        let clock = FakeClock::new(Instant::from_micros(7_500));
+        let mut schedule = Periodic::new(Instant::ZERO, PERIOD).unwrap();
+        let t = schedule.wait_next(&clock);
+        assert_eq!(
+            (t.index, t.lateness_us, t.overrun, t.missed),
+            (3, 1_500, false, 3)
+        );
+        assert_eq!((schedule.overruns(), schedule.missed()), (0, 3));
+    }
+
+    #[test]
+    fn late_wake_beyond_a_period_is_lateness_then_an_overrun() {
         let clock = FakeClock::new(Instant::ZERO);
         let mut schedule = Periodic::new(Instant::ZERO, PERIOD).unwrap();
         let _ = schedule.wait_next(&clock);
@@ -232,8 +272,12 @@ mod tests {
         let t = schedule.wait_next(&clock);
         assert_eq!((t.index, t.lateness_us, t.overrun), (1, 2_500, false));
         clock.set_wake_latency(Duration::ZERO);
+        // Tick 1 ended (4.5 ms) after deadline 2 (4 ms): that one runs at once.
         let t = schedule.wait_next(&clock);
-        assert_eq!((t.index, t.overrun, t.missed), (3, true, 1));
+        assert_eq!(
+            (t.index, t.overrun, t.missed, t.lateness_us),
+            (2, true, 0, 500)
+        );
     }
 
     #[test]

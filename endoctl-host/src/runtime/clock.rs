@@ -13,9 +13,11 @@
 //! the clock until the deadline has come. `spin_loop` rather than `thread::yield_now`: under
 //! `SCHED_OTHER` a yield can hand the core away for a whole time slice, which is the very
 //! lateness the spin is there to avoid. The cost is CPU: a spin window `s` burns `s / period` of
-//! one core (100 µs of 2 ms is 5 %). The default window, [`MonotonicClock::DEFAULT_SPIN`], was
-//! chosen from measurements on the development machine; `docs/realtime.md` has the figures and
-//! the example that reproduces them.
+//! one core (100 µs of 2 ms is 5 %). The default window, [`MonotonicClock::DEFAULT_SPIN`], comes
+//! from measurements on the development machine: under `SCHED_FIFO` a plain sleep woke 15–18 µs
+//! late at the median and 30–49 µs at p99; with a spin of 50 µs or more both were 0 µs in nearly
+//! every run. 100 µs is twice the worst p99 overshoot seen. `docs/realtime.md` has the figures
+//! and the example that reproduces them (`examples/loop_jitter.rs`).
 
 use endoctl::time::{Duration, Instant};
 use std::sync::Arc;

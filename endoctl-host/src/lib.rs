@@ -16,4 +16,10 @@
     )
 )]
 
+pub mod ft;
+pub mod operator;
+pub mod robot;
 pub mod runtime;
+pub mod station;
+pub mod telemetry;
+pub mod twin;

@@ -16,6 +16,9 @@
 //!    later, aborting the process in the middle of a procedure. So when the limit is finite and
 //!    the capability is missing, the lock is *not attempted*: it is reported as refused up front.
 //!
+//! Threads created by a `SCHED_FIFO` thread inherit its policy: spawn the slow consumers (the
+//! telemetry writer, the logger) before the control thread calls [`request_realtime`].
+//!
 //! Only Linux is supported; elsewhere both items report "not supported". The calls go through
 //! safe APIs (`thread-priority` for the policy, `nix` for `mlockall` and `getrlimit`).
 
@@ -264,6 +267,9 @@ impl core::fmt::Display for Limit {
     }
 }
 
+/// `EPERM`, the same number on every Linux architecture.
+const EPERM: i32 = 1;
+
 fn capability_text(capability: Option<bool>) -> &'static str {
     match capability {
         Some(true) => "present",
@@ -283,7 +289,7 @@ impl core::fmt::Display for RtReport {
                 f,
                 "real-time scheduling: not supported on this OS (Linux only); the loop runs at normal priority"
             )?,
-            Outcome::Refused(r) if r.capability == Some(true) => writeln!(
+            Outcome::Refused(r) if r.capability == Some(true) && r.errno == EPERM => writeln!(
                 f,
                 "real-time scheduling refused: SCHED_FIFO priority {p} failed with {} although CAP_SYS_NICE is present (RLIMIT_RTPRIO {}), so this cgroup has no real-time budget: give it one (cpu.rt_runtime_us) or run outside it; the loop runs at normal priority",
                 imp::errno_name(r.errno),

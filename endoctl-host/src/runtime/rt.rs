@@ -131,6 +131,20 @@ impl RtReport {
     pub fn all_granted(&self) -> bool {
         self.scheduling.is_granted() && self.memory_lock.is_granted()
     }
+
+    /// Logs the report through `tracing`, one event per item: `info` for a grant, `warn` for a
+    /// refusal or an unsupported OS (the station runs on either way).
+    pub fn log(&self) {
+        let text = self.to_string();
+        let outcomes = [self.scheduling, self.memory_lock];
+        for (line, outcome) in text.lines().zip(outcomes) {
+            if outcome.is_granted() {
+                tracing::info!(target: "endoctl_host::rt", "{line}");
+            } else {
+                tracing::warn!(target: "endoctl_host::rt", "{line}");
+            }
+        }
+    }
 }
 
 /// Asks for `SCHED_FIFO` at `priority` for the calling thread, then for locked memory, and
@@ -438,6 +452,8 @@ mod tests {
             ..report
         };
         assert!(granted.all_granted());
+        granted.log();
+        report.log();
         assert!(granted.to_string().contains("priority 80 granted"));
     }
 }

@@ -20,6 +20,7 @@ pub mod config;
 pub mod ft;
 pub mod operator;
 pub mod robot;
+pub mod runtime;
 pub mod station;
 pub mod telemetry;
 pub mod twin;

@@ -1,6 +1,11 @@
 //! The station's tick against fake devices: the glue from device data and faults to `Inputs`,
 //! the operator's commands, and the non-blocking status queue.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
 
 use endoctl::host::sim::{Q0, frames, handpiece_load};
 use endoctl::meca500::DOF;
@@ -78,7 +83,7 @@ fn station(
     capacity: usize,
 ) -> (
     TestStation,
-    std::sync::mpsc::Receiver<endoctl_host::station::Status>,
+    endoctl_host::runtime::queue::Receiver<endoctl_host::station::Status>,
     endoctl_host::operator::CommandSender,
 ) {
     let geometry = Geometry::<f64>::posterior();
@@ -98,7 +103,8 @@ fn station(
         board,
         commands,
         capacity,
-    );
+    )
+    .unwrap();
     (s, rx, sender)
 }
 
@@ -158,22 +164,24 @@ fn the_estop_of_the_board_halts() {
 
 #[test]
 fn a_full_status_queue_drops_and_counts_without_blocking() {
-    let (mut s, rx, _tx) = station(8);
+    let (mut s, mut rx, _tx) = station(8);
     for k in 0..20 {
         s.tick(at(k), 0);
     }
     assert_eq!(s.stats().status_dropped, 12);
-    let got: Vec<_> = rx.try_iter().map(|st| st.tick).collect();
+    let mut got = Vec::new();
+    rx.drain(|st| got.push(st.tick));
     assert_eq!(got, (0..8).collect::<Vec<_>>());
 }
 
 #[test]
 fn the_status_carries_the_command_and_the_reason_of_a_change() {
-    let (mut s, rx, tx) = station(64);
+    let (mut s, mut rx, tx) = station(64);
     s.tick(at(0), 0);
     tx.send(Command::Stop).unwrap();
     s.tick(at(1), 0);
-    let st: Vec<_> = rx.try_iter().collect();
+    let mut st = Vec::new();
+    rx.drain(|x| st.push(x));
     assert_eq!(st[1].command, Some(Command::Stop));
     assert_eq!(st[1].state, State::Halted);
     assert!(st[1].reason.is_some());

@@ -77,6 +77,22 @@ impl MonotonicClock {
         }
     }
 
+    /// The same clock with its origin (0 µs) at `origin` instead of now: several threads (the
+    /// station's control thread, the twin's world) then read one time base.
+    ///
+    /// ```
+    /// use endoctl_host::runtime::{Clock, MonotonicClock};
+    /// let epoch = std::time::Instant::now();
+    /// let a = MonotonicClock::new().with_origin(epoch);
+    /// let b = MonotonicClock::new().with_origin(epoch);
+    /// let (ta, tb) = (a.now(), b.now());
+    /// assert!(tb >= ta);
+    /// ```
+    pub fn with_origin(mut self, origin: std::time::Instant) -> Self {
+        self.origin = origin;
+        self
+    }
+
     /// The busy-wait window before each deadline (µs).
     pub fn spin(&self) -> Duration {
         self.spin

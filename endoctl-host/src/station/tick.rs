@@ -7,14 +7,13 @@
 //! robot up again) and is held here; it reaches the controller on the first tick the link
 //! reports no fault. Until then the controller stays Halted with `robot_fault` set.
 
-use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
-
 use endoctl::workflow::{Direction, Event, State};
 use endoctl::{Controller, Inputs, Instant, Tick};
 
 use super::ports::{BoardPort, RobotPort, WrenchPort};
 use super::status::Status;
 use crate::operator::{Command, CommandChannel};
+use crate::runtime::queue::{QueueError, Receiver, Sender, bounded};
 
 /// Counters of the station's tick.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
@@ -35,7 +34,7 @@ pub struct Station<R, F, B> {
     ft: F,
     board: B,
     commands: CommandChannel,
-    status: SyncSender<Status>,
+    status: Sender<Status>,
     reset_held: bool,
     audit_seen: u32,
     stats: StationStats,
@@ -43,12 +42,9 @@ pub struct Station<R, F, B> {
 
 impl<R: RobotPort, F: WrenchPort, B: BoardPort> Station<R, F, B> {
     /// A station around a built controller and its devices; returns it and the receiving end
-    /// of its status queue (`status_capacity` records; when full, records are dropped and
-    /// counted).
-    ///
-    /// ```ignore
-    /// let (station, statuses) = Station::new(controller, robot, ft, board, commands, 1024);
-    /// ```
+    /// of its status queue (`status_capacity` ≥ 1 records, preallocated; when full, records
+    /// are dropped and counted; 0 is refused). Examples: `tests/station_tick.rs`, and
+    /// [`crate::twin`] which builds one on real sockets.
     pub fn new(
         controller: Controller<f64>,
         robot: R,
@@ -56,10 +52,10 @@ impl<R: RobotPort, F: WrenchPort, B: BoardPort> Station<R, F, B> {
         board: B,
         commands: CommandChannel,
         status_capacity: usize,
-    ) -> (Self, Receiver<Status>) {
-        let (status, rx) = sync_channel(status_capacity.max(1));
+    ) -> Result<(Self, Receiver<Status>), QueueError> {
+        let (status, rx) = bounded(status_capacity)?;
         let audit_seen = controller.workflow().transition_count();
-        (
+        Ok((
             Self {
                 controller,
                 robot,
@@ -72,7 +68,7 @@ impl<R: RobotPort, F: WrenchPort, B: BoardPort> Station<R, F, B> {
                 stats: StationStats::default(),
             },
             rx,
-        )
+        ))
     }
 
     /// One tick at `now` (µs on the controller's clock), `lateness_us` after its deadline.
@@ -139,9 +135,8 @@ impl<R: RobotPort, F: WrenchPort, B: BoardPort> Station<R, F, B> {
             robot_fault: robot.robot_fault,
             command: sent,
         };
-        match self.status.try_send(status) {
-            Ok(()) | Err(TrySendError::Disconnected(_)) => {}
-            Err(TrySendError::Full(_)) => self.stats.status_dropped += 1,
+        if self.status.try_push(status).is_err() {
+            self.stats.status_dropped += 1;
         }
         tick
     }

@@ -1,11 +1,15 @@
 //! The telemetry hub thread (module docs of [`telemetry`](super)).
 
-use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, TrySendError};
+use std::sync::mpsc::{SyncSender, TrySendError};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
 use super::summary::RunSummary;
+use crate::runtime::queue::Receiver;
 use crate::station::Status;
+
+/// How often the hub looks at the queue: the queue is wait-free, so the hub polls it.
+pub const POLL_EVERY: Duration = Duration::from_millis(2);
 
 /// The hub thread; [`Hub::join`] returns the run's summary once the station has gone (its
 /// status queue closed).
@@ -21,7 +25,7 @@ impl Hub {
     ///
     /// ```
     /// use endoctl_host::telemetry::{Hub, RunSummary};
-    /// let (tx, rx) = std::sync::mpsc::sync_channel(16);
+    /// let (tx, rx) = endoctl_host::runtime::queue::bounded(16).unwrap();
     /// let hub = Hub::start(rx, RunSummary::new(vec![]), vec![])?;
     /// drop(tx); // the station stopped
     /// let (summary, dropped) = hub.join();
@@ -29,7 +33,7 @@ impl Hub {
     /// # Ok::<(), std::io::Error>(())
     /// ```
     pub fn start(
-        statuses: Receiver<Status>,
+        mut statuses: Receiver<Status>,
         mut summary: RunSummary,
         subscribers: Vec<SyncSender<Status>>,
     ) -> std::io::Result<Self> {
@@ -38,28 +42,32 @@ impl Hub {
             .spawn(move || {
                 let mut dropped = 0u64;
                 loop {
-                    match statuses.recv_timeout(Duration::from_millis(100)) {
-                        Ok(status) => {
-                            if let (Some(reason), Some(before)) = (status.reason, summary.last)
-                                && before.state != status.state
-                            {
-                                tracing::info!(
-                                    t_s = summary.time_s(status.t_us),
-                                    from = ?before.state,
-                                    to = ?status.state,
-                                    %reason,
-                                    "state"
-                                );
-                            }
-                            summary.observe(&status);
-                            for s in &subscribers {
-                                if let Err(TrySendError::Full(_)) = s.try_send(status) {
-                                    dropped += 1;
-                                }
+                    let mut handle = |status: Status| {
+                        if let (Some(reason), Some(before)) = (status.reason, summary.last)
+                            && before.state != status.state
+                        {
+                            tracing::info!(
+                                t_s = summary.time_s(status.t_us),
+                                from = ?before.state,
+                                to = ?status.state,
+                                %reason,
+                                "state"
+                            );
+                        }
+                        summary.observe(&status);
+                        for s in &subscribers {
+                            if let Err(TrySendError::Full(_)) = s.try_send(status) {
+                                dropped += 1;
                             }
                         }
-                        Err(RecvTimeoutError::Timeout) => {}
-                        Err(RecvTimeoutError::Disconnected) => return (summary, dropped),
+                    };
+                    let n = statuses.drain(&mut handle);
+                    // The station has gone and everything it queued is read.
+                    if n == 0 && statuses.is_abandoned() && statuses.is_empty() {
+                        return (summary, dropped);
+                    }
+                    if n == 0 {
+                        std::thread::sleep(POLL_EVERY);
                     }
                 }
             })?;

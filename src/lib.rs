@@ -24,6 +24,7 @@ pub use nalgebra;
 #[cfg(all(feature = "std", not(test)))]
 extern crate std;
 
+pub mod board;
 pub mod control;
 pub mod controller;
 pub mod deflection;

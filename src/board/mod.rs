@@ -1,0 +1,49 @@
+//! The PTM acquisition board's UDP protocol, layer 2 (a device codec, like the Net F/T records in
+//! [`ft`](crate::ft)): the board (an MCU digitizing the six string potentiometers and driving the
+//! handpiece motor) streams one [`BoardSample`] per control period, and the host answers with one
+//! [`BoardCommand`] per period. This module owns the two fixed-size little-endian datagrams, their
+//! CRC, the status word and the conversions to the library's units (string lengths in mm, the
+//! [`Handpiece`](crate::workflow::Handpiece) command). It uses layer 1 (`num`) and the workflow's
+//! `Handpiece` and `Direction` types; it does no I/O and keeps no state: freshness of the
+//! sequence counter (F1) and the fault bits (F2) are judged by the receiver (the station's
+//! `endoctl-host` crate), which also stamps each sample on the controller's clock.
+//!
+//! Both datagrams are fixed-size arrays so that an MCU can build them on the stack without
+//! allocation; `decode` checks, in order: length, magic, version, CRC, then every field (reserved
+//! bits zero, lengths ≥ 0, speed ≤ [`MAX_RPM`]), so every datagram that decodes re-encodes to the
+//! same bytes. The table of fields, the CRC parameters and the board's duties (motor watchdog,
+//! streaming to the commanding address) are in `docs/io-board.md`.
+//!
+//! ```
+//! use endoctl::board::{BoardCommand, BoardSample, BoardStatus};
+//! use endoctl::workflow::{Direction, Handpiece};
+//! let sample = BoardSample::from_lengths_mm(7, 14_000, &[100.0f64; 6], BoardStatus::OK)?;
+//! assert_eq!(BoardSample::decode(&sample.encode())?.lengths_mm::<f64>(), [100.0; 6]);
+//! let hp = Handpiece { rpm: 150.0f64, direction: Direction::Forward, enabled: true };
+//! let cmd = BoardCommand::from_handpiece(1, &hp);
+//! assert_eq!(BoardCommand::decode(&cmd.encode())?.rpm, 150);
+//! # Ok::<(), endoctl::board::BoardError>(())
+//! ```
+
+mod command;
+mod crc;
+mod error;
+mod sample;
+mod status;
+
+pub use command::{
+    BoardCommand, COMMAND_FLAG_ENABLE, COMMAND_FLAG_REVERSE, COMMAND_LEN, COMMAND_MAGIC, MAX_RPM,
+};
+pub use crc::{BOARD_CRC, board_crc};
+pub use error::BoardError;
+pub use sample::{BoardSample, NM_PER_MM, SAMPLE_LEN, SAMPLE_MAGIC};
+pub use status::{
+    BoardStatus, STATUS_ADC_FAULT_SHIFT, STATUS_BOARD_FAULT, STATUS_DEFINED, STATUS_LENGTH_FAULTS,
+    STATUS_MOTOR_WATCHDOG, STATUS_OUT_OF_RANGE_SHIFT,
+};
+
+/// The protocol version both datagrams carry (byte 2).
+pub const BOARD_VERSION: u8 = 1;
+
+/// The board's default UDP port (both directions; the host may use any local port).
+pub const BOARD_PORT: u16 = 49153;

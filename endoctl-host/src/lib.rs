@@ -16,6 +16,7 @@
     )
 )]
 
+pub mod board;
 pub mod config;
 pub mod ft;
 pub mod operator;

@@ -45,5 +45,9 @@ pub use status::{
 /// The protocol version both datagrams carry (byte 2).
 pub const BOARD_VERSION: u8 = 1;
 
+/// The board turns the motor off when no valid command has arrived for this many control periods
+/// (6 ms at 500 Hz): two lost commands in a row are ridden through, the third is not.
+pub const WATCHDOG_PERIODS: u64 = 3;
+
 /// The board's default UDP port (both directions; the host may use any local port).
 pub const BOARD_PORT: u16 = 49153;

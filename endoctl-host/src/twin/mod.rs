@@ -1,4 +1,5 @@
 //! The digital twin: the closed-loop plant behind the real protocols on loopback.
 
-pub mod netft_server;
+pub mod board_server;
 pub mod fault;
+pub mod netft_server;

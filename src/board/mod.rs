@@ -1,12 +1,14 @@
-//! The PTM acquisition board's UDP protocol, layer 2 (a device codec, like the Net F/T records in
-//! [`ft`](crate::ft)): the board (an MCU digitizing the six string potentiometers and driving the
-//! handpiece motor) streams one [`BoardSample`] per control period, and the host answers with one
-//! [`BoardCommand`] per period. This module owns the two fixed-size little-endian datagrams, their
-//! CRC, the status word and the conversions to the library's units (string lengths in mm, the
-//! [`Handpiece`](crate::workflow::Handpiece) command). It uses layer 1 (`num`) and the workflow's
-//! `Handpiece` and `Direction` types; it does no I/O and keeps no state: freshness of the
-//! sequence counter (F1) and the fault bits (F2) are judged by the receiver (the station's
-//! `endoctl-host` crate), which also stamps each sample on the controller's clock.
+//! The PTM acquisition board's UDP protocol, a device codec like the Net F/T records in
+//! [`ft`](crate::ft), in layer 3 beside the workflow because its command carries the workflow's
+//! [`Handpiece`](crate::workflow::Handpiece) (no core module imports it). The board (an MCU
+//! digitizing the six string potentiometers and driving the handpiece motor) streams one
+//! [`BoardSample`] per control period, and the host answers with one [`BoardCommand`] per period.
+//! This module owns the two fixed-size little-endian datagrams, their CRC, the status word and the
+//! conversions to the library's units (string lengths in mm, the `Handpiece` command). It uses
+//! layer 1 (`num`) and the workflow's `Handpiece` and `Direction` types; it does no I/O and keeps
+//! no state: freshness of the sequence counter (F1) and the fault bits (F2) are judged by the
+//! receiver (the station's `endoctl-host` crate), which also stamps each sample on the
+//! controller's clock.
 //!
 //! Both datagrams are fixed-size arrays so that an MCU can build them on the stack without
 //! allocation; `decode` checks, in order: length, magic, version, CRC, then every field (reserved

@@ -77,7 +77,7 @@ impl BoardCommand {
     pub fn from_handpiece<T: Real>(sequence: u32, handpiece: &Handpiece<T>) -> Self {
         let rpm: f64 = handpiece.rpm.to_subset_unchecked();
         // NaN fails the comparison: off (F2).
-        if !handpiece.enabled || !(rpm >= 0.0 && rpm <= f64::from(MAX_RPM)) {
+        if !(handpiece.enabled && rpm >= 0.0 && rpm <= f64::from(MAX_RPM)) {
             return Self::off(sequence);
         }
         Self {

@@ -26,7 +26,7 @@ pub enum Received {
 pub struct BoardLink {
     sequence: SampleSequence,
     next_command: u32,
-    last_status: Option<BoardStatus>,
+    last_sample: Option<BoardSample>,
     last_command: Option<(Instant, BoardCommand)>,
     stats: BoardStats,
 }
@@ -79,7 +79,7 @@ impl BoardLink {
                 return Received::Stale;
             }
         }
-        self.last_status = Some(sample.status);
+        self.last_sample = Some(sample);
         if sample.status.length_fault() {
             self.stats.faults += 1;
             return Received::Fault(sample.status);
@@ -172,7 +172,13 @@ impl BoardLink {
 
     /// The status word of the last fresh sample (valid or faulted), if any.
     pub fn last_status(&self) -> Option<BoardStatus> {
-        self.last_status
+        self.last_sample.map(|s| s.status)
+    }
+
+    /// The last fresh sample as decoded (valid or faulted), with the board's time and counter,
+    /// for recordings.
+    pub fn last_sample(&self) -> Option<BoardSample> {
+        self.last_sample
     }
 
     /// The last command built, with the time it was built.
@@ -223,6 +229,7 @@ mod tests {
             Received::Fault(faulted)
         );
         assert_eq!(link.last_status(), Some(faulted));
+        assert_eq!(link.last_sample().map(|s| s.board_time_us), Some(28_000));
         // The watchdog bit alone does not invalidate the lengths.
         assert!(matches!(
             link.on_datagram(

@@ -4,7 +4,7 @@
 use std::io;
 use std::net::{Ipv4Addr, Ipv6Addr, SocketAddr, UdpSocket};
 
-use endoctl::board::{BoardStatus, COMMAND_LEN, SAMPLE_LEN};
+use endoctl::board::{BoardSample, BoardStatus, COMMAND_LEN, SAMPLE_LEN};
 use endoctl::workflow::Handpiece;
 use endoctl::{Instant, Sample};
 
@@ -73,6 +73,12 @@ impl UdpBoard {
     /// invalidate a sample, is read here).
     pub fn last_status(&self) -> Option<BoardStatus> {
         self.link.last_status()
+    }
+
+    /// The last fresh sample as decoded (valid or faulted): the board's time and counter, for
+    /// recordings.
+    pub fn last_sample(&self) -> Option<BoardSample> {
+        self.link.last_sample()
     }
 }
 

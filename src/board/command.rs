@@ -13,7 +13,7 @@
 use super::BOARD_VERSION;
 use super::crc::board_crc;
 use super::error::BoardError;
-use super::sample::{le_u32, le_words};
+use super::wire::{le_u32, le_words};
 use crate::num::{Real, lit};
 use crate::workflow::{Direction, Handpiece};
 

@@ -32,6 +32,7 @@ mod crc;
 mod error;
 mod sample;
 mod status;
+mod wire;
 
 pub use command::{
     BoardCommand, COMMAND_FLAG_ENABLE, COMMAND_FLAG_REVERSE, COMMAND_LEN, COMMAND_MAGIC, MAX_RPM,

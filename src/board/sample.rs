@@ -16,6 +16,7 @@ use super::BOARD_VERSION;
 use super::crc::board_crc;
 use super::error::BoardError;
 use super::status::BoardStatus;
+use super::wire::{le_u32, le_words};
 use crate::num::{Real, lit};
 
 /// Length of a sample datagram, bytes.
@@ -185,24 +186,6 @@ impl BoardSample {
             status: BoardStatus::from_bits(status)?,
         })
     }
-}
-
-/// A little-endian u32 from the first 4 bytes of `bytes` (0 where missing).
-pub(super) fn le_u32(bytes: &[u8]) -> u32 {
-    let mut le = [0u8; 4];
-    for (b, &x) in le.iter_mut().zip(bytes) {
-        *b = x;
-    }
-    u32::from_le_bytes(le)
-}
-
-/// `N` little-endian u32 words from `bytes` (0 where missing).
-pub(super) fn le_words<const N: usize>(bytes: &[u8]) -> [u32; N] {
-    let mut words = [0u32; N];
-    for (word, chunk) in words.iter_mut().zip(bytes.chunks(4)) {
-        *word = le_u32(chunk);
-    }
-    words
 }
 
 #[cfg(test)]

@@ -17,6 +17,7 @@ use endoctl::board::{BoardSample, BoardStatus};
 use endoctl::workflow::{Direction, Handpiece};
 use endoctl::{Instant, Sample};
 use endoctl_host::board::{PtmSource, UdpBoard};
+use endoctl_host::station::BoardPort;
 use endoctl_host::twin::board_server::{BoardServer, MotorState};
 
 const PERIOD_US: u64 = 2_000;
@@ -343,4 +344,40 @@ fn a_send_to_a_closed_port_is_an_error_not_a_wait() {
     let st = board.stats();
     assert!(errors > 0 || st.recv_errors > 0, "{st:?}");
     assert_eq!(st.commands_sent + st.send_errors, 50);
+}
+
+#[test]
+fn the_board_port_reports_the_estop_and_drives_the_motor() {
+    let (mut board, mut server) = pair();
+    BoardPort::handpiece(&mut board, Instant::ZERO, &forward(150.0));
+    recv_until(&mut server, 0, 1);
+    assert_eq!(server.motor(0).rpm, 150);
+    assert!(!BoardPort::estop(&board));
+    server.set_estop(true);
+    assert_eq!(server.motor(0), MotorState::OFF);
+    server
+        .send_sample(2_000, &LENGTHS, BoardStatus::OK)
+        .unwrap();
+    let mut strings = None;
+    for _ in 0..RETRIES {
+        strings = board.strings(Instant::from_micros(2_000));
+        if strings.is_some() {
+            break;
+        }
+        sleep(Duration::from_millis(1));
+    }
+    assert!(
+        strings.is_some(),
+        "the stop does not invalidate the lengths"
+    );
+    assert!(BoardPort::estop(&board));
+    // Latched while nothing fresh comes; released by a fresh sample.
+    assert_eq!(board.strings(Instant::from_micros(4_000)), None);
+    assert!(BoardPort::estop(&board));
+    server.set_estop(false);
+    server
+        .send_sample(6_000, &LENGTHS, BoardStatus::OK)
+        .unwrap();
+    assert!(poll_sample(&mut board, Instant::from_micros(6_000)).is_some());
+    assert!(!BoardPort::estop(&board));
 }

@@ -41,8 +41,8 @@ pub use crc::{BOARD_CRC, board_crc};
 pub use error::BoardError;
 pub use sample::{BoardSample, NM_PER_MM, SAMPLE_LEN, SAMPLE_MAGIC};
 pub use status::{
-    BoardStatus, STATUS_ADC_FAULT_SHIFT, STATUS_BOARD_FAULT, STATUS_DEFINED, STATUS_LENGTH_FAULTS,
-    STATUS_MOTOR_WATCHDOG, STATUS_OUT_OF_RANGE_SHIFT,
+    BoardStatus, STATUS_ADC_FAULT_SHIFT, STATUS_BOARD_FAULT, STATUS_DEFINED, STATUS_ESTOP,
+    STATUS_LENGTH_FAULTS, STATUS_MOTOR_WATCHDOG, STATUS_OUT_OF_RANGE_SHIFT,
 };
 
 /// The protocol version both datagrams carry (byte 2).

@@ -1,5 +1,6 @@
 //! The board's status word (a sample's bytes 40–43): which string readings are untrustworthy,
-//! whether the board is healthy, whether its motor watchdog has tripped.
+//! whether the board is healthy, whether its motor watchdog has tripped, whether its emergency
+//! stop is pressed.
 
 use super::error::BoardError;
 
@@ -15,12 +16,15 @@ pub const STATUS_BOARD_FAULT: u32 = 1 << 16;
 /// Bit 17: the motor watchdog has turned the handpiece motor off because no valid command arrived
 /// for 3 control periods (cleared by the next valid command). Says nothing about the lengths.
 pub const STATUS_MOTOR_WATCHDOG: u32 = 1 << 17;
+/// Bit 18: the emergency-stop input wired to the board is pressed (the board has cut the motor;
+/// the station halts). Says nothing about the lengths.
+pub const STATUS_ESTOP: u32 = 1 << 18;
 /// The bits that invalidate a sample's lengths: every ADC-fault and out-of-range bit and the
 /// board fault.
 pub const STATUS_LENGTH_FAULTS: u32 =
     (0x3F << STATUS_ADC_FAULT_SHIFT) | (0x3F << STATUS_OUT_OF_RANGE_SHIFT) | STATUS_BOARD_FAULT;
 /// Every bit version 1 defines; the others are reserved and must be zero.
-pub const STATUS_DEFINED: u32 = STATUS_LENGTH_FAULTS | STATUS_MOTOR_WATCHDOG;
+pub const STATUS_DEFINED: u32 = STATUS_LENGTH_FAULTS | STATUS_MOTOR_WATCHDOG | STATUS_ESTOP;
 
 /// A status word whose reserved bits are zero.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -94,6 +98,20 @@ impl BoardStatus {
         }
     }
 
+    /// This status with the emergency-stop bit set to `pressed`.
+    pub const fn with_estop(self, pressed: bool) -> Self {
+        if pressed {
+            Self(self.0 | STATUS_ESTOP)
+        } else {
+            Self(self.0 & !STATUS_ESTOP)
+        }
+    }
+
+    /// Whether the emergency stop is pressed.
+    pub const fn estop(self) -> bool {
+        self.0 & STATUS_ESTOP != 0
+    }
+
     /// Whether string `string`'s (0 = s1 … 5 = s6) ADC channel failed.
     pub const fn adc_fault(self, string: u8) -> bool {
         string < 6 && self.0 & (1 << (STATUS_ADC_FAULT_SHIFT + string as u32)) != 0
@@ -133,7 +151,7 @@ mod tests {
     #[test]
     fn bits_are_where_the_docs_say() {
         assert_eq!(STATUS_LENGTH_FAULTS, 0x0001_3F3F);
-        assert_eq!(STATUS_DEFINED, 0x0003_3F3F);
+        assert_eq!(STATUS_DEFINED, 0x0007_3F3F);
         let s = BoardStatus::OK.with_out_of_range(5).with_adc_fault(0);
         assert_eq!(s.bits(), (1 << 13) | 1);
         assert!(s.length_fault() && s.adc_fault(0) && s.out_of_range(5));
@@ -144,6 +162,9 @@ mod tests {
         assert!(w.motor_watchdog() && !w.length_fault());
         assert_eq!(w.with_motor_watchdog(false), BoardStatus::OK);
         assert!(BoardStatus::OK.with_board_fault().length_fault());
+        let e = BoardStatus::OK.with_estop(true);
+        assert!(e.estop() && !e.length_fault() && !e.motor_watchdog());
+        assert_eq!(e.with_estop(false), BoardStatus::OK);
         assert_eq!(BoardStatus::OK.first_string_fault(), None);
     }
 

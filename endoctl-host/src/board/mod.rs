@@ -2,7 +2,9 @@
 //! in over UDP, the handpiece command goes out.
 //!
 //! [`PtmSource`] is what the control loop sees; [`UdpBoard`] implements it over a socket around
-//! the I/O-free [`BoardLink`], which judges every datagram with the `endoctl::board` codec.
+//! the I/O-free [`BoardLink`], which judges every datagram with the `endoctl::board` codec, and
+//! is also the station's [`BoardPort`](crate::station::BoardPort) (strings, emergency stop,
+//! handpiece).
 //!
 //! # Time stamps
 //! A sample is stamped at receipt with the `now` of the `poll` that read it (the controller's
@@ -13,6 +15,7 @@
 
 mod error;
 mod link;
+mod port;
 mod stats;
 mod udp;
 

@@ -71,6 +71,7 @@ pub struct BoardModel {
     commands: SampleSequence,
     last_command: Option<(u64, BoardCommand)>,
     next_sample: u32,
+    estop: bool,
     stats: BoardServerStats,
 }
 
@@ -89,6 +90,7 @@ impl BoardModel {
             commands: SampleSequence::new(),
             last_command: None,
             next_sample: 0,
+            estop: false,
             stats: BoardServerStats::default(),
         }
     }
@@ -134,15 +136,23 @@ impl BoardModel {
             .is_some_and(|(at, _)| now_us.saturating_sub(at) >= self.watchdog_us)
     }
 
-    /// The motor at `now_us`: the last command's, or off before the first command and once the
-    /// watchdog has tripped.
+    /// Presses (`true`) or releases the emergency stop wired to the board: the motor stays off
+    /// while it is pressed, and every sample says so.
+    pub fn set_estop(&mut self, pressed: bool) {
+        self.estop = pressed;
+    }
+
+    /// The motor at `now_us`: the last command's, or off before the first command, once the
+    /// watchdog has tripped, and while the emergency stop is pressed.
     pub fn motor(&self, now_us: u64) -> MotorState {
         match self.last_command {
-            Some((_, c)) if c.enabled && !self.watchdog_tripped(now_us) => MotorState {
-                enabled: true,
-                rpm: c.rpm,
-                direction: c.direction,
-            },
+            Some((_, c)) if c.enabled && !self.estop && !self.watchdog_tripped(now_us) => {
+                MotorState {
+                    enabled: true,
+                    rpm: c.rpm,
+                    direction: c.direction,
+                }
+            }
             _ => MotorState::OFF,
         }
     }
@@ -153,7 +163,7 @@ impl BoardModel {
     }
 
     /// The next sample, taken at `now_us` (numbered, then the number advances), with the
-    /// motor-watchdog bit set from the watchdog.
+    /// motor-watchdog and emergency-stop bits set from the board's own state.
     ///
     /// ```
     /// use endoctl::board::BoardStatus;
@@ -169,7 +179,9 @@ impl BoardModel {
         lengths_mm: &[f64; 6],
         status: BoardStatus,
     ) -> Result<BoardSample, BoardError> {
-        let status = status.with_motor_watchdog(self.watchdog_tripped(now_us));
+        let status = status
+            .with_motor_watchdog(self.watchdog_tripped(now_us))
+            .with_estop(self.estop);
         let sample = BoardSample::from_lengths_mm(self.next_sample, now_us, lengths_mm, status)?;
         self.next_sample = self.next_sample.wrapping_add(1);
         Ok(sample)
@@ -301,6 +313,11 @@ impl BoardServer {
         self.silent = silent;
     }
 
+    /// Presses or releases the board's emergency stop (see [`BoardModel::set_estop`]).
+    pub fn set_estop(&mut self, pressed: bool) {
+        self.model.set_estop(pressed);
+    }
+
     /// The host's address, once a valid command came from it.
     pub fn host(&self) -> Option<SocketAddr> {
         self.host
@@ -399,5 +416,24 @@ mod tests {
         assert!(s1.status.motor_watchdog() && s1.status.adc_fault(3));
         assert_eq!(s1.board_time_us, 6_000);
         assert!(b.next_sample(0, &[f64::NAN; 6], BoardStatus::OK).is_err());
+        // The emergency stop: motor off while pressed, and said in the samples.
+        b.on_command(7_000, &cmd(2, 150, Direction::Forward))
+            .unwrap();
+        b.set_estop(true);
+        assert_eq!(b.motor(7_000), MotorState::OFF);
+        assert!(
+            b.next_sample(7_000, &[80.0; 6], BoardStatus::OK)
+                .unwrap()
+                .status
+                .estop()
+        );
+        b.set_estop(false);
+        assert!(b.motor(7_000).enabled);
+        assert!(
+            !b.next_sample(7_000, &[80.0; 6], BoardStatus::OK)
+                .unwrap()
+                .status
+                .estop()
+        );
     }
 }

@@ -1,5 +1,214 @@
-//! `endoctl-host`: the station binary (see the library's docs).
+//! `endoctl-host`: the station binary.
+//!
+//! - `endoctl-host twin [--files N] [--seed S] [--fault KIND@SECONDS] [--json]`: the whole
+//!   station against the digital twin over loopback sockets, in real time (`docs/twin.md`).
+//! - `endoctl-host run --config station.toml`: the station on real devices
+//!   (`docs/run-on-your-robot.md`); operator commands are read from the terminal, one per line.
+//! - `endoctl-host check --config station.toml`: read and validate a station file.
 
-fn main() {
-    println!("endoctl-host");
+use std::io::BufRead;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use endoctl_host::config::StationConfig;
+use endoctl_host::twin::fault::FaultSpec;
+use endoctl_host::twin::{TwinOptions, run};
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "endoctl-host",
+    version,
+    about = "The endoctl station: the root-canal robot's control loop on real devices or on the digital twin"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Cmd,
 }
+
+#[derive(Subcommand, Debug)]
+enum Cmd {
+    /// The station against the digital twin (Meca500 over TCP, F/T and PTM board over UDP, on
+    /// loopback), in real time, with the scripted dentist.
+    Twin {
+        /// Files to use: 1 (S1) to 3 (S1, S2, F1).
+        #[arg(long, default_value_t = 1)]
+        files: usize,
+        /// Seed of the plant (patient motion, sensor noise, canal).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// A fault to inject, KIND@SECONDS: robot-disconnect, robot-error, ft-stall, ptm-loss,
+        /// ptm-glitch.
+        #[arg(long, value_name = "KIND@SECONDS")]
+        fault: Option<FaultSpec>,
+        /// Print the summary as one JSON object.
+        #[arg(long)]
+        json: bool,
+        /// A station file instead of the built-in twin.toml (device addresses are replaced).
+        #[arg(long, value_name = "FILE")]
+        config: Option<PathBuf>,
+        /// End the run after this long, s, whatever happens.
+        #[arg(long, default_value_t = 180.0)]
+        max_time_s: f64,
+    },
+    /// The station on real devices (the station file's addresses).
+    Run {
+        /// The station file.
+        #[arg(long, value_name = "FILE")]
+        config: PathBuf,
+    },
+    /// Reads and validates a station file; prints what it describes.
+    Check {
+        /// The station file.
+        #[arg(long, value_name = "FILE")]
+        config: PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+        )
+        .init();
+    match cli.command {
+        Cmd::Twin {
+            files,
+            seed,
+            fault,
+            json,
+            config,
+            max_time_s,
+        } => {
+            let config = match config {
+                Some(p) => StationConfig::load(&p),
+                None => StationConfig::twin(),
+            };
+            let config = match config {
+                Ok(c) => c,
+                Err(e) => {
+                    eprintln!("{e}");
+                    return ExitCode::from(2);
+                }
+            };
+            let options = TwinOptions {
+                files,
+                seed,
+                fault,
+                max_time_s,
+                config,
+            };
+            match run(&options) {
+                Ok(summary) => {
+                    if json {
+                        match serde_json::to_string(&summary) {
+                            Ok(s) => println!("{s}"),
+                            Err(e) => {
+                                eprintln!("summary: {e}");
+                                return ExitCode::FAILURE;
+                            }
+                        }
+                    } else {
+                        print_summary(&summary);
+                    }
+                    // The exit status says whether the run did what was asked: a clean run
+                    // succeeds; a fault run is judged by its JSON.
+                    if summary.success || fault.is_some() {
+                        ExitCode::SUCCESS
+                    } else {
+                        ExitCode::FAILURE
+                    }
+                }
+                Err(e) => {
+                    eprintln!("{e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
+        Cmd::Run { config } => match StationConfig::load(&config) {
+            Ok(c) => match endoctl_host::launch::run_station(&c, std::io::stdin().lock().lines()) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("{e}");
+                    ExitCode::FAILURE
+                }
+            },
+            Err(e) => {
+                eprintln!("{e}");
+                ExitCode::from(2)
+            }
+        },
+        Cmd::Check { config } => match StationConfig::load(&config) {
+            Ok(c) => {
+                println!(
+                    "{}: valid ({} Hz, robot {}, board {}, {} files)",
+                    config.display(),
+                    1_000_000 / c.station.period.as_micros().max(1),
+                    c.robot.addr,
+                    c.board.addr,
+                    c.files.len()
+                );
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("{e}");
+                ExitCode::from(2)
+            }
+        },
+    }
+}
+
+fn print_summary(s: &endoctl_host::twin::TwinSummary) {
+    println!(
+        "digital twin, seed {}: {}",
+        s.seed,
+        if s.success { "SUCCESS" } else { "no success" }
+    );
+    for f in &s.files {
+        println!(
+            "  {:<3} working length {:<3} reverses {:>2}  {:>6.1} s  deepest tip {:.3} mm (WL {:.1})",
+            f.file,
+            if f.reached_working_length {
+                "yes"
+            } else {
+                "no"
+            },
+            f.reverses,
+            f.duration_s,
+            f.max_tip_depth_mm,
+            s.working_length_mm
+        );
+    }
+    println!("  final state {}", s.final_state);
+    if let Some(f) = &s.fault {
+        println!(
+            "  fault {} at {:.3} s: answered at {} in {} ({})",
+            f.kind,
+            f.injected_at_s,
+            f.answered_at_s.map_or("-".into(), |t| format!("{t:.3} s")),
+            f.state.as_deref().unwrap_or("-"),
+            f.reason.as_deref().unwrap_or("no halt")
+        );
+    }
+    let l = &s.loop_;
+    println!(
+        "  loop: {} ticks, {} overruns, lateness p50 {} µs, p99 {} µs, max {} µs; realtime: {}",
+        l.ticks, l.overruns, l.lateness_p50_us, l.lateness_p99_us, l.lateness_max_us, l.realtime
+    );
+    println!(
+        "  links: robot {} ({}), F/T {} ({}), board {} ({})",
+        s.transport.robot.address,
+        s.transport.robot.protocol,
+        s.transport.ft.address,
+        s.transport.ft.protocol,
+        s.transport.board.address,
+        s.transport.board.protocol
+    );
+    let _ = std::io::stdin;
+}
+
+#[allow(dead_code)]
+fn _lines(_: std::io::Lines<std::io::StdinLock<'static>>) {}

@@ -2,7 +2,7 @@
 
 /// What the host end of the board link has seen since it was built. Every field counts events
 /// (wrapping is out of reach: 2⁶⁴ datagrams at 500 Hz is 10⁹ years).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct BoardStats {
     /// Datagrams read from the socket, valid or not.
     pub received: u64,

@@ -5,9 +5,11 @@
 //! the digital twin.
 
 mod ports;
+mod prime;
 mod status;
 mod tick;
 
 pub use ports::{BoardPort, RobotPort, WrenchPort};
+pub use prime::PrimeError;
 pub use status::Status;
 pub use tick::{Station, StationStats};

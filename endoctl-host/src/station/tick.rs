@@ -181,6 +181,11 @@ impl<R: RobotPort, F: WrenchPort, B: BoardPort> Station<R, F, B> {
         &self.board
     }
 
+    /// The three ports at once, mutable.
+    pub fn ports_mut(&mut self) -> (&mut R, &mut F, &mut B) {
+        (&mut self.robot, &mut self.ft, &mut self.board)
+    }
+
     /// The robot port, mutable (tests and the twin's fault hooks).
     pub fn robot_mut(&mut self) -> &mut R {
         &mut self.robot

@@ -229,3 +229,26 @@ fn silence_times_out_within_the_read_timeout() {
     assert!(ft.read(Instant::ZERO).is_valid());
     assert_eq!(ft.last_error(), None);
 }
+
+#[test]
+fn f1_a_zero_read_timeout_never_waits() {
+    let mut fake = FakeNetFt::new();
+    let mut ft = connect(&mut fake, Duration::ZERO);
+    // Silence: the read returns at once with a timeout (a blocking socket would hang here).
+    for _ in 0..3 {
+        assert_eq!(ft.read(Instant::ZERO).fault, Some(FtFault::Timeout));
+    }
+    fake.send(&record(1, [0; 6]));
+    fake.send(&record(2, [0, 0, 500_000, 0, 0, 0]));
+    // The records are read once they have arrived (loopback: a few retries at most).
+    let mut got = None;
+    for _ in 0..1_000 {
+        let s = ft.read(Instant::ZERO);
+        if s.is_valid() {
+            got = s.wrench;
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    assert_eq!(got.map(|w| w.force.z), Some(0.5));
+}

@@ -15,8 +15,9 @@ use super::file::{RawBoard, RawFtDevice, RawRobot};
 use super::station::{BoardDevice, FtDevice, RobotDevice};
 use super::validate::At;
 
-/// Default Net F/T `read_timeout_us`: half the 2 ms period.
-pub const DEFAULT_NETFT_READ_TIMEOUT_US: u64 = 1_000;
+/// Default Net F/T `read_timeout_us`: 0, never wait (socket timeouts are rounded up to the
+/// kernel tick, see `NetFtUdp::connect`).
+pub const DEFAULT_NETFT_READ_TIMEOUT_US: u64 = 0;
 
 /// `[devices.board]`.
 pub(crate) fn board(raw: &RawBoard) -> Result<BoardDevice, ConfigError> {
@@ -205,6 +206,8 @@ pub(crate) fn ft(raw: &RawFtDevice, period_us: u64) -> Result<FtDevice, ConfigEr
                 None => None,
             };
             let timeout_us = match read_timeout_us {
+                // 0 is allowed here: never wait (the recommended setting).
+                Some(v) if *v == 0.0 => 0,
                 Some(v) => at.micros("read_timeout_us", *v, US)?,
                 None => DEFAULT_NETFT_READ_TIMEOUT_US,
             };

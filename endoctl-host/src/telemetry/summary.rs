@@ -12,10 +12,13 @@ use endoctl::workflow::{Reason, State};
 use crate::operator::Command;
 use crate::station::Status;
 
+/// Hold episodes kept in [`RunSummary::hold_episodes`].
+pub const MAX_HOLD_EPISODES: usize = 100;
+
 /// One state change.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct TransitionRecord {
-    /// When, s since the loop started.
+    /// When, s on the station's clock.
     pub t_s: f64,
     /// From (Debug name).
     #[serde(serialize_with = "debug_str")]
@@ -58,6 +61,8 @@ pub struct RunSummary {
     pub statuses: u64,
     /// Ticks that were a Hold.
     pub holds: u64,
+    /// The first [`MAX_HOLD_EPISODES`] runs of consecutive Hold ticks: (start, s; ticks).
+    pub hold_episodes: Vec<(f64, u32)>,
     /// Every state change.
     pub transitions: Vec<TransitionRecord>,
     /// Every file started.
@@ -69,8 +74,6 @@ pub struct RunSummary {
     names: Vec<String>,
     #[serde(skip)]
     exchanges: usize,
-    #[serde(skip)]
-    start_us: Option<u64>,
 }
 
 impl RunSummary {
@@ -87,18 +90,26 @@ impl RunSummary {
         }
     }
 
-    /// Seconds since the first status for a status time.
+    /// A status time in seconds on the station's clock (its origin is the clock's, not the
+    /// first status: the twin's world and fault times use the same origin).
     pub fn time_s(&self, t_us: u64) -> f64 {
-        t_us.saturating_sub(self.start_us.unwrap_or(t_us)) as f64 * 1e-6
+        t_us as f64 * 1e-6
     }
 
     /// Takes one status.
     pub fn observe(&mut self, status: &Status) {
-        let start = *self.start_us.get_or_insert(status.t_us);
-        let t_s = status.t_us.saturating_sub(start) as f64 * 1e-6;
+        let t_s = self.time_s(status.t_us);
         self.statuses += 1;
+        let was_hold = self.last.is_some_and(|s| s.hold);
         if status.hold {
             self.holds += 1;
+            if !was_hold {
+                if self.hold_episodes.len() < MAX_HOLD_EPISODES {
+                    self.hold_episodes.push((t_s, 1));
+                }
+            } else if let Some(e) = self.hold_episodes.last_mut() {
+                e.1 = e.1.saturating_add(1);
+            }
         }
         if let Some(Command::FileExchange { .. }) = status.command {
             self.exchanges += 1;
@@ -235,6 +246,6 @@ mod tests {
         );
         assert_eq!(s.files[1].file, "S2");
         assert_eq!(s.transitions.len(), 6);
-        assert_eq!(s.transitions[0].t_s, 0.002);
+        assert_eq!(s.transitions[0].t_s, 1.002);
     }
 }

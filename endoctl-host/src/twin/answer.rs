@@ -30,6 +30,8 @@ pub struct FaultAnswer {
     pub holds: u64,
     /// Runs of consecutive Hold ticks after the injection.
     pub hold_episodes: u32,
+    /// Ticks of the first of those runs.
+    pub first_hold_ticks: u32,
     /// The first status with `robot_fault` after the injection, s.
     pub robot_fault_at_s: Option<f64>,
     /// From the entry into Halted or Troubleshooting until the end or the Reset, every status
@@ -63,6 +65,7 @@ impl FaultAnswer {
             halted_at_s: None,
             holds: 0,
             hold_episodes: 0,
+            first_hold_ticks: 0,
             robot_fault_at_s: None,
             rotation_off: None,
             state_at_reset: None,
@@ -84,6 +87,9 @@ impl FaultAnswer {
             self.holds += 1;
             if !self.last_hold {
                 self.hold_episodes += 1;
+            }
+            if self.hold_episodes == 1 {
+                self.first_hold_ticks += 1;
             }
         }
         self.last_hold = status.hold;

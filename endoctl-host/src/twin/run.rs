@@ -278,6 +278,7 @@ pub fn run(options: &TwinOptions) -> Result<TwinSummary, TwinError> {
         max_lateral_force_n: world_report.max_lateral_force_n,
         max_axial_torque_mnm: world_report.max_axial_torque_nmm,
         holds: summary.holds,
+        hold_episodes: summary.hold_episodes.clone(),
         transitions: summary.transitions.clone(),
         counters: TwinCounters {
             statuses_lost: lost,

@@ -48,6 +48,8 @@ pub struct TwinFault {
     pub holds: u64,
     /// Runs of consecutive Hold ticks after the fault.
     pub hold_episodes: u32,
+    /// Ticks of the first of them.
+    pub first_hold_ticks: u32,
     /// The station commanded the handpiece off on every tick from the halt to the Reset (or
     /// the end).
     pub rotation_off: Option<bool>,
@@ -83,6 +85,7 @@ impl TwinFault {
             robot_fault_at_s: a.robot_fault_at_s,
             holds: a.holds,
             hold_episodes: a.hold_episodes,
+            first_hold_ticks: a.first_hold_ticks,
             rotation_off: a.rotation_off,
             motor_off,
             robot_commands_after_answer: match commands {
@@ -197,6 +200,8 @@ pub struct TwinSummary {
     pub max_axial_torque_mnm: f64,
     /// Hold ticks.
     pub holds: u64,
+    /// The first runs of consecutive Hold ticks: [start, s; ticks].
+    pub hold_episodes: Vec<(f64, u32)>,
     /// Every state change.
     pub transitions: Vec<TransitionRecord>,
     /// Counters.

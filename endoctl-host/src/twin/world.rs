@@ -43,6 +43,11 @@ pub const S2_TORQUE_NMM: f64 = 12.0;
 /// The string-s1 offset of the `ptm-glitch` fault, mm.
 pub const GLITCH_MM: f64 = 1.5;
 
+/// How long the `ptm-glitch` lasts, µs: one control period, so that the station, which takes
+/// the newest of the board's 1 kHz samples each 2 ms tick, sees one glitched sample (or two on
+/// consecutive ticks when its tick falls between the two), never none.
+pub const GLITCH_US: u64 = 2_000;
+
 /// What the world saw, for the summary.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct WorldReport {
@@ -159,7 +164,7 @@ impl World {
         let mut last_t = 0.0;
         let mut state = State::Idle;
         let mut robot_link_up = true;
-        let mut glitch_pending = false;
+        let mut glitch_from: Option<u64> = None;
         let mut fired = false;
         let mut answered = false;
         let mut reset_sent = false;
@@ -198,7 +203,7 @@ impl World {
                     FaultKind::RobotError => self.robot.inject(Injection::MotionError),
                     FaultKind::FtStall => self.netft.set_silent(true),
                     FaultKind::PtmLoss => self.board.set_silent(true),
-                    FaultKind::PtmGlitch => glitch_pending = true,
+                    FaultKind::PtmGlitch => glitch_from = Some(now_us),
                 }
             }
             // The arm, the truth, the hand, the sensors.
@@ -210,8 +215,9 @@ impl World {
             self.netft.poll();
             self.netft.publish(&readings.raw, readings.saturated);
             let mut strings = readings.strings;
-            if glitch_pending && self.board.host().is_some() {
-                glitch_pending = false;
+            if let Some(from) = glitch_from
+                && now_us < from + GLITCH_US
+            {
                 strings[0] += GLITCH_MM;
             }
             if let Err(e) = self.board.send_sample(now_us, &strings, BoardStatus::OK) {

@@ -61,12 +61,21 @@ pub struct NetFtUdp<T: Real> {
     socket: UdpSocket,
     decoder: NetFtDecoder<T>,
     last_error: Option<NetFtUdpError>,
+    /// `read_timeout` was zero: the socket never waits.
+    nonblocking: bool,
 }
 
 impl<T: Real> NetFtUdp<T> {
     /// Binds an ephemeral local port, connects to `sensor` (normally port 49152) and starts
     /// endless streaming. `scaling`: counts per N and per N·m from the sensor's `netftapi2.xml`
-    /// (default 1,000,000 each); `read_timeout` > 0 bounds every [`NetFtUdp::read`].
+    /// (default 1,000,000 each); `read_timeout` > 0 bounds every [`NetFtUdp::read`], and zero
+    /// makes every read return at once (a non-blocking socket: no record queued is a
+    /// [`FtFault::Timeout`]).
+    ///
+    /// A control loop should pass zero: Linux rounds a socket's receive timeout up to its
+    /// scheduler tick, so a 200 µs timeout on a silent sensor made each read wait about 6 ms in
+    /// the digital twin (`endoctl-host twin --fault ft-stall@8`: 389 missed 2 ms deadlines over
+    /// 123 reads), which the controller then also sees as overruns (F9).
     ///
     /// ```no_run
     /// use endoctl::host::drivers::netft_udp::NetFtUdp;
@@ -90,12 +99,17 @@ impl<T: Real> NetFtUdp<T> {
         };
         let socket = UdpSocket::bind(local)?;
         socket.connect(sensor)?;
-        // A zero timeout would mean "block forever" to the OS.
-        socket.set_read_timeout(Some(read_timeout.max(StdDuration::from_micros(1))))?;
+        let nonblocking = read_timeout.is_zero();
+        if nonblocking {
+            socket.set_nonblocking(true)?;
+        } else {
+            socket.set_read_timeout(Some(read_timeout))?;
+        }
         let driver = Self {
             socket,
             decoder: NetFtDecoder::new(scaling),
             last_error: None,
+            nonblocking,
         };
         driver.send(NetFtCommand::StartStreaming)?;
         Ok(driver)
@@ -134,7 +148,8 @@ impl<T: Real> NetFtUdp<T> {
         self.send(NetFtCommand::Bias)
     }
 
-    /// The newest record received by `now`'s cycle, decoded; blocks for at most the read timeout.
+    /// The newest record received by `now`'s cycle, decoded; blocks for at most the read timeout
+    /// (not at all with a zero timeout).
     ///
     /// ```no_run
     /// # fn tick(ft: &mut endoctl::host::drivers::netft_udp::NetFtUdp<f64>, now: endoctl::Instant) {
@@ -149,7 +164,7 @@ impl<T: Real> NetFtUdp<T> {
             Err(e) => return self.fail(now, e.into()),
         };
         let mut newest = buf;
-        if self.socket.set_nonblocking(true).is_ok() {
+        if self.nonblocking || self.socket.set_nonblocking(true).is_ok() {
             for _ in 0..MAX_DRAIN {
                 match self.socket.recv(&mut buf) {
                     Ok(n) => {
@@ -159,7 +174,9 @@ impl<T: Real> NetFtUdp<T> {
                     Err(_) => break,
                 }
             }
-            if let Err(e) = self.socket.set_nonblocking(false) {
+            if !self.nonblocking
+                && let Err(e) = self.socket.set_nonblocking(false)
+            {
                 return self.fail(now, e.into());
             }
         }

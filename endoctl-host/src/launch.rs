@@ -125,7 +125,7 @@ pub fn launch(
     }
     .into_input();
     let board = UdpBoard::connect(config.board.addr).map_err(at("PTM board"))?;
-    let controller = Controller::new(config.controller.clone()).map_err(at("controller"))?;
+    let controller = Controller::new(config.controller).map_err(at("controller"))?;
     let (channel, commands) = CommandChannel::new();
     let (mut station, statuses) = Station::new(
         controller,

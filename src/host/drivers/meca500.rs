@@ -378,6 +378,11 @@ enum Budget {
     Tick,
 }
 
+/// Bytes per socket read in the driver's pump.
+const READ_CHUNK: usize = 128;
+/// Reads per pump at most (64 KiB).
+const READS_PER_PUMP: usize = 512;
+
 struct Link {
     addr: SocketAddr,
     config: DriverConfig,
@@ -539,23 +544,36 @@ impl Link {
 
     /// Reads what is available and handles every message; `want` is offered each message and
     /// the first it accepts is returned. Returns whether the socket had data.
+    ///
+    /// Allocation-free (the control thread polls this every tick): a read takes at most
+    /// [`READ_CHUNK`] bytes, and since every frame ends with a NUL after at least one byte, it
+    /// yields at most `READ_CHUNK / 2` messages, which a fixed-capacity list holds.
     fn pump(
         &mut self,
         want: &mut impl FnMut(&Message) -> bool,
         found: &mut Option<Message>,
     ) -> Result<bool, DriverError> {
-        let mut buf = [0u8; 4096];
+        let mut buf = [0u8; READ_CHUNK];
         let mut got_data = false;
-        // Bounded: at most 64 reads (256 KiB) per call.
-        for _ in 0..64 {
+        // Bounded: at most READS_PER_PUMP reads (64 KiB) per call.
+        for _ in 0..READS_PER_PUMP {
             match self.stream.read(&mut buf) {
                 Ok(0) => return Err(self.latch(DriverError::Closed)),
                 Ok(n) => {
                     got_data = true;
                     self.last_rx = Instant::now();
-                    let mut msgs: Vec<Result<Message, ParseError>> = Vec::new();
-                    self.parser
-                        .push(buf.get(..n).unwrap_or_default(), |m| msgs.push(m));
+                    let mut msgs: HVec<Result<Message, ParseError>, { READ_CHUNK / 2 }> =
+                        HVec::new();
+                    let mut overflow = false;
+                    self.parser.push(buf.get(..n).unwrap_or_default(), |m| {
+                        overflow |= msgs.push(m).is_err();
+                    });
+                    if overflow {
+                        // Cannot happen (see above); refuse rather than drop a message.
+                        self.latch(DriverError::Malformed {
+                            error: ParseError::Oversized { len: n },
+                        });
+                    }
                     for m in msgs {
                         match m {
                             Ok(msg) => {

@@ -119,7 +119,11 @@ fn the_twin_is_the_simulations_controller_configuration() {
     // Loopback devices, ports assigned by the twin; Net F/T.
     assert!(twin.robot.addr.ip().is_loopback() && twin.robot.addr.port() == 0);
     assert!(twin.board.addr.ip().is_loopback());
-    assert_eq!(twin.robot.driver, DriverConfig::default());
+    // The driver's defaults, but the feed every 1 ms (max_age_joints is 4 ms).
+    assert_eq!(
+        twin.robot.driver,
+        DriverConfig::default().with_monitoring_interval_s(0.001)
+    );
     match &twin.ft {
         FtDevice::NetFt {
             addr,
@@ -366,14 +370,14 @@ const BROKEN: &[(&str, &str, &str, &str)] = &[
         "unknown variant `usb`",
     ),
     (
-        "read_timeout_us = 1000",
-        "read_timout_us = 1000",
+        "read_timeout_us = 0 ",
+        "read_timout_us = 0 ",
         "[devices.ft] read_timout_us (line",
         "unknown field",
     ),
     (
-        "read_timeout_us = 1000",
-        "read_timeout_us = 5000",
+        "read_timeout_us = 0 ",
+        "read_timeout_us = 5000 ",
         "[devices.ft] read_timeout_us:",
         "shorter than the control period",
     ),

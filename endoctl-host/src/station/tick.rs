@@ -43,8 +43,38 @@ pub struct Station<R, F, B> {
 impl<R: RobotPort, F: WrenchPort, B: BoardPort> Station<R, F, B> {
     /// A station around a built controller and its devices; returns it and the receiving end
     /// of its status queue (`status_capacity` ≥ 1 records, preallocated; when full, records
-    /// are dropped and counted; 0 is refused). Examples: `tests/station_tick.rs`, and
-    /// [`crate::twin`] which builds one on real sockets.
+    /// are dropped and counted; 0 is refused). More in `tests/station_tick.rs`; [`crate::launch`]
+    /// builds one on real devices.
+    ///
+    /// ```
+    /// use endoctl::{Controller, Instant, Sample, WrenchSample, ft::Wrench, workflow::{Handpiece, State}};
+    /// use endoctl_host::{operator::{Command, CommandChannel}, robot::RobotInput, station::*};
+    /// struct Robot; struct Ft; struct Board;
+    /// impl RobotPort for Robot {
+    ///     fn poll(&mut self, now: Instant) -> RobotInput {
+    ///         RobotInput { joints: Some(Sample { value: endoctl::preset::q0(), at: now }), robot_fault: false }
+    ///     }
+    ///     fn command(&mut self, _: Instant, _: &[f64; 6]) {}
+    ///     fn reset(&mut self) -> bool { true }
+    /// }
+    /// impl WrenchPort for Ft {
+    ///     fn read(&mut self, at: Instant) -> Option<WrenchSample<f64>> {
+    ///         Some(WrenchSample { raw: Wrench::zero(), at, saturated: false, fault: false })
+    ///     }
+    /// }
+    /// impl BoardPort for Board {
+    ///     fn strings(&mut self, _: Instant) -> Option<Sample<[f64; 6]>> { None }
+    ///     fn estop(&self) -> bool { false }
+    ///     fn handpiece(&mut self, _: Instant, _: &Handpiece<f64>) {}
+    /// }
+    /// let controller = Controller::new(endoctl::preset::config())?;
+    /// let (commands, operator) = CommandChannel::new();
+    /// let (mut station, _statuses) = Station::new(controller, Robot, Ft, Board, commands, 64)?;
+    /// station.tick(Instant::from_micros(2_000), 0);
+    /// operator.send(Command::Stop)?;
+    /// assert_eq!(station.tick(Instant::from_micros(4_000), 0).state, State::Halted);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn new(
         controller: Controller<f64>,
         robot: R,

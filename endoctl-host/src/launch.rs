@@ -196,8 +196,8 @@ pub fn spawn_control(
 
 /// The station on real devices with the operator's commands read from `lines` (one per line:
 /// `ptm`, `register`, `start`, `stop`, `flush`, `exchange`, `exchange-new`, `reset`; `quit`
-/// stops the station after a Stop). Returns when the input ends or on `quit`.
-pub fn run_station<I>(config: &StationConfig, lines: I) -> Result<(), LaunchError>
+/// stops the station after a Stop). Returns the run's summary when the input ends or on `quit`.
+pub fn run_station<I>(config: &StationConfig, lines: I) -> Result<RunSummary, LaunchError>
 where
     I: Iterator<Item = std::io::Result<String>>,
 {
@@ -252,5 +252,5 @@ where
         summary.transitions.len(),
         summary.holds
     );
-    Ok(())
+    Ok(summary)
 }

@@ -130,7 +130,7 @@ fn main() -> ExitCode {
         }
         Cmd::Run { config } => match StationConfig::load(&config) {
             Ok(c) => match endoctl_host::launch::run_station(&c, std::io::stdin().lock().lines()) {
-                Ok(()) => ExitCode::SUCCESS,
+                Ok(_) => ExitCode::SUCCESS,
                 Err(e) => {
                     eprintln!("{e}");
                     ExitCode::FAILURE
@@ -207,8 +207,4 @@ fn print_summary(s: &endoctl_host::twin::TwinSummary) {
         s.transport.board.address,
         s.transport.board.protocol
     );
-    let _ = std::io::stdin;
 }
-
-#[allow(dead_code)]
-fn _lines(_: std::io::Lines<std::io::StdinLock<'static>>) {}

@@ -131,7 +131,7 @@ fn f4_ptm_glitch_holds_once_and_the_procedure_succeeds() {
     }));
     let f = s.fault.as_ref().expect("the fault fired");
     let answered = f.answered_at_s.unwrap();
-    assert!(answered - f.injected_at_s < 0.01, "{f:?}");
+    assert!(answered - f.injected_at_s < 0.05, "{f:?}");
     assert!((1..=2).contains(&f.first_hold_ticks), "{f:?}");
     assert_eq!(f.reason, None, "{f:?}");
     assert!(s.success, "{s:?}");

@@ -7,4 +7,4 @@ mod hub;
 mod summary;
 
 pub use hub::Hub;
-pub use summary::{FileRecord, RunSummary, TransitionRecord};
+pub use summary::{FileRecord, MAX_HOLD_EPISODES, RunSummary, TransitionRecord};

@@ -1,5 +1,5 @@
 //! The digital twin: the closed-loop plant behind the real protocols on loopback, and the very
-//! same station (loop, glue, configuration) running against it ([`run`]).
+//! same station (loop, glue, configuration) running against it ([`run()`]).
 
 pub mod answer;
 pub mod board_server;

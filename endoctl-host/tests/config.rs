@@ -227,7 +227,11 @@ addr = "127.0.0.1:5000"
     let c = StationConfig::from_toml_str(minimal).unwrap_or_else(|e| panic!("{e}"));
     // The twin writes the defaults out; leaving them out changes nothing.
     assert_eq!(c.controller, twin().controller);
-    assert_eq!(c.robot.driver, DriverConfig::default());
+    // The driver's defaults with the station's 1 ms feed.
+    assert_eq!(
+        c.robot.driver,
+        DriverConfig::default().with_monitoring_interval_s(0.001)
+    );
     assert_eq!(
         c.station.telemetry_capacity,
         endoctl_host::config::DEFAULT_TELEMETRY_CAPACITY
@@ -326,6 +330,12 @@ const BROKEN: &[(&str, &str, &str, &str)] = &[
         "tick_budget_us = 2000",
         "[devices.robot] tick_budget_us:",
         "must be shorter than the control period (got 2000 us, period 2000 us)",
+    ),
+    (
+        "monitoring_interval_s = 0.001 ",
+        "monitoring_interval_s = 0.01 ",
+        "[devices.robot] monitoring_interval_s:",
+        "must be <= [controller] max_age_joints_ms / 2 (in s) = 0.002 (got 0.01)",
     ),
     (
         "vel_timeout_s = 0.05",

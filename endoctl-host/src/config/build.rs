@@ -49,10 +49,26 @@ pub(crate) fn build(raw: RawStation) -> Result<StationConfig, ConfigError> {
     check_relations(&c)?;
     check_blocks(&c)?;
     Controller::new(c).map_err(library::controller)?;
+    let robot = devices::robot(&raw.devices.robot, period_us)?;
+    // The joints are stamped when they arrive: a feed slower than half their max age leaves
+    // ticks with a sample too old to use (the twin held on 40 % of its ticks with a 10 ms feed
+    // and the 4 ms default max age).
+    let half_age_s = c.max_age_joints.as_micros() as f64 * 1e-6 / 2.0;
+    if !(robot.driver.monitoring_interval_s <= half_age_s) {
+        return Err(At("devices.robot").err(
+            "monitoring_interval_s",
+            Problem::Compare {
+                got: robot.driver.monitoring_interval_s,
+                relation: "<=",
+                other: "[controller] max_age_joints_ms / 2 (in s)",
+                limit: half_age_s,
+            },
+        ));
+    }
     Ok(StationConfig {
         strings: strings(&raw.ptm)?,
         files: files::files(&raw.workflow)?,
-        robot: devices::robot(&raw.devices.robot, period_us)?,
+        robot,
         ft: devices::ft(&raw.devices.ft, period_us)?,
         board: devices::board(&raw.devices.board)?,
         station,

@@ -19,6 +19,11 @@ use super::validate::At;
 /// kernel tick, see `NetFtUdp::connect`).
 pub const DEFAULT_NETFT_READ_TIMEOUT_US: u64 = 0;
 
+/// The station's default `monitoring_interval_s`, s: the joints' feed every millisecond, within
+/// half the controller's default `max_age_joints` (4 ms). The driver's own default (10 ms) suits
+/// a client that only watches; a control loop needs the fresher feed.
+pub const STATION_MONITORING_INTERVAL_S: f64 = 0.001;
+
 /// `[devices.board]`.
 pub(crate) fn board(raw: &RawBoard) -> Result<BoardDevice, ConfigError> {
     Ok(BoardDevice {
@@ -34,7 +39,7 @@ fn std_micros(us: u64) -> StdDuration {
 pub(crate) fn robot(raw: &RawRobot, period_us: u64) -> Result<RobotDevice, ConfigError> {
     let at = At("devices.robot");
     let addr = at.addr("addr", &raw.addr)?;
-    let mut d = DriverConfig::default();
+    let mut d = DriverConfig::default().with_monitoring_interval_s(STATION_MONITORING_INTERVAL_S);
     if let Some(v) = raw.connect_timeout_ms {
         d.connect_timeout = std_micros(at.micros("connect_timeout_ms", v, MS)?);
     }

@@ -31,7 +31,7 @@ mod station;
 mod validate;
 
 pub use build::DEFAULT_TELEMETRY_CAPACITY;
-pub use devices::DEFAULT_NETFT_READ_TIMEOUT_US;
+pub use devices::{DEFAULT_NETFT_READ_TIMEOUT_US, STATION_MONITORING_INTERVAL_S};
 pub use error::{ConfigError, Key, Problem};
 pub use station::{
     BoardDevice, FtDevice, RobotDevice, StationConfig, StationFile, StationParams, TWIN_TOML,

@@ -201,7 +201,28 @@ pub fn run_station<I>(config: &StationConfig, lines: I) -> Result<RunSummary, La
 where
     I: Iterator<Item = std::io::Result<String>>,
 {
-    let launched = launch(config, MonotonicClock::new(), Vec::new())?;
+    run_station_with(config, lines, None)
+}
+
+/// [`run_station`] with the live monitor page (`--monitor`, `docs/monitor.md`) if `monitor`.
+pub fn run_station_with<I>(
+    config: &StationConfig,
+    lines: I,
+    monitor: Option<&crate::monitor::MonitorOptions>,
+) -> Result<RunSummary, LaunchError>
+where
+    I: Iterator<Item = std::io::Result<String>>,
+{
+    let mut subscribers = Vec::new();
+    let monitor = crate::monitor::Monitor::start_for(
+        monitor,
+        crate::monitor::CanalGeometry::straight(
+            config.controller.workflow.working_length_mm.unwrap_or(0.0),
+        ),
+        &mut subscribers,
+    )
+    .map_err(at("monitor"))?;
+    let launched = launch(config, MonotonicClock::new(), subscribers)?;
     let Launched {
         station,
         commands,
@@ -209,6 +230,9 @@ where
         hub,
         clock,
     } = launched;
+    if let Some(m) = &monitor {
+        m.connect(commands.clone());
+    }
     let stop = Arc::new(AtomicBool::new(false));
     let control =
         spawn_control(station, clock, config, Arc::clone(&stop)).map_err(at("control thread"))?;

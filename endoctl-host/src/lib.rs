@@ -20,6 +20,7 @@ pub mod board;
 pub mod config;
 pub mod ft;
 pub mod launch;
+pub mod monitor;
 pub mod operator;
 pub mod robot;
 pub mod runtime;

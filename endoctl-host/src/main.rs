@@ -5,12 +5,16 @@
 //! - `endoctl-host run --config station.toml`: the station on real devices
 //!   (`docs/run-on-your-robot.md`); operator commands are read from the terminal, one per line.
 //! - `endoctl-host check --config station.toml`: read and validate a station file.
+//!
+//! `twin` and `run` take `--monitor ADDR` (the live page, `docs/monitor.md`; loopback unless
+//! `--monitor-allow-remote`).
 
 use std::io::BufRead;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
+use endoctl_host::monitor::MonitorOptions;
 use endoctl_host::config::StationConfig;
 use endoctl_host::twin::fault::FaultSpec;
 use endoctl_host::twin::{TwinOptions, run};
@@ -24,6 +28,27 @@ use endoctl_host::twin::{TwinOptions, run};
 struct Cli {
     #[command(subcommand)]
     command: Cmd,
+}
+
+/// The live monitor page's options.
+#[derive(Args, Debug, Clone, Copy)]
+struct MonitorArgs {
+    /// Serve the live monitor page on ADDR (e.g. 127.0.0.1:8080); it prints its address with
+    /// the command token on stderr.
+    #[arg(long, value_name = "ADDR")]
+    monitor: Option<std::net::SocketAddr>,
+    /// Allow a --monitor address that is not loopback (the page and token are not encrypted).
+    #[arg(long, requires = "monitor")]
+    monitor_allow_remote: bool,
+}
+
+impl MonitorArgs {
+    fn options(self) -> Option<MonitorOptions> {
+        self.monitor.map(|addr| MonitorOptions {
+            addr,
+            allow_remote: self.monitor_allow_remote,
+        })
+    }
 }
 
 #[derive(Subcommand, Debug)]
@@ -50,12 +75,16 @@ enum Cmd {
         /// End the run after this long, s, whatever happens.
         #[arg(long, default_value_t = 180.0)]
         max_time_s: f64,
+        #[command(flatten)]
+        monitor: MonitorArgs,
     },
     /// The station on real devices (the station file's addresses).
     Run {
         /// The station file.
         #[arg(long, value_name = "FILE")]
         config: PathBuf,
+        #[command(flatten)]
+        monitor: MonitorArgs,
     },
     /// Reads and validates a station file; prints what it describes.
     Check {
@@ -82,6 +111,7 @@ fn main() -> ExitCode {
             json,
             config,
             max_time_s,
+            monitor,
         } => {
             let config = match config {
                 Some(p) => StationConfig::load(&p),
@@ -100,6 +130,7 @@ fn main() -> ExitCode {
                 fault,
                 max_time_s,
                 config,
+                monitor: monitor.options(),
             };
             match run(&options) {
                 Ok(summary) => {
@@ -128,8 +159,12 @@ fn main() -> ExitCode {
                 }
             }
         }
-        Cmd::Run { config } => match StationConfig::load(&config) {
-            Ok(c) => match endoctl_host::launch::run_station(&c, std::io::stdin().lock().lines()) {
+        Cmd::Run { config, monitor } => match StationConfig::load(&config) {
+            Ok(c) => match endoctl_host::launch::run_station_with(
+                &c,
+                std::io::stdin().lock().lines(),
+                monitor.options().as_ref(),
+            ) {
                 Ok(_) => ExitCode::SUCCESS,
                 Err(e) => {
                     eprintln!("{e}");

@@ -41,4 +41,7 @@ pub struct Status {
     pub robot_fault: bool,
     /// The operator command that reached the controller this tick.
     pub command: Option<crate::operator::Command>,
+    /// Each PTM string's stroke, mm: its length minus its registered length once the tracker
+    /// is registered, else its length; NaN when the board delivered nothing this tick.
+    pub strokes_mm: [f64; 6],
 }

@@ -137,6 +137,7 @@ impl<R: RobotPort, F: WrenchPort, B: BoardPort> Station<R, F, B> {
             estop: self.board.estop(),
         };
         let tick = self.controller.step(now, &inputs);
+        let strokes_mm = self.strokes(inputs.strings.map(|s| s.value));
         self.robot.command(now, &tick.joint_velocities_rad_s);
         self.board.handpiece(now, &tick.handpiece);
         self.stats.ticks += 1;
@@ -164,11 +165,25 @@ impl<R: RobotPort, F: WrenchPort, B: BoardPort> Station<R, F, B> {
             hold: t.hold,
             robot_fault: robot.robot_fault,
             command: sent,
+            strokes_mm,
         };
         if self.status.try_push(status).is_err() {
             self.stats.status_dropped += 1;
         }
         tick
+    }
+
+    /// The strings' strokes (see [`Status::strokes_mm`]).
+    fn strokes(&self, lengths: Option<[f64; 6]>) -> [f64; 6] {
+        let Some(mut lengths) = lengths else {
+            return [f64::NAN; 6];
+        };
+        if let Some(registered) = self.controller.tracker().registered_lengths() {
+            for (l, r) in lengths.iter_mut().zip(registered) {
+                *l -= r;
+            }
+        }
+        lengths
     }
 
     fn new_reason(&mut self) -> Option<endoctl::workflow::Reason> {

@@ -189,6 +189,7 @@ mod tests {
             hold: false,
             robot_fault: false,
             command,
+            strokes_mm: [0.0; 6],
         }
     }
 

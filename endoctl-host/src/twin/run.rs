@@ -49,6 +49,8 @@ pub struct TwinOptions {
     pub max_time_s: f64,
     /// The station (default `twin.toml`).
     pub config: StationConfig,
+    /// Serve the live monitor page (`--monitor`, `docs/monitor.md`).
+    pub monitor: Option<crate::monitor::MonitorOptions>,
 }
 
 impl TwinOptions {
@@ -66,6 +68,7 @@ impl TwinOptions {
             fault: None,
             max_time_s: 180.0,
             config: StationConfig::twin()?,
+            monitor: None,
         })
     }
 }
@@ -178,7 +181,22 @@ pub fn run(options: &TwinOptions) -> Result<TwinSummary, TwinError> {
             .map_err(setup("world thread"))?
     };
     let clock = MonotonicClock::new().with_origin(epoch);
-    let launched = match launch(&config, clock, vec![world_tx]) {
+    let mut subscribers = vec![world_tx];
+    let monitor = match crate::monitor::Monitor::start_for(
+        options.monitor.as_ref(),
+        crate::monitor::CanalGeometry::training(
+            config.controller.workflow.working_length_mm.unwrap_or(0.0),
+        ),
+        &mut subscribers,
+    ) {
+        Ok(m) => m,
+        Err(e) => {
+            stop_world.store(true, Ordering::Release);
+            let _ = world_thread.join();
+            return Err(TwinError::Setup(e.to_string()));
+        }
+    };
+    let launched = match launch(&config, clock, subscribers) {
         Ok(l) => l,
         Err(e) => {
             stop_world.store(true, Ordering::Release);
@@ -194,6 +212,9 @@ pub fn run(options: &TwinOptions) -> Result<TwinSummary, TwinError> {
         clock,
     } = launched;
     let _ = early_tx.send(commands.clone());
+    if let Some(m) = &monitor {
+        m.connect(commands.clone());
+    }
     let stop_loop = Arc::new(AtomicBool::new(false));
     let control = spawn_control(station, clock, &config, Arc::clone(&stop_loop))
         .map_err(setup("control thread"))?;

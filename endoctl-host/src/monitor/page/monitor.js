@@ -108,7 +108,17 @@ function update(u) {
     fill.style.width = (100 * frac).toFixed(1) + "%";
     fill.className = frac >= 0.999 ? "fill done" : "fill";
   }
-  draw();
+  scheduleDraw();
+}
+
+// The numbers follow every update; the canvases are redrawn at most every 200 ms.
+const DRAW_EVERY_MS = 100;
+let drawPending = false, lastDraw = 0;
+function scheduleDraw() {
+  if (drawPending) return;
+  drawPending = true;
+  const wait = Math.max(0, DRAW_EVERY_MS - (Date.now() - lastDraw));
+  setTimeout(() => requestAnimationFrame(() => { drawPending = false; lastDraw = Date.now(); draw(); }), wait);
 }
 
 // A canvas sized to its box in device pixels; returns the context and the box in CSS pixels.
@@ -129,8 +139,8 @@ function surface(id) {
 const COLORS = ["#0b6bcb", "#c62828", "#1a8f4c", "#8e44ad", "#c77700", "#00838f"];
 
 // A time chart of the last WINDOW_S seconds: `series` are functions of a status, `lines` are
-// fixed values drawn dashed.
-function chart(id, series, lines, floor) {
+// fixed values drawn dashed; `fixed` = [lo, hi] pins the scale (values beyond are clipped).
+function chart(id, series, lines, floor, fixed) {
   const { g, w, h } = surface(id);
   const L = 40, R = 8, T = 8, B = 18;
   const t1 = latest ? latest.t_s : 0, t0 = t1 - WINDOW_S;
@@ -141,8 +151,9 @@ function chart(id, series, lines, floor) {
   if (!isFinite(lo)) { lo = 0; hi = 1; }
   if (hi - lo < 1e-9) { hi += 0.5; lo -= 0.5; }
   const pad = 0.08 * (hi - lo); lo -= pad; hi += pad;
+  if (fixed) { lo = fixed[0]; hi = fixed[1]; }
   const x = (t) => L + ((t - t0) / WINDOW_S) * (w - L - R);
-  const y = (v) => T + ((hi - v) / (hi - lo)) * (h - T - B);
+  const y = (v) => T + ((hi - Math.max(lo, Math.min(hi, v))) / (hi - lo)) * (h - T - B);
   g.font = "11px system-ui, sans-serif";
   g.fillStyle = "#5f6b7a";
   g.strokeStyle = "#e3e8ee";
@@ -234,7 +245,7 @@ function draw() {
   chart("c-speed", [{ get: (s) => Math.abs(v("patient_speed_mm_s")(s)) }], [{ v: 2.5 }], 0);
   chart("c-align", [{ get: v("alignment_mm") }], [{ v: 1.5 }], 0);
   chart("c-strokes", [0, 1, 2, 3, 4, 5].map((i) => ({ get: (s) => (s.strokes_mm && typeof s.strokes_mm[i] === "number" ? s.strokes_mm[i] : NaN), width: 1.2 })),
-    [{ v: 19 }, { v: -19 }]);
+    [{ v: 19 }, { v: -19 }], 0, [-25, 25]);
   chart("c-late", [{ get: v("lateness_us") }], [], 0);
   canal("canal-xz", true);
   canal("canal-yz", false);

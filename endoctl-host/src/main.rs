@@ -14,8 +14,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
-use endoctl_host::monitor::MonitorOptions;
 use endoctl_host::config::StationConfig;
+use endoctl_host::monitor::MonitorOptions;
 use endoctl_host::twin::fault::FaultSpec;
 use endoctl_host::twin::{TwinOptions, run};
 

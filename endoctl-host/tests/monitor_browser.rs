@@ -140,7 +140,10 @@ impl Browser {
         let addr = SocketAddr::from(([127, 0, 0, 1], port));
         let t0 = Instant::now();
         while TcpStream::connect_timeout(&addr, Duration::from_millis(200)).is_err() {
-            assert!(t0.elapsed() < Duration::from_secs(20), "chromedriver did not start");
+            assert!(
+                t0.elapsed() < Duration::from_secs(20),
+                "chromedriver did not start"
+            );
             std::thread::sleep(Duration::from_millis(100));
         }
         let caps = json!({"capabilities": {"alwaysMatch": {
@@ -268,7 +271,14 @@ fn realtime_config() -> PathBuf {
 fn twin() -> (Killed, String) {
     let config = realtime_config();
     let mut child = Command::new(env!("CARGO_BIN_EXE_endoctl-host"))
-        .args(["twin", "--monitor", "127.0.0.1:0", "--max-time-s", "60", "--config"])
+        .args([
+            "twin",
+            "--monitor",
+            "127.0.0.1:0",
+            "--max-time-s",
+            "60",
+            "--config",
+        ])
         .arg(&config)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -297,7 +307,10 @@ struct Overloaded(String);
 /// nothing about Stop); every other failure panics.
 fn watch(browser: &Browser) -> Result<(), Overloaded> {
     let (mut host, url) = twin();
-    assert!(url.starts_with("http://127.0.0.1:") && url.contains("?token="), "{url}");
+    assert!(
+        url.starts_with("http://127.0.0.1:") && url.contains("?token="),
+        "{url}"
+    );
     browser.go(&url);
     browser.wait_for("connection", Duration::from_secs(10), |t| t == "live");
     let wl: f64 = browser
@@ -343,7 +356,10 @@ fn watch(browser: &Browser) -> Result<(), Overloaded> {
         if let Some(e) = halted_by_itself(browser) {
             return Err(e);
         }
-        assert!(t0.elapsed() < Duration::from_secs(20), "depth stayed {d0} mm");
+        assert!(
+            t0.elapsed() < Duration::from_secs(20),
+            "depth stayed {d0} mm"
+        );
         std::thread::sleep(Duration::from_millis(100));
         d1 = depth(browser);
     }

@@ -62,7 +62,8 @@ impl CanalGeometry {
         let diameter = |s: f64| {
             if s < spec.funnel_depth_mm && spec.funnel_depth_mm > 0.0 {
                 let f = s / spec.funnel_depth_mm;
-                spec.orifice_diameter_mm + f * (proper(spec.funnel_depth_mm) - spec.orifice_diameter_mm)
+                spec.orifice_diameter_mm
+                    + f * (proper(spec.funnel_depth_mm) - spec.orifice_diameter_mm)
             } else {
                 proper(s)
             }

@@ -39,7 +39,12 @@ pub(super) fn router(app: App) -> Router {
         .route("/", get(|| async { Html(PAGE_HTML) }))
         .route(
             "/monitor.css",
-            get(|| async { ([(header::CONTENT_TYPE, "text/css; charset=utf-8")], PAGE_CSS) }),
+            get(|| async {
+                (
+                    [(header::CONTENT_TYPE, "text/css; charset=utf-8")],
+                    PAGE_CSS,
+                )
+            }),
         )
         .route(
             "/monitor.js",
@@ -73,9 +78,8 @@ struct Update {
 }
 
 async fn events(State(app): State<App>) -> Sse<impl Stream<Item = Result<Event, Infallible>>> {
-    let mut every = tokio::time::interval(Duration::from_micros(
-        1_000_000 / u64::from(FRAME_RATE_HZ),
-    ));
+    let mut every =
+        tokio::time::interval(Duration::from_micros(1_000_000 / u64::from(FRAME_RATE_HZ)));
     every.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
     let stream = futures_util::stream::unfold(
         (app, every, 0usize, false),
@@ -94,7 +98,10 @@ async fn events(State(app): State<App>) -> Sse<impl Stream<Item = Result<Event, 
                 audit_next,
             };
             let data = serde_json::to_string(&update).unwrap_or_else(|_| "{}".into());
-            Some((Ok(Event::default().data(data)), (app, every, audit_next, ended)))
+            Some((
+                Ok(Event::default().data(data)),
+                (app, every, audit_next, ended),
+            ))
         },
     );
     Sse::new(stream).keep_alive(KeepAlive::default())
@@ -129,7 +136,11 @@ async fn command(
         Err(e) => return (StatusCode::BAD_REQUEST, format!("{e}\n")).into_response(),
     };
     let Some(sender) = app.commands.get() else {
-        return (StatusCode::SERVICE_UNAVAILABLE, "the station is not up yet\n").into_response();
+        return (
+            StatusCode::SERVICE_UNAVAILABLE,
+            "the station is not up yet\n",
+        )
+            .into_response();
     };
     match sender.send(command) {
         Ok(()) => (StatusCode::OK, format!("{command}\n")).into_response(),

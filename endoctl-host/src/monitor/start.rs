@@ -41,9 +41,7 @@ impl Monitor {
         options.check()?;
         let token = Token::random()?;
         let listener = std::net::TcpListener::bind(options.addr).map_err(MonitorError::Bind)?;
-        listener
-            .set_nonblocking(true)
-            .map_err(MonitorError::Bind)?;
+        listener.set_nonblocking(true).map_err(MonitorError::Bind)?;
         let addr = listener.local_addr().map_err(MonitorError::Bind)?;
         let runtime = tokio::runtime::Builder::new_current_thread()
             .enable_all()

@@ -403,8 +403,8 @@ fn the_page_follows_the_twin_and_its_stop_halts_it() {
         match watch(&browser) {
             Ok(()) => return,
             Err(e) => {
-                eprintln!("the twin halted by itself before the Stop, again: {e:?}");
-                overloaded.push(e);
+                eprintln!("the twin halted by itself before the Stop, again: {}", e.0);
+                overloaded.push(e.0);
             }
         }
     }

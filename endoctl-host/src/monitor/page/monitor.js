@@ -108,10 +108,11 @@ function update(u) {
     fill.style.width = (100 * frac).toFixed(1) + "%";
     fill.className = frac >= 0.999 ? "fill done" : "fill";
   }
+  drawCanal();
   scheduleDraw();
 }
 
-// The numbers follow every update; the canvases are redrawn at most every 200 ms.
+// The numbers and the canal follow every update; the charts are redrawn at most every 100 ms.
 const DRAW_EVERY_MS = 100;
 let drawPending = false, lastDraw = 0;
 function scheduleDraw() {
@@ -247,6 +248,9 @@ function draw() {
   chart("c-strokes", [0, 1, 2, 3, 4, 5].map((i) => ({ get: (s) => (s.strokes_mm && typeof s.strokes_mm[i] === "number" ? s.strokes_mm[i] : NaN), width: 1.2 })),
     [{ v: 19 }, { v: -19 }], 0, [-25, 25]);
   chart("c-late", [{ get: v("lateness_us") }], [], 0);
+}
+
+function drawCanal() {
   canal("canal-xz", true);
   canal("canal-yz", false);
 }
@@ -266,7 +270,8 @@ fetch("/geometry").then((r) => r.json()).then((g) => {
   geometry = g;
   byId("working-length-mm").textContent = fmt(g.working_length_mm, 2);
   byId("canal-kind").textContent = "· " + g.kind + ", lateral scale ×4";
+  drawCanal();
   draw();
 }).catch(() => {});
-window.addEventListener("resize", draw);
+window.addEventListener("resize", () => { drawCanal(); draw(); });
 connect();

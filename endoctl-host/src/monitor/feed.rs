@@ -1,6 +1,7 @@
 //! The page's view of the run: the latest status and the audit log, filled by the feed thread
 //! from the hub's bounded queue and read by the HTTP server.
 
+use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use endoctl::workflow::State;
@@ -23,7 +24,7 @@ pub struct AuditLine {
 struct Inner {
     latest: Option<Status>,
     state: Option<State>,
-    audit: Vec<AuditLine>,
+    audit: VecDeque<AuditLine>,
     dropped_audit: usize,
     ended: bool,
 }
@@ -106,8 +107,8 @@ impl Live {
 
 fn push(g: &mut Inner, t_s: f64, text: String) {
     if g.audit.len() >= AUDIT_CAPACITY {
-        g.audit.remove(0);
+        g.audit.pop_front();
         g.dropped_audit += 1;
     }
-    g.audit.push(AuditLine { t_s, text });
+    g.audit.push_back(AuditLine { t_s, text });
 }

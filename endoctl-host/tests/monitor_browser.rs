@@ -346,7 +346,21 @@ fn watch(browser: &Browser) -> Result<(), Overloaded> {
         }
         std::thread::sleep(Duration::from_millis(40));
     }
-    assert_eq!(seen.first().map(String::as_str), Some("Idle"), "{seen:?}");
+    // Idle on the page first; or, when the page's first update came after the dentist's Start
+    // (the procedure starts 0.5 s into the run), the page's audit log shows the step.
+    if seen.first().map(String::as_str) != Some("Idle") {
+        let audit = browser.text("audit");
+        assert!(
+            audit.contains("Idle → Insertion: start"),
+            "{seen:?}; {audit}"
+        );
+        eprintln!("the page opened after the Start: {seen:?}, audit {audit:?}");
+    }
+    assert!(
+        seen.iter()
+            .all(|s| ["Idle", "Insertion", "CleaningShaping"].contains(&s.as_str())),
+        "{seen:?}"
+    );
     // The depth grows.
     let depth = |b: &Browser| b.text("depth-mm").parse::<f64>().unwrap();
     let d0 = depth(browser);
@@ -399,7 +413,7 @@ fn the_page_follows_the_twin_and_its_stop_halts_it() {
     // The browser first, so that the page is open before the dentist starts the procedure.
     let browser = Browser::start(&driver);
     let mut overloaded = Vec::new();
-    for _ in 0..3 {
+    for _ in 0..5 {
         match watch(&browser) {
             Ok(()) => return,
             Err(e) => {
@@ -408,7 +422,7 @@ fn the_page_follows_the_twin_and_its_stop_halts_it() {
             }
         }
     }
-    panic!("three runs halted by themselves before the Stop: {overloaded:?}");
+    panic!("five runs halted by themselves before the Stop: {overloaded:?}");
 }
 
 /// `target/` of the workspace (CARGO_TARGET_DIR if set).

@@ -40,7 +40,16 @@ fn a_stalled_event_stream_does_not_touch_the_loop() {
         .map_while(Result::ok)
         .find_map(|l| l.strip_prefix("monitor: ").map(str::to_owned))
         .expect("no monitor address");
-    std::thread::spawn(move || lines.map_while(Result::ok).for_each(drop));
+    // Keep the rest of stderr: it explains a run that ended early.
+    let log = std::sync::Arc::new(std::sync::Mutex::new(Vec::<String>::new()));
+    let sink = std::sync::Arc::clone(&log);
+    std::thread::spawn(move || {
+        for l in lines.map_while(Result::ok) {
+            if let Ok(mut v) = sink.lock() {
+                v.push(l);
+            }
+        }
+    });
     let addr = url
         .strip_prefix("http://")
         .and_then(|u| u.split('/').next())
@@ -62,7 +71,12 @@ fn a_stalled_event_stream_does_not_touch_the_loop() {
         .unwrap();
     let exit = child.wait().unwrap();
     assert!(exit.code().is_some(), "{exit:?}");
-    let s: Value = serde_json::from_str(out.trim()).unwrap();
+    let s: Value = serde_json::from_str(out.trim()).unwrap_or_else(|e| {
+        panic!(
+            "no summary ({e}; {exit:?}); stderr:\n{}",
+            log.lock().map(|v| v.join("\n")).unwrap_or_default()
+        )
+    });
     eprintln!("loop {}", s["loop"]);
     let c = &s["counters"];
     assert_eq!(c["station"]["status_dropped"], 0, "{c}");

@@ -17,5 +17,6 @@ pub mod arm;
 pub mod drivers;
 pub mod meca500_sim;
 pub mod ptm_design;
+pub mod record;
 pub mod rng;
 pub mod sim;

@@ -28,6 +28,7 @@ use crate::board::UdpBoard;
 use crate::config::{FtDevice, StationConfig};
 use crate::ft::{FtInput, FtSource};
 use crate::operator::{CommandChannel, CommandSender};
+use crate::record::RecordTo;
 use crate::robot::{RobotLink, Supervisor, bring_up};
 use crate::runtime::rt::{RtPriority, request_realtime};
 use crate::runtime::{LatenessReport, LoopControl, MonotonicClock, ScheduleError, Until, run_loop};
@@ -201,6 +202,22 @@ pub fn run_station<I>(config: &StationConfig, lines: I) -> Result<RunSummary, La
 where
     I: Iterator<Item = std::io::Result<String>>,
 {
+    run_station_recorded(config, lines, None)
+}
+
+/// [`run_station`], recording the run to `record` if given (`run --record`, [`crate::record`]).
+pub fn run_station_recorded<I>(
+    config: &StationConfig,
+    lines: I,
+    record: Option<&RecordTo>,
+) -> Result<RunSummary, LaunchError>
+where
+    I: Iterator<Item = std::io::Result<String>>,
+{
+    let recording = record
+        .map(RecordTo::start)
+        .transpose()
+        .map_err(at("recording"))?;
     let launched = launch(config, MonotonicClock::new(), Vec::new())?;
     let Launched {
         station,
@@ -209,6 +226,10 @@ where
         hub,
         clock,
     } = launched;
+    let (station, recorder) = match recording {
+        Some((tx, recorder)) => (station.with_recorder(tx), Some(recorder)),
+        None => (station, None),
+    };
     let stop = Arc::new(AtomicBool::new(false));
     let control =
         spawn_control(station, clock, config, Arc::clone(&stop)).map_err(at("control thread"))?;
@@ -241,7 +262,17 @@ where
         step: "control thread",
         message: "panicked".into(),
     })?;
+    let record_dropped = end.station.stats().record_dropped;
     drop(end.station);
+    if let Some(r) = recorder.map(endoctl::host::record::Recorder::join) {
+        eprintln!(
+            "recording: {} ticks, {} dropped, {} bytes{}",
+            r.ticks,
+            record_dropped,
+            r.bytes,
+            r.error.map_or(String::new(), |e| format!(", error: {e}"))
+        );
+    }
     supervisor.stop();
     let (summary, _) = hub.join();
     if let Ok(r) = end.report {

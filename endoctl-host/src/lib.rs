@@ -21,6 +21,8 @@ pub mod config;
 pub mod ft;
 pub mod launch;
 pub mod operator;
+pub mod record;
+pub mod replay;
 pub mod robot;
 pub mod runtime;
 pub mod station;

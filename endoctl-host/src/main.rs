@@ -5,6 +5,8 @@
 //! - `endoctl-host run --config station.toml`: the station on real devices
 //!   (`docs/run-on-your-robot.md`); operator commands are read from the terminal, one per line.
 //! - `endoctl-host check --config station.toml`: read and validate a station file.
+//! - `endoctl-host replay FILE.mcap [--json]`: replay a recording (`twin --record`, `run
+//!   --record`) bit for bit (`docs/recording.md`).
 
 use std::io::BufRead;
 use std::path::PathBuf;
@@ -13,7 +15,62 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use endoctl_host::config::StationConfig;
 use endoctl_host::twin::fault::FaultSpec;
+use endoctl_host::record::RecordTo;
 use endoctl_host::twin::{TwinOptions, run};
+
+/// `--record FILE` with the station file's text.
+fn record_to(record: Option<PathBuf>, config: &std::path::Path) -> Result<Option<RecordTo>, String> {
+    record
+        .map(|p| {
+            std::fs::read_to_string(config)
+                .map(|t| RecordTo::new(p, &t))
+                .map_err(|e| format!("{}: {e}", config.display()))
+        })
+        .transpose()
+}
+
+/// `replay FILE [--json]`: exit 0 when identical, 1 when not, 2 when the file cannot be read.
+fn replay(file: &std::path::Path, json: bool) -> ExitCode {
+    let rec = match std::fs::read(file)
+        .map_err(|e| e.to_string())
+        .and_then(|b| endoctl::host::record::read(&b).map_err(|e| e.to_string()))
+    {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("{}: {e}", file.display());
+            return ExitCode::from(2);
+        }
+    };
+    let report = match endoctl_host::replay::replay(&rec) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::from(2);
+        }
+    };
+    if json {
+        match serde_json::to_string(&report) {
+            Ok(s) => println!("{s}"),
+            Err(e) => {
+                eprintln!("{e}");
+                return ExitCode::FAILURE;
+            }
+        }
+    } else {
+        match &report.first_difference {
+            None => println!("{} ticks replayed: identical", report.ticks),
+            Some(d) => println!(
+                "{} ticks replayed: first difference at tick {} in {}",
+                report.ticks, d.tick, d.field
+            ),
+        }
+    }
+    if report.identical {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    }
+}
 
 #[derive(Parser, Debug)]
 #[command(
@@ -50,12 +107,26 @@ enum Cmd {
         /// End the run after this long, s, whatever happens.
         #[arg(long, default_value_t = 180.0)]
         max_time_s: f64,
+        /// Record the run to an MCAP file (docs/recording.md).
+        #[arg(long, value_name = "FILE.mcap")]
+        record: Option<PathBuf>,
     },
     /// The station on real devices (the station file's addresses).
     Run {
         /// The station file.
         #[arg(long, value_name = "FILE")]
         config: PathBuf,
+        /// Record the run to an MCAP file (docs/recording.md).
+        #[arg(long, value_name = "FILE.mcap")]
+        record: Option<PathBuf>,
+    },
+    /// Replays a recording through a fresh controller and compares every output bit for bit.
+    Replay {
+        /// The recording.
+        file: PathBuf,
+        /// Print the result as one JSON object.
+        #[arg(long)]
+        json: bool,
     },
     /// Reads and validates a station file; prints what it describes.
     Check {
@@ -82,11 +153,21 @@ fn main() -> ExitCode {
             json,
             config,
             max_time_s,
+            record,
         } => {
-            let config = match config {
-                Some(p) => StationConfig::load(&p),
-                None => StationConfig::twin(),
+            let text = match &config {
+                Some(p) => std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display())),
+                None => Ok(endoctl_host::config::TWIN_TOML.to_string()),
             };
+            let text = match text {
+                Ok(t) => t,
+                Err(e) => {
+                    eprintln!("{e}");
+                    return ExitCode::from(2);
+                }
+            };
+            let record = record.map(|p| RecordTo::new(p, &text));
+            let config = StationConfig::from_toml_str(&text);
             let config = match config {
                 Ok(c) => c,
                 Err(e) => {
@@ -100,6 +181,7 @@ fn main() -> ExitCode {
                 fault,
                 max_time_s,
                 config,
+                record,
             };
             match run(&options) {
                 Ok(summary) => {
@@ -128,8 +210,17 @@ fn main() -> ExitCode {
                 }
             }
         }
-        Cmd::Run { config } => match StationConfig::load(&config) {
-            Ok(c) => match endoctl_host::launch::run_station(&c, std::io::stdin().lock().lines()) {
+        Cmd::Replay { file, json } => replay(&file, json),
+        Cmd::Run { config, record } => match StationConfig::load(&config) {
+            Ok(c) => match record_to(record, &config)
+                .and_then(|r| {
+                    endoctl_host::launch::run_station_recorded(
+                        &c,
+                        std::io::stdin().lock().lines(),
+                        r.as_ref(),
+                    )
+                    .map_err(|e| e.to_string())
+                }) {
                 Ok(_) => ExitCode::SUCCESS,
                 Err(e) => {
                     eprintln!("{e}");

@@ -7,6 +7,7 @@
 //! robot up again) and is held here; it reaches the controller on the first tick the link
 //! reports no fault. Until then the controller stays Halted with `robot_fault` set.
 
+use endoctl::host::record::TickRecord;
 use endoctl::workflow::{Direction, Event, State};
 use endoctl::{Controller, Inputs, Instant, Tick};
 
@@ -24,6 +25,8 @@ pub struct StationStats {
     pub status_dropped: u64,
     /// Resets held until the robot link came back.
     pub resets_held: u32,
+    /// Tick records dropped because the record queue was full (the control thread never waits).
+    pub record_dropped: u64,
 }
 
 /// The station: the controller and its devices.
@@ -35,6 +38,7 @@ pub struct Station<R, F, B> {
     board: B,
     commands: CommandChannel,
     status: Sender<Status>,
+    record: Option<Sender<TickRecord>>,
     reset_held: bool,
     audit_seen: u32,
     stats: StationStats,
@@ -93,12 +97,48 @@ impl<R: RobotPort, F: WrenchPort, B: BoardPort> Station<R, F, B> {
                 board,
                 commands,
                 status,
+                record: None,
                 reset_held: false,
                 audit_seen,
                 stats: StationStats::default(),
             },
             rx,
         ))
+    }
+
+    /// The same station, handing every tick's [`TickRecord`] to `record` (module docs). The
+    /// queue is preallocated by its maker; pushing allocates nothing and never waits.
+    ///
+    /// ```
+    /// # use endoctl::{Controller, Instant, Sample, WrenchSample, ft::Wrench, workflow::Handpiece};
+    /// # use endoctl_host::{operator::CommandChannel, robot::RobotInput, station::*};
+    /// # struct Robot; struct Ft; struct Board;
+    /// # impl RobotPort for Robot {
+    /// #     fn poll(&mut self, now: Instant) -> RobotInput { RobotInput { joints: Some(Sample { value: endoctl::preset::q0(), at: now }), robot_fault: false } }
+    /// #     fn command(&mut self, _: Instant, _: &[f64; 6]) {}
+    /// #     fn reset(&mut self) -> bool { true }
+    /// # }
+    /// # impl WrenchPort for Ft { fn read(&mut self, at: Instant) -> Option<WrenchSample<f64>> { Some(WrenchSample { raw: Wrench::zero(), at, saturated: false, fault: false }) } }
+    /// # impl BoardPort for Board {
+    /// #     fn strings(&mut self, _: Instant) -> Option<Sample<[f64; 6]>> { None }
+    /// #     fn estop(&self) -> bool { false }
+    /// #     fn handpiece(&mut self, _: Instant, _: &Handpiece<f64>) {}
+    /// # }
+    /// let (commands, _operator) = CommandChannel::new();
+    /// let (station, _statuses) = Station::new(Controller::new(endoctl::preset::config())?, Robot, Ft, Board, commands, 8)?;
+    /// let (tx, mut rx) = endoctl_host::runtime::queue::bounded(1)?;
+    /// let mut station = station.with_recorder(tx);
+    /// station.tick(Instant::from_micros(2_000), 0);
+    /// station.tick(Instant::from_micros(4_000), 0);
+    /// assert_eq!(rx.pop().map(|r| r.t_us), Some(2_000));
+    /// assert_eq!(station.stats().record_dropped, 1);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn with_recorder(self, record: Sender<TickRecord>) -> Self {
+        Self {
+            record: Some(record),
+            ..self
+        }
     }
 
     /// One tick at `now` (µs on the controller's clock), `lateness_us` after its deadline.
@@ -141,6 +181,12 @@ impl<R: RobotPort, F: WrenchPort, B: BoardPort> Station<R, F, B> {
         self.board.handpiece(now, &tick.handpiece);
         self.stats.ticks += 1;
         let reason = self.new_reason();
+        if let Some(q) = self.record.as_mut() {
+            let r = TickRecord::new(now.as_micros(), lateness_us, inputs, tick).with_transition(reason);
+            if q.try_push(r).is_err() {
+                self.stats.record_dropped += 1;
+            }
+        }
         let t = &tick.telemetry;
         let status = Status {
             tick: self.stats.ticks - 1,

@@ -34,6 +34,7 @@ use crate::board::PtmSource;
 use crate::config::{FtDevice, StationConfig};
 use crate::launch::{Launched, LoopEnd, launch, spawn_control};
 use crate::operator::CommandSender;
+use crate::record::RecordTo;
 use crate::runtime::MonotonicClock;
 
 /// The twin's options.
@@ -49,6 +50,8 @@ pub struct TwinOptions {
     pub max_time_s: f64,
     /// The station (default `twin.toml`).
     pub config: StationConfig,
+    /// Record the run to this MCAP file, with this station text (`--record`).
+    pub record: Option<RecordTo>,
 }
 
 impl TwinOptions {
@@ -66,6 +69,7 @@ impl TwinOptions {
             fault: None,
             max_time_s: 180.0,
             config: StationConfig::twin()?,
+            record: None,
         })
     }
 }
@@ -177,6 +181,15 @@ pub fn run(options: &TwinOptions) -> Result<TwinSummary, TwinError> {
             })
             .map_err(setup("world thread"))?
     };
+    // The recorder first: a file that cannot be created fails the run before anything moves.
+    let recording = match options.record.as_ref().map(RecordTo::start).transpose() {
+        Ok(r) => r,
+        Err(e) => {
+            stop_world.store(true, Ordering::Release);
+            let _ = world_thread.join();
+            return Err(TwinError::Setup(e.to_string()));
+        }
+    };
     let clock = MonotonicClock::new().with_origin(epoch);
     let launched = match launch(&config, clock, vec![world_tx]) {
         Ok(l) => l,
@@ -193,6 +206,10 @@ pub fn run(options: &TwinOptions) -> Result<TwinSummary, TwinError> {
         hub,
         clock,
     } = launched;
+    let (station, recorder) = match recording {
+        Some((tx, recorder)) => (station.with_recorder(tx), Some(recorder)),
+        None => (station, None),
+    };
     let _ = early_tx.send(commands.clone());
     let stop_loop = Arc::new(AtomicBool::new(false));
     let control = spawn_control(station, clock, &config, Arc::clone(&stop_loop))
@@ -228,6 +245,7 @@ pub fn run(options: &TwinOptions) -> Result<TwinSummary, TwinError> {
         .working_length_mm
         .unwrap_or(f64::NAN);
     drop(station);
+    let recording = recorder.map(endoctl::host::record::Recorder::join);
     supervisor.stop();
     let (summary, lost) = hub.join();
     let files: Vec<TwinFile> = summary
@@ -285,5 +303,6 @@ pub fn run(options: &TwinOptions) -> Result<TwinSummary, TwinError> {
             ..counters
         },
         wall_time_s: epoch.elapsed().as_secs_f64(),
+        recording,
     })
 }

@@ -208,4 +208,7 @@ pub struct TwinSummary {
     pub counters: TwinCounters,
     /// Wall time, s.
     pub wall_time_s: f64,
+    /// The recording (`--record`): ticks written, records dropped, bytes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub recording: Option<endoctl::host::record::RecorderReport>,
 }

@@ -5,8 +5,9 @@
 //! record [`schema::CONFIG_METADATA`] with `format` (how to read `config`), `config` (the text
 //! that rebuilds the controller), `config_sha256` (hex SHA-256 of that text) and
 //! `endoctl_version`; the same text as an attachment; and, at the end, a metadata record
-//! `endoctl.run` with the tick count and the records dropped. Uncompressed: the writer's cost
-//! stays predictable and the file opens anywhere.
+//! `endoctl.run` with the tick count and the records dropped. Uncompressed and unchunked: the
+//! writer's cost stays predictable, the file opens anywhere, and a write error (a full disk)
+//! leaves the mcap writer in a state it can be dropped from (a failed chunk does not).
 
 use std::prelude::rust_2024::*;
 
@@ -105,6 +106,7 @@ impl RecordWriter {
         let file = BufWriter::new(File::create(path).map_err(err)?);
         let mut mcap = mcap::WriteOptions::new()
             .compression(None)
+            .use_chunks(false)
             .profile("")
             .library(concat!("endoctl ", env!("CARGO_PKG_VERSION")))
             .create(file)

@@ -32,6 +32,7 @@ use clap::Parser;
 use endoctl::host::sim::canal::PROTAPER;
 use endoctl::host::sim::patient::Jerk;
 use endoctl::host::sim::sensors::Slack;
+use endoctl::host::record::{RecordConfig, RecordWriter, TickRecord};
 use endoctl::host::sim::surgery::{AuditEntry, Record, Summary, Surgery, SurgeryConfig};
 use endoctl::nalgebra::Vector3;
 use endoctl::workflow::State;
@@ -70,6 +71,10 @@ struct Args {
     /// No progress lines on stderr.
     #[arg(long)]
     quiet: bool,
+    /// Record every tick to an MCAP file (docs/recording.md; replay it with `endoctl-host
+    /// replay`). Needs the default seed-only plant: not with --jerk, --slack or --ptm-noise-um.
+    #[arg(long, value_name = "FILE.mcap")]
+    record: Option<PathBuf>,
 }
 
 /// CPU time of this thread, s (Linux `schedstat`; `None` elsewhere).
@@ -478,7 +483,28 @@ fn main() -> Result<(), Box<dyn Error>> {
     let wall = Instant::now();
     let cpu0 = cpu_time_s();
     let mut sim = Surgery::new(config.clone())?;
-    let summary = sim.run(10.0, |p| {
+    // The recording's config is the options that build the same simulation's controller (the
+    // seed: the plant's geometry and the gravity model identified from it; the files), format
+    // `surgery`; `endoctl-host replay` rebuilds it with `SurgeryConfig::new(seed)`.
+    let mut recorder = match &args.record {
+        Some(_) if args.jerk || args.slack || args.ptm_noise_um.is_some() => {
+            return Err("--record goes with --seed and --files only".into());
+        }
+        Some(path) => Some(RecordWriter::create(
+            path,
+            &RecordConfig::new(
+                "surgery",
+                &format!(
+                    "{{\"seed\": {}, \"files\": {}}}",
+                    args.seed,
+                    config.files.len()
+                ),
+            ),
+        )?),
+        None => None,
+    };
+    let every = 5_000_u64; // 10 s of 2 ms ticks
+    let progress = |p: &endoctl::host::sim::surgery::Progress| {
         if !args.quiet {
             eprintln!(
                 "[{:7.1} s] {:<16} file {:<3} tip {:5.2}/{:.2} mm  lateral {:4.2} N  τ_z {:6.2} mN·m",
@@ -491,7 +517,30 @@ fn main() -> Result<(), Box<dyn Error>> {
                 p.torque_z_nmm
             );
         }
-    });
+    };
+    let mut ticks = 0_u64;
+    while !sim.done() {
+        sim.step();
+        ticks += 1;
+        if let (Some(w), Some(v)) = (recorder.as_mut(), sim.view())
+            && let Some(out) = v.out
+        {
+            w.write(
+                &TickRecord::new(v.now_us, 0, v.inputs, out).with_transition(v.reason),
+                0,
+            )?;
+        }
+        if ticks.is_multiple_of(every) {
+            progress(&sim.progress());
+        }
+    }
+    let summary = sim.summary();
+    if let Some(w) = recorder {
+        let n = w.finish(0)?;
+        if !args.quiet {
+            eprintln!("recorded {n} ticks");
+        }
+    }
     let wall_s = wall.elapsed().as_secs_f64();
     let cpu_s = cpu_time_s().zip(cpu0).map(|(b, a)| b - a);
     let realtime = summary.sim_time_s / wall_s;

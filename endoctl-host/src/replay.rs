@@ -57,15 +57,18 @@ impl core::fmt::Display for ReplayError {
 impl std::error::Error for ReplayError {}
 
 /// The `surgery` example's controller configuration from the recorded options (a JSON object
-/// `{"seed": S, "variant": "..."}`, the only options that shape it): the closed-loop
-/// simulation's controller, whose gravity model is identified from the seeded plant.
+/// `{"seed": S, "files": N}`): the closed-loop simulation's controller, whose geometry and
+/// gravity model come from the seeded plant, built as `Surgery::new` builds it.
 pub fn surgery_config(text: &str) -> Result<ControllerConfig<f64>, ReplayError> {
     let v: serde_json::Value =
         serde_json::from_str(text).map_err(|e| ReplayError::Config(e.to_string()))?;
     let seed = v["seed"]
         .as_u64()
         .ok_or_else(|| ReplayError::Config("surgery options: no seed".into()))?;
-    let sc = endoctl::host::sim::surgery::SurgeryConfig::new(seed);
+    let mut sc = endoctl::host::sim::surgery::SurgeryConfig::new(seed);
+    if let Some(n) = v["files"].as_u64() {
+        sc.files.truncate(usize::try_from(n).unwrap_or(usize::MAX).max(1));
+    }
     let sim = endoctl::host::sim::surgery::Surgery::new(sc)
         .map_err(|e| ReplayError::Config(format!("surgery: {e:?}")))?;
     Ok(*sim.controller().config())

@@ -43,6 +43,7 @@ fn twin_recording() -> &'static (TwinSummary, Recording, u64) {
         };
         let summary = run(&options).unwrap();
         let bytes = std::fs::read(&file).unwrap();
+        std::fs::remove_file(&file).unwrap();
         let rec = read(&bytes).unwrap();
         (summary, rec, bytes.len() as u64)
     })
@@ -209,4 +210,33 @@ fn a_disk_that_cannot_be_written_fails_the_start_not_a_tick() {
     }
     let e = RecordTo::new(full, TWIN_TOML).start().err().unwrap();
     assert!(e.to_string().contains("I/O"), "{e}");
+}
+
+#[test]
+fn the_surgery_simulation_records_in_the_same_format_and_replays_identically() {
+    use endoctl::host::record::{RecordConfig, RecordWriter, TickRecord};
+    use endoctl::host::sim::surgery::{Surgery, SurgeryConfig};
+    let file = path("surgery.mcap");
+    let mut w = RecordWriter::create(
+        &file,
+        &RecordConfig::new("surgery", r#"{"seed": 3, "files": 3}"#),
+    )
+    .unwrap();
+    let mut sim = Surgery::new(SurgeryConfig::new(3)).unwrap();
+    for _ in 0..4_000 {
+        sim.step();
+        let v = sim.view().unwrap();
+        let r = TickRecord::new(v.now_us, 0, v.inputs, v.out.unwrap()).with_transition(v.reason);
+        w.write(&r, 0).unwrap();
+    }
+    assert_eq!(w.finish(0).unwrap(), 4_000);
+    let rec = read(&std::fs::read(&file).unwrap()).unwrap();
+    std::fs::remove_file(&file).unwrap();
+    assert_eq!(rec.ticks.len(), 4_000);
+    let r = replay(&rec).unwrap();
+    assert!(r.identical, "{r:?}");
+    // Another seed is another plant, so another gravity model: the replay differs.
+    let mut other = rec.clone();
+    other.config.text = r#"{"seed": 4, "files": 3}"#.into();
+    assert!(!replay(&other).unwrap().identical);
 }

@@ -329,6 +329,10 @@ pub struct TickView {
     pub t_s: f64,
     /// The workflow state before the tick.
     pub before: State,
+    /// The `now` the controller was (or would have been) stepped at, µs.
+    pub now_us: u64,
+    /// What the controller was given this tick (recordings: `host::record`).
+    pub inputs: Inputs<f64>,
     /// The controller's output, or `None` when the controller was not stepped this tick (an
     /// injected overrun: no command reached the arm).
     pub out: Option<Tick<f64>>,
@@ -637,6 +641,10 @@ impl Surgery {
         self.arm.advance(DT);
         self.state = tick.state;
         self.report(t, tick_no, before, stepped, &tick, &truth);
+        if let Some(v) = self.view.as_mut() {
+            v.now_us = now.as_micros();
+            v.inputs = inputs;
+        }
         if self.time_s() >= self.config.max_time_s {
             self.timed_out = true;
         }
@@ -663,6 +671,16 @@ impl Surgery {
             tick: tick_no,
             t_s: t,
             before,
+            // Set by `step` right after this report.
+            now_us: 0,
+            inputs: Inputs {
+                strings: None,
+                wrench: None,
+                joints: None,
+                robot_fault: false,
+                event: None,
+                estop: false,
+            },
             out: stepped,
             reason: if self.audit.len() > audit_before {
                 self.audit.last().map(|a| a.reason)

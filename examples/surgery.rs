@@ -29,10 +29,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::Parser;
+use endoctl::host::record::{RecordConfig, RecordWriter, TickRecord};
 use endoctl::host::sim::canal::PROTAPER;
 use endoctl::host::sim::patient::Jerk;
 use endoctl::host::sim::sensors::Slack;
-use endoctl::host::record::{RecordConfig, RecordWriter, TickRecord};
 use endoctl::host::sim::surgery::{AuditEntry, Record, Summary, Surgery, SurgeryConfig};
 use endoctl::nalgebra::Vector3;
 use endoctl::workflow::State;

@@ -14,12 +14,15 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use endoctl_host::config::StationConfig;
-use endoctl_host::twin::fault::FaultSpec;
 use endoctl_host::record::RecordTo;
+use endoctl_host::twin::fault::FaultSpec;
 use endoctl_host::twin::{TwinOptions, run};
 
 /// `--record FILE` with the station file's text.
-fn record_to(record: Option<PathBuf>, config: &std::path::Path) -> Result<Option<RecordTo>, String> {
+fn record_to(
+    record: Option<PathBuf>,
+    config: &std::path::Path,
+) -> Result<Option<RecordTo>, String> {
     record
         .map(|p| {
             std::fs::read_to_string(config)
@@ -212,15 +215,14 @@ fn main() -> ExitCode {
         }
         Cmd::Replay { file, json } => replay(&file, json),
         Cmd::Run { config, record } => match StationConfig::load(&config) {
-            Ok(c) => match record_to(record, &config)
-                .and_then(|r| {
-                    endoctl_host::launch::run_station_recorded(
-                        &c,
-                        std::io::stdin().lock().lines(),
-                        r.as_ref(),
-                    )
-                    .map_err(|e| e.to_string())
-                }) {
+            Ok(c) => match record_to(record, &config).and_then(|r| {
+                endoctl_host::launch::run_station_recorded(
+                    &c,
+                    std::io::stdin().lock().lines(),
+                    r.as_ref(),
+                )
+                .map_err(|e| e.to_string())
+            }) {
                 Ok(_) => ExitCode::SUCCESS,
                 Err(e) => {
                     eprintln!("{e}");

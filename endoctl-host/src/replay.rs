@@ -7,7 +7,7 @@
 //! inputs go to `step(now = recorded t_us, &inputs)`; the output is compared with the recorded
 //! one field by field ([`first_difference`]), f64 by their bits.
 
-use endoctl::host::record::tick::first_difference;
+use endoctl::host::record::tick::{first_difference, key};
 use endoctl::host::record::{FORMAT_STATION_TOML, Recording};
 use endoctl::{Controller, ControllerConfig, Instant};
 
@@ -62,12 +62,13 @@ impl std::error::Error for ReplayError {}
 pub fn surgery_config(text: &str) -> Result<ControllerConfig<f64>, ReplayError> {
     let v: serde_json::Value =
         serde_json::from_str(text).map_err(|e| ReplayError::Config(e.to_string()))?;
-    let seed = v["seed"]
+    let seed = key(&v, "seed")
         .as_u64()
         .ok_or_else(|| ReplayError::Config("surgery options: no seed".into()))?;
     let mut sc = endoctl::host::sim::surgery::SurgeryConfig::new(seed);
-    if let Some(n) = v["files"].as_u64() {
-        sc.files.truncate(usize::try_from(n).unwrap_or(usize::MAX).max(1));
+    if let Some(n) = key(&v, "files").as_u64() {
+        sc.files
+            .truncate(usize::try_from(n).unwrap_or(usize::MAX).max(1));
     }
     let sim = endoctl::host::sim::surgery::Surgery::new(sc)
         .map_err(|e| ReplayError::Config(format!("surgery: {e:?}")))?;
@@ -103,8 +104,7 @@ pub fn replay_with(
     rec: &Recording,
     config: ControllerConfig<f64>,
 ) -> Result<ReplayReport, ReplayError> {
-    let mut controller =
-        Controller::new(config).map_err(|e| ReplayError::Config(e.to_string()))?;
+    let mut controller = Controller::new(config).map_err(|e| ReplayError::Config(e.to_string()))?;
     let mut first = None;
     let mut ticks = 0_u64;
     for (i, t) in rec.ticks.iter().enumerate() {

@@ -197,7 +197,10 @@ fn a_full_record_queue_drops_and_counts_without_blocking() {
     assert_eq!(rx.pop().unwrap().t_us, 2_000);
     // NaN string lengths were recorded as given.
     assert!(rx.pop().unwrap().inputs.strings.unwrap().value[0].is_nan());
-    assert!(slowest < std::time::Duration::from_millis(50), "{slowest:?}");
+    assert!(
+        slowest < std::time::Duration::from_millis(50),
+        "{slowest:?}"
+    );
 }
 
 #[test]

@@ -182,7 +182,8 @@ impl<R: RobotPort, F: WrenchPort, B: BoardPort> Station<R, F, B> {
         self.stats.ticks += 1;
         let reason = self.new_reason();
         if let Some(q) = self.record.as_mut() {
-            let r = TickRecord::new(now.as_micros(), lateness_us, inputs, tick).with_transition(reason);
+            let r =
+                TickRecord::new(now.as_micros(), lateness_us, inputs, tick).with_transition(reason);
             if q.try_push(r).is_err() {
                 self.stats.record_dropped += 1;
             }

@@ -77,10 +77,14 @@ mod tests {
             let text = serde_json::to_string(&encode(x)).unwrap();
             let back: Value = serde_json::from_str(&text).unwrap();
             let y = decode(&back).unwrap();
-            assert_eq!(y.to_bits(), x.to_bits(), "{x:e} came back as {y:e} via {text}");
+            assert_eq!(
+                y.to_bits(),
+                x.to_bits(),
+                "{x:e} came back as {y:e} via {text}"
+            );
         }
-        let nan: Value = serde_json::from_str(&serde_json::to_string(&encode(-f64::NAN)).unwrap())
-            .unwrap();
+        let nan: Value =
+            serde_json::from_str(&serde_json::to_string(&encode(-f64::NAN)).unwrap()).unwrap();
         assert!(decode(&nan).unwrap().is_nan());
         assert_eq!(decode(&Value::from("nan")), None);
         assert_eq!(decode(&Value::Null), None);

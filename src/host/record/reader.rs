@@ -5,6 +5,8 @@ use std::prelude::rust_2024::*;
 use mcap::MessageStream;
 use serde_json::Value;
 
+use super::tick::key;
+
 use super::schema::{CONFIG_METADATA, TICK_TOPIC};
 use super::tick::inputs_from_json;
 use super::writer::{RecordConfig, RecordError};
@@ -81,10 +83,10 @@ pub fn read(bytes: &[u8]) -> Result<Recording, RecordError> {
             continue;
         }
         let v: Value = serde_json::from_slice(&m.data).map_err(|x| RecordError(x.to_string()))?;
-        let inputs = inputs_from_json(&v["inputs"]).map_err(|x| RecordError(x.to_string()))?;
+        let inputs = inputs_from_json(key(&v, "inputs")).map_err(|x| RecordError(x.to_string()))?;
         ticks.push(RecordedTick {
-            t_us: v["t_us"].as_u64().ok_or_else(|| e("t_us"))?,
-            lateness_us: v["lateness_us"].as_u64().unwrap_or(0),
+            t_us: key(&v, "t_us").as_u64().ok_or_else(|| e("t_us"))?,
+            lateness_us: key(&v, "lateness_us").as_u64().unwrap_or(0),
             inputs,
             tick: v.get("tick").cloned().ok_or_else(|| e("tick"))?,
         });

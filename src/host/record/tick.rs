@@ -212,6 +212,11 @@ fn num<const N: usize>(v: &Value, field: &'static str) -> Result<[f64; N], Decod
     Ok(out)
 }
 
+/// The member `k` of `v`, or null (what `v[k]` does, without the lint's index).
+pub fn key<'a>(v: &'a Value, k: &str) -> &'a Value {
+    v.get(k).unwrap_or(&Value::Null)
+}
+
 fn u64_of(v: &Value, field: &'static str) -> Result<u64, DecodeError> {
     v.as_u64().ok_or(DecodeError { field })
 }
@@ -221,8 +226,8 @@ fn bool_of(v: &Value, field: &'static str) -> Result<bool, DecodeError> {
 }
 
 fn wrench_of(v: &Value, field: &'static str) -> Result<Wrench<f64>, DecodeError> {
-    let [fx, fy, fz] = num::<3>(&v["force_n"], field)?;
-    let [tx, ty, tz] = num::<3>(&v["torque_nmm"], field)?;
+    let [fx, fy, fz] = num::<3>(key(v, "force_n"), field)?;
+    let [tx, ty, tz] = num::<3>(key(v, "torque_nmm"), field)?;
     Ok(Wrench {
         force: Vector3::new(fx, fy, fz),
         torque: Vector3::new(tx, ty, tz),
@@ -237,31 +242,31 @@ fn wrench_of(v: &Value, field: &'static str) -> Result<Wrench<f64>, DecodeError>
 /// assert_eq!(inputs_from_json(&inputs_json(&i)), Ok(i));
 /// ```
 pub fn inputs_from_json(v: &Value) -> Result<Inputs<f64>, DecodeError> {
-    let at = |s: &Value, field| u64_of(&s["at_us"], field).map(Instant::from_micros);
-    let strings = match &v["strings"] {
+    let at = |s: &Value, field| u64_of(key(s, "at_us"), field).map(Instant::from_micros);
+    let strings = match key(v, "strings") {
         Value::Null => None,
         s => Some(Sample {
-            value: num(&s["value_mm"], "inputs.strings.value_mm")?,
+            value: num(key(s, "value_mm"), "inputs.strings.value_mm")?,
             at: at(s, "inputs.strings.at_us")?,
         }),
     };
-    let wrench = match &v["wrench"] {
+    let wrench = match key(v, "wrench") {
         Value::Null => None,
         w => Some(WrenchSample {
-            raw: wrench_of(&w["raw"], "inputs.wrench.raw")?,
+            raw: wrench_of(key(w, "raw"), "inputs.wrench.raw")?,
             at: at(w, "inputs.wrench.at_us")?,
-            saturated: bool_of(&w["saturated"], "inputs.wrench.saturated")?,
-            fault: bool_of(&w["fault"], "inputs.wrench.fault")?,
+            saturated: bool_of(key(w, "saturated"), "inputs.wrench.saturated")?,
+            fault: bool_of(key(w, "fault"), "inputs.wrench.fault")?,
         }),
     };
-    let joints = match &v["joints"] {
+    let joints = match key(v, "joints") {
         Value::Null => None,
         s => Some(Sample {
-            value: num(&s["value_rad"], "inputs.joints.value_rad")?,
+            value: num(key(s, "value_rad"), "inputs.joints.value_rad")?,
             at: at(s, "inputs.joints.at_us")?,
         }),
     };
-    let event = match &v["event"] {
+    let event = match key(v, "event") {
         Value::Null => None,
         Value::String(name) => Some(event_from_name(name).ok_or(DecodeError {
             field: "inputs.event",
@@ -276,9 +281,9 @@ pub fn inputs_from_json(v: &Value) -> Result<Inputs<f64>, DecodeError> {
         strings,
         wrench,
         joints,
-        robot_fault: bool_of(&v["robot_fault"], "inputs.robot_fault")?,
+        robot_fault: bool_of(key(v, "robot_fault"), "inputs.robot_fault")?,
         event,
-        estop: bool_of(&v["estop"], "inputs.estop")?,
+        estop: bool_of(key(v, "estop"), "inputs.estop")?,
     })
 }
 
@@ -421,7 +426,10 @@ mod tests {
         assert_eq!(first_difference(&rec, &u), expect);
         let mut u = t;
         u.handpiece.enabled = !u.handpiece.enabled;
-        assert_eq!(first_difference(&rec, &u).as_deref(), Some("handpiece.enabled"));
+        assert_eq!(
+            first_difference(&rec, &u).as_deref(),
+            Some("handpiece.enabled")
+        );
         let mut u = t;
         u.telemetry.wrench.torque.z = f64::NAN;
         assert_eq!(

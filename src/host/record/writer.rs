@@ -154,7 +154,12 @@ impl RecordWriter {
         })
     }
 
-    fn put(&mut self, channel: u16, t_us: u64, message: &serde_json::Value) -> Result<(), RecordError> {
+    fn put(
+        &mut self,
+        channel: u16,
+        t_us: u64,
+        message: &serde_json::Value,
+    ) -> Result<(), RecordError> {
         let data = serde_json::to_vec(message).map_err(err)?;
         let ns = t_us.saturating_mul(1_000);
         self.sequence = self.sequence.wrapping_add(1);
@@ -178,7 +183,11 @@ impl RecordWriter {
         let [tick, audit, commands, timing] = self.channels;
         self.put(tick, r.t_us, &r.to_json())?;
         if let Some(e) = r.inputs.event {
-            self.put(commands, r.t_us, &json!({"t_us": r.t_us, "event": event_name(e)}))?;
+            self.put(
+                commands,
+                r.t_us,
+                &json!({"t_us": r.t_us, "event": event_name(e)}),
+            )?;
         }
         let from = self.last_state.replace(r.tick.state);
         if from != Some(r.tick.state) || r.transition.is_some() {

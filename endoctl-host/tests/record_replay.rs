@@ -204,6 +204,30 @@ fn a_full_record_queue_drops_and_counts_without_blocking() {
 }
 
 #[test]
+fn a_recorded_tick_allocates_nothing_on_the_control_thread() {
+    let (commands, _operator) = CommandChannel::new();
+    let controller = Controller::new(endoctl::preset::config()).unwrap();
+    let (station, _statuses) = Station::new(controller, Robot, Ft, Board, commands, 4).unwrap();
+    let (tx, mut rx) = bounded(64).unwrap();
+    let mut station = station.with_recorder(tx);
+    station.tick(Instant::from_micros(2_000), 0);
+    // The instrument sees an allocation.
+    assert!(allocation_counter::measure(|| drop(vec![1_u8; 16])).count_total > 0);
+    let mut i = 1_u64;
+    let info = allocation_counter::measure(|| {
+        // Queued and, past 64, dropped: both paths.
+        for _ in 0..200 {
+            i += 1;
+            station.tick(Instant::from_micros(2_000 * i), 0);
+        }
+    });
+    assert_eq!(info.count_total, 0);
+    assert_eq!(rx.len(), 64);
+    assert!(station.stats().record_dropped > 0);
+    assert!(rx.pop().is_some());
+}
+
+#[test]
 fn a_disk_that_cannot_be_written_fails_the_start_not_a_tick() {
     // /dev/full takes the open and refuses every write: the recorder refuses to start (the
     // twin and `run` then fail before the station moves), instead of failing inside the loop.

@@ -19,7 +19,8 @@ use endoctl::host::meca500_sim::{SimConfig, Simulator};
 use endoctl::host::sim::Q0;
 use endoctl::ptm::Geometry;
 use endoctl_host::config::StationConfig;
-use endoctl_host::launch::run_station;
+use endoctl_host::launch::run_station_recorded;
+use endoctl_host::record::RecordTo;
 use endoctl_host::twin::board_server::BoardServer;
 use endoctl_host::twin::netft_server::NetFtServer;
 
@@ -68,7 +69,10 @@ fn the_station_runs_on_devices_takes_commands_and_stops() {
             std::thread::sleep(Duration::from_millis(300));
             Ok(l.to_string())
         });
-    let summary = run_station(&config, lines).unwrap();
+    // Recorded (`run --record`): the station file's text goes into the recording.
+    let file = std::env::temp_dir().join(format!("endoctl-launch-{}.mcap", std::process::id()));
+    let record = RecordTo::new(&file, endoctl_host::config::TWIN_TOML);
+    let summary = run_station_recorded(&config, lines, Some(&record)).unwrap();
     stop.store(true, Ordering::Release);
     let board_stats = pump.join().unwrap();
     // The station streamed motor commands to the board all along, and the robot's velocity
@@ -89,4 +93,13 @@ fn the_station_runs_on_devices_takes_commands_and_stops() {
             (State::Idle, State::Halted, Reason::OperatorStop),
         ]
     );
+    // The recording holds the operator's events and replays bit for bit.
+    let rec = endoctl::host::record::read(&std::fs::read(&file).unwrap()).unwrap();
+    std::fs::remove_file(&file).unwrap();
+    let events: Vec<_> = rec.ticks.iter().filter_map(|t| t.inputs.event).collect();
+    use endoctl::workflow::Event;
+    assert_eq!(events, [Event::Stop, Event::Reset, Event::Stop]);
+    let replayed = endoctl_host::replay::replay(&rec).unwrap();
+    assert!(replayed.identical, "{replayed:?}");
+    assert!(replayed.ticks > 300, "{replayed:?}");
 }

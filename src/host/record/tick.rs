@@ -2,7 +2,7 @@
 //! its JSON form on the `/tick` channel (`schema::TICK`), the [`Inputs`] read back from it, and
 //! [`first_difference`] between a recorded tick and a recomputed one.
 //!
-//! Every f64 goes through [`float`](super::float) (exact, NaN and ±∞ as strings); instants are
+//! Every f64 goes through [`float`] (exact, NaN and ±∞ as strings); instants are
 //! integer µs; a pose is its translation (mm) and unit quaternion `[i, j, k, w]`; faults are
 //! their bit set; events, states, directions and reasons are their names.
 

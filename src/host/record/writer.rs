@@ -1,9 +1,9 @@
 //! [`RecordWriter`]: the MCAP file of a run, written synchronously (the [`Recorder`](super::Recorder)
 //! runs it on its own thread for the station; the in-process simulation calls it directly).
 //!
-//! The file: the four channels of [`schema::CHANNELS`], message encoding `json`; one metadata
-//! record [`schema::CONFIG_METADATA`] with `format` (how to read `config`), `config` (the text
-//! that rebuilds the controller), `config_sha256` (hex SHA-256 of that text) and
+//! The file: the four channels of [`CHANNELS`], message encoding `json`; one metadata record
+//! [`CONFIG_METADATA`] with `format` (how to read `config`), `config` (the text that rebuilds
+//! the controller), `config_sha256` (hex SHA-256 of that text) and
 //! `endoctl_version`; the same text as an attachment; and, at the end, a metadata record
 //! `endoctl.run` with the tick count and the records dropped. Uncompressed and unchunked: the
 //! writer's cost stays predictable, the file opens anywhere, and a write error (a full disk)

@@ -1,5 +1,6 @@
 //! Reading a recording back: its configuration metadata and its `/tick` messages, in order.
 
+use std::format;
 use std::prelude::rust_2024::*;
 
 use mcap::MessageStream;

@@ -6,6 +6,7 @@
 //! queue); a failing disk (full, removed) stops the writing, and the recorder keeps draining so
 //! that every later record is counted as lost instead of piling up. Either way the loop runs on.
 
+use std::format;
 use std::prelude::rust_2024::*;
 
 use std::path::Path;

@@ -6,6 +6,7 @@
 //! integer µs; a pose is its translation (mm) and unit quaternion `[i, j, k, w]`; faults are
 //! their bit set; events, states, directions and reasons are their names.
 
+use std::format;
 use std::prelude::rust_2024::*;
 
 use nalgebra::{Isometry3, Vector3};

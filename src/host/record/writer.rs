@@ -9,6 +9,7 @@
 //! writer's cost stays predictable, the file opens anywhere, and a write error (a full disk)
 //! leaves the mcap writer in a state it can be dropped from (a failed chunk does not).
 
+use std::format;
 use std::prelude::rust_2024::*;
 
 use std::collections::BTreeMap;

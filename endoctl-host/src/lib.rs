@@ -22,6 +22,8 @@ pub mod ft;
 pub mod launch;
 pub mod monitor;
 pub mod operator;
+pub mod record;
+pub mod replay;
 pub mod robot;
 pub mod runtime;
 pub mod station;

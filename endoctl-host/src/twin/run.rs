@@ -34,6 +34,7 @@ use crate::board::PtmSource;
 use crate::config::{FtDevice, StationConfig};
 use crate::launch::{Launched, LoopEnd, launch, spawn_control};
 use crate::operator::CommandSender;
+use crate::record::RecordTo;
 use crate::runtime::MonotonicClock;
 
 /// The twin's options.
@@ -51,6 +52,8 @@ pub struct TwinOptions {
     pub config: StationConfig,
     /// Serve the live monitor page (`--monitor`, `docs/monitor.md`).
     pub monitor: Option<crate::monitor::MonitorOptions>,
+    /// Record the run to this MCAP file, with this station text (`--record`).
+    pub record: Option<RecordTo>,
 }
 
 impl TwinOptions {
@@ -69,6 +72,7 @@ impl TwinOptions {
             max_time_s: 180.0,
             config: StationConfig::twin()?,
             monitor: None,
+            record: None,
         })
     }
 }
@@ -180,6 +184,15 @@ pub fn run(options: &TwinOptions) -> Result<TwinSummary, TwinError> {
             })
             .map_err(setup("world thread"))?
     };
+    // The recorder first: a file that cannot be created fails the run before anything moves.
+    let recording = match options.record.as_ref().map(RecordTo::start).transpose() {
+        Ok(r) => r,
+        Err(e) => {
+            stop_world.store(true, Ordering::Release);
+            let _ = world_thread.join();
+            return Err(TwinError::Setup(e.to_string()));
+        }
+    };
     let clock = MonotonicClock::new().with_origin(epoch);
     let mut subscribers = vec![world_tx];
     let monitor = match crate::monitor::Monitor::start_for(
@@ -211,6 +224,10 @@ pub fn run(options: &TwinOptions) -> Result<TwinSummary, TwinError> {
         hub,
         clock,
     } = launched;
+    let (station, recorder) = match recording {
+        Some((tx, recorder)) => (station.with_recorder(tx), Some(recorder)),
+        None => (station, None),
+    };
     let _ = early_tx.send(commands.clone());
     if let Some(m) = &monitor {
         m.connect(commands.clone());
@@ -249,6 +266,7 @@ pub fn run(options: &TwinOptions) -> Result<TwinSummary, TwinError> {
         .working_length_mm
         .unwrap_or(f64::NAN);
     drop(station);
+    let recording = recorder.map(endoctl::host::record::Recorder::join);
     supervisor.stop();
     let (summary, lost) = hub.join();
     let files: Vec<TwinFile> = summary
@@ -306,5 +324,6 @@ pub fn run(options: &TwinOptions) -> Result<TwinSummary, TwinError> {
             ..counters
         },
         wall_time_s: epoch.elapsed().as_secs_f64(),
+        recording,
     })
 }

@@ -103,7 +103,7 @@ fn run_with_the_monitor_serves_the_station_on_loopback() {
             request(addr, "POST", "/command/start"),
         )
     });
-    let summary = run_station_with(&config, lines, Some(&monitor)).unwrap();
+    let summary = run_station_with(&config, lines, Some(&monitor), None).unwrap();
     stop.store(true, Ordering::Release);
     pump.join().unwrap();
     let ((geometry_code, geometry), (start_code, _)) = probe.join().unwrap();

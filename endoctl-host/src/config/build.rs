@@ -19,16 +19,11 @@ use super::file::{
     RawWorkflow,
 };
 use super::station::{StationConfig, StationParams};
-use super::validate::At;
+use super::validate::{At, MS, S, US};
 use super::{devices, files, library};
 
 /// Default `[station] telemetry_capacity`, ticks: 8 s at 500 Hz.
 pub const DEFAULT_TELEMETRY_CAPACITY: usize = 4096;
-
-/// Microseconds per unit of a `_us`, `_ms` and `_s` key.
-pub(crate) const US: f64 = 1.0;
-pub(crate) const MS: f64 = 1_000.0;
-pub(crate) const S: f64 = 1_000_000.0;
 
 /// Builds and validates the station.
 pub(crate) fn build(raw: RawStation) -> Result<StationConfig, ConfigError> {

@@ -9,11 +9,11 @@ use endoctl::ft::{AtiOutputs, AtiScaling, BiasSequencer, ForceUnit, TorqueUnit};
 use endoctl::host::drivers::ethercat::EthercatConfig;
 use endoctl::host::drivers::meca500::{DriverConfig, MAX_TICK_BUDGET};
 
-use super::build::{MS, S, US};
 use super::error::{ConfigError, Problem};
 use super::file::{RawBoard, RawFtDevice, RawRobot};
 use super::station::{BoardDevice, FtDevice, RobotDevice};
 use super::validate::At;
+use super::validate::{MS, S, US};
 
 /// Default Net F/T `read_timeout_us`: 0, never wait (socket timeouts are rounded up to the
 /// kernel tick, see `NetFtUdp::connect`).

@@ -26,6 +26,7 @@ mod error;
 mod file;
 mod files;
 mod library;
+mod load;
 mod parse;
 mod station;
 mod validate;
@@ -33,6 +34,5 @@ mod validate;
 pub use build::DEFAULT_TELEMETRY_CAPACITY;
 pub use devices::{DEFAULT_NETFT_READ_TIMEOUT_US, STATION_MONITORING_INTERVAL_S};
 pub use error::{ConfigError, Key, Problem};
-pub use station::{
-    BoardDevice, FtDevice, RobotDevice, StationConfig, StationFile, StationParams, TWIN_TOML,
-};
+pub use load::TWIN_TOML;
+pub use station::{BoardDevice, FtDevice, RobotDevice, StationConfig, StationFile, StationParams};

@@ -6,6 +6,13 @@ use std::net::SocketAddr;
 
 use super::error::{ConfigError, Problem};
 
+/// Microseconds per unit of a `_us`, `_ms` and `_s` key.
+pub(crate) const US: f64 = 1.0;
+/// See [`US`].
+pub(crate) const MS: f64 = 1_000.0;
+/// See [`US`].
+pub(crate) const S: f64 = 1_000_000.0;
+
 /// One table of the station file (`"controller.envelope"`), the context of its keys' checks.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct At<'a>(pub &'a str);

@@ -43,6 +43,17 @@ mod tests {
         Simulator::start(SimConfig::new("127.0.0.1:0".parse().unwrap())).unwrap()
     }
 
+    /// Polls until the driver latches a fault (1 s at most).
+    fn latched(robot: &mut Meca500<Homed>) -> Option<DriverError> {
+        for _ in 0..200 {
+            if let Err(e) = robot.poll() {
+                return Some(e);
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        None
+    }
+
     #[test]
     fn a_fresh_robot_comes_up_homed() {
         let sim = sim();
@@ -58,14 +69,7 @@ mod tests {
             .move_joints_vel(&[5.0, 0.0, 0.0, 0.0, 0.0, 0.0])
             .unwrap();
         sim.inject(Injection::MotionError);
-        let mut latched = None;
-        for _ in 0..200 {
-            if let Err(e) = robot.poll() {
-                latched = Some(e);
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(5));
-        }
+        let latched = latched(&mut robot);
         assert_eq!(latched, Some(DriverError::MotionError));
         drop(robot);
         let mut again = bring_up(sim.local_addr(), DriverConfig::default()).unwrap();
@@ -83,14 +87,7 @@ mod tests {
             .move_joints_vel(&[5.0, 0.0, 0.0, 0.0, 0.0, 0.0])
             .unwrap();
         sim.inject(Injection::DropConnection);
-        let mut latched = None;
-        for _ in 0..200 {
-            if let Err(e) = robot.poll() {
-                latched = Some(e);
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(5));
-        }
+        let latched = latched(&mut robot);
         assert_eq!(latched, Some(DriverError::Closed));
         drop(robot);
         // The simulator accepts the next client once it has seen the old one go.

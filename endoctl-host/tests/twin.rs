@@ -45,6 +45,16 @@ fn no_timing_halt(s: &TwinSummary) {
 }
 
 #[test]
+fn a_bad_max_time_is_refused_before_anything_starts() {
+    for t in [0.0, -5.0, f64::NAN, f64::INFINITY, 1e30] {
+        let mut o = TwinOptions::new().unwrap();
+        o.max_time_s = t;
+        let e = run(&o).unwrap_err().to_string();
+        assert!(e.contains("max time"), "{t}: {e}");
+    }
+}
+
+#[test]
 fn one_file_in_real_time_reaches_the_working_length_within_s2() {
     let s = twin(None);
     assert!(s.success, "{s:?}");

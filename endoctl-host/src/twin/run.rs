@@ -37,6 +37,9 @@ use crate::operator::CommandSender;
 use crate::record::RecordTo;
 use crate::runtime::MonotonicClock;
 
+/// The longest twin run, s ([`TwinOptions::max_time_s`]).
+pub const MAX_TIME_S: f64 = 86_400.0;
+
 /// The twin's options.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TwinOptions {
@@ -103,6 +106,13 @@ fn setup<E: core::fmt::Display>(what: &'static str) -> impl Fn(E) -> TwinError {
 
 /// Runs the twin to the end (module docs) and returns its summary.
 pub fn run(options: &TwinOptions) -> Result<TwinSummary, TwinError> {
+    // A day at most: the simulators' own runtime bound is built from it.
+    if !(options.max_time_s > 0.0 && options.max_time_s <= MAX_TIME_S) {
+        return Err(TwinError::Setup(format!(
+            "max time {} s: must be > 0 and at most {MAX_TIME_S} s",
+            options.max_time_s
+        )));
+    }
     let epoch = StdInstant::now();
     // The plant.
     let mut sc = SurgeryConfig::new(options.seed);

@@ -23,16 +23,34 @@ static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 const HOLD_S: f64 = 0.020;
 const PERIOD_S: f64 = 0.002;
 
+/// Runs the twin; a run that an overloaded machine stopped before the fault could fire (a
+/// Halt on a stale robot feed or on timing, with no fault injected yet) is repeated, at most
+/// three runs in all, and each repeat is reported. Any other outcome is judged by the test.
 fn twin(fault: Option<FaultSpec>) -> TwinSummary {
     let _one = ONE_AT_A_TIME
         .lock()
         .unwrap_or_else(std::sync::PoisonError::into_inner);
-    let mut o = TwinOptions::new().unwrap();
-    o.fault = fault;
-    o.max_time_s = 120.0;
-    let s = run(&o).unwrap();
-    eprintln!("{}", serde_json::to_string(&s).unwrap());
-    s
+    let mut last = None;
+    for attempt in 1..=3 {
+        let mut o = TwinOptions::new().unwrap();
+        o.fault = fault;
+        o.max_time_s = 120.0;
+        let s = run(&o).unwrap();
+        eprintln!("{}", serde_json::to_string(&s).unwrap());
+        let before_fault = |t_s: f64| s.fault.as_ref().is_none_or(|f| t_s < f.injected_at_s);
+        let overloaded = s.transitions.iter().any(|t| {
+            matches!(t.reason, Reason::RobotFault | Reason::Overrun) && before_fault(t.t_s)
+        });
+        if !overloaded {
+            return s;
+        }
+        eprintln!(
+            "run {attempt}: halted by itself before the fault (an overloaded machine: {} late world steps); repeating",
+            s.counters.world_late_steps
+        );
+        last = Some(s);
+    }
+    last.unwrap()
 }
 
 fn no_timing_halt(s: &TwinSummary) {

@@ -23,9 +23,12 @@ static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 const HOLD_S: f64 = 0.020;
 const PERIOD_S: f64 = 0.002;
 
-/// Runs the twin; a run that an overloaded machine stopped before the fault could fire (a
-/// Halt on a stale robot feed or on timing, with no fault injected yet) is repeated, at most
-/// three runs in all, and each repeat is reported. Any other outcome is judged by the test.
+/// Runs the twin; a run that the machine, not the fault, stopped is repeated, at most three
+/// runs in all, and each repeat is reported. That is a Halt on timing (F9: two ticks in a row
+/// more than `overrun_factor` periods apart, which no fault kind injects, so it can only come
+/// from a machine that descheduled the loop) at any time, or a Halt on a stale robot feed
+/// before the fault fired. Any other outcome is judged by the test, and the last run is still
+/// held to [`no_timing_halt`].
 fn twin(fault: Option<FaultSpec>) -> TwinSummary {
     let _one = ONE_AT_A_TIME
         .lock()
@@ -38,15 +41,17 @@ fn twin(fault: Option<FaultSpec>) -> TwinSummary {
         let s = run(&o).unwrap();
         eprintln!("{}", serde_json::to_string(&s).unwrap());
         let before_fault = |t_s: f64| s.fault.as_ref().is_none_or(|f| t_s < f.injected_at_s);
-        let overloaded = s.transitions.iter().any(|t| {
-            matches!(t.reason, Reason::RobotFault | Reason::Overrun) && before_fault(t.t_s)
+        let overloaded = s.transitions.iter().any(|t| match t.reason {
+            Reason::Overrun | Reason::ClockFault => true,
+            Reason::RobotFault => before_fault(t.t_s),
+            _ => false,
         });
         if !overloaded {
             return s;
         }
         eprintln!(
-            "run {attempt}: halted by itself before the fault (an overloaded machine: {} late world steps); repeating",
-            s.counters.world_late_steps
+            "run {attempt}: halted by the machine, not the fault ({} late world steps, {} loop overruns); repeating",
+            s.counters.world_late_steps, s.loop_.overruns
         );
         last = Some(s);
     }

@@ -1,13 +1,11 @@
 //! The live monitor page in a real browser: Debian's Chromium, headless, driven over WebDriver
-//! (chromedriver) during a twin run. The `state` text follows the procedure, the depth grows,
-//! Stop (with the token) halts the twin, a screenshot goes to `target/monitor-screenshot.png`,
-//! and the page shows `lost` once the host has gone.
+//! (chromedriver, through the `fantoccini` client) during a twin run. The `state` text follows
+//! the procedure, the depth grows, Stop (with the token) halts the twin, a screenshot goes to
+//! `target/monitor-screenshot.png`, and the page shows `lost` once the host has gone.
 //!
 //! Without `chromium` and `chromedriver` the test passes with a note, unless
 //! `ENDOCTL_BROWSER_TEST=required` (CI), which makes a missing browser a failure.
-//!
-//! The WebDriver client is this file's few lines of HTTP over a `TcpStream` (the protocol is
-//! JSON over HTTP/1.1); chromedriver listens on loopback only.
+//! chromedriver listens on loopback only; the client speaks plain HTTP to it.
 #![allow(
     clippy::unwrap_used,
     clippy::expect_used,
@@ -15,16 +13,18 @@
     clippy::panic
 )]
 
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{BufRead, BufReader};
 use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use serde_json::{Value, json};
+use fantoccini::{Client, ClientBuilder, Locator};
+use hyper_util::client::legacy::connect::HttpConnector;
+use serde_json::{Map, json};
+use tokio::time::sleep;
 
 const CHROMIUM: &str = "/usr/bin/chromium";
-const ELEMENT: &str = "element-6066-11e4-a52e-4f735466cecf";
 
 fn find_driver() -> Option<PathBuf> {
     std::env::var_os("PATH").and_then(|paths| {
@@ -52,77 +52,13 @@ fn free_port() -> u16 {
         .port()
 }
 
-/// One HTTP/1.1 request (Connection: close); returns the status code and the body.
-fn http(addr: SocketAddr, method: &str, path: &str, body: Option<&Value>) -> (u16, String) {
-    let mut s = TcpStream::connect_timeout(&addr, Duration::from_secs(5)).unwrap();
-    s.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
-    let body = body.map(Value::to_string).unwrap_or_default();
-    write!(
-        s,
-        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
-        body.len()
-    )
-    .unwrap();
-    let mut r = BufReader::new(s);
-    let mut status = String::new();
-    r.read_line(&mut status).unwrap();
-    let code = status.split(' ').nth(1).unwrap().parse().unwrap();
-    let (mut length, mut chunked) = (None, false);
-    for _ in 0..200 {
-        let mut line = String::new();
-        r.read_line(&mut line).unwrap();
-        let line = line.trim_end().to_ascii_lowercase();
-        if line.is_empty() {
-            break;
-        }
-        if let Some((name, value)) = line.split_once(':') {
-            match name.trim() {
-                "content-length" => length = value.trim().parse::<usize>().ok(),
-                "transfer-encoding" => chunked = value.contains("chunked"),
-                _ => {}
-            }
-        }
-    }
-    let body = match length {
-        Some(n) => {
-            let mut b = vec![0; n];
-            r.read_exact(&mut b).unwrap();
-            b
-        }
-        None => {
-            let mut b = Vec::new();
-            r.read_to_end(&mut b).unwrap();
-            b
-        }
-    };
-    let text = String::from_utf8_lossy(&body).into_owned();
-    (code, if chunked { unchunk(&text) } else { text })
-}
-
-fn unchunk(mut rest: &str) -> String {
-    let mut out = String::new();
-    for _ in 0..100_000 {
-        let Some((size, tail)) = rest.split_once("\r\n") else {
-            break;
-        };
-        let n = usize::from_str_radix(size.trim(), 16).unwrap_or(0);
-        if n == 0 {
-            break;
-        }
-        out.push_str(&tail[..n]);
-        rest = &tail[n + 2..];
-    }
-    out
-}
-
 struct Browser {
-    driver: SocketAddr,
-    session: String,
-    _process: Killed,
+    client: Client,
+    _driver: Killed,
 }
 
 impl Browser {
-    fn start(driver: &Path) -> Browser {
+    async fn start(driver: &Path) -> Browser {
         let port = free_port();
         let process = Killed(
             // The browser at the lowest CPU priority: on a two-core machine it must not take
@@ -144,115 +80,67 @@ impl Browser {
                 t0.elapsed() < Duration::from_secs(20),
                 "chromedriver did not start"
             );
-            std::thread::sleep(Duration::from_millis(100));
+            sleep(Duration::from_millis(100)).await;
         }
-        let caps = json!({"capabilities": {"alwaysMatch": {
-            "browserName": "chrome",
-            "goog:chromeOptions": {
+        let mut caps = Map::new();
+        caps.insert("browserName".into(), json!("chrome"));
+        caps.insert(
+            "goog:chromeOptions".into(),
+            json!({
                 "binary": CHROMIUM,
                 "args": ["--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
                          "--window-size=1600,1300", "--hide-scrollbars"]
-            }
-        }}});
-        let (code, body) = http(addr, "POST", "/session", Some(&caps));
-        assert_eq!(code, 200, "new session: {body}");
-        let v: Value = serde_json::from_str(&body).unwrap();
-        let session = v["value"]["sessionId"].as_str().unwrap().to_owned();
+            }),
+        );
+        let client = ClientBuilder::new(HttpConnector::new())
+            .capabilities(caps)
+            .connect(&format!("http://{addr}"))
+            .await
+            .expect("a chromedriver session");
         Browser {
-            driver: addr,
-            session,
-            _process: process,
+            client,
+            _driver: process,
         }
     }
 
-    fn call(&self, method: &str, path: &str, body: Option<Value>) -> Value {
-        let (code, text) = http(
-            self.driver,
-            method,
-            &format!("/session/{}{path}", self.session),
-            body.as_ref(),
-        );
-        assert_eq!(code, 200, "{method} {path}: {text}");
-        serde_json::from_str::<Value>(&text).unwrap()["value"].clone()
+    async fn go(&self, url: &str) {
+        self.client.goto(url).await.unwrap();
     }
 
-    fn go(&self, url: &str) {
-        self.call("POST", "/url", Some(json!({ "url": url })));
+    async fn element(&self, testid: &str) -> fantoccini::elements::Element {
+        let css = format!("[data-testid=\"{testid}\"]");
+        self.client
+            .find(Locator::Css(&css))
+            .await
+            .unwrap_or_else(|e| panic!("{css}: {e}"))
     }
 
-    fn element(&self, testid: &str) -> String {
-        let v = self.call(
-            "POST",
-            "/element",
-            Some(json!({"using": "css selector", "value": format!("[data-testid=\"{testid}\"]")})),
-        );
-        v[ELEMENT].as_str().unwrap().to_owned()
+    async fn text(&self, testid: &str) -> String {
+        self.element(testid).await.text().await.unwrap()
     }
 
-    fn text(&self, testid: &str) -> String {
-        let e = self.element(testid);
-        self.call("GET", &format!("/element/{e}/text"), None)
-            .as_str()
-            .unwrap()
-            .to_owned()
+    async fn click(&self, testid: &str) {
+        self.element(testid).await.click().await.unwrap();
     }
 
-    fn click(&self, testid: &str) {
-        let e = self.element(testid);
-        self.call("POST", &format!("/element/{e}/click"), Some(json!({})));
-    }
-
-    fn screenshot(&self, to: &Path) {
-        let b64 = self.call("GET", "/screenshot", None);
-        let png = base64(b64.as_str().unwrap());
+    async fn screenshot(&self, to: &Path) {
+        let png = self.client.screenshot().await.unwrap();
         assert_eq!(&png[1..4], b"PNG");
         std::fs::write(to, png).unwrap();
     }
 
     /// Polls `testid`'s text every 100 ms until `ok` holds (at most `within`); returns it.
-    fn wait_for(&self, testid: &str, within: Duration, ok: impl Fn(&str) -> bool) -> String {
+    async fn wait_for(&self, testid: &str, within: Duration, ok: impl Fn(&str) -> bool) -> String {
         let t0 = Instant::now();
         loop {
-            let t = self.text(testid);
+            let t = self.text(testid).await;
             if ok(&t) {
                 return t;
             }
             assert!(t0.elapsed() < within, "{testid} stayed {t:?}");
-            std::thread::sleep(Duration::from_millis(100));
+            sleep(Duration::from_millis(100)).await;
         }
     }
-}
-
-impl Drop for Browser {
-    fn drop(&mut self) {
-        let _ = http(
-            self.driver,
-            "DELETE",
-            &format!("/session/{}", self.session),
-            None,
-        );
-    }
-}
-
-fn base64(s: &str) -> Vec<u8> {
-    let value = |c: u8| match c {
-        b'A'..=b'Z' => Some(c - b'A'),
-        b'a'..=b'z' => Some(c - b'a' + 26),
-        b'0'..=b'9' => Some(c - b'0' + 52),
-        b'+' => Some(62),
-        b'/' => Some(63),
-        _ => None,
-    };
-    let (mut out, mut acc, mut bits) = (Vec::new(), 0u32, 0);
-    for v in s.bytes().filter_map(value) {
-        acc = (acc << 6) | u32::from(v);
-        bits += 6;
-        if bits >= 8 {
-            bits -= 8;
-            out.push((acc >> bits) as u8);
-        }
-    }
-    out
 }
 
 /// twin.toml with `realtime = true`: the control thread asks for SCHED_FIFO (granted to root,
@@ -305,25 +193,34 @@ struct Overloaded(String);
 /// One twin run watched in the browser. `Err` when the twin halted by itself before the Stop
 /// (a timing or link fault on an overloaded machine: the page showed it, the run proves
 /// nothing about Stop); every other failure panics.
-fn watch(browser: &Browser) -> Result<(), Overloaded> {
+async fn watch(browser: &Browser) -> Result<(), Overloaded> {
     let (mut host, url) = twin();
     assert!(
         url.starts_with("http://127.0.0.1:") && url.contains("?token="),
         "{url}"
     );
-    browser.go(&url);
-    browser.wait_for("connection", Duration::from_secs(10), |t| t == "live");
+    browser.go(&url).await;
+    browser
+        .wait_for("connection", Duration::from_secs(10), |t| t == "live")
+        .await;
     let wl: f64 = browser
         .wait_for("working-length-mm", Duration::from_secs(10), |t| {
             t.parse::<f64>().is_ok()
         })
+        .await
         .parse()
         .unwrap();
     assert!((wl - 9.8).abs() < 1e-9, "working length {wl}");
-    let halted_by_itself = |b: &Browser| {
-        let state = b.text("state");
-        (state == "Halted" || state == "Troubleshooting")
-            .then(|| Overloaded(format!("{state}; audit: {}", b.text("audit"))))
+    let halted_by_itself = async |b: &Browser| {
+        let state = b.text("state").await;
+        if state == "Halted" || state == "Troubleshooting" {
+            Some(Overloaded(format!(
+                "{state}; audit: {}",
+                b.text("audit").await
+            )))
+        } else {
+            None
+        }
     };
     // The state follows the procedure: Idle, then the file goes in.
     let mut seen: Vec<String> = Vec::new();
@@ -332,24 +229,24 @@ fn watch(browser: &Browser) -> Result<(), Overloaded> {
         .last()
         .is_some_and(|s| s == "Insertion" || s == "CleaningShaping")
     {
-        if let Some(e) = halted_by_itself(browser) {
+        if let Some(e) = halted_by_itself(browser).await {
             return Err(e);
         }
         assert!(
             t0.elapsed() < Duration::from_secs(30),
             "states seen: {seen:?}; audit: {}",
-            browser.text("audit")
+            browser.text("audit").await
         );
-        let s = browser.text("state");
+        let s = browser.text("state").await;
         if s != "–" && seen.last() != Some(&s) {
             seen.push(s);
         }
-        std::thread::sleep(Duration::from_millis(40));
+        sleep(Duration::from_millis(40)).await;
     }
     // Idle on the page first; or, when the page's first update came after the dentist's Start
     // (the procedure starts 0.5 s into the run), the page's audit log shows the step.
     if seen.first().map(String::as_str) != Some("Idle") {
-        let audit = browser.text("audit");
+        let audit = browser.text("audit").await;
         assert!(
             audit.contains("Idle → Insertion: start"),
             "{seen:?}; {audit}"
@@ -362,39 +259,49 @@ fn watch(browser: &Browser) -> Result<(), Overloaded> {
         "{seen:?}"
     );
     // The depth grows.
-    let depth = |b: &Browser| b.text("depth-mm").parse::<f64>().unwrap();
-    let d0 = depth(browser);
+    let depth = async |b: &Browser| b.text("depth-mm").await.parse::<f64>().unwrap();
+    let d0 = depth(browser).await;
     let t0 = Instant::now();
     let mut d1 = d0;
     while d1 < d0 + 1.0 {
-        if let Some(e) = halted_by_itself(browser) {
+        if let Some(e) = halted_by_itself(browser).await {
             return Err(e);
         }
         assert!(
             t0.elapsed() < Duration::from_secs(20),
             "depth stayed {d0} mm"
         );
-        std::thread::sleep(Duration::from_millis(100));
-        d1 = depth(browser);
+        sleep(Duration::from_millis(100)).await;
+        d1 = depth(browser).await;
     }
     eprintln!("states {seen:?}, depth {d0} mm then {d1} mm");
-    browser.screenshot(&target_dir().join("monitor-screenshot.png"));
-    if let Some(e) = halted_by_itself(browser) {
+    browser
+        .screenshot(&target_dir().join("monitor-screenshot.png"))
+        .await;
+    if let Some(e) = halted_by_itself(browser).await {
         return Err(e);
     }
     // Stop halts the twin.
-    browser.click("stop");
-    browser.wait_for("state", Duration::from_secs(5), |t| t == "Halted");
-    let audit = browser.wait_for("audit", Duration::from_secs(5), |t| {
-        t.contains("Halted: operator stop")
-    });
+    browser.click("stop").await;
+    browser
+        .wait_for("state", Duration::from_secs(5), |t| t == "Halted")
+        .await;
+    let audit = browser
+        .wait_for("audit", Duration::from_secs(5), |t| {
+            t.contains("Halted: operator stop")
+        })
+        .await;
     assert!(audit.contains("operator: stop"), "{audit}");
-    std::thread::sleep(Duration::from_millis(300));
-    browser.screenshot(&target_dir().join("monitor-screenshot-halted.png"));
+    sleep(Duration::from_millis(300)).await;
+    browser
+        .screenshot(&target_dir().join("monitor-screenshot-halted.png"))
+        .await;
     // The host goes: the page says so.
     let _ = host.0.kill();
     let _ = host.0.wait();
-    browser.wait_for("connection", Duration::from_secs(10), |t| t == "lost");
+    browser
+        .wait_for("connection", Duration::from_secs(10), |t| t == "lost")
+        .await;
     Ok(())
 }
 
@@ -410,19 +317,29 @@ fn the_page_follows_the_twin_and_its_stop_halts_it() {
         eprintln!("note: no {CHROMIUM} + chromedriver; the browser test is skipped");
         return;
     };
-    // The browser first, so that the page is open before the dentist starts the procedure.
-    let browser = Browser::start(&driver);
-    let mut overloaded = Vec::new();
-    for _ in 0..5 {
-        match watch(&browser) {
-            Ok(()) => return,
-            Err(e) => {
-                eprintln!("the twin halted by itself before the Stop, again: {}", e.0);
-                overloaded.push(e.0);
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    rt.block_on(async {
+        // The browser first, so that the page is open before the dentist starts the procedure.
+        let browser = Browser::start(&driver).await;
+        let mut overloaded = Vec::new();
+        for _ in 0..5 {
+            match watch(&browser).await {
+                Ok(()) => break,
+                Err(e) => {
+                    eprintln!("the twin halted by itself before the Stop, again: {}", e.0);
+                    overloaded.push(e.0);
+                }
             }
         }
-    }
-    panic!("five runs halted by themselves before the Stop: {overloaded:?}");
+        let _ = browser.client.close().await;
+        assert!(
+            overloaded.len() < 5,
+            "five runs halted by themselves before the Stop: {overloaded:?}"
+        );
+    });
 }
 
 /// `target/` of the workspace (CARGO_TARGET_DIR if set).

@@ -53,7 +53,9 @@ impl RecordTo {
         &self,
         capacity: usize,
     ) -> Result<(Sender<TickRecord>, Recorder), RecordError> {
-        let (tx, rx) = bounded(capacity).map_err(|e| RecordError(e.to_string()))?;
+        let (tx, rx) = bounded(capacity).map_err(|_| RecordError::Capacity {
+            requested: capacity,
+        })?;
         let config = RecordConfig::new(FORMAT_STATION_TOML, &self.station_toml);
         let recorder = Recorder::start(&self.path, &config, Queue(rx), RECORD_POLL)?;
         Ok((tx, recorder))

@@ -236,7 +236,13 @@ fn a_disk_that_cannot_be_written_fails_the_start_not_a_tick() {
         return;
     }
     let e = RecordTo::new(full, TWIN_TOML).start().err().unwrap();
-    assert!(e.to_string().contains("I/O"), "{e}");
+    assert_eq!(
+        e,
+        endoctl::host::record::RecordError::Io {
+            kind: std::io::ErrorKind::StorageFull
+        },
+        "{e}"
+    );
 }
 
 #[test]
@@ -266,4 +272,17 @@ fn the_surgery_simulation_records_in_the_same_format_and_replays_identically() {
     let mut other = rec.clone();
     other.config.text = r#"{"seed": 4, "files": 3}"#.into();
     assert!(!replay(&other).unwrap().identical);
+}
+
+#[test]
+fn a_queue_of_no_slots_is_refused_with_the_number() {
+    let file = path("zero.mcap");
+    let e = RecordTo::new(&file, TWIN_TOML)
+        .start_with_capacity(0)
+        .err()
+        .unwrap();
+    assert_eq!(
+        e,
+        endoctl::host::record::RecordError::Capacity { requested: 0 }
+    );
 }

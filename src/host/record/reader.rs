@@ -1,6 +1,5 @@
 //! Reading a recording back: its configuration metadata and its `/tick` messages, in order.
 
-use std::format;
 use std::prelude::rust_2024::*;
 
 use mcap::MessageStream;
@@ -52,44 +51,41 @@ pub struct Recording {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn read(bytes: &[u8]) -> Result<Recording, RecordError> {
-    let e = |m: &str| RecordError(m.to_string());
-    let summary = mcap::Summary::read(bytes)
-        .map_err(|x| RecordError(x.to_string()))?
-        .ok_or_else(|| e("no summary section (file not finished?)"))?;
+    let summary = mcap::Summary::read(bytes)?.ok_or(RecordError::Unfinished)?;
     let mut found = None;
     for index in &summary.metadata_indexes {
         if index.name == CONFIG_METADATA {
-            let m = mcap::read::metadata(bytes, index).map_err(|x| RecordError(x.to_string()))?;
-            found = Some(m.metadata);
+            found = Some(mcap::read::metadata(bytes, index)?.metadata);
         }
     }
-    let meta = found.ok_or_else(|| e("no endoctl.config metadata"))?;
-    let get = |k: &str| {
-        meta.get(k)
-            .cloned()
-            .ok_or_else(|| RecordError(format!("endoctl.config has no {k}")))
-    };
+    let meta = found.ok_or(RecordError::Metadata {
+        key: CONFIG_METADATA,
+    })?;
+    let get = |key: &'static str| meta.get(key).cloned().ok_or(RecordError::Metadata { key });
     let config = RecordConfig {
         format: get("format")?,
         text: get("config")?,
     };
     let config_sha256 = get("config_sha256")?;
     if config.sha256_hex() != config_sha256 {
-        return Err(e("the config does not match its SHA-256"));
+        return Err(RecordError::ConfigHash);
     }
     let mut ticks = Vec::new();
-    for m in MessageStream::new(bytes).map_err(|x| RecordError(x.to_string()))? {
-        let m = m.map_err(|x| RecordError(x.to_string()))?;
+    for m in MessageStream::new(bytes)? {
+        let m = m?;
         if m.channel.topic != TICK_TOPIC {
             continue;
         }
-        let v: Value = serde_json::from_slice(&m.data).map_err(|x| RecordError(x.to_string()))?;
-        let inputs = inputs_from_json(key(&v, "inputs")).map_err(|x| RecordError(x.to_string()))?;
+        let sequence = m.sequence;
+        let field = |field: &'static str| RecordError::Tick { sequence, field };
+        let v: Value =
+            serde_json::from_slice(&m.data).map_err(|e| RecordError::json(sequence, &e))?;
+        let inputs = inputs_from_json(key(&v, "inputs")).map_err(|e| field(e.field))?;
         ticks.push(RecordedTick {
-            t_us: key(&v, "t_us").as_u64().ok_or_else(|| e("t_us"))?,
+            t_us: key(&v, "t_us").as_u64().ok_or(field("t_us"))?,
             lateness_us: key(&v, "lateness_us").as_u64().unwrap_or(0),
             inputs,
-            tick: v.get("tick").cloned().ok_or_else(|| e("tick"))?,
+            tick: v.get("tick").cloned().ok_or(field("tick"))?,
         });
     }
     Ok(Recording {
@@ -98,4 +94,106 @@ pub fn read(bytes: &[u8]) -> Result<Recording, RecordError> {
         config_sha256,
         ticks,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::indexing_slicing)]
+    use std::collections::BTreeMap;
+    use std::io::Cursor;
+
+    use super::*;
+    use crate::host::record::tick::{NO_INPUTS, inputs_json};
+
+    /// An MCAP file written with the `mcap` crate directly: the config metadata (`sha` as its
+    /// hash, `None` = the right one) and one `/tick` message per `ticks` entry.
+    fn file(sha: Option<&str>, ticks: &[Value]) -> Vec<u8> {
+        let config = RecordConfig::new("station-toml", "a = 1\n");
+        let mut w = mcap::WriteOptions::new()
+            .compression(None)
+            .create(Cursor::new(Vec::new()))
+            .unwrap();
+        let schema = w.add_schema("tick", "jsonschema", b"{}").unwrap();
+        let channel = w
+            .add_channel(schema, TICK_TOPIC, "json", &BTreeMap::new())
+            .unwrap();
+        let mut meta = BTreeMap::new();
+        meta.insert("format".into(), config.format.clone());
+        meta.insert("config".into(), config.text.clone());
+        let hash = sha.map_or_else(|| config.sha256_hex(), str::to_owned);
+        meta.insert("config_sha256".into(), hash);
+        meta.insert("endoctl_version".into(), "0.0.0".into());
+        w.write_metadata(&mcap::records::Metadata {
+            name: CONFIG_METADATA.into(),
+            metadata: meta,
+        })
+        .unwrap();
+        for (i, t) in ticks.iter().enumerate() {
+            let header = mcap::records::MessageHeader {
+                channel_id: channel,
+                sequence: 10 + i as u32,
+                log_time: 0,
+                publish_time: 0,
+            };
+            w.write_to_known_channel(&header, &serde_json::to_vec(t).unwrap())
+                .unwrap();
+        }
+        w.finish().unwrap();
+        w.into_inner().into_inner()
+    }
+
+    fn good_tick() -> Value {
+        serde_json::json!({"t_us": 2_000, "lateness_us": 3, "inputs": inputs_json(&NO_INPUTS), "tick": {}})
+    }
+
+    #[test]
+    fn a_well_formed_file_reads_back() {
+        let r = read(&file(None, &[good_tick(), good_tick()])).unwrap();
+        assert_eq!(
+            (r.ticks.len(), r.ticks[1].t_us, r.version.as_str()),
+            (2, 2_000, "0.0.0")
+        );
+    }
+
+    #[test]
+    fn a_truncated_file_is_malformed_not_a_panic() {
+        let bytes = file(None, &[good_tick()]);
+        for cut in [0, 8, bytes.len() / 2, bytes.len() - 1] {
+            let e = read(&bytes[..cut]).unwrap_err();
+            assert!(
+                matches!(e, RecordError::Malformed | RecordError::Unfinished),
+                "{cut}: {e}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_config_that_does_not_match_its_hash_is_refused() {
+        assert_eq!(
+            read(&file(Some("00"), &[])).unwrap_err(),
+            RecordError::ConfigHash
+        );
+    }
+
+    #[test]
+    fn a_bad_tick_message_names_its_sequence_and_field() {
+        let mut no_time = good_tick();
+        no_time.as_object_mut().unwrap().remove("t_us");
+        let e = read(&file(None, &[good_tick(), no_time])).unwrap_err();
+        assert_eq!(
+            e,
+            RecordError::Tick {
+                sequence: 11,
+                field: "t_us"
+            }
+        );
+        let mut bad_inputs = good_tick();
+        bad_inputs["inputs"]["robot_fault"] = Value::from("yes");
+        let e = read(&file(None, &[bad_inputs])).unwrap_err();
+        assert!(
+            matches!(e, RecordError::Tick { sequence: 10, field } if field.contains("robot_fault")),
+            "{e}"
+        );
+        assert!(e.to_string().contains("message 10"), "{e}");
+    }
 }

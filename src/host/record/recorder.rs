@@ -6,7 +6,6 @@
 //! queue); a failing disk (full, removed) stops the writing, and the recorder keeps draining so
 //! that every later record is counted as lost instead of piling up. Either way the loop runs on.
 
-use std::format;
 use std::prelude::rust_2024::*;
 
 use std::path::Path;
@@ -35,8 +34,8 @@ pub struct RecorderReport {
     pub dropped: u64,
     /// Records drained after a write error and not written.
     pub lost_after_error: u64,
-    /// The first write error, if any.
-    pub error: Option<String>,
+    /// The first write error, if any (serialised as its message).
+    pub error: Option<RecordError>,
     /// The file's size, bytes.
     pub bytes: u64,
 }
@@ -84,7 +83,7 @@ impl Recorder {
                     source.drain_into(&mut |r| match writer.as_mut() {
                         Some(w) => {
                             if let Err(e) = w.write(&r, dropped) {
-                                report.error = Some(e.to_string());
+                                report.error = Some(e);
                                 report.lost_after_error += 1;
                                 writer = None;
                             }
@@ -100,20 +99,20 @@ impl Recorder {
                 if let Some(w) = writer {
                     match w.finish(report.dropped) {
                         Ok(n) => report.ticks = n,
-                        Err(e) => report.error = Some(e.to_string()),
+                        Err(e) => report.error = Some(e),
                     }
                 }
                 report.bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
                 report
             })
-            .map_err(|e| RecordError(format!("recorder thread: {e}")))?;
+            .map_err(|e| RecordError::Thread { kind: e.kind() })?;
         Ok(Self { thread })
     }
 
     /// Waits for the thread (it ends once the source is closed and drained).
     pub fn join(self) -> RecorderReport {
         self.thread.join().unwrap_or_else(|_| RecorderReport {
-            error: Some("the recorder thread panicked".into()),
+            error: Some(RecordError::RecorderPanicked),
             ..RecorderReport::default()
         })
     }

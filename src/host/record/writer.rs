@@ -59,20 +59,138 @@ impl RecordConfig {
     }
 }
 
-/// Why a recording failed.
-#[derive(Debug)]
-pub struct RecordError(pub String);
+/// Why a recording could not be written or read. Small and `Copy`: the OS's error kind, the
+/// CRCs that disagreed, the metadata key or the message and field that was wrong.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RecordError {
+    /// The operating system refused a file operation (create, write, flush, read).
+    Io {
+        /// The OS error's kind.
+        kind: std::io::ErrorKind,
+    },
+    /// A CRC of the MCAP file disagrees with its data.
+    Crc {
+        /// The CRC stored in the file.
+        saved: u32,
+        /// The CRC computed from the data.
+        calculated: u32,
+    },
+    /// The MCAP structure is malformed or truncated (magic, footer, index, a record's length).
+    Malformed,
+    /// The file has no summary section: the recording was not finished (the recorder was
+    /// killed before [`RecordWriter::finish`]).
+    Unfinished,
+    /// The `endoctl.config` metadata is missing, or lacks `key`.
+    Metadata {
+        /// The missing key (`"endoctl.config"` when the whole record is missing).
+        key: &'static str,
+    },
+    /// The recorded configuration's SHA-256 is not the one stored beside it.
+    ConfigHash,
+    /// A message is not the JSON it should be.
+    Json {
+        /// The message's MCAP sequence number.
+        sequence: u32,
+        /// serde_json's line of the error, 1-based.
+        line: usize,
+        /// serde_json's column, 1-based.
+        column: usize,
+    },
+    /// A `/tick` message lacks a field or has it malformed.
+    Tick {
+        /// The message's MCAP sequence number.
+        sequence: u32,
+        /// The field's path, e.g. `inputs.wrench.raw.force_n`.
+        field: &'static str,
+    },
+    /// The recorder thread could not be started.
+    Thread {
+        /// The OS error's kind.
+        kind: std::io::ErrorKind,
+    },
+    /// The recorder thread panicked (a bug): what it wrote is not known.
+    RecorderPanicked,
+    /// A record queue of no slots was asked for.
+    Capacity {
+        /// The capacity asked for.
+        requested: usize,
+    },
+}
 
 impl core::fmt::Display for RecordError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(f, "recording: {}", self.0)
+        match self {
+            Self::Io { kind } => write!(f, "recording: file: {kind}"),
+            Self::Crc { saved, calculated } => write!(
+                f,
+                "recording: CRC mismatch (stored {saved:08X}, computed {calculated:08X})"
+            ),
+            Self::Malformed => write!(f, "recording: not a well-formed MCAP file"),
+            Self::Unfinished => write!(
+                f,
+                "recording: no summary section (the recording was not finished)"
+            ),
+            Self::Metadata { key } => write!(f, "recording: endoctl.config has no {key}"),
+            Self::ConfigHash => write!(f, "recording: the config does not match its SHA-256"),
+            Self::Json {
+                sequence,
+                line,
+                column,
+            } => write!(
+                f,
+                "recording: message {sequence}: not JSON (line {line}, column {column})"
+            ),
+            Self::Tick { sequence, field } => write!(
+                f,
+                "recording: /tick message {sequence}: field {field} missing or malformed"
+            ),
+            Self::Thread { kind } => write!(f, "recording: recorder thread: {kind}"),
+            Self::RecorderPanicked => write!(f, "recording: the recorder thread panicked"),
+            Self::Capacity { requested } => {
+                write!(f, "recording: a queue of {requested} slots (at least 1)")
+            }
+        }
     }
 }
 
 impl std::error::Error for RecordError {}
 
-fn err<E: core::fmt::Display>(e: E) -> RecordError {
-    RecordError(e.to_string())
+/// As its message (in the JSON reports).
+impl serde::Serialize for RecordError {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+impl From<std::io::Error> for RecordError {
+    fn from(e: std::io::Error) -> Self {
+        Self::Io { kind: e.kind() }
+    }
+}
+
+impl From<mcap::McapError> for RecordError {
+    fn from(e: mcap::McapError) -> Self {
+        use mcap::McapError as M;
+        match e {
+            M::Io(e) => Self::Io { kind: e.kind() },
+            M::BadAttachmentCrc { saved, calculated }
+            | M::BadChunkCrc { saved, calculated }
+            | M::BadDataCrc { saved, calculated }
+            | M::BadSummaryCrc { saved, calculated } => Self::Crc { saved, calculated },
+            _ => Self::Malformed,
+        }
+    }
+}
+
+impl RecordError {
+    /// A serde_json error on message `sequence`.
+    pub(crate) fn json(sequence: u32, e: &serde_json::Error) -> Self {
+        Self::Json {
+            sequence,
+            line: e.line(),
+            column: e.column(),
+        }
+    }
 }
 
 /// The MCAP file being written.
@@ -104,22 +222,22 @@ impl RecordWriter {
     /// # Ok::<(), Box<dyn std::error::Error>>(())
     /// ```
     pub fn create(path: &Path, config: &RecordConfig) -> Result<Self, RecordError> {
-        let file = BufWriter::new(File::create(path).map_err(err)?);
+        let file = BufWriter::new(File::create(path).map_err(RecordError::from)?);
         let mut mcap = mcap::WriteOptions::new()
             .compression(None)
             .use_chunks(false)
             .profile("")
             .library(concat!("endoctl ", env!("CARGO_PKG_VERSION")))
             .create(file)
-            .map_err(err)?;
+            .map_err(RecordError::from)?;
         let mut channels = [0_u16; 4];
         for (id, (topic, name, text)) in channels.iter_mut().zip(CHANNELS) {
             let schema = mcap
                 .add_schema(name, "jsonschema", text.as_bytes())
-                .map_err(err)?;
+                .map_err(RecordError::from)?;
             *id = mcap
                 .add_channel(schema, topic, "json", &BTreeMap::new())
-                .map_err(err)?;
+                .map_err(RecordError::from)?;
         }
         let mut meta = BTreeMap::new();
         meta.insert("format".to_string(), config.format.clone());
@@ -133,7 +251,7 @@ impl RecordWriter {
             name: CONFIG_METADATA.into(),
             metadata: meta,
         })
-        .map_err(err)?;
+        .map_err(RecordError::from)?;
         mcap.attach(&mcap::Attachment {
             log_time: 0,
             create_time: 0,
@@ -145,7 +263,7 @@ impl RecordWriter {
             },
             data: std::borrow::Cow::Borrowed(config.text.as_bytes()),
         })
-        .map_err(err)?;
+        .map_err(RecordError::from)?;
         Ok(Self {
             mcap,
             channels,
@@ -161,7 +279,9 @@ impl RecordWriter {
         t_us: u64,
         message: &serde_json::Value,
     ) -> Result<(), RecordError> {
-        let data = serde_json::to_vec(message).map_err(err)?;
+        // A `Value` always serialises (its keys are strings); the error is kept all the same.
+        let data = serde_json::to_vec(message)
+            .map_err(|e| RecordError::json(self.sequence.wrapping_add(1), &e))?;
         let ns = t_us.saturating_mul(1_000);
         self.sequence = self.sequence.wrapping_add(1);
         self.mcap
@@ -174,7 +294,7 @@ impl RecordWriter {
                 },
                 &data,
             )
-            .map_err(err)
+            .map_err(RecordError::from)
     }
 
     /// Writes one tick: its `/tick` and `/loop` messages, a `/commands` message if it carried an
@@ -227,8 +347,8 @@ impl RecordWriter {
                 name: "endoctl.run".into(),
                 metadata: meta,
             })
-            .map_err(err)?;
-        self.mcap.finish().map_err(err)?;
+            .map_err(RecordError::from)?;
+        self.mcap.finish().map_err(RecordError::from)?;
         Ok(self.ticks)
     }
 }

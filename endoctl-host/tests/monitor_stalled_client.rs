@@ -1,8 +1,13 @@
 //! A page that stops reading can't delay a tick: a client opens the event stream and never
-//! reads it while the twin runs with the monitor. The control thread never waited on its
-//! status queue (nothing dropped there), the hub lost nothing to the monitor's feed, and the
-//! stream did flow into the stalled client's socket. (No wall-clock assertion: the machine's
-//! load, not the page, decides the loop's lateness.)
+//! reads it while the twin runs with the monitor, and a second client reads all along. Proven
+//! by counts, not by the clock (tests never assert on time; the machine's load, not the page,
+//! decides the loop's lateness, which the test prints and `docs/monitor.md` compares with a run
+//! without the monitor):
+//! - the stalled client really stalled: the server could not hand it even half of what the
+//!   reading client got (its small receive buffer and the server's bounded send buffer filled);
+//! - yet the control thread never waited on its status queue (nothing dropped there), the hub
+//!   lost nothing to the monitor's feed, and every tick ran;
+//! - and the reading client kept getting the live stream meanwhile.
 #![allow(
     clippy::unwrap_used,
     clippy::expect_used,
@@ -55,13 +60,33 @@ fn a_stalled_event_stream_does_not_touch_the_loop() {
         .and_then(|u| u.split('/').next())
         .unwrap()
         .to_owned();
-    // Open the stream and never read it while the twin runs.
-    let mut stalled = TcpStream::connect(&addr).unwrap();
-    write!(
-        stalled,
-        "GET /events HTTP/1.1\r\nHost: {addr}\r\nAccept: text/event-stream\r\n\r\n"
-    )
-    .unwrap();
+    let request =
+        format!("GET /events HTTP/1.1\r\nHost: {addr}\r\nAccept: text/event-stream\r\n\r\n");
+    // Open the stream and never read it while the twin runs: a 4 KiB receive buffer, set
+    // before connecting (it fixes the TCP window), so that the stall reaches the server.
+    let sa: std::net::SocketAddr = addr.parse().unwrap();
+    let socket = socket2::Socket::new(socket2::Domain::IPV4, socket2::Type::STREAM, None).unwrap();
+    socket.set_recv_buffer_size(4096).unwrap();
+    socket.connect(&sa.into()).unwrap();
+    let mut stalled: TcpStream = socket.into();
+    stalled.write_all(request.as_bytes()).unwrap();
+    // The reading client: counts the updates it gets until the stream ends.
+    let reader = {
+        let mut s = TcpStream::connect(&addr).unwrap();
+        s.write_all(request.as_bytes()).unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
+        std::thread::spawn(move || {
+            let mut got = Vec::new();
+            let mut buf = [0u8; 65_536];
+            for _ in 0..1_000_000 {
+                match s.read(&mut buf) {
+                    Ok(0) | Err(_) => break,
+                    Ok(n) => got.extend_from_slice(&buf[..n]),
+                }
+            }
+            String::from_utf8_lossy(&got).matches("data: ").count()
+        })
+    };
     let mut out = String::new();
     child
         .stdout
@@ -94,6 +119,23 @@ fn a_stalled_event_stream_does_not_touch_the_loop() {
             Ok(n) => got.extend_from_slice(&buf[..n]),
         }
     }
-    let text = String::from_utf8_lossy(&got);
-    assert!(text.matches("data: ").count() >= 20, "{} bytes", got.len());
+    let stalled_updates = String::from_utf8_lossy(&got).matches("data: ").count();
+    let read_updates = reader.join().unwrap();
+    eprintln!(
+        "updates: {read_updates} to the reading client, {stalled_updates} to the stalled one ({} bytes)",
+        got.len()
+    );
+    // 12 s at 20 Hz is 240 updates for a client that reads.
+    assert!(
+        read_updates >= 100,
+        "{read_updates} updates to the reading client"
+    );
+    assert!(
+        stalled_updates >= 1,
+        "the stalled client got nothing at all"
+    );
+    assert!(
+        stalled_updates * 2 < read_updates,
+        "the stalled client was not stalled: {stalled_updates} of {read_updates} updates"
+    );
 }

@@ -6,7 +6,10 @@
 Checks: the four channels with their JSON schemas; the endoctl.config metadata (format, config,
 its SHA-256, the crate version) and the config attachment; the endoctl.run metadata; as many
 /tick messages as ticks (the run metadata's count, and the twin summary's station tick count
-when given); increasing tick times; every /tick message a JSON object with inputs and tick.
+when given); increasing tick times; every /tick message a JSON object with inputs and tick;
+every message of every channel valid against its channel's JSON schema (the `jsonschema`
+package, draft 2020-12), and every field of every message described by that schema (so that a
+tool that builds its plot tree from the schema, as Foxglove and Lichtblick do, shows them all).
 Exit status 0 when everything holds; prints one line per check.
 """
 
@@ -14,6 +17,7 @@ import hashlib
 import json
 import sys
 
+from jsonschema import Draft202012Validator
 from mcap.reader import make_reader
 
 CHANNELS = {
@@ -29,6 +33,35 @@ def fail(message):
     sys.exit(1)
 
 
+def resolve(schema, root):
+    """The schema behind a local `$ref` (`#/$defs/NAME`)."""
+    while "$ref" in schema:
+        ref = schema["$ref"]
+        if not ref.startswith("#/$defs/"):
+            fail(f"unsupported $ref {ref}")
+        schema = root["$defs"][ref[len("#/$defs/"):]]
+    return schema
+
+
+def undescribed(value, schema, root, path):
+    """The paths of the object keys in `value` that `schema` does not describe."""
+    schema = resolve(schema, root)
+    out = []
+    if isinstance(value, dict):
+        props = schema.get("properties")
+        if props is None:
+            return out if "additionalProperties" in schema else [path or "/"]
+        for k, v in value.items():
+            if k not in props:
+                out.append(f"{path}.{k}")
+            else:
+                out.extend(undescribed(v, props[k], root, f"{path}.{k}"))
+    elif isinstance(value, list) and "items" in schema:
+        for i, v in enumerate(value):
+            out.extend(undescribed(v, schema["items"], root, f"{path}[{i}]"))
+    return out
+
+
 def main():
     if len(sys.argv) not in (2, 3):
         fail(__doc__.strip().splitlines()[2].strip())
@@ -39,13 +72,16 @@ def main():
         if summary is None:
             fail("no summary section")
         topics = {}
+        validators = {}
         for channel in summary.channels.values():
             schema = summary.schemas.get(channel.schema_id)
             if schema is None:
                 fail(f"{channel.topic}: no schema")
             if channel.message_encoding != "json" or schema.encoding != "jsonschema":
                 fail(f"{channel.topic}: encodings {channel.message_encoding}/{schema.encoding}")
-            json.loads(schema.data)
+            parsed = json.loads(schema.data)
+            Draft202012Validator.check_schema(parsed)
+            validators[channel.id] = (Draft202012Validator(parsed), parsed)
             topics[channel.topic] = schema.name
         if topics != CHANNELS:
             fail(f"channels {topics}")
@@ -76,9 +112,17 @@ def main():
         last_t = -1
         for _schema, channel, message in reader.iter_messages():
             counts[channel.topic] += 1
+            record = json.loads(message.data)
+            validator, parsed = validators[channel.id]
+            errors = sorted(validator.iter_errors(record), key=lambda e: list(e.path))
+            if errors:
+                e = errors[0]
+                fail(f"{channel.topic} message {message.sequence}: {list(e.path)}: {e.message}")
+            extra = undescribed(record, parsed, parsed, "")
+            if extra:
+                fail(f"{channel.topic} message {message.sequence}: not in the schema: {extra[:5]}")
             if channel.topic != "/tick":
                 continue
-            record = json.loads(message.data)
             if not {"t_us", "lateness_us", "inputs", "tick"} <= record.keys():
                 fail(f"tick {ticks}: keys {sorted(record)}")
             if record["t_us"] <= last_t:
@@ -101,6 +145,7 @@ def main():
             if ticks + dropped != station_ticks:
                 fail(f"{ticks} ticks + {dropped} dropped, the station ran {station_ticks}")
         print(f"ok: {counts} messages, {ticks} ticks, {run['dropped']} dropped")
+        print("ok: every message valid against its JSON schema, every field described")
 
 
 if __name__ == "__main__":

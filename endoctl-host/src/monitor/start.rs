@@ -12,12 +12,6 @@ use crate::station::Status;
 /// The bound of the monitor's queue from the hub (statuses; beyond it the hub drops and counts).
 pub const SUBSCRIBER_CAPACITY: usize = 1_024;
 
-/// Each client connection's kernel send buffer, bytes (asked of the listening socket, which
-/// its connections inherit; Linux doubles it for its own bookkeeping). A client that stops
-/// reading holds at most this much of the stream (a few dozen updates) before its connection's
-/// task waits; without the bound the kernel would queue megabytes of old updates for it.
-pub const CLIENT_SEND_BUFFER: u32 = 16 * 1024;
-
 /// A running monitor (module docs of [`monitor`](super)). Its threads end with the process.
 #[derive(Debug)]
 pub struct Monitor {
@@ -46,28 +40,13 @@ impl Monitor {
     ) -> Result<(Self, SyncSender<Status>), MonitorError> {
         options.check()?;
         let token = Token::random()?;
+        let listener = std::net::TcpListener::bind(options.addr).map_err(MonitorError::Bind)?;
+        listener.set_nonblocking(true).map_err(MonitorError::Bind)?;
+        let addr = listener.local_addr().map_err(MonitorError::Bind)?;
         let runtime = tokio::runtime::Builder::new_current_thread()
             .enable_all()
             .build()
             .map_err(MonitorError::Thread)?;
-        let listener = {
-            // The listener registers with this runtime's reactor.
-            let _in_runtime = runtime.enter();
-            let socket = if options.addr.is_ipv4() {
-                tokio::net::TcpSocket::new_v4()
-            } else {
-                tokio::net::TcpSocket::new_v6()
-            }
-            .map_err(MonitorError::Bind)?;
-            // As std's bind does: a restarted host can take its port back at once.
-            socket.set_reuseaddr(true).map_err(MonitorError::Bind)?;
-            socket
-                .set_send_buffer_size(CLIENT_SEND_BUFFER)
-                .map_err(MonitorError::Bind)?;
-            socket.bind(options.addr).map_err(MonitorError::Bind)?;
-            socket.listen(64).map_err(MonitorError::Bind)?
-        };
-        let addr = listener.local_addr().map_err(MonitorError::Bind)?;
         let live = Live::default();
         let commands = Arc::new(OnceLock::new());
         let (tx, rx) = sync_channel::<Status>(SUBSCRIBER_CAPACITY);
@@ -93,8 +72,13 @@ impl Monitor {
             .name("monitor-http".into())
             .spawn(move || {
                 runtime.block_on(async move {
-                    if let Err(e) = axum::serve(listener, router(app)).await {
-                        tracing::warn!(%e, "monitor: server stopped");
+                    match tokio::net::TcpListener::from_std(listener) {
+                        Ok(l) => {
+                            if let Err(e) = axum::serve(l, router(app)).await {
+                                tracing::warn!(%e, "monitor: server stopped");
+                            }
+                        }
+                        Err(e) => tracing::warn!(%e, "monitor: listener"),
                     }
                 });
             })

@@ -31,6 +31,7 @@
 //! ```
 
 pub mod algorithm1;
+pub mod calibration;
 mod error;
 mod geometry;
 pub mod kinematics;

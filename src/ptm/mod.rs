@@ -12,6 +12,7 @@
 //! - [`Tracker`]: the per-tick block: validation, warm start, fault detection (F2–F5).
 //! - `design` (std only): anchor optimization, Monte Carlo error analysis, workspace and
 //!   interference (the paper's §4 analyses).
+//! - [`calibration`]: identification of a built unit's points and reading model from robot poses.
 //! - [`algorithm1`]: the paper's Algorithm 1 as published (finite differences over Euler angles),
 //!   kept as a baseline and cross-check.
 //!

@@ -57,10 +57,31 @@
 //! D-optimality. The weakest direction is moving an anchor along its string while the offset
 //! compensates: it is seen only through the change of the string's direction, i.e. to second order
 //! in the angular spread of the poses, which is why the poses must use the whole stroke and tilt.
-//! Measured on a synthetic unit (test `poses_needed`, candidates within ±15 mm / ±10° of the
-//! nominal pose, 3.3 µm noise): see the table in that test's docs; 8 poses (9 with the quadratic
-//! term) is the algebraic minimum, and in practice about 60 greedily chosen poses are needed for
-//! the tracker error of the calibrated unit to settle below 0.05 mm.
+//! Measured on a synthetic unit (test `poses_needed`: points off the drawing by up to 0.3 mm per
+//! coordinate, offsets ±0.2 mm, gains 1 ± 0.003, 3.3 µm pot noise; poses greedily chosen from 400
+//! candidates within ±15 mm / ±10° of the nominal pose inside the ±19 mm stroke; largest errors
+//! over the strings; "tracker" is the mean 3-D error of the tooth located in {B} over 100 fresh
+//! poses with noise-free readings, i.e. the calibration's own contribution):
+//!
+//! | N (greedy) | criterion | points across string | along string | offsets | tracker |
+//! |-----------:|----------:|---------------------:|-------------:|--------:|--------:|
+//! |  8 | 4.8e-6 | 0.024 mm | 0.146 mm | 0.085 mm | 0.011 mm |
+//! | 12 | 2.9e-5 | 0.019 mm | 0.111 mm | 0.080 mm | 0.012 mm |
+//! | 16 | 4.2e-5 | 0.020 mm | 0.050 mm | 0.043 mm | 0.009 mm |
+//! | 24 | 5.1e-5 | 0.019 mm | 0.047 mm | 0.026 mm | 0.007 mm |
+//! | 32 | 5.2e-5 | 0.011 mm | 0.064 mm | 0.044 mm | 0.004 mm |
+//! | 48 | 5.4e-5 | 0.010 mm | 0.026 mm | 0.018 mm | 0.003 mm |
+//! | 64 | 5.2e-5 | 0.006 mm | 0.044 mm | 0.021 mm | 0.005 mm |
+//! | 128 | 4.1e-5 | 0.005 mm | 0.019 mm | 0.013 mm | 0.002 mm |
+//!
+//! The same N drawn at random from the candidates: criterion 7.8e-9 / 3.1e-6 / 2.4e-5 and
+//! tracker 0.24 / 0.022 / 0.006 mm at N = 8 / 16 / 64. 8 poses (9 with the quadratic term) are the
+//! algebraic minimum; the criterion saturates near 5e-5 from about 24 greedy poses (it is a
+//! ratio: past that point λ_max grows with λ_min), after which the errors fall like 1/√N.
+//! With noisy readings the tracker error is about 0.016 mm whatever N ≥ 16: that is the noise
+//! floor (the true geometry gives the same), not the calibration. **Use 48–64 greedily chosen
+//! poses** (the tests use 64); the along-string coordinate of each point stays the least certain
+//! (0.02–0.07 mm at 64 poses), but it is exactly the combination the tracker is least sensitive to.
 //!
 //! # Not modelled
 //! Errors of the encoders and of the CAD flange→{B} transform (ᴿT_B is taken as exact; such
@@ -184,7 +205,9 @@ impl<T: Real> CalibrationOptions<T> {
     ///
     /// ```
     /// use endoctl::ptm::calibration::{CalibrationError, CalibrationOptions};
-    /// let o = CalibrationOptions::<f32> { max_iterations: 0, ..Default::default() };
+    /// let mut o = CalibrationOptions::<f32>::default();
+    /// assert_eq!(o.validate(), Ok(()));
+    /// o.max_iterations = 0;
     /// assert_eq!(o.validate(), Err(CalibrationError::InvalidOptions { field: "max_iterations" }));
     /// ```
     pub fn validate(&self) -> Result<(), CalibrationError> {

@@ -283,6 +283,22 @@ fn check_unit(seed: u64, quadratic: bool, n: usize, verbose: bool) {
         &mut rng,
         SIGMA_MM,
     );
+    // The noise floor: the true geometry and reading model, the same 3.3 µm noise.
+    let mut oracle = cal;
+    oracle.geometry = unit.truth;
+    oracle.offset_mm = unit.offset;
+    oracle.gain = unit.gain;
+    oracle.quadratic_per_mm = unit.quad;
+    oracle.jig = unit.jig;
+    let floor = tracker_error(
+        &unit,
+        &oracle.geometry,
+        &oracle.jig,
+        &|raw| oracle.correct(raw).unwrap(),
+        &tests,
+        &mut rng,
+        SIGMA_MM,
+    );
     let obs = observability(
         &chosen.iter().map(|c| c.1).collect::<Vec<_>>(),
         &nominal,
@@ -294,7 +310,7 @@ fn check_unit(seed: u64, quadratic: bool, n: usize, verbose: bool) {
             "seed {seed} quad {quadratic} N {n}: obs {obs:.3e} points across {across:.4} along {along:.4} mm offsets {off:.4} mm \
              gains {gain:.2e} quad {quad:.2e} residual {:.4} mm iterations {:?} converged {} | \
              tracker calibrated mean {:.4} max {:.4} mm {:.4} deg (noise-free readings: mean {:.4} max {:.4} mm); \
-             nominal mean {:.4} max {:.4} mm {:.4} deg",
+             nominal mean {:.4} max {:.4} mm {:.4} deg; truth (noise floor) mean {:.4} max {:.4} mm",
             cal.residual_mm,
             cal.iterations,
             cal.converged,
@@ -306,6 +322,8 @@ fn check_unit(seed: u64, quadratic: bool, n: usize, verbose: bool) {
             drawing.0,
             drawing.1,
             drawing.2,
+            floor.0,
+            floor.1,
         );
     }
     assert!(cal.converged, "{cal:?}");

@@ -55,6 +55,8 @@ struct Unit {
     jig: Isometry3<f64>,
     /// The jig's drawing: the true jig pose off by about 0.5 mm / 0.3°.
     jig_guess: Isometry3<f64>,
+    /// Amplitude of an unmodelled periodic linearity error of the pots, mm (period 7 mm).
+    ripple_mm: f64,
 }
 
 fn make_unit(seed: u64, quadratic: bool) -> Unit {
@@ -88,6 +90,7 @@ fn make_unit(seed: u64, quadratic: bool) -> Unit {
         reference: nominal.string_lengths(&nominal.nominal_pose()),
         jig,
         jig_guess: jig * err,
+        ripple_mm: 0.0,
     }
 }
 
@@ -99,7 +102,8 @@ impl Unit {
             let b = base * nalgebra::Point3::from(self.truth.bases()[i]);
             let d = (p - b).norm();
             let e = d - self.reference[i];
-            self.offset[i] + self.gain[i] * d + self.quad[i] * e * e + sigma * rng.normal()
+            let ripple = self.ripple_mm * (core::f64::consts::TAU * d / 7.0).sin();
+            self.offset[i] + self.gain[i] * d + self.quad[i] * e * e + ripple + sigma * rng.normal()
         })
     }
 
@@ -790,4 +794,77 @@ proptest::proptest! {
             &unit, &cal.geometry, &cal.jig, &|raw| cal.correct(raw).unwrap(), &tests, &mut rng, SIGMA_MM);
         proptest::prop_assert!(mean <= 0.05, "tracker {}", mean);
     }
+}
+
+#[test]
+fn unmodelled_error_shows_in_the_residual() {
+    let mut unit = make_unit(11, false);
+    unit.ripple_mm = 0.005;
+    let (cal, _) = calibrate_unit(&unit, &unit.jig_guess, 64, SIGMA_MM, 11);
+    let mut rng = Rng(12);
+    let tests = unit.poses(&mut rng, 60);
+    let (mean, _, _) = tracker_error(
+        &unit,
+        &cal.geometry,
+        &cal.jig,
+        &|raw| cal.correct(raw).unwrap(),
+        &tests,
+        &mut rng,
+        SIGMA_MM,
+    );
+    eprintln!(
+        "5 µm ripple: residual {:.4} mm, strings {:?}, tracker mean {mean:.4} mm",
+        cal.residual_mm, cal.string_rms_mm
+    );
+    // RMS of noise and ripple: √(3.3² + 5²/2) ≈ 4.9 µm.
+    assert!(cal.residual_mm > 1.3 * SIGMA_MM, "{}", cal.residual_mm);
+    assert!(mean <= 0.05, "{mean}");
+}
+
+#[test]
+fn bounds_and_iteration_cap_are_respected() {
+    let mut unit = make_unit(12, false);
+    unit.gain[1] = 1.08; // outside the default ±0.05 box
+    let mut rng = Rng(13);
+    let poses = unit.poses(&mut rng, 40);
+    let samples = unit.samples(&poses, &mut rng, 0.0);
+    let nominal = Geometry::posterior();
+    let options = CalibrationOptions::default();
+    let cal = calibrate(&samples, &nominal, &unit.jig_guess, &options).unwrap();
+    assert!((cal.gain[1] - 1.05).abs() < 1e-12, "{}", cal.gain[1]);
+    assert!(cal.string_rms_mm[1] > 1e-3 && cal.string_rms_mm[0] < 1e-9);
+    for (i, g) in cal.gain.iter().enumerate() {
+        assert!((g - 1.0).abs() <= 0.05 + 1e-12, "{i} {g}");
+    }
+    let capped = CalibrationOptions {
+        max_iterations: 1,
+        ..options
+    };
+    let one = calibrate(&samples, &nominal, &unit.jig_guess, &capped).unwrap();
+    assert_eq!(one.iterations, [1; 6]);
+    assert!(!one.converged);
+    assert!(one.residual_mm > cal.residual_mm);
+    // Points fixed at the drawing (zero half-width): only offsets and gains move.
+    let fixed = CalibrationOptions {
+        point_half_width_mm: 0.0,
+        ..options
+    };
+    let f = calibrate(&samples[..2], &nominal, &unit.jig_guess, &fixed).unwrap();
+    assert_eq!(f.geometry.bases(), nominal.bases());
+}
+
+#[test]
+fn a_rough_jig_drawing_still_converges() {
+    let unit = make_unit(13, false);
+    // 2 mm and 2° off: the start is far outside the linear regime, still inside the box.
+    let rough = unit.jig
+        * Isometry3::from_parts(
+            Translation3::new(1.2, -1.0, 1.2),
+            UnitQuaternion::from_euler_angles(0.02, -0.02, 0.02),
+        );
+    let (cal, _) = calibrate_unit(&unit, &rough, 48, SIGMA_MM, 14);
+    let (across, _, _, _, _) = recovery(&unit, &cal);
+    assert!(cal.converged);
+    assert!(across < 0.02, "{across}");
+    assert!(cal.residual_mm < 1.2 * SIGMA_MM);
 }

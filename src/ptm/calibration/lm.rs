@@ -90,8 +90,8 @@ pub(super) fn rss<T: Real>(
     sum.is_finite().then_some(sum)
 }
 
-/// JᵀJ and Jᵀr at `x` (r = raw − model: the Gauss–Newton step solves JᵀJ Δ = Jᵀr). With
-/// `readings == false` only JᵀJ is meaningful (observability of poses without readings).
+/// JᵀJ and Jᵀr at `x` over (base pose, raw reading) pairs (r = raw − model: the Gauss–Newton
+/// step solves JᵀJ Δ = Jᵀr). Observability passes zero readings: only JᵀJ is used then.
 pub(super) fn normal_equations<'a, T: Real>(
     poses: impl Iterator<Item = (&'a Isometry3<T>, T)>,
     x: &Vec9<T>,

@@ -93,6 +93,8 @@ mod error;
 mod gauge;
 mod lm;
 mod observability;
+mod reading;
+mod unit;
 #[cfg(test)]
 mod tests;
 
@@ -101,12 +103,14 @@ use nalgebra::{Isometry3, Vector3};
 pub use error::CalibrationError;
 pub use lm::MAX_DAMPING_TRIES;
 pub use observability::{MAX_CANDIDATES, observability, select_poses};
+pub use reading::ReadingModel;
+pub use unit::{CalibrationDate, UnitCalibration};
 
 use lm::{PARAMS, QUAD, Vec9};
 
 use super::{Geometry, STRINGS};
 use crate::num::Real;
-use crate::num::{lit, to_f32};
+use crate::num::lit;
 
 /// Upper limit of [`CalibrationOptions::max_iterations`] (F14): at most 6 × 1,000 ×
 /// ([`MAX_DAMPING_TRIES`] + 1) + 12 passes over the samples, 10 times the default cap.
@@ -299,24 +303,26 @@ pub struct Calibration<T: Real> {
 }
 
 impl<T: Real> Calibration<T> {
-    /// The reading model: the raw readings (mm) the unit gives for geometric lengths `lengths`
-    /// (mm), raw_i = o_i + g_i d_i + c_i (d_i − m_i)². The inverse of [`Calibration::correct`].
-    pub fn reading(&self, lengths: &[T; STRINGS]) -> [T; STRINGS] {
-        let mut out = [T::zero(); STRINGS];
-        for (i, (r, d)) in out.iter_mut().zip(lengths).enumerate() {
-            let (o, g, c, m) = self.string_model(i);
-            let e = *d - m;
-            *r = o + g * *d + c * e * e;
+    /// The potentiometers' reading model alone (o, g, c, m), what a controller keeps beside the
+    /// geometry ([`UnitCalibration`]).
+    pub fn reading_model(&self) -> ReadingModel<T> {
+        ReadingModel {
+            offset_mm: self.offset_mm,
+            gain: self.gain,
+            quadratic_per_mm: self.quadratic_per_mm,
+            reference_mm: self.reference_mm,
         }
-        out
     }
 
-    /// The geometric lengths d_i (mm) of raw readings (mm): the reading model solved for d on its
-    /// increasing branch (closed form; for c ≠ 0 the numerically stable root
-    /// e = 2r / (g + √(g² + 4cr)) with r = raw − o − g m and d = m + e).
-    ///
-    /// Refused: a non-finite reading, or a reading no positive length on the increasing branch
-    /// gives (negative discriminant, d ≤ 0): [`CalibrationError::NotInvertible`]. Never a NaN.
+    /// The reading model: the raw readings (mm) the unit gives for geometric lengths `lengths`
+    /// (mm), raw_i = o_i + g_i d_i + c_i (d_i − m_i)². The inverse of [`Calibration::correct`];
+    /// [`ReadingModel::reading`].
+    pub fn reading(&self, lengths: &[T; STRINGS]) -> [T; STRINGS] {
+        self.reading_model().reading(lengths)
+    }
+
+    /// The geometric lengths d_i (mm) of raw readings (mm): [`ReadingModel::correct`] of
+    /// [`Calibration::reading_model`].
     ///
     /// ```
     /// # use endoctl::nalgebra::{Isometry3, Translation3, UnitQuaternion};
@@ -338,49 +344,7 @@ impl<T: Real> Calibration<T> {
     /// assert!(cal.correct(&[f64::NAN; 6]).is_err());
     /// ```
     pub fn correct(&self, raw: &[T; STRINGS]) -> Result<[T; STRINGS], CalibrationError> {
-        let mut out = [T::zero(); STRINGS];
-        for (i, (d, r)) in out.iter_mut().zip(raw).enumerate() {
-            let string = i as u8;
-            if !r.is_finite() {
-                return Err(CalibrationError::NonFiniteReading { string });
-            }
-            let refuse = CalibrationError::NotInvertible {
-                string,
-                raw_mm: to_f32(*r),
-            };
-            let (o, g, c, m) = self.string_model(i);
-            // c e² + g e − rhs = 0 with e = d − m.
-            let rhs = *r - o - g * m;
-            let e = if c == T::zero() {
-                rhs / g
-            } else {
-                let disc = g * g + lit::<T>(4.0) * c * rhs;
-                if !(disc >= T::zero()) {
-                    return Err(refuse);
-                }
-                let den = g + disc.sqrt();
-                if !(den > T::zero()) {
-                    return Err(refuse);
-                }
-                (rhs + rhs) / den
-            };
-            let length = m + e;
-            if !(length > T::zero() && length.is_finite() && g + (c + c) * e > T::zero()) {
-                return Err(refuse);
-            }
-            *d = length;
-        }
-        Ok(out)
-    }
-
-    fn string_model(&self, i: usize) -> (T, T, T, T) {
-        let get = |a: &[T; STRINGS], default: T| a.get(i).copied().unwrap_or(default);
-        (
-            get(&self.offset_mm, T::zero()),
-            get(&self.gain, T::one()),
-            get(&self.quadratic_per_mm, T::zero()),
-            get(&self.reference_mm, T::zero()),
-        )
+        self.reading_model().correct(raw)
     }
 }
 

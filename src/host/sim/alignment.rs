@@ -209,7 +209,7 @@ pub fn run(config: &AlignmentConfig) -> Result<AlignmentResult, SimError> {
             &mut noise,
         );
         let b_a = (g_r * fr.base_in_flange).inverse() * g_p * canal_in_anchor().inverse();
-        let strings = ptm.read(&geometry.string_lengths(&b_a), k as f64 * DT, &mut noise);
+        let strings = ptm.read_pose(&b_a, k as f64 * DT, &mut noise);
         let q_meas = arm.measure(&mut noise);
         // Controller blocks.
         let pose = if registered.is_none() {

@@ -26,7 +26,9 @@
 //!
 //! # Random draws
 //! [`Plant::new`] draws, in this order, the random patient path (if any), the canal's hardness
-//! and the strings' biases; [`Plant::identify_gravity`] then draws the calibration readings. A
+//! and the strings' biases (then the built PTM unit, if
+//! [`PtmSensorConfig::unit`](super::sensors::PtmSensorConfig::unit) asks for one);
+//! [`Plant::identify_gravity`] then draws the calibration readings. A
 //! [`Surgery`](super::surgery::Surgery) makes exactly these draws from its seed before it builds
 //! the controller, so a twin seeded alike starts from the same world.
 
@@ -231,8 +233,7 @@ impl Plant {
         let on_tool_s = on_tool_f.to_frame(&fr.sensor_in_file.inverse());
         let r_gs = (truth.file_in_base * fr.sensor_in_file).rotation;
         let raw = self.ft.read(&on_tool_s, &r_gs, noise);
-        let lengths = self.geometry.string_lengths(&truth.anchor_in_ptm);
-        let strings = self.ptm.read(&lengths, truth.t_s, noise);
+        let strings = self.ptm.read_pose(&truth.anchor_in_ptm, truth.t_s, noise);
         Readings {
             strings,
             raw,

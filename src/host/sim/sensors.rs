@@ -14,6 +14,13 @@
 //! ([`Slack`]) retracts to its lower end stop at 2 m/s from the given time (its spring pulls it
 //! home).
 //!
+//! A built unit ([`PtmSensorConfig::unit`], default `None`): the sensor draws a
+//! [`PtmUnit`] (true holes, zeros, gains, bow, stretch; [`ptm_unit`](super::ptm_unit)) from the
+//! same [`Noise`] right after the biases, and [`PtmSensor::read_pose`] reads its raw model in
+//! place of `true length + bias + noise` (the unit carries its own noise; `bias_mm` and
+//! `noise_mm` are then not used); the end stops, slack, filter and quantization follow as
+//! without it. With `None` nothing changes: the same draws, the same readings.
+//!
 //! # F/T ([`FtSensor`])
 //! Reading in {S} = the handpiece's gravity and the sensor offsets
 //! ([`GravityModel::predict`]) + the contact wrench moved from {F} to {S} + Gaussian noise,
@@ -21,9 +28,10 @@
 //! sample counter; a channel beyond the Mini40 SI-20-1 range (±20 N lateral, ±60 N axial,
 //! ±1000 N·mm) sets the saturation flag.
 
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
 use super::GRAVITY_BASE;
+use super::ptm_unit::{PtmUnit, PtmUnitErrors};
 use crate::ft::{GravityModel, Wrench};
 use crate::host::rng::Noise;
 use crate::ptm::{Geometry, STRINGS};
@@ -42,6 +50,9 @@ pub struct PtmSensorConfig {
     pub quantum_mm: f64,
     /// Half stroke around the nominal length (end stops), mm. Default 19 mm.
     pub half_stroke_mm: f64,
+    /// A built unit with these error magnitudes instead of the exact geometry plus a bias
+    /// (module docs). Default `None` (today's sensor, byte for byte).
+    pub unit: Option<PtmUnitErrors>,
 }
 
 impl Default for PtmSensorConfig {
@@ -52,6 +63,7 @@ impl Default for PtmSensorConfig {
             filter_hz: 0.0,
             quantum_mm: 38.0 / 1_048_576.0,
             half_stroke_mm: 19.0,
+            unit: None,
         }
     }
 }
@@ -69,6 +81,8 @@ pub struct Slack {
 #[derive(Clone, Debug)]
 pub struct PtmSensor {
     config: PtmSensorConfig,
+    geometry: Geometry<f64>,
+    unit: Option<PtmUnit>,
     bias: [f64; STRINGS],
     mid: [f64; STRINGS],
     slack: Option<Slack>,
@@ -78,7 +92,8 @@ pub struct PtmSensor {
 }
 
 impl PtmSensor {
-    /// Sensors mounted for `geometry`, mid-stroke at its nominal pose, biases drawn from `noise`.
+    /// Sensors mounted for `geometry`, mid-stroke at its nominal pose, biases drawn from `noise`
+    /// (then the built unit, if [`PtmSensorConfig::unit`] asks for one, serial 0).
     ///
     /// ```
     /// use endoctl::ptm::Geometry;
@@ -100,8 +115,13 @@ impl PtmSensor {
         for b in bias.iter_mut() {
             *b = noise.uniform(-config.bias_mm, config.bias_mm);
         }
+        let unit = config
+            .unit
+            .map(|errors| PtmUnit::draw(geometry, &errors, 0, noise));
         Self {
             config,
+            geometry: *geometry,
+            unit,
             bias,
             mid: geometry.string_lengths(&geometry.nominal_pose()),
             slack,
@@ -110,12 +130,66 @@ impl PtmSensor {
         }
     }
 
-    /// The readings for the true lengths `lengths` (mm) at time `t_s`.
+    /// The built unit the strings belong to, if [`PtmSensorConfig::unit`] asked for one.
+    pub fn unit(&self) -> Option<&PtmUnit> {
+        self.unit.as_ref()
+    }
+
+    /// The readings at the true pose `anchor_in_ptm` (ᴮT_A, mm) at time `t_s`: the built
+    /// unit's raw readings if there is one, else the mounted geometry's lengths with the bias
+    /// and noise ([`read`](Self::read)); then end stops, slack, filter and quantization.
+    ///
+    /// ```
+    /// use endoctl::ptm::Geometry;
+    /// use endoctl::host::{rng::Noise, sim::{ptm_unit::PtmUnitErrors, sensors::{PtmSensor, PtmSensorConfig}}};
+    /// let g = Geometry::<f64>::posterior();
+    /// let mut n = Noise::new(3);
+    /// let mut c = PtmSensorConfig::default();
+    /// c.unit = Some(PtmUnitErrors::default());
+    /// let mut s = PtmSensor::new(c, &g, None, &mut n);
+    /// let r = s.read_pose(&g.nominal_pose(), 0.0, &mut n);
+    /// let l = g.string_lengths(&g.nominal_pose());
+    /// assert!(r.iter().zip(&l).all(|(a, b)| (a - b).abs() < 2.0));
+    /// assert!(s.unit().is_some());
+    /// ```
+    pub fn read_pose(
+        &mut self,
+        anchor_in_ptm: &Isometry3<f64>,
+        t_s: f64,
+        noise: &mut Noise,
+    ) -> [f64; STRINGS] {
+        match self.unit {
+            Some(unit) => {
+                let raw = unit.read(anchor_in_ptm, noise);
+                self.condition(&raw, t_s, noise, false)
+            }
+            None => {
+                let lengths = self.geometry.string_lengths(anchor_in_ptm);
+                self.condition(&lengths, t_s, noise, true)
+            }
+        }
+    }
+
+    /// The readings for the true lengths `lengths` (mm) at time `t_s`, with the bias and noise of
+    /// [`PtmSensorConfig`]. A built unit ([`PtmSensorConfig::unit`]) needs the pose, not the
+    /// lengths: it is read by [`read_pose`](Self::read_pose) only, never here.
     pub fn read(
         &mut self,
         lengths: &[f64; STRINGS],
         t_s: f64,
         noise: &mut Noise,
+    ) -> [f64; STRINGS] {
+        self.condition(lengths, t_s, noise, true)
+    }
+
+    /// End stops, slack, filter and quantization of `input` (mm); with `bias_and_noise` the
+    /// bias and the white noise of the config are added first.
+    fn condition(
+        &mut self,
+        input: &[f64; STRINGS],
+        t_s: f64,
+        noise: &mut Noise,
+        bias_and_noise: bool,
     ) -> [f64; STRINGS] {
         let c = self.config;
         let dt = (t_s - self.last_t_s).max(0.0);
@@ -130,14 +204,18 @@ impl PtmSensor {
         let mut out = [0.0; STRINGS];
         for (i, ((((o, l), b), m), st)) in out
             .iter_mut()
-            .zip(lengths)
+            .zip(input)
             .zip(&self.bias)
             .zip(&self.mid)
             .zip(stages.iter_mut())
             .enumerate()
         {
             let (lo, hi) = (m - c.half_stroke_mm, m + c.half_stroke_mm);
-            let mut x = l + b + c.noise_mm * noise.normal();
+            let mut x = if bias_and_noise {
+                l + b + c.noise_mm * noise.normal()
+            } else {
+                *l
+            };
             if let Some(s) = self.slack
                 && s.string == i
                 && t_s >= s.at_s

@@ -63,6 +63,7 @@ pub mod inject;
 pub mod monitor;
 pub mod patient;
 pub mod plant;
+pub mod ptm_accuracy;
 pub mod ptm_unit;
 pub mod sensors;
 pub mod surgery;

@@ -17,6 +17,8 @@
 //!   file exchanges), which sees only the time, the workflow state and the file's pose.
 //! - The composition: [`surgery`] (plant + arm + controller + dentist + [`inject`] +
 //!   reporting), [`alignment`] (Table V), [`campaign`] with [`monitor`].
+//! - The PTM as built: [`ptm_unit`] (a drawn unit's true holes and potentiometer errors, used by
+//!   [`sensors`] when asked) and [`ptm_accuracy`] (the Table III bench test of such a unit).
 //!
 //! The plant and the dentist need neither the controller nor the sim's arm, so a digital twin can
 //! drive them in real time from another source of joints (a protocol simulator's robot model,

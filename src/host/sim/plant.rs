@@ -402,6 +402,30 @@ mod tests {
     }
 
     #[test]
+    fn a_built_unit_is_read_in_place_of_the_bias_model_and_drawn_after_the_biases() {
+        use crate::host::sim::ptm_unit::{PtmUnit, PtmUnitErrors};
+        let mut c = still(0.1);
+        c.ptm.unit = Some(PtmUnitErrors::default());
+        let (mut n1, mut n2) = (Noise::new(5), Noise::new(5));
+        let mut plant = Plant::new(&c, &mut n1).unwrap();
+        let plain = Plant::new(&still(0.1), &mut n2).unwrap();
+        // The same draws up to the biases, then the unit's from the same stream.
+        let unit = *plant.ptm.unit().unwrap();
+        assert_eq!(
+            unit,
+            PtmUnit::draw(plant.geometry(), &PtmUnitErrors::default(), 0, &mut n2)
+        );
+        assert!(plain.ptm.unit().is_none());
+        let truth = plant.truth(0.0, &Q0);
+        let r = plant.sense(truth, Wrench::zero(), &mut n1);
+        let model = unit.reading_of(&unit.true_lengths(&truth.anchor_in_ptm));
+        for (s, m) in r.strings.iter().zip(&model) {
+            // The unit's noise (5σ) and the quantum.
+            assert!((s - m).abs() < 5.0 * 0.0033 + c.ptm.quantum_mm, "{s} {m}");
+        }
+    }
+
+    #[test]
     fn the_f_t_sensor_reads_the_hand_on_top_of_the_handpiece_load() {
         let c = still(0.1);
         let mut noise = Noise::new(6);

@@ -41,7 +41,7 @@ use crate::ptm::{Geometry, STRINGS};
 pub struct PtmSensorConfig {
     /// Half-width of the uniform per-string bias, mm. Default 0.1 mm.
     pub bias_mm: f64,
-    /// Standard deviation of the white noise, mm. Default 0.0002 mm.
+    /// Standard deviation of the white noise, mm. Default 0.0033 mm.
     pub noise_mm: f64,
     /// Corner frequency of each of the two anti-aliasing low-pass stages, Hz (0: no filter).
     /// Default 0 (off).

@@ -26,7 +26,9 @@
 //!
 //! # Random draws
 //! [`Plant::new`] draws, in this order, the random patient path (if any), the canal's hardness
-//! and the strings' biases; [`Plant::identify_gravity`] then draws the calibration readings. A
+//! and the strings' biases (then the built PTM unit, if
+//! [`PtmSensorConfig::unit`](super::sensors::PtmSensorConfig::unit) asks for one);
+//! [`Plant::identify_gravity`] then draws the calibration readings. A
 //! [`Surgery`](super::surgery::Surgery) makes exactly these draws from its seed before it builds
 //! the controller, so a twin seeded alike starts from the same world.
 
@@ -231,8 +233,7 @@ impl Plant {
         let on_tool_s = on_tool_f.to_frame(&fr.sensor_in_file.inverse());
         let r_gs = (truth.file_in_base * fr.sensor_in_file).rotation;
         let raw = self.ft.read(&on_tool_s, &r_gs, noise);
-        let lengths = self.geometry.string_lengths(&truth.anchor_in_ptm);
-        let strings = self.ptm.read(&lengths, truth.t_s, noise);
+        let strings = self.ptm.read_pose(&truth.anchor_in_ptm, truth.t_s, noise);
         Readings {
             strings,
             raw,
@@ -397,6 +398,30 @@ mod tests {
             }
             assert!(!r.saturated);
             plant.advance(0.002, 0.0);
+        }
+    }
+
+    #[test]
+    fn a_built_unit_is_read_in_place_of_the_bias_model_and_drawn_after_the_biases() {
+        use crate::host::sim::ptm_unit::{PtmUnit, PtmUnitErrors};
+        let mut c = still(0.1);
+        c.ptm.unit = Some(PtmUnitErrors::default());
+        let (mut n1, mut n2) = (Noise::new(5), Noise::new(5));
+        let mut plant = Plant::new(&c, &mut n1).unwrap();
+        let plain = Plant::new(&still(0.1), &mut n2).unwrap();
+        // The same draws up to the biases, then the unit's from the same stream.
+        let unit = *plant.ptm.unit().unwrap();
+        assert_eq!(
+            unit,
+            PtmUnit::draw(plant.geometry(), &PtmUnitErrors::default(), 0, &mut n2)
+        );
+        assert!(plain.ptm.unit().is_none());
+        let truth = plant.truth(0.0, &Q0);
+        let r = plant.sense(truth, Wrench::zero(), &mut n1);
+        let model = unit.reading_of(&unit.true_lengths(&truth.anchor_in_ptm));
+        for (s, m) in r.strings.iter().zip(&model) {
+            // The unit's noise (5σ) and the quantum.
+            assert!((s - m).abs() < 5.0 * 0.0033 + c.ptm.quantum_mm, "{s} {m}");
         }
     }
 

@@ -15,6 +15,7 @@ use crate::deflection::FileModel;
 use crate::ft::{GravityModel, STANDARD_GRAVITY};
 use crate::meca500::TwistMapperConfig;
 use crate::num::{Real, all_finite, lit};
+use crate::ptm::calibration::UnitCalibration;
 use crate::ptm::{Geometry, TrackerConfig};
 use crate::time::Duration;
 use crate::workflow::WorkflowConfig;
@@ -84,8 +85,17 @@ pub struct ControllerConfig<T: Real> {
     pub frames: Frames<T>,
     /// The F/T gravity and bias model (in {S}).
     pub gravity: GravityModel<T>,
-    /// PTM geometry.
+    /// PTM geometry: the nominal one, or the unit's calibrated one (then equal to
+    /// `ptm_calibration`'s geometry; [`ControllerConfig::with_ptm_calibration`] sets both).
     pub geometry: Geometry<T>,
+    /// The serial number of the PTM unit mounted on this station (its label), if stated.
+    /// Default `None`.
+    pub ptm_unit_serial: Option<u32>,
+    /// The mounted unit's calibration: its reading model turns every raw string reading into a
+    /// geometric length before the tracker sees it, and its geometry is `geometry`. It must have
+    /// been made for `ptm_unit_serial` (F14, [`ConfigError::PtmCalibrationUnit`]). Default `None`:
+    /// the raw readings are taken as the lengths.
+    pub ptm_calibration: Option<UnitCalibration<T>>,
     /// PTM tracker configuration.
     pub tracker: TrackerConfig<T>,
     /// Hybrid controller parameters (variant per configuration); `file_in_base` is overwritten
@@ -133,6 +143,8 @@ impl<T: Real> ControllerConfig<T> {
             frames,
             gravity,
             geometry,
+            ptm_unit_serial: None,
+            ptm_calibration: None,
             tracker: TrackerConfig::default(),
             hybrid: HybridConfig::table_ii(Variant::Hybrid),
             file: FileModel::protaper_s1(),
@@ -144,9 +156,58 @@ impl<T: Real> ControllerConfig<T> {
         }
     }
 
+    /// The mounted unit `serial` with its calibration: checks that `calibration` was made for
+    /// that unit (else [`ConfigError::PtmCalibrationUnit`], nothing changed), then sets
+    /// `ptm_unit_serial`, `ptm_calibration` and `geometry` (the calibration's).
+    ///
+    /// ```
+    /// use endoctl::ptm::{Geometry, calibration::{CalibrationDate, ReadingModel, UnitCalibration}};
+    /// use endoctl::ConfigError;
+    /// let mut c = endoctl::preset::config();
+    /// let cal = UnitCalibration { serial: 1042, date: CalibrationDate::new(2026, 12, 18).unwrap(),
+    ///     geometry: Geometry::posterior(), reading: ReadingModel::identity(),
+    ///     residual_mm: 0.003, poses: 48 };
+    /// assert_eq!(c.with_ptm_calibration(1043, cal),
+    ///     Err(ConfigError::PtmCalibrationUnit { unit: Some(1043), calibration: 1042 }));
+    /// c.with_ptm_calibration(1042, cal).unwrap();
+    /// assert!(endoctl::Controller::new(c).is_ok());
+    /// ```
+    pub fn with_ptm_calibration(
+        &mut self,
+        serial: u32,
+        calibration: UnitCalibration<T>,
+    ) -> Result<(), ConfigError> {
+        if calibration.serial != serial {
+            return Err(ConfigError::PtmCalibrationUnit {
+                unit: Some(serial),
+                calibration: calibration.serial,
+            });
+        }
+        self.ptm_unit_serial = Some(serial);
+        self.ptm_calibration = Some(calibration);
+        self.geometry = calibration.geometry;
+        Ok(())
+    }
+
     /// Checks the controller's own fields (periods, ages, factors, frames, gravity, the rate
-    /// match with the hybrid); [`Controller::new`](super::Controller::new) also validates every block's configuration.
+    /// match with the hybrid, the PTM calibration's unit); [`Controller::new`](super::Controller::new) also validates every block's configuration.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        if let Some(cal) = &self.ptm_calibration {
+            if self.ptm_unit_serial != Some(cal.serial) {
+                return Err(ConfigError::PtmCalibrationUnit {
+                    unit: self.ptm_unit_serial,
+                    calibration: cal.serial,
+                });
+            }
+            if cal.validate().is_err() {
+                return Err(ConfigError::Invalid {
+                    field: "ptm_calibration",
+                });
+            }
+            if cal.geometry != self.geometry {
+                return Err(ConfigError::Invalid { field: "geometry" });
+            }
+        }
         for (field, d) in [
             ("period", self.period),
             ("max_age_strings", self.max_age_strings),

@@ -31,6 +31,14 @@ pub enum ConfigError {
     Workflow(WorkflowError),
     /// The twist mapper configuration.
     Kinematics(KinematicsError),
+    /// The PTM calibration was made for another unit than the one mounted (or the mounted
+    /// unit's serial is not stated).
+    PtmCalibrationUnit {
+        /// The mounted unit's serial number (`ControllerConfig::ptm_unit_serial`).
+        unit: Option<u32>,
+        /// The serial number the calibration was made for.
+        calibration: u32,
+    },
 }
 
 impl fmt::Display for ConfigError {
@@ -42,6 +50,20 @@ impl fmt::Display for ConfigError {
             Self::Control(e) => write!(f, "controller config: hybrid: {e}"),
             Self::Workflow(e) => write!(f, "controller config: workflow: {e}"),
             Self::Kinematics(e) => write!(f, "controller config: twist mapper: {e}"),
+            Self::PtmCalibrationUnit {
+                unit: Some(unit),
+                calibration,
+            } => write!(
+                f,
+                "controller config: the PTM calibration is for unit {calibration}, the mounted unit is {unit}"
+            ),
+            Self::PtmCalibrationUnit {
+                unit: None,
+                calibration,
+            } => write!(
+                f,
+                "controller config: the PTM calibration is for unit {calibration}, and the mounted unit's serial is not stated"
+            ),
         }
     }
 }

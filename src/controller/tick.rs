@@ -536,11 +536,19 @@ impl<T: Real> Controller<T> {
         let mut snagged = false;
         match inputs.strings {
             Some(s) if fresh(s.at, now, self.config.max_age_strings) => {
-                let result = if registering {
-                    self.tracker.register_at(&s.value, s.at)
-                } else {
-                    self.tracker.update_at(&s.value, s.at)
+                // The unit's reading model first: the tracker works on geometric lengths. A
+                // reading the model cannot invert is refused as the tracker would refuse it.
+                let lengths = match &self.config.ptm_calibration {
+                    None => Ok(s.value),
+                    Some(cal) => cal.reading.lengths(&s.value),
                 };
+                let result = lengths.and_then(|l| {
+                    if registering {
+                        self.tracker.register_at(&l, s.at)
+                    } else {
+                        self.tracker.update_at(&l, s.at)
+                    }
+                });
                 match result {
                     Ok(est) => {
                         pose = Some(est.pose);

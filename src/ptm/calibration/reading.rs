@@ -2,6 +2,13 @@
 //! c (d − m)², and its closed-form inverse, the geometric lengths the tracker needs.
 
 use super::{CalibrationError, STRINGS};
+use crate::ptm::PtmError;
+
+/// Why a reading could not be inverted: the string, and the raw reading (mm).
+enum Refusal {
+    NonFinite(u8),
+    NotInvertible(u8, f32),
+}
 use crate::num::Real;
 use crate::num::{lit, to_f32};
 
@@ -107,16 +114,44 @@ impl<T: Real> ReadingModel<T> {
     /// assert!(m.correct(&[-1.0; 6]).is_err());
     /// ```
     pub fn correct(&self, raw: &[T; STRINGS]) -> Result<[T; STRINGS], CalibrationError> {
+        self.invert(raw).map_err(|e| match e {
+            Refusal::NonFinite(string) => CalibrationError::NonFiniteReading { string },
+            Refusal::NotInvertible(string, raw_mm) => {
+                CalibrationError::NotInvertible { string, raw_mm }
+            }
+        })
+    }
+
+    /// [`ReadingModel::correct`] as the tracker refuses lengths: a non-finite reading is
+    /// [`PtmError::NonFiniteLength`] (F2), one the model cannot invert
+    /// [`PtmError::OutOfSensorRange`] (F3) with the raw reading. What the controller's tick
+    /// calls before the tracker.
+    ///
+    /// ```
+    /// use endoctl::ptm::{PtmError, calibration::ReadingModel};
+    /// let m = ReadingModel::<f64>::identity();
+    /// assert_eq!(m.lengths(&[50.0; 6]), Ok([50.0; 6]));
+    /// let mut bad = [50.0; 6];
+    /// bad[4] = f64::NAN;
+    /// assert_eq!(m.lengths(&bad), Err(PtmError::NonFiniteLength { string: 4 }));
+    /// ```
+    pub fn lengths(&self, raw: &[T; STRINGS]) -> Result<[T; STRINGS], PtmError> {
+        self.invert(raw).map_err(|e| match e {
+            Refusal::NonFinite(string) => PtmError::NonFiniteLength { string },
+            Refusal::NotInvertible(string, length_mm) => {
+                PtmError::OutOfSensorRange { string, length_mm }
+            }
+        })
+    }
+
+    fn invert(&self, raw: &[T; STRINGS]) -> Result<[T; STRINGS], Refusal> {
         let mut out = [T::zero(); STRINGS];
         for (i, (d, r)) in out.iter_mut().zip(raw).enumerate() {
             let string = i as u8;
             if !r.is_finite() {
-                return Err(CalibrationError::NonFiniteReading { string });
+                return Err(Refusal::NonFinite(string));
             }
-            let refuse = CalibrationError::NotInvertible {
-                string,
-                raw_mm: to_f32(*r),
-            };
+            let refuse = Refusal::NotInvertible(string, to_f32(*r));
             let (o, g, c, m) = self.string(i);
             // c e² + g e − rhs = 0 with e = d − m.
             let rhs = *r - o - g * m;

@@ -26,11 +26,12 @@ use endoctl_host::twin::{TwinOptions, run};
 fn record_to(
     record: Option<PathBuf>,
     config: &std::path::Path,
+    station: &StationConfig,
 ) -> Result<Option<RecordTo>, String> {
     record
         .map(|p| {
             std::fs::read_to_string(config)
-                .map(|t| RecordTo::new(p, &t))
+                .map(|t| RecordTo::new(p, &t).with_files_of(station))
                 .map_err(|e| format!("{}: {e}", config.display()))
         })
         .transpose()
@@ -199,8 +200,15 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             };
-            let record = record.map(|p| RecordTo::new(p, &text));
-            let config = StationConfig::from_toml_str(&text);
+            // A station file given by path reads the files it names relative to its folder.
+            let config = match &config {
+                Some(p) => StationConfig::load(p),
+                None => StationConfig::from_toml_str(&text),
+            };
+            let record = match &config {
+                Ok(c) => record.map(|p| RecordTo::new(p, &text).with_files_of(c)),
+                Err(_) => None,
+            };
             let config = match config {
                 Ok(c) => c,
                 Err(e) => {
@@ -250,7 +258,7 @@ fn main() -> ExitCode {
             monitor,
             record,
         } => match StationConfig::load(&config) {
-            Ok(c) => match record_to(record, &config).and_then(|r| {
+            Ok(c) => match record_to(record, &config, &c).and_then(|r| {
                 endoctl_host::launch::run_station_with(
                     &c,
                     std::io::stdin().lock().lines(),

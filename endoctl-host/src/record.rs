@@ -27,6 +27,9 @@ pub struct RecordTo {
     pub path: PathBuf,
     /// The station file's TOML text (stored as the recording's configuration).
     pub station_toml: String,
+    /// The files the station file names, as (path as written there, text): stored beside it,
+    /// so that replay rebuilds the same controller ([`RecordTo::with_files_of`]).
+    pub files: Vec<(String, String)>,
 }
 
 impl RecordTo {
@@ -40,7 +43,25 @@ impl RecordTo {
         Self {
             path: path.into(),
             station_toml: station_toml.into(),
+            files: Vec::new(),
         }
+    }
+
+    /// With the files `station` was built from besides its text (the PTM unit's calibration
+    /// file of `[ptm] unit_calibration`).
+    ///
+    /// ```
+    /// use endoctl_host::config::{StationConfig, TWIN_TOML};
+    /// let r = endoctl_host::record::RecordTo::new("run.mcap", TWIN_TOML)
+    ///     .with_files_of(&StationConfig::twin()?);
+    /// assert!(r.files.is_empty()); // the twin's station names no calibration file
+    /// # Ok::<(), endoctl_host::config::ConfigError>(())
+    /// ```
+    pub fn with_files_of(mut self, station: &crate::config::StationConfig) -> Self {
+        if let Some(c) = &station.ptm_unit_calibration {
+            self.files.push((c.path.clone(), c.text.clone()));
+        }
+        self
     }
 
     /// Creates the file, starts the recorder and returns the control thread's end of its queue.
@@ -56,7 +77,8 @@ impl RecordTo {
         let (tx, rx) = bounded(capacity).map_err(|_| RecordError::Capacity {
             requested: capacity,
         })?;
-        let config = RecordConfig::new(FORMAT_STATION_TOML, &self.station_toml);
+        let mut config = RecordConfig::new(FORMAT_STATION_TOML, &self.station_toml);
+        config.files.clone_from(&self.files);
         let recorder = Recorder::start(&self.path, &config, Queue(rx), RECORD_POLL)?;
         Ok((tx, recorder))
     }

@@ -99,7 +99,9 @@ pub fn surgery_config(text: &str) -> Result<ControllerConfig<f64>, ReplayError> 
 /// The controller configuration a recording was made with.
 pub fn controller_config(rec: &Recording) -> Result<ControllerConfig<f64>, ReplayError> {
     match rec.config.format.as_str() {
-        FORMAT_STATION_TOML => StationConfig::from_toml_str(&rec.config.text)
+        FORMAT_STATION_TOML => StationConfig::from_toml_str_with(&rec.config.text, &|name| {
+            rec.config.file(name).map(str::to_owned)
+        })
             .map(|c| c.controller)
             .map_err(ReplayError::Station),
         FORMAT_SURGERY => surgery_config(&rec.config.text),

@@ -94,8 +94,11 @@ if (!config || !run) fail(`metadata records ${[...metadata.keys()]}`);
 for (const key of ["format", "config", "config_sha256", "endoctl_version"]) {
   if (!config.get(key)) fail(`endoctl.config has no ${key}`);
 }
-if (attachments.length !== 1 || new TextDecoder().decode(attachments[0].data) !== config.get("config")) {
-  fail("the config attachment");
+const byName = new Map(attachments.map((a) => [a.name, new TextDecoder().decode(a.data)]));
+if (byName.get("config") !== config.get("config")) fail("the config attachment");
+const named = [...config.keys()].filter((k) => k.startsWith("file:")).map((k) => k.slice(5));
+if (byName.size !== named.length + 1 || !named.every((n) => byName.has(n))) {
+  fail(`attachments ${[...byName.keys()]}, files named ${named}`);
 }
 console.log(`ok: metadata endoctl.config (format ${config.get("format")}), endoctl.run, config attachment`);
 

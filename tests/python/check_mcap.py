@@ -102,10 +102,16 @@ def main():
             f"ok: metadata endoctl.config (format {config['format']}, endoctl "
             f"{config['endoctl_version']}, sha256 {digest[:12]}...), endoctl.run {run}"
         )
-        attachments = list(reader.iter_attachments())
-        if [a.name for a in attachments] != ["config"] or attachments[0].data.decode() != config["config"]:
+        attachments = {a.name: a.data.decode() for a in reader.iter_attachments()}
+        if attachments.get("config") != config["config"]:
             fail("the config attachment")
-        print("ok: config attachment")
+        named = {k[len("file:"):]: v for k, v in config.items() if k.startswith("file:")}
+        if set(attachments) - {"config"} != set(named):
+            fail(f"attachments {sorted(attachments)}, files named {sorted(named)}")
+        for name, digest in named.items():
+            if hashlib.sha256(attachments[name].encode()).hexdigest() != digest:
+                fail(f"attachment {name} does not match its SHA-256")
+        print(f"ok: config attachment, files {sorted(named)}")
 
         ticks = 0
         counts = {t: 0 for t in CHANNELS}

@@ -18,7 +18,7 @@ use super::file::{
     Arr, RawController, RawFrames, RawFt, RawPose, RawPtm, RawStation, RawStationParams,
     RawWorkflow,
 };
-use super::station::{StationConfig, StationParams};
+use super::station::{CalibrationText, StationConfig, StationParams};
 use super::validate::{At, MS, S, US};
 use super::{devices, files, library};
 
@@ -26,7 +26,10 @@ use super::{devices, files, library};
 pub const DEFAULT_TELEMETRY_CAPACITY: usize = 4096;
 
 /// Builds and validates the station.
-pub(crate) fn build(raw: RawStation) -> Result<StationConfig, ConfigError> {
+/// Reads a file the station file names (by the path written there): its text, or the error.
+pub(crate) type Resolve<'a> = &'a dyn Fn(&str) -> Result<String, ConfigError>;
+
+pub(crate) fn build(raw: RawStation, resolve: Resolve<'_>) -> Result<StationConfig, ConfigError> {
     let station = station(&raw.station)?;
     let period_us = station.period.as_micros();
     let geometry = geometry(&raw.ptm)?;
@@ -38,6 +41,7 @@ pub(crate) fn build(raw: RawStation) -> Result<StationConfig, ConfigError> {
     c.period = station.period;
     c.hybrid.tick_hz = u32::try_from(1_000_000 / period_us).unwrap_or(u32::MAX);
     tracker(&raw.ptm, &mut c.tracker)?;
+    let ptm_unit_calibration = ptm_unit(&raw.ptm, &mut c, resolve)?;
     ft_limits(&raw.ft, &mut c)?;
     controller(&raw.controller, &mut c)?;
     workflow(&raw.workflow, &mut c)?;
@@ -61,6 +65,7 @@ pub(crate) fn build(raw: RawStation) -> Result<StationConfig, ConfigError> {
         ));
     }
     Ok(StationConfig {
+        ptm_unit_calibration,
         strings: strings(&raw.ptm)?,
         files: files::files(&raw.workflow)?,
         robot,
@@ -216,6 +221,42 @@ fn tracker(raw: &RawPtm, t: &mut TrackerConfig<f64>) -> Result<(), ConfigError> 
         t.predict = p;
     }
     t.validate().map_err(library::ptm)
+}
+
+/// `[ptm] unit_serial` and `unit_calibration`: the mounted unit and its calibration file, whose
+/// geometry replaces the preset's and whose reading model the controller applies; a
+/// calibration made for another unit is refused (the controller's F14 check).
+fn ptm_unit(
+    raw: &RawPtm,
+    c: &mut ControllerConfig<f64>,
+    resolve: Resolve<'_>,
+) -> Result<Option<CalibrationText>, ConfigError> {
+    let at = At("ptm");
+    let serial = match raw.unit_serial {
+        None => None,
+        Some(s) => Some(at.count("unit_serial", s, 0, i64::from(u32::MAX))? as u32),
+    };
+    c.ptm_unit_serial = serial;
+    let Some(path) = &raw.unit_calibration else {
+        return Ok(None);
+    };
+    let Some(serial) = serial else {
+        return Err(at.err(
+            "unit_serial",
+            Problem::Choice {
+                expected: "the mounted unit's serial number with a unit_calibration",
+            },
+        ));
+    };
+    let text = resolve(path)?;
+    let cal = endoctl::host::ptm_calibration_file::from_toml(&text)
+        .map_err(|e| at.err("unit_calibration", Problem::Library(format!("{path}: {e}"))))?;
+    c.with_ptm_calibration(serial, cal)
+        .map_err(|e| at.err("unit_calibration", Problem::Library(format!("{path}: {e}"))))?;
+    Ok(Some(CalibrationText {
+        path: path.clone(),
+        text,
+    }))
 }
 
 fn strings(raw: &RawPtm) -> Result<Option<StringPotConfig<f64>>, ConfigError> {

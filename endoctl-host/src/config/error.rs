@@ -216,7 +216,7 @@ impl fmt::Display for Problem {
 #[derive(Debug)]
 #[non_exhaustive]
 pub enum ConfigError {
-    /// The file cannot be read.
+    /// The station file, or a file it names, cannot be read.
     Io {
         /// The path given.
         path: PathBuf,
@@ -273,7 +273,7 @@ impl fmt::Display for ConfigError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::Io { path, source } => {
-                write!(f, "cannot read station file {}: {source}", path.display())
+                write!(f, "cannot read {}: {source}", path.display())
             }
             Self::Syntax {
                 line,

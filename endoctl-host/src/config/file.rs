@@ -62,6 +62,8 @@ pub(crate) struct RawPtm {
     #[serde(default)]
     pub tracker: RawTracker,
     pub calibration: Option<RawStringCalibration>,
+    pub unit_serial: Option<i64>,
+    pub unit_calibration: Option<String>,
 }
 
 /// `[ptm.tracker]`.

@@ -65,11 +65,34 @@ impl StationConfig {
     /// # Ok::<(), endoctl_host::config::ConfigError>(())
     /// ```
     pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
-        build(parse(text)?)
+        // Files it names are read relative to the working directory.
+        build(parse(text)?, &|name| read(Path::new(name)))
     }
 
-    /// Reads, parses and validates the station file at `path`; an unreadable file is
-    /// [`ConfigError::Io`] naming the path.
+    /// [`from_toml_str`](Self::from_toml_str) with the files the station file names
+    /// (`[ptm] unit_calibration`) read by `file` (the path as written → its text, `None` if
+    /// there is no such file): what replay does with the files a recording carries.
+    ///
+    /// ```
+    /// use endoctl_host::config::{StationConfig, TWIN_TOML};
+    /// let text = TWIN_TOML.replace("[ptm]\n", "[ptm]\nunit_serial = 7\nunit_calibration = \"cal.toml\"\n");
+    /// let e = StationConfig::from_toml_str_with(&text, &|_| None).unwrap_err();
+    /// assert!(e.to_string().contains("cal.toml"), "{e}");
+    /// ```
+    pub fn from_toml_str_with(
+        text: &str,
+        file: &dyn Fn(&str) -> Option<String>,
+    ) -> Result<Self, ConfigError> {
+        build(parse(text)?, &|name| {
+            file(name).ok_or_else(|| ConfigError::Io {
+                path: name.into(),
+                source: std::io::Error::from(std::io::ErrorKind::NotFound),
+            })
+        })
+    }
+
+    /// Reads, parses and validates the station file at `path` (the files it names are read
+    /// relative to its folder); an unreadable file is [`ConfigError::Io`] naming the path.
     ///
     /// ```
     /// use endoctl_host::config::{ConfigError, StationConfig};
@@ -79,10 +102,16 @@ impl StationConfig {
     /// ```
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ConfigError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_toml_str(&text)
+        let text = read(path)?;
+        // Files it names are read relative to the station file's folder.
+        let folder = path.parent().unwrap_or(Path::new(""));
+        build(parse(&text)?, &|name| read(&folder.join(name)))
     }
+}
+
+fn read(path: &Path) -> Result<String, ConfigError> {
+    std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }

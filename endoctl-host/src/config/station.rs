@@ -24,6 +24,10 @@ pub struct StationConfig {
     /// `[ptm.calibration]`: counts → mm of the six string potentiometers, when the station
     /// reads raw ADC codes; `None` when the acquisition board reports calibrated lengths.
     pub strings: Option<StringPotConfig<f64>>,
+    /// `[ptm] unit_calibration`: the mounted PTM unit's calibration file as the station file
+    /// names it and its text (its content is in `controller`: the unit's serial, the calibrated
+    /// geometry and reading model; the text is kept for recordings). `None` without one.
+    pub ptm_unit_calibration: Option<CalibrationText>,
     /// `[workflow] files`: the files of the procedure, in order (at least one).
     pub files: Vec<StationFile>,
     /// `[devices.robot]`.
@@ -32,6 +36,15 @@ pub struct StationConfig {
     pub ft: FtDevice,
     /// `[devices.board]`.
     pub board: BoardDevice,
+}
+
+/// A file the station file names, with its text.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct CalibrationText {
+    /// The path as written in the station file (relative to the station file's folder).
+    pub path: String,
+    /// The file's text.
+    pub text: String,
 }
 
 /// `[station]`: the loop's own settings.

@@ -9,7 +9,7 @@ use super::tick::key;
 
 use super::schema::{CONFIG_METADATA, TICK_TOPIC};
 use super::tick::inputs_from_json;
-use super::writer::{RecordConfig, RecordError};
+use super::writer::{RecordConfig, RecordError, sha256_hex};
 use crate::Inputs;
 
 /// One `/tick` message read back: the inputs decoded, the outputs as written (compare them
@@ -62,13 +62,28 @@ pub fn read(bytes: &[u8]) -> Result<Recording, RecordError> {
         key: CONFIG_METADATA,
     })?;
     let get = |key: &'static str| meta.get(key).cloned().ok_or(RecordError::Metadata { key });
-    let config = RecordConfig {
-        format: get("format")?,
-        text: get("config")?,
-    };
+    let mut config = RecordConfig::new(&get("format")?, &get("config")?);
     let config_sha256 = get("config_sha256")?;
     if config.sha256_hex() != config_sha256 {
         return Err(RecordError::ConfigHash);
+    }
+    // The files the configuration names: the attachments listed as `file:NAME`, each checked
+    // against its hash.
+    for index in &summary.attachment_indexes {
+        let Some(hash) = meta.get(&format!("file:{}", index.name)) else {
+            continue;
+        };
+        let a = mcap::read::attachment(bytes, index)?;
+        let text = core::str::from_utf8(&a.data).map_err(|_| RecordError::ConfigHash)?;
+        if sha256_hex(text) != *hash {
+            return Err(RecordError::ConfigHash);
+        }
+        config.files.push((index.name.clone(), text.to_owned()));
+    }
+    if meta.keys().filter(|k| k.starts_with("file:")).count() != config.files.len() {
+        return Err(RecordError::Metadata {
+            key: "file: (an attachment listed is missing)",
+        });
     }
     let mut ticks = Vec::new();
     for m in MessageStream::new(bytes)? {

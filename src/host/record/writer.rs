@@ -34,6 +34,10 @@ pub struct RecordConfig {
     pub format: String,
     /// The configuration text.
     pub text: String,
+    /// Files the configuration names, as (the name it gives them, their text): e.g. the PTM
+    /// unit's calibration file of a station file. Each is an attachment of that name, with its
+    /// SHA-256 in the `endoctl.config` metadata under `file:NAME`.
+    pub files: Vec<(String, String)>,
 }
 
 impl RecordConfig {
@@ -47,16 +51,42 @@ impl RecordConfig {
         Self {
             format: format.into(),
             text: text.into(),
+            files: Vec::new(),
         }
+    }
+
+    /// With a file the configuration names (`name` as the configuration writes it).
+    ///
+    /// ```
+    /// let c = endoctl::host::record::RecordConfig::new("station-toml", "[ptm]\n")
+    ///     .with_file("ptm-1042.toml", "[unit]\n");
+    /// assert_eq!(c.file("ptm-1042.toml"), Some("[unit]\n"));
+    /// ```
+    pub fn with_file(mut self, name: &str, text: &str) -> Self {
+        self.files.push((name.into(), text.into()));
+        self
+    }
+
+    /// The text of the named file, if the configuration carries it.
+    pub fn file(&self, name: &str) -> Option<&str> {
+        self.files
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, t)| t.as_str())
     }
 
     /// The SHA-256 of the text, lower-case hex.
     pub fn sha256_hex(&self) -> String {
-        Sha256::digest(self.text.as_bytes())
-            .iter()
-            .map(|b| format!("{b:02x}"))
-            .collect()
+        sha256_hex(&self.text)
     }
+}
+
+/// The SHA-256 of `text`, lower-case hex.
+pub(crate) fn sha256_hex(text: &str) -> String {
+    Sha256::digest(text.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 /// Why a recording could not be written or read. Small and `Copy`: the OS's error kind, the
@@ -247,6 +277,9 @@ impl RecordWriter {
             "endoctl_version".to_string(),
             env!("CARGO_PKG_VERSION").to_string(),
         );
+        for (name, text) in &config.files {
+            meta.insert(format!("file:{name}"), sha256_hex(text));
+        }
         mcap.write_metadata(&Metadata {
             name: CONFIG_METADATA.into(),
             metadata: meta,
@@ -264,6 +297,16 @@ impl RecordWriter {
             data: std::borrow::Cow::Borrowed(config.text.as_bytes()),
         })
         .map_err(RecordError::from)?;
+        for (name, text) in &config.files {
+            mcap.attach(&mcap::Attachment {
+                log_time: 0,
+                create_time: 0,
+                name: name.clone(),
+                media_type: "application/toml".into(),
+                data: std::borrow::Cow::Borrowed(text.as_bytes()),
+            })
+            .map_err(RecordError::from)?;
+        }
         Ok(Self {
             mcap,
             channels,

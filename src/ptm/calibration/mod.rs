@@ -94,9 +94,9 @@ mod gauge;
 mod lm;
 mod observability;
 mod reading;
-mod unit;
 #[cfg(test)]
 mod tests;
+mod unit;
 
 use nalgebra::{Isometry3, Vector3};
 

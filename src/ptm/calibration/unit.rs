@@ -30,7 +30,8 @@ impl CalibrationDate {
         if year < 2000 || year > 9999 || month < 1 || month > 12 || day < 1 {
             return None;
         }
-        let leap = (year % 4 == 0 && year % 100 != 0) || year % 400 == 0;
+        let leap =
+            (year.is_multiple_of(4) && !year.is_multiple_of(100)) || year.is_multiple_of(400);
         let days = match month {
             2 if leap => 29,
             2 => 28,

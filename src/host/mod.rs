@@ -9,6 +9,7 @@
 //! - [`meca500_sim`]: a Meca500 R3 protocol simulator server that Mecademic's client accepts.
 //! - [`sim`]: the closed-loop simulation (the real controller against a simulated plant).
 //! - [`ptm_design`]: the PTM design tools (anchor search, Monte Carlo, workspace, interference).
+//! - [`ptm_calibration_file`]: a PTM unit's calibration file (TOML).
 //! - [`rng`]: the one random-number family (seeded ChaCha8 streams).
 //! - [`arm`]: the one simulated Meca500 arm (joint integration, limits and stop margin, a seizing
 //!   joint) that the protocol simulator and the plant both move.
@@ -16,6 +17,7 @@
 pub mod arm;
 pub mod drivers;
 pub mod meca500_sim;
+pub mod ptm_calibration_file;
 pub mod ptm_design;
 pub mod record;
 pub mod rng;

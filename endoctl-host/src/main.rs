@@ -280,8 +280,15 @@ fn main() -> ExitCode {
         },
         Cmd::Check { config } => match StationConfig::load(&config) {
             Ok(c) => {
+                let ptm = match &c.controller.ptm_calibration {
+                    Some(cal) => format!(
+                        "PTM unit {} calibrated {} ({} poses, residual {:.4} mm)",
+                        cal.serial, cal.date, cal.poses, cal.residual_mm
+                    ),
+                    None => "PTM nominal geometry".into(),
+                };
                 println!(
-                    "{}: valid ({} Hz, robot {}, board {}, {} files)",
+                    "{}: valid ({} Hz, robot {}, board {}, {} files, {ptm})",
                     config.display(),
                     1_000_000 / c.station.period.as_micros().max(1),
                     c.robot.addr,

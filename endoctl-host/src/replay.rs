@@ -102,8 +102,8 @@ pub fn controller_config(rec: &Recording) -> Result<ControllerConfig<f64>, Repla
         FORMAT_STATION_TOML => StationConfig::from_toml_str_with(&rec.config.text, &|name| {
             rec.config.file(name).map(str::to_owned)
         })
-            .map(|c| c.controller)
-            .map_err(ReplayError::Station),
+        .map(|c| c.controller)
+        .map_err(ReplayError::Station),
         FORMAT_SURGERY => surgery_config(&rec.config.text),
         _ => Err(ReplayError::UnknownFormat),
     }

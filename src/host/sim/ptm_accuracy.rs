@@ -10,7 +10,8 @@
 //! raw test; a calibration's inverse model later), and the tracker, which solves with
 //! `tracker_geometry` (the NOMINAL Table I geometry for the paper's test), estimates ᴮT_A(k).
 //!
-//! Registration is what the bench can do: at the first sample the tracker is registered
+//! Registration is what the bench can do: the robot holds the first pose while
+//! [`REGISTRATION_SAMPLES`] readings are taken, the tracker is registered on their mean
 //! ([`Tracker::register`]) and the jig is taken as ᴿT_A_est = ᴿT_B(0) · ᴮT_A_ptm(0). From then
 //! on the PTM-derived robot pose is ᴿT_B_ptm(k) = ᴿT_A_est · ᴮT_A_ptm(k)⁻¹ and it is compared
 //! with the encoders' ᴿT_B(k):
@@ -265,10 +266,14 @@ pub struct AccuracyReport {
     pub refused: usize,
 }
 
+/// Readings at the start pose whose mean the bench registers on (0.5 s at 500 Hz, the robot at
+/// rest).
+pub const REGISTRATION_SAMPLES: usize = 250;
+
 /// Runs the bench test of the module docs: `unit` read along `trajectory` (noise from `noise`,
 /// six normals per sample), each reading quantised to the 20-bit step of [`PtmSensorConfig`]
 /// and passed through `correct`, tracked with `tracker_geometry` and the default
-/// [`TrackerConfig`], registered at the first sample. An error only if the registration
+/// [`TrackerConfig`], registered on the mean of [`REGISTRATION_SAMPLES`] readings at the first pose. An error only if the registration
 /// solve fails (or the trajectory is empty).
 ///
 /// ```
@@ -308,7 +313,15 @@ pub fn accuracy(
             field: "trajectory",
         });
     };
-    let registered = tracker.register(&measure(first, noise))?;
+    // The bench holds the start pose for REGISTRATION_SAMPLES readings and registers on their
+    // mean: one noisy sample would make its noise a constant pose error of the whole run.
+    let mut mean = [0.0; STRINGS];
+    for _ in 0..REGISTRATION_SAMPLES {
+        for (m, l) in mean.iter_mut().zip(measure(first, noise)) {
+            *m += l / REGISTRATION_SAMPLES as f64;
+        }
+    }
+    let registered = tracker.register(&mean)?;
     let r_a_est = r_b0 * registered.pose;
     let mut sum_mm = [0.0; 3];
     let mut sum_deg = [0.0; 3];

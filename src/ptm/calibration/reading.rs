@@ -2,6 +2,8 @@
 //! c (d − m)², and its closed-form inverse, the geometric lengths the tracker needs.
 
 use super::{CalibrationError, STRINGS};
+use crate::num::Real;
+use crate::num::{lit, to_f32};
 use crate::ptm::PtmError;
 
 /// Why a reading could not be inverted: the string, and the raw reading (mm).
@@ -9,12 +11,10 @@ enum Refusal {
     NonFinite(u8),
     NotInvertible(u8, f32),
 }
-use crate::num::Real;
-use crate::num::{lit, to_f32};
 
 /// The reading model of the six potentiometers (module docs of
 /// [`calibration`](super)): per string an offset, a gain, a quadratic coefficient and its
-/// reference length. [`ReadingModel::IDENTITY`] reads the geometric length itself.
+/// reference length. [`ReadingModel::identity`] reads the geometric length itself.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct ReadingModel<T: Real> {

@@ -191,7 +191,7 @@ pub(crate) fn controller(e: LibError) -> ConfigError {
         LibError::Control(c) => control("controller", c),
         LibError::Workflow(w) => workflow(w),
         LibError::Kinematics(k) => kinematics(k),
-        LibError::PtmCalibrationUnit { .. } => lib("ptm", "calibration", e),
+        LibError::PtmCalibrationUnit { .. } => lib("ptm", "unit_calibration", e),
     }
 }
 

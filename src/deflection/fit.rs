@@ -28,6 +28,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::{DeflectionError, FileModel, compliance_raw};
+use crate::linalg::damping::{MAX_DAMPING, MIN_DAMPING, project, raise};
 use crate::num::Real;
 use crate::num::{lit, to_f32};
 
@@ -39,11 +40,6 @@ pub const MAX_DAMPING_TRIES: u32 = 32;
 /// work must stay bounded wherever it runs: at most 1,000 × ([`MAX_DAMPING_TRIES`] + 1) + 2 =
 /// 33,002 passes over the samples, 10 times the default cap (100).
 pub const MAX_FIT_ITERATIONS: u32 = 1_000;
-
-/// Damping cap: large enough to make any step negligible, small enough for `f32`.
-const MAX_DAMPING: f64 = 1e30;
-/// Damping floor after repeated successes (keeps μ a positive regularizer).
-const MIN_DAMPING: f64 = 1e-15;
 
 /// One identification measurement: a lateral force at a known uninserted length and the
 /// deflection it caused.
@@ -433,32 +429,6 @@ pub fn fit_with<T: Real>(
         max_residual_mm,
         iterations,
         converged,
-    })
-}
-
-/// μ × 10 up to the cap; `false` when already at the cap.
-fn raise<T: Real>(mu: &mut T) -> bool {
-    let cap = lit::<T>(MAX_DAMPING);
-    if *mu >= cap {
-        return false;
-    }
-    *mu *= lit(10.0);
-    if *mu > cap {
-        *mu = cap;
-    }
-    true
-}
-
-/// `p` clamped component-wise to [lo, hi] (all finite here).
-fn project<T: Real>(p: Vector3<T>, lo: &Vector3<T>, hi: &Vector3<T>) -> Vector3<T> {
-    p.zip_zip_map(lo, hi, |x, l, h| {
-        if x < l {
-            l
-        } else if x > h {
-            h
-        } else {
-            x
-        }
     })
 }
 

@@ -4,6 +4,7 @@
 use nalgebra::{Isometry3, SMatrix, SVector, SymmetricEigen, Vector3};
 
 use super::{CalibrationError, CalibrationOptions, CalibrationSample};
+use crate::linalg::damping::{MIN_DAMPING, project, raise};
 use crate::num::Real;
 use crate::num::{lit, to_f32};
 
@@ -17,10 +18,6 @@ pub(super) type Mat9<T> = SMatrix<T, PARAMS, PARAMS>;
 
 /// Largest number of damping increases (μ × 10) tried in one iteration.
 pub const MAX_DAMPING_TRIES: u32 = 32;
-/// Damping cap: large enough to make any step negligible, small enough for `f32`.
-const MAX_DAMPING: f64 = 1e30;
-/// Damping floor after repeated successes.
-const MIN_DAMPING: f64 = 1e-15;
 /// Bound of the symmetric eigenvalue iteration (9 × 9: converges in a few dozen sweeps).
 const EIGEN_ITERATIONS: usize = 200;
 
@@ -266,31 +263,5 @@ pub(super) fn fit_string<T: Real>(
         rss: cost,
         iterations,
         converged,
-    })
-}
-
-/// μ × 10 up to the cap; `false` when already at the cap.
-fn raise<T: Real>(mu: &mut T) -> bool {
-    let cap = lit::<T>(MAX_DAMPING);
-    if *mu >= cap {
-        return false;
-    }
-    *mu *= lit(10.0);
-    if *mu > cap {
-        *mu = cap;
-    }
-    true
-}
-
-/// `x` clamped component-wise to [lo, hi].
-fn project<T: Real>(x: Vec9<T>, lo: &Vec9<T>, hi: &Vec9<T>) -> Vec9<T> {
-    x.zip_zip_map(lo, hi, |v, l, h| {
-        if v < l {
-            l
-        } else if v > h {
-            h
-        } else {
-            v
-        }
     })
 }

@@ -70,7 +70,7 @@ pub fn read(bytes: &[u8]) -> Result<Recording, RecordError> {
     // The files the configuration names: the attachments listed as `file:NAME`, each checked
     // against its hash.
     for index in &summary.attachment_indexes {
-        let Some(hash) = meta.get(&format!("file:{}", index.name)) else {
+        let Some(hash) = meta.get(&std::format!("file:{}", index.name)) else {
             continue;
         };
         let a = mcap::read::attachment(bytes, index)?;

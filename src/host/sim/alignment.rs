@@ -66,6 +66,17 @@ pub struct AlignmentConfig {
     pub contact: ContactConfig,
     /// Ticks between trace samples (≥ 1). Default 25 (20 Hz).
     pub trace_every: u32,
+    /// Distance of the patient simulator's rotation pivot beyond the canal entrance along the
+    /// canal axis, mm (the Stewart platform's centre; [`Motion::table_v`]). Default 30 mm.
+    pub pivot_mm: f64,
+    /// Spin of the file during the test, rpm (> 0 forward). Default 0.
+    pub spin_rpm: f64,
+    /// Handpiece vibration: standard deviation of a lateral force on the file, per axis of {F}
+    /// and per tick, N (the motor and gear mesh run far above the loop's Nyquist rate, so the
+    /// sampled vibration is white). Default 0.
+    pub vibration_n: f64,
+    /// Where that force acts: distance below the origin of {F} along +z, mm. Default 0.
+    pub vibration_lever_mm: f64,
 }
 
 impl AlignmentConfig {
@@ -90,6 +101,10 @@ impl AlignmentConfig {
             ft: FtSensorConfig::default(),
             contact: ContactConfig::default(),
             trace_every: 25,
+            pivot_mm: 30.0,
+            spin_rpm: 0.0,
+            vibration_n: 0.0,
+            vibration_lever_mm: 0.0,
         }
     }
 }
@@ -146,6 +161,8 @@ pub struct AlignmentResult {
 /// ```
 pub fn run(config: &AlignmentConfig) -> Result<AlignmentResult, SimError> {
     let mut noise = Noise::new(config.seed);
+    // Its own stream: a run without vibration draws exactly what it drew before.
+    let mut vibration = Noise::stream(config.seed, 0x76_69_62);
     let geometry = Geometry::<f64>::posterior();
     let fr = frames();
     let mut spec = CanalSpec::training();
@@ -166,7 +183,7 @@ pub fn run(config: &AlignmentConfig) -> Result<AlignmentResult, SimError> {
     let file_model = FileModel::<f64>::protaper_s1();
     let file = PROTAPER[0];
     let mut arm = Arm::new(config.arm, Q0);
-    let motion = Motion::table_v(config.speed_mm_s);
+    let motion = Motion::table_v_pivot(config.speed_mm_s, config.pivot_mm);
     let g_base = Vector3::from(GRAVITY_BASE);
     let desired = Wrench::new(
         Vector3::new(0.0, 0.0, -config.insertion_force_n),
@@ -201,7 +218,16 @@ pub fn run(config: &AlignmentConfig) -> Result<AlignmentResult, SimError> {
                 / core::f64::consts::TAU
         });
         prev_p_f = Some(p_f);
-        let contact = canal.contact(&file, &p_f, twist_rpm);
+        canal.advance_spin(config.spin_rpm, DT);
+        let mut contact = canal.contact(&file, &p_f, config.spin_rpm + twist_rpm);
+        if config.vibration_n != 0.0 {
+            let f = Vector3::new(vibration.normal(), vibration.normal(), 0.0) * config.vibration_n;
+            let r = Vector3::new(0.0, 0.0, config.vibration_lever_mm);
+            contact.wrench = Wrench::new(
+                contact.wrench.force + f,
+                contact.wrench.torque + r.cross(&f),
+            );
+        }
         let r_gs = (g_f * fr.sensor_in_file).rotation;
         let raw = ft.read(
             &contact.wrench.to_frame(&fr.sensor_in_file.inverse()),

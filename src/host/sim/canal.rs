@@ -207,6 +207,11 @@ pub struct ContactConfig {
     pub debris_clear_s: f64,
     /// Debris clearing time while reversing (s). Default 0.25.
     pub debris_clear_reverse_s: f64,
+    /// Runout of the spinning file, mm: the file axis turns about the chuck's axis with an
+    /// eccentricity growing linearly from 0 at the origin of {F} to this value at the tip (a
+    /// slightly bent file or an off-centre chuck). Its phase follows the spin
+    /// ([`Canal::advance_spin`]). Default 0 (a true file).
+    pub runout_mm: f64,
 }
 
 impl Default for ContactConfig {
@@ -223,6 +228,7 @@ impl Default for ContactConfig {
             debris_per_mm3: 25.0,
             debris_clear_s: 8.0,
             debris_clear_reverse_s: 0.25,
+            runout_mm: 0.0,
         }
     }
 }
@@ -259,6 +265,8 @@ pub struct Canal {
     debris: f64,
     deepest_tip_mm: f64,
     last_axial_n: f64,
+    /// Spin angle of the file, rad (the runout's phase).
+    spin_rad: f64,
 }
 
 impl Canal {
@@ -292,6 +300,7 @@ impl Canal {
             debris: 0.0,
             deepest_tip_mm: 0.0,
             last_axial_n: 0.0,
+            spin_rad: 0.0,
         }
     }
 
@@ -358,6 +367,27 @@ impl Canal {
         }
         let k = self.params.wall_stiffness * CELL_MM;
         (load * k, slope * k, torque * k)
+    }
+
+    /// Turns the file by `rpm` (rev/min, + clockwise seen from the handpiece) for `dt_s`
+    /// seconds: the phase of the runout ([`ContactConfig::runout_mm`]).
+    ///
+    /// ```
+    /// use endoctl::host::{rng::Noise, sim::canal::{Canal, CanalSpec, ContactConfig}};
+    /// let mut c = Canal::new(CanalSpec::training(), ContactConfig::default(), &mut Noise::new(1));
+    /// c.advance_spin(150.0, 0.2); // half a turn
+    /// assert!((c.spin_rad() - core::f64::consts::PI).abs() < 1e-12);
+    /// ```
+    pub fn advance_spin(&mut self, rpm: f64, dt_s: f64) {
+        if rpm.is_finite() && dt_s.is_finite() {
+            self.spin_rad = (self.spin_rad + rpm / 60.0 * core::f64::consts::TAU * dt_s)
+                % core::f64::consts::TAU;
+        }
+    }
+
+    /// Spin angle of the file, rad in (−2π, 2π).
+    pub fn spin_rad(&self) -> f64 {
+        self.spin_rad
     }
 
     /// The contact for the file pose `file_in_canal` = ᴾT_F and its spin relative to the canal
@@ -452,7 +482,12 @@ impl Canal {
             }
             if s > 0.0 {
                 let l = (s - root.z) / axis.z;
-                let q = root + axis * l;
+                let mut q = root + axis * l;
+                if p.runout_mm != 0.0 {
+                    let r = p.runout_mm * (l / FILE_TIP_MM).clamp(0.0, 1.0);
+                    let (sin, cos) = self.spin_rad.sin_cos();
+                    q += file_in_canal.rotation * Vector3::new(r * cos, r * sin, 0.0);
+                }
                 let ex = q.x - self.centerline_x_mm(s);
                 let ey = q.y;
                 let e = (ex * ex + ey * ey).sqrt();

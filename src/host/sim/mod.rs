@@ -58,6 +58,7 @@
 
 pub mod alignment;
 pub mod arm;
+pub mod bench;
 pub mod campaign;
 pub mod canal;
 pub mod dentist;

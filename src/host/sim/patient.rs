@@ -98,12 +98,23 @@ impl Motion {
     /// Table V's circle at mean speed `speed_mm_s`: radius 20 mm, depth 20 mm, 5° rotations about
     /// a pivot 30 mm beyond the entrance along the canal axis.
     pub fn table_v(speed_mm_s: f64) -> Self {
+        Self::table_v_pivot(speed_mm_s, 30.0)
+    }
+
+    /// [`Motion::table_v`] with its rotation pivot `pivot_mm` beyond the entrance along the canal
+    /// axis (the paper does not give the Stewart platform's centre).
+    ///
+    /// ```
+    /// use endoctl::host::sim::patient::Motion;
+    /// assert_eq!(Motion::table_v_pivot(2.5, 30.0), Motion::table_v(2.5));
+    /// ```
+    pub fn table_v_pivot(speed_mm_s: f64, pivot_mm: f64) -> Self {
         Self::SlantedCircle {
             radius_mm: 20.0,
             depth_mm: 20.0,
             speed_mm_s,
             rotation_deg: 5.0,
-            pivot_mm: Vector3::new(0.0, 0.0, 30.0),
+            pivot_mm: Vector3::new(0.0, 0.0, pivot_mm),
         }
     }
 

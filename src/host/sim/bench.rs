@@ -1,0 +1,270 @@
+//! The Table V bench (std only): the plant constants of the alignment experiment that the
+//! simulation does not know from a data sheet, identified from the paper's variant (a) rows.
+//!
+//! # What is identified, and why from (a) only
+//! Variant (a) (admittance only, no PTM) is the one whose errors and forces are set by the plant
+//! alone: the file goes where the canal pushes it. Its twelve cells at three speeds (36 numbers,
+//! [`TABLE_V_PAPER`]) are the data; (b) and (c) are then run untouched as predictions. The
+//! controllers' own parameters (Table II) are never changed.
+//!
+//! | constant | symbol | what it is | bounds |
+//! |---|---|---|---|
+//! | [`BenchParams::lateral_stiffness`] | k_l | wall spring per mm of canal, N/mm per mm | 0.5–40 |
+//! | [`BenchParams::mount_compliance_mm_per_n`] | c_m | handpiece, holder and tooth mount, mm/N | 0.1–30 |
+//! | [`BenchParams::axial_compliance_mm_per_n`] | c_ax | chuck and file along the axis, mm/N | 0.05–5 |
+//! | [`BenchParams::runout_mm`] | r | eccentricity of the spinning file at its tip, mm | 0–1 |
+//! | [`BenchParams::cutting_torque`] | μ_c | torque per unit wall load while spinning | 0.5–10 |
+//! | [`BenchParams::pivot_mm`] | — | the Stewart platform's rotation centre beyond the entrance, mm | 0–120 |
+//! | [`BenchParams::vibration_n`] | σ_v | handpiece vibration on the file, per lateral axis and tick, N | 0–0.6 |
+//! | [`BenchParams::vibration_lever_mm`] | l_v | where it acts below the origin of {F}, mm | 0–30 |
+//!
+//! Assumed, not identified: the file spins at the workflow's cleaning speed, 150 rpm
+//! ([`BenchParams::spin_rpm`]; the paper says the file was "statically inserted" and does not say
+//! whether it turned), and the robot's command latency stays at one tick (2 ms): 1 and 15 ticks
+//! gave (a) cells within 2 % of each other, so the data cannot identify it.
+//!
+//! # What the data say before any fit
+//! In (a) the file moves only at the admittance's velocity, ṗ = (k_a/b_a)(ξ_d − ξ_s) = 20 mm/s
+//! per N laterally. Following a patient at v therefore takes a mean lateral force of about
+//! v/(20 mm/s per N) ≈ 0.08 N at 2.5 mm/s, whatever the canal is made of: no wall or mount
+//! constant moves the following force. The paper's 0.45 N at 2.5 mm/s, and its 0.23–0.27 N in
+//! (c), where the PD and not the force does the following, say that its F/T sensor saw a load
+//! that is not the following force. Two such loads are modelled, and the fit chooses:
+//! - the **runout** of a spinning file (a lateral force turning at the spin rate, 2.5 Hz at
+//!   150 rpm): inside the admittance's bandwidth, so in (a) the file yields to it and the sensor
+//!   sees little; the fit drives it to zero;
+//! - **handpiece vibration** (the motor and the contra-angle's gears run at hundreds of hertz,
+//!   far above the 500 Hz loop's Nyquist rate, so the sampled force is white): it loads every
+//!   variant alike, as the paper's (c) rows show, and, integrated by the admittance, makes the
+//!   file wander in (a) and the admittance offset wander in (c).
+//!
+//! The cost is the sum over the 36 cells of ln(sim/paper)², each cell the mean absolute value of
+//! the seeded run ([`super::alignment::run`]).
+
+use super::alignment::{AlignmentConfig, AlignmentResult, run};
+use super::surgery::SimError;
+use crate::control::Variant;
+
+/// Paper Table V means (`data/table_v.csv`): controller, speed (mm/s), then e_x, e_y, e_z (mm),
+/// e_φ, e_ψ, e_θ (deg), f_x, f_y, f_z (N), τ_x, τ_y, τ_z (mN·m).
+pub const TABLE_V_PAPER: [(char, f64, [f64; 12]); 9] = [
+    (
+        'a',
+        2.5,
+        [
+            2.3, 3.1, 0.8, 4.7, 3.5, 3.9, 0.45, 0.33, 0.22, 3.4, 2.9, 1.9,
+        ],
+    ),
+    (
+        'a',
+        2.0,
+        [
+            2.5, 2.8, 0.7, 4.4, 4.0, 3.9, 0.34, 0.23, 0.23, 2.7, 2.0, 2.2,
+        ],
+    ),
+    (
+        'a',
+        1.5,
+        [
+            2.3, 2.5, 0.6, 3.8, 4.5, 3.9, 0.28, 0.19, 0.22, 2.3, 2.4, 1.1,
+        ],
+    ),
+    (
+        'b',
+        2.5,
+        [
+            2.6, 2.5, 0.6, 3.8, 2.9, 4.1, 0.36, 0.23, 0.22, 1.8, 1.5, 2.7,
+        ],
+    ),
+    (
+        'b',
+        2.0,
+        [
+            2.7, 2.8, 0.6, 4.4, 3.1, 4.2, 0.28, 0.18, 0.22, 2.3, 1.5, 1.6,
+        ],
+    ),
+    (
+        'b',
+        1.5,
+        [
+            2.5, 2.9, 0.6, 4.2, 3.4, 4.3, 0.23, 0.15, 0.22, 2.1, 2.0, 1.3,
+        ],
+    ),
+    (
+        'c',
+        2.5,
+        [
+            0.6, 0.8, 0.5, 1.0, 1.2, 1.0, 0.27, 0.13, 0.21, 2.4, 2.5, 1.4,
+        ],
+    ),
+    (
+        'c',
+        2.0,
+        [
+            0.6, 0.5, 0.4, 0.7, 1.2, 0.8, 0.23, 0.13, 0.21, 2.2, 3.1, 1.0,
+        ],
+    ),
+    (
+        'c',
+        1.5,
+        [
+            0.5, 0.6, 0.3, 0.8, 0.7, 0.8, 0.23, 0.13, 0.21, 3.0, 1.8, 3.3,
+        ],
+    ),
+];
+
+/// The paper's mean cells of `controller` at `speed_mm_s`, if Table V has that row.
+///
+/// ```
+/// use endoctl::host::sim::bench::paper_cells;
+/// assert_eq!(paper_cells('c', 2.0).map(|c| c[0]), Some(0.6));
+/// assert!(paper_cells('d', 2.0).is_none());
+/// ```
+pub fn paper_cells(controller: char, speed_mm_s: f64) -> Option<[f64; 12]> {
+    TABLE_V_PAPER
+        .iter()
+        .find(|(c, s, _)| *c == controller && (s - speed_mm_s).abs() < 1e-9)
+        .map(|(_, _, v)| *v)
+}
+
+/// A run's twelve cells in Table V's order.
+pub fn cells(r: &AlignmentResult) -> [f64; 12] {
+    let [a, b, c] = r.e_mm;
+    let [d, e, f] = r.e_deg;
+    let [g, h, i] = r.f_n;
+    let [j, k, l] = r.tau_mnm;
+    [a, b, c, d, e, f, g, h, i, j, k, l]
+}
+
+/// The bench's plant constants (module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BenchParams {
+    /// Lateral wall stiffness k_l, N/mm per mm of canal.
+    pub lateral_stiffness: f64,
+    /// Lateral mount compliance c_m, mm/N.
+    pub mount_compliance_mm_per_n: f64,
+    /// Axial compliance of chuck and file c_ax, mm/N.
+    pub axial_compliance_mm_per_n: f64,
+    /// Runout of the spinning file at its tip, mm.
+    pub runout_mm: f64,
+    /// Cutting-torque coefficient μ_c.
+    pub cutting_torque: f64,
+    /// Rotation pivot of the patient simulator beyond the canal entrance, mm.
+    pub pivot_mm: f64,
+    /// Handpiece vibration σ per lateral axis, N ([`AlignmentConfig::vibration_n`]).
+    pub vibration_n: f64,
+    /// Where the vibration acts below the origin of {F}, mm.
+    pub vibration_lever_mm: f64,
+    /// Spin of the file, rpm (assumed, not identified).
+    pub spin_rpm: f64,
+}
+
+impl BenchParams {
+    /// The constants the simulation used before the identification (the soft plant):
+    /// [`ContactConfig::default`](super::canal::ContactConfig::default), pivot 30 mm, no spin.
+    ///
+    /// ```
+    /// use endoctl::host::sim::bench::BenchParams;
+    /// assert_eq!(BenchParams::soft().runout_mm, 0.0);
+    /// ```
+    pub fn soft() -> Self {
+        let c = super::canal::ContactConfig::default();
+        Self {
+            lateral_stiffness: c.lateral_stiffness,
+            mount_compliance_mm_per_n: c.mount_compliance_mm_per_n,
+            axial_compliance_mm_per_n: c.axial_compliance_mm_per_n,
+            runout_mm: c.runout_mm,
+            cutting_torque: c.cutting_torque,
+            pivot_mm: 30.0,
+            vibration_n: 0.0,
+            vibration_lever_mm: 0.0,
+            spin_rpm: 0.0,
+        }
+    }
+
+    /// The constants identified from Table V's (a) rows by `examples/table_v_identify.rs`
+    /// (seed 1, 250 Nelder–Mead iterations, 465 evaluations; Σ ln(sim/paper)² over the 36 (a)
+    /// cells 55.5 → 7.33), rounded as that example prints them. Three sit on a bound of the search
+    /// (k_l at 0.5, c_m at 30 mm/N, the pivot at 0 mm: docs/table-v-bench.md says what that
+    /// means); the runout is 3 µm, i.e. the fit does not want it.
+    ///
+    /// ```
+    /// use endoctl::host::sim::bench::BenchParams;
+    /// let b = BenchParams::identified();
+    /// assert!(b.vibration_n > 0.4 && b.mount_compliance_mm_per_n > 10.0);
+    /// ```
+    pub fn identified() -> Self {
+        Self {
+            lateral_stiffness: 0.5,
+            mount_compliance_mm_per_n: 30.0,
+            axial_compliance_mm_per_n: 0.052,
+            runout_mm: 0.003,
+            cutting_torque: 6.986,
+            pivot_mm: 0.0,
+            vibration_n: 0.496,
+            vibration_lever_mm: 7.0,
+            spin_rpm: 150.0,
+        }
+    }
+
+    /// Writes these constants into an alignment run's plant.
+    ///
+    /// ```
+    /// use endoctl::control::Variant;
+    /// use endoctl::host::sim::{alignment::AlignmentConfig, bench::BenchParams};
+    /// let mut c = AlignmentConfig::new(1, Variant::Hybrid, 2.5);
+    /// BenchParams::soft().apply(&mut c);
+    /// assert_eq!(c.pivot_mm, 30.0);
+    /// ```
+    pub fn apply(&self, c: &mut AlignmentConfig) {
+        c.contact.lateral_stiffness = self.lateral_stiffness;
+        c.contact.mount_compliance_mm_per_n = self.mount_compliance_mm_per_n;
+        c.contact.axial_compliance_mm_per_n = self.axial_compliance_mm_per_n;
+        c.contact.runout_mm = self.runout_mm;
+        c.contact.cutting_torque = self.cutting_torque;
+        c.pivot_mm = self.pivot_mm;
+        c.spin_rpm = self.spin_rpm;
+        c.vibration_n = self.vibration_n;
+        c.vibration_lever_mm = self.vibration_lever_mm;
+    }
+}
+
+/// One Table V cell of `variant` at `speed_mm_s` on the plant `bench`, `seconds` of motion (None:
+/// one full circle), seed `seed`.
+pub fn run_cell(
+    bench: &BenchParams,
+    variant: Variant,
+    speed_mm_s: f64,
+    seconds: Option<f64>,
+    seed: u64,
+) -> Result<AlignmentResult, SimError> {
+    let mut c = AlignmentConfig::new(seed, variant, speed_mm_s);
+    bench.apply(&mut c);
+    if let Some(s) = seconds {
+        c.duration_s = s;
+    }
+    run(&c)
+}
+
+/// The identification cost of `bench`: Σ ln(sim/paper)² over the (a) cells at 1.5, 2.0 and
+/// 2.5 mm/s (module docs). A cell of 0 or a failed run counts as a factor of e⁵.
+pub fn cost(bench: &BenchParams, seconds: Option<f64>, seed: u64) -> f64 {
+    let mut sum = 0.0;
+    for (label, speed, paper) in TABLE_V_PAPER.iter().filter(|(c, _, _)| *c == 'a') {
+        let Some(variant) = Variant::from_label(*label) else {
+            continue;
+        };
+        let sim = run_cell(bench, variant, *speed, seconds, seed).map(|r| cells(&r));
+        for (i, p) in paper.iter().enumerate() {
+            let term = match &sim {
+                Ok(s) => match s.get(i) {
+                    Some(v) if *v > 0.0 && v.is_finite() => (v / p).ln().powi(2),
+                    _ => 25.0,
+                },
+                Err(_) => 25.0,
+            };
+            sum += term;
+        }
+    }
+    sum
+}

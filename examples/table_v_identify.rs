@@ -43,6 +43,10 @@ struct Args {
     /// Seed of the simulation.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// No search: evaluate the library's `BenchParams::identified()` (the constants this
+    /// example found, as the library stores them).
+    #[arg(long)]
+    evaluate: bool,
 }
 
 /// Names, bounds and scale of the identified constants, in the order of the search vector.
@@ -226,14 +230,17 @@ fn main() -> Result<(), Box<dyn Error>> {
         };
         simplex.push(v);
     }
-    let solver = NelderMead::new(simplex).with_sd_tolerance(1e-4)?;
     let evaluations = std::sync::Arc::new(problem);
-    let res = Executor::new(Shared(evaluations.clone()), solver)
-        .configure(|s| s.max_iters(args.iterations))
-        .run()?;
-    let state = res.state();
-    let best_u = state.get_best_param().cloned().unwrap_or(u0);
-    let best = bench_of(&best_u, spin_rpm);
+    let best = if args.evaluate {
+        BenchParams::identified()
+    } else {
+        let solver = NelderMead::new(simplex).with_sd_tolerance(1e-4)?;
+        let res = Executor::new(Shared(evaluations.clone()), solver)
+            .configure(|s| s.max_iters(args.iterations))
+            .run()?;
+        let best_u = res.state().get_best_param().cloned().unwrap_or(u0);
+        bench_of(&best_u, spin_rpm)
+    };
     let cost_identified = cost(&best, args.seconds, args.seed);
     let evaluations = evaluations
         .evaluations

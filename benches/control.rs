@@ -146,6 +146,7 @@ fn hybrid<T: Real>(c: &mut Criterion, name: &str, every_tick: bool) {
                 wrench: &ws[k],
                 desired: &desired,
                 file: &file,
+                feedforward: None,
             };
             black_box(h.step(black_box(&input)).unwrap())
         })

@@ -1,19 +1,28 @@
 //! The paper's Table V from the simulation: the file statically inserted with 0.2 N while the
 //! patient simulator runs the slanted circle (r = 20 mm, depth 20 mm, 5° roll/pitch/yaw), for the
 //! three controllers (a) admittance only, (b) admittance + flexibility compensator, (c) hybrid
-//! position/force, at 2.5, 2.0 and 1.5 mm/s (`endoctl::host::sim::alignment`).
+//! position/force, and endoctl's (d) = (c) + the patient-velocity feed-forward
+//! (`docs/feedforward.md`), at 2.5, 2.0 and 1.5 mm/s (`endoctl::host::sim::alignment`), on the
+//! realistic plant: the strings belong to a built PTM unit (`host::sim::ptm_unit`, drawn from the
+//! seed).
 //!
 //! ```text
-//! cargo run --release --example alignment [-- --json] [--seed N] [--seconds S] [--plot PATH]
+//! cargo run --release --example alignment [-- --json] [--seed N] [--seconds S | --quick] [--plot PATH]
 //! cargo run --release --example alignment -- --help
 //! ```
 //!
-//! Each cell is the mean of the absolute value after the first 2 s of motion, over one full circle
-//! (or `--seconds`). The table prints the simulated value with the paper's mean beside it
-//! (`sim / paper`), as CSV on stdout. The paper's values are the means of `data/table_v.csv`, copied here as
-//! reference data. `--json`: one object per line with `controller`, `speed_mm_s`, `e_mm`,
-//! `e_deg`, `f_n`, `tau_mnm` (and the paper's values under `paper`). The plot (default
-//! `target/alignment.svg`) shows e_x and e_y over time for (a) and (c) at 2.5 mm/s.
+//! Rows: (a), (b), (c), (d) with the nominal PTM (`ptm` = `nominal`: the tracker uses Table I's
+//! geometry on the raw readings) and (c), (d) with the calibrated one (`calibrated`: the unit
+//! calibrated on the bench first, `docs/ptm-calibration.md`), at each speed. Each cell is the
+//! mean of the absolute value after the first 2 s of motion, over one full circle (or
+//! `--seconds`; `--quick` is 4 s). The table prints the simulated value with the paper's mean
+//! beside it (`sim / paper`; `-` where the paper has none: (d) and the calibrated PTM are not
+//! the paper's), as CSV on stdout, then the goals of (d). The paper's values are the means of
+//! `data/table_v.csv`, copied here as reference data. `--json`: one object per line with
+//! `controller`, `ptm`, `speed_mm_s`, `e_mm`, `e_deg`, `f_n`, `tau_mnm`,
+//! `max_lateral_error_mm`, `refused_ticks` and the paper's values under `paper` (`null` for (d)
+//! and the calibrated rows). The plot (default `target/alignment.svg`) shows e_x and e_y over
+//! time for (a) and (c) at 2.5 mm/s with the nominal PTM.
 
 // Fixed-size arrays indexed by constant positions; a host tool, not library code.
 #![allow(clippy::indexing_slicing)]
@@ -23,7 +32,7 @@ use std::path::{Path, PathBuf};
 
 use clap::Parser;
 use endoctl::control::Variant;
-use endoctl::host::sim::alignment::{AlignmentConfig, AlignmentResult, run};
+use endoctl::host::sim::alignment::{AlignmentConfig, AlignmentResult, PtmChoice, run};
 use plotters::prelude::*;
 use serde::Serialize;
 
@@ -42,8 +51,11 @@ struct Args {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Seconds of motion per cell (default: one full circle).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", conflicts_with = "quick")]
     seconds: Option<f64>,
+    /// A short run for CI: 4 s of motion per cell.
+    #[arg(long)]
+    quick: bool,
     /// Where to write the plot (default `target/alignment.svg`).
     #[arg(long, value_name = "PATH")]
     plot: Option<PathBuf>,
@@ -71,15 +83,104 @@ impl Groups {
     }
 }
 
-/// One line of `--json`: a cell of Table V, simulated, with the paper's values.
+/// One line of `--json`: a cell of Table V, simulated, with the paper's values (`null` where
+/// the paper has none).
 #[derive(Serialize)]
 struct Row {
     controller: char,
+    ptm: &'static str,
     speed_mm_s: f64,
     #[serde(flatten)]
     sim: Groups,
     max_lateral_error_mm: f64,
-    paper: Groups,
+    refused_ticks: u64,
+    paper: Option<Groups>,
+}
+
+/// The rows at each speed: controller and PTM.
+const ROWS: [(char, PtmChoice); 6] = [
+    ('a', PtmChoice::Nominal),
+    ('b', PtmChoice::Nominal),
+    ('c', PtmChoice::Nominal),
+    ('d', PtmChoice::Nominal),
+    ('c', PtmChoice::Calibrated),
+    ('d', PtmChoice::Calibrated),
+];
+
+/// The speeds, mm/s.
+const SPEEDS: [f64; 3] = [2.5, 2.0, 1.5];
+
+/// The paper's values of a nominal-PTM row of (a)–(c).
+fn paper(controller: char, ptm: PtmChoice, speed: f64) -> Option<[f64; 12]> {
+    if ptm != PtmChoice::Nominal {
+        return None;
+    }
+    PAPER
+        .iter()
+        .find(|(c, s, _)| *c == controller && *s == speed)
+        .map(|(_, _, v)| *v)
+}
+
+/// The goals of (d) (docs/feedforward.md) at one speed, printed after the table: per axis the
+/// ratios (d)/(c) with the same PTM and calibrated (d) / nominal (c), and the forces.
+fn goals(results: &[(AlignmentResult, Option<[f64; 12]>)]) -> Vec<String> {
+    let find = |c: char, p: PtmChoice, s: f64| {
+        results
+            .iter()
+            .find(|(r, _)| r.controller == c && r.ptm == p && r.speed_mm_s == s)
+            .map(|(r, _)| values(r))
+    };
+    let mut lines = Vec::new();
+    let mut all = (true, true, true);
+    for speed in SPEEDS {
+        let (Some(cn), Some(dn), Some(cc), Some(dc)) = (
+            find('c', PtmChoice::Nominal, speed),
+            find('d', PtmChoice::Nominal, speed),
+            find('c', PtmChoice::Calibrated, speed),
+            find('d', PtmChoice::Calibrated, speed),
+        ) else {
+            continue;
+        };
+        let ratio = |a: &[f64; 12], b: &[f64; 12]| -> Vec<f64> {
+            (0..6).map(|i| a[i] / b[i].max(1e-12)).collect()
+        };
+        let fmt = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{x:.2}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
+        let whole = ratio(&dc, &cn);
+        let same_n = ratio(&dn, &cn);
+        let same_c = ratio(&dc, &cc);
+        let half = whole.iter().all(|x| *x <= 0.5);
+        let below = same_n.iter().chain(&same_c).all(|x| *x < 1.0);
+        let lateral = |v: &[f64; 12]| (v[6] * v[6] + v[7] * v[7]).sqrt();
+        let forces = (0..3).all(|i| dn[6 + i] <= cn[6 + i] && dc[6 + i] <= cc[6 + i]);
+        all = (all.0 && half, all.1 && below, all.2 && forces);
+        lines.push(format!(
+            "{speed} mm/s: calibrated (d) / nominal (c) per axis x y z phi psi theta: {} ({}); \
+             (d)/(c) nominal: {}; (d)/(c) calibrated: {} ({}); mean |f| x y z (c) -> (d) nominal \
+             {:.3} {:.3} {:.3} -> {:.3} {:.3} {:.3}, calibrated {:.3} {:.3} {:.3} -> {:.3} {:.3} {:.3}, \
+             lateral {:.3} -> {:.3} ({})",
+            fmt(&whole),
+            if half { "<= 1/2: met" } else { "<= 1/2: MISSED" },
+            fmt(&same_n),
+            fmt(&same_c),
+            if below { "below: met" } else { "below: MISSED" },
+            cn[6], cn[7], cn[8], dn[6], dn[7], dn[8], cc[6], cc[7], cc[8], dc[6], dc[7], dc[8],
+            lateral(&cn),
+            lateral(&dc),
+            if forces { "no higher: met" } else { "no higher: MISSED" },
+        ));
+    }
+    lines.push(format!(
+        "goals of (d): whole system <= 1/2 of nominal (c) {}; (d) below (c) with the same PTM {}; forces no higher {}",
+        if all.0 { "met" } else { "MISSED" },
+        if all.1 { "met" } else { "MISSED" },
+        if all.2 { "met" } else { "MISSED" },
+    ));
+    lines
 }
 
 /// Paper Table V means: controller, speed, e_x, e_y, e_z (mm), e_φ, e_ψ, e_θ (deg), f_x, f_y, f_z
@@ -204,35 +305,43 @@ fn main() -> Result<(), Box<dyn Error>> {
     let wall = std::time::Instant::now();
     let mut results = Vec::new();
     let mut simulated = 0.0;
-    for (label, speed, paper) in PAPER {
-        let variant = Variant::from_label(label).ok_or("bad label")?;
-        let mut config = AlignmentConfig::new(seed, variant, speed);
-        if let Some(s) = args.seconds {
-            config.duration_s = s;
+    let seconds = if args.quick { Some(4.0) } else { args.seconds };
+    for speed in SPEEDS {
+        for (label, ptm) in ROWS {
+            let variant = Variant::from_label(label).ok_or("bad label")?;
+            let mut config = AlignmentConfig::realistic(seed, variant, speed, ptm);
+            if let Some(s) = seconds {
+                config.duration_s = s;
+                config.skip_s = config.skip_s.min(0.5 * s);
+            }
+            simulated += config.settle_s + config.duration_s;
+            let r = run(&config)?;
+            results.push((r, paper(label, ptm, speed)));
         }
-        simulated += config.settle_s + config.duration_s;
-        let r = run(&config)?;
-        results.push((r, paper));
     }
     let wall_s = wall.elapsed().as_secs_f64();
     if json {
         for (r, paper) in &results {
             let row = Row {
                 controller: r.controller,
+                ptm: r.ptm.label(),
                 speed_mm_s: r.speed_mm_s,
                 sim: Groups::new(&values(r)),
                 max_lateral_error_mm: round(r.max_lateral_mm, 4),
-                paper: Groups::new(paper),
+                refused_ticks: r.refused_ticks,
+                paper: paper.as_ref().map(Groups::new),
             };
             println!("{}", serde_json::to_string(&row)?);
         }
     } else {
         println!(
-            "Table V, simulated / paper (means of |x| after the first 2 s of motion; seed {seed})"
+            "Table V on the realistic plant (a built PTM unit), simulated / paper (means of |x| after \
+             the first 2 s of motion; seed {seed}; '-': no paper value)"
         );
         let mut table = csv::Writer::from_writer(std::io::stdout());
         table.write_record([
             "controller",
+            "ptm",
             "speed_mm_s",
             "e_x",
             "e_y",
@@ -249,14 +358,17 @@ fn main() -> Result<(), Box<dyn Error>> {
         ])?;
         for (r, paper) in &results {
             let v = values(r);
-            let cells = v.iter().zip(paper).enumerate().map(|(i, (s, p))| {
-                if (6..9).contains(&i) {
-                    format!("{s:.2}/{p:.2}")
-                } else {
-                    format!("{s:.2}/{p:.1}")
-                }
+            let cells = v.iter().enumerate().map(|(i, s)| match paper {
+                Some(p) if (6..9).contains(&i) => format!("{s:.2}/{:.2}", p[i]),
+                Some(p) => format!("{s:.2}/{:.1}", p[i]),
+                None if (6..9).contains(&i) => format!("{s:.3}/-"),
+                None => format!("{s:.3}/-"),
             });
-            let mut record = vec![r.controller.to_string(), r.speed_mm_s.to_string()];
+            let mut record = vec![
+                r.controller.to_string(),
+                r.ptm.label().to_string(),
+                r.speed_mm_s.to_string(),
+            ];
             record.extend(cells);
             table.write_record(&record)?;
         }
@@ -265,11 +377,14 @@ fn main() -> Result<(), Box<dyn Error>> {
             "units: e mm and degrees, f N, tau mN·m; {simulated:.0} s simulated in {wall_s:.2} s wall ({:.0}× real time)",
             simulated / wall_s
         );
+        for line in goals(&results) {
+            println!("{line}");
+        }
     }
     let find = |c: char| {
         results
             .iter()
-            .find(|(r, _)| r.controller == c && r.speed_mm_s == 2.5)
+            .find(|(r, _)| r.controller == c && r.ptm == PtmChoice::Nominal && r.speed_mm_s == 2.5)
             .map(|(r, _)| r)
     };
     if let (Some(a), Some(c)) = (find('a'), find('c')) {

@@ -5,7 +5,7 @@
 //!
 //! ```text
 //! cargo run --release --example campaign -- --runs N --seed S [--json] [--threads T]
-//!     [--first R] [--quiet]
+//!     [--first R] [--quiet] [--variant c|d]
 //! cargo run --release --example campaign -- --help
 //! ```
 //!
@@ -27,6 +27,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::Parser;
+use endoctl::control::Variant;
 use endoctl::host::sim::campaign::{self, CampaignReport, RunReport};
 use endoctl::host::sim::monitor::Violation;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -64,6 +65,19 @@ struct Args {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// The controller variant of every run: a, b, c (the paper's hybrid, default) or d (c + the
+    /// patient-velocity feed-forward, docs/feedforward.md).
+    #[arg(long, value_name = "V", default_value_t = 'c', value_parser = parse_variant)]
+    variant: char,
+}
+
+/// A variant label `a`–`d`.
+fn parse_variant(s: &str) -> Result<char, String> {
+    let mut chars = s.chars();
+    match (chars.next(), chars.next()) {
+        (Some(c), None) if Variant::from_label(c).is_some() => Ok(c),
+        _ => Err(format!("not a variant (a, b, c, d): {s}")),
+    }
 }
 
 #[derive(Serialize)]
@@ -241,6 +255,7 @@ fn table(r: &CampaignReport, reports: &[RunReport], args: &Args, wall_s: f64) ->
 
 fn main() -> Result<ExitCode, Box<dyn Error>> {
     let args = Args::parse();
+    let variant = Variant::from_label(args.variant).ok_or("bad variant")?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads)
         .build()?;
@@ -251,7 +266,9 @@ fn main() -> Result<ExitCode, Box<dyn Error>> {
         (args.first..args.first + args.runs)
             .into_par_iter()
             .map(|run| {
-                let r = campaign::run(args.seed, run).map_err(|e| e.to_string());
+                let mut config = campaign::run_config(args.seed, run);
+                config.variant = variant;
+                let r = campaign::run_with(args.seed, run, config).map_err(|e| e.to_string());
                 pb.inc(1);
                 (run, r)
             })

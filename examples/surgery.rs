@@ -33,6 +33,7 @@ use endoctl::host::record::{RecordConfig, RecordWriter, TickRecord};
 use endoctl::host::sim::canal::PROTAPER;
 use endoctl::host::sim::patient::Jerk;
 use endoctl::host::sim::sensors::Slack;
+use endoctl::control::Variant;
 use endoctl::host::sim::surgery::{AuditEntry, Record, Summary, Surgery, SurgeryConfig};
 use endoctl::nalgebra::Vector3;
 use endoctl::workflow::State;
@@ -68,6 +69,10 @@ struct Args {
     /// White string noise of the PTM, µm (default: the simulator's 3.3 µm).
     #[arg(long, value_name = "X")]
     ptm_noise_um: Option<f64>,
+    /// The controller variant: a, b, c (the paper's hybrid, default) or d (c + the patient-velocity
+    /// feed-forward, docs/feedforward.md).
+    #[arg(long, value_name = "V", default_value_t = 'c', value_parser = parse_variant)]
+    variant: char,
     /// No progress lines on stderr.
     #[arg(long)]
     quiet: bool,
@@ -451,9 +456,19 @@ fn plot_motion(path: &Path, records: &[Record]) -> Result<(), Box<dyn Error>> {
     Ok(())
 }
 
+/// A variant label `a`–`d`.
+fn parse_variant(s: &str) -> Result<char, String> {
+    let mut chars = s.chars();
+    match (chars.next(), chars.next()) {
+        (Some(c), None) if Variant::from_label(c).is_some() => Ok(c),
+        _ => Err(format!("not a variant (a, b, c, d): {s}")),
+    }
+}
+
 fn main() -> Result<(), Box<dyn Error>> {
     let args = Args::parse();
     let mut config = SurgeryConfig::new(args.seed);
+    config.variant = Variant::from_label(args.variant).ok_or("bad variant")?;
     if let Some(n) = args.files {
         config.files = PROTAPER
             .iter()
@@ -487,7 +502,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     // seed: the plant's geometry and the gravity model identified from it; the files), format
     // `surgery`; `endoctl-host replay` rebuilds it with `SurgeryConfig::new(seed)`.
     let mut recorder = match &args.record {
-        Some(_) if args.jerk || args.slack || args.ptm_noise_um.is_some() => {
+        Some(_) if args.jerk || args.slack || args.ptm_noise_um.is_some() || args.variant != 'c' => {
             return Err("--record goes with --seed and --files only".into());
         }
         Some(path) => Some(RecordWriter::create(

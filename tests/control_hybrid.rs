@@ -41,6 +41,7 @@ fn run(
         wrench: w,
         desired: d,
         file: &file,
+        feedforward: None,
     })
 }
 
@@ -129,6 +130,7 @@ fn force_loop_runs_every_fifth_tick_and_is_held_between() {
                 wrench: &w,
                 desired: &Wrench::zero(),
                 file: &file,
+                feedforward: None,
             })
             .unwrap();
         ran.push(out.force_loop_ran);
@@ -159,6 +161,7 @@ fn variants_differ_exactly_by_the_compensator_and_the_pd() {
             wrench: &w,
             desired: &zero,
             file: &file,
+            feedforward: None,
         })
         .unwrap()
     };
@@ -195,6 +198,7 @@ fn insertion_force_sign_moves_the_file_into_the_canal() {
             wrench: &Wrench::zero(),
             desired: &desired,
             file: &file,
+            feedforward: None,
         })
         .unwrap();
     assert!(out.command[2] > 0.0, "{:?}", out.command);
@@ -213,6 +217,7 @@ fn drilling_torque_never_steers_the_robot() {
                 wrench: &w,
                 desired: &Wrench::zero(),
                 file: &file,
+                feedforward: None,
             })
             .unwrap();
         assert_eq!(out.command[5], 0.0);
@@ -274,6 +279,7 @@ fn f2_non_finite_input_gives_no_command_and_keeps_state() {
         wrench: &w,
         desired: &zero,
         file: &file,
+        feedforward: None,
     });
     assert_eq!(r, Err(ControlError::MissingInput { input: "pose" }));
 }

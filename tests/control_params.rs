@@ -63,6 +63,7 @@ fn f32_controller_tracks_the_f64_one() {
                 wrench: &w,
                 desired: &desired,
                 file: &file64,
+                feedforward: None,
             })
             .unwrap();
         let (p_s32, p_d32): (Isometry3<f32>, Isometry3<f32>) =
@@ -78,6 +79,7 @@ fn f32_controller_tracks_the_f64_one() {
                 wrench: &w32,
                 desired: &d32,
                 file: &file32,
+                feedforward: None,
             })
             .unwrap();
         let diff = (o64.command - o32.command.cast::<f64>()).abs().max();

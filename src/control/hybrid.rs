@@ -33,14 +33,23 @@
 //! - (a) [`Variant::AdmittanceOnly`]: ṗ_cmd = C(s)(ξ_d − ξ_s); no PTM, no compensator.
 //! - (b) [`Variant::AdmittanceCompensator`]: ṗ_cmd = C(s)(ξ_d − ξ_s) + ṗ_f; no PTM.
 //! - (c) [`Variant::Hybrid`]: the full Fig. 10 loop above.
+//! - (d) [`Variant::FeedForward`], endoctl's, beyond the paper: (c) plus a feed-forward of the
+//!   patient's velocity, ṗ_cmd = sat(k_p ∘ p_err + k_d ∘ ṗ_err + ṗ_ff), where ṗ_ff
+//!   ([`HybridInput::feedforward`], from [`FeedForward`](super::FeedForward)) is the twist the
+//!   file must have to stay put relative to the tooth and sat the PD's limits. The PD then only
+//!   corrects what the feed-forward misses instead of carrying the patient's whole velocity as a
+//!   lag of v / k_p (0.5 mm at 2.5 mm/s) — or, in the canal, as a contact force the admittance
+//!   turns into an offset. Without a feed-forward (`None`) (d) is (c) exactly
+//!   (docs/feedforward.md).
 //!
-//! For (a) and (b) the command is clamped to the admittance limits.
+//! For (a) and (b) the command is clamped to the admittance limits. (c) ignores
+//! [`HybridInput::feedforward`]: its output is bit for bit the same with or without one.
 
 use nalgebra::{Isometry3, Vector6};
 
-use super::error::{ControlError, check_finite};
+use super::error::{ControlError, check_finite, clamp_finite};
 use super::params::TABLE_II;
-use super::{Admittance, AdmittanceConfig, Pd, PdConfig};
+use super::{Admittance, AdmittanceConfig, FeedForwardConfig, Pd, PdConfig};
 use crate::deflection::{Deflection, FileModel};
 use crate::ft::Wrench;
 use crate::num::Real;
@@ -56,32 +65,43 @@ pub enum Variant {
     AdmittanceCompensator,
     /// (c) hybrid position/force control with the PTM inner loop.
     Hybrid,
+    /// (d) endoctl's: (c) plus the feed-forward of the patient's velocity
+    /// ([`HybridInput::feedforward`]; module docs). Not in the paper.
+    FeedForward,
 }
 
 impl Variant {
-    /// The paper's label: `'a'`, `'b'` or `'c'`.
+    /// The label: the paper's `'a'`, `'b'` or `'c'`, and `'d'` for endoctl's feed-forward.
     pub fn label(self) -> char {
         match self {
             Self::AdmittanceOnly => 'a',
             Self::AdmittanceCompensator => 'b',
             Self::Hybrid => 'c',
+            Self::FeedForward => 'd',
         }
     }
 
-    /// The variant of a label `'a'`, `'b'`, `'c'`.
+    /// The variant of a label `'a'`, `'b'`, `'c'`, `'d'`.
     ///
     /// ```
     /// use endoctl::control::Variant;
     /// assert_eq!(Variant::from_label('c'), Some(Variant::Hybrid));
-    /// assert_eq!(Variant::from_label('d'), None);
+    /// assert_eq!(Variant::from_label('d'), Some(Variant::FeedForward));
+    /// assert_eq!(Variant::from_label('e'), None);
     /// ```
     pub fn from_label(label: char) -> Option<Self> {
         match label {
             'a' => Some(Self::AdmittanceOnly),
             'b' => Some(Self::AdmittanceCompensator),
             'c' => Some(Self::Hybrid),
+            'd' => Some(Self::FeedForward),
             _ => None,
         }
+    }
+
+    /// Whether the variant runs the PTM position loop ((c) and (d)).
+    pub fn uses_ptm(self) -> bool {
+        matches!(self, Self::Hybrid | Self::FeedForward)
     }
 
     fn uses_compensator(self) -> bool {
@@ -124,6 +144,9 @@ pub struct HybridConfig<T: Real> {
     pub lateral_force_limit_n: T,
     /// S2 axial torque limit, N·mm (= mN·m): |τ_z| above it is reported. 12 mN·m.
     pub axial_torque_limit_nmm: T,
+    /// The feed-forward estimator of (d) ([`FeedForward`](super::FeedForward)); validated
+    /// whatever the variant, used by the caller that forms [`HybridInput::feedforward`].
+    pub feedforward: FeedForwardConfig<T>,
 }
 
 impl<T: Real> HybridConfig<T> {
@@ -141,6 +164,7 @@ impl<T: Real> HybridConfig<T> {
             max_offset: [5.0, 5.0, 40.0, 0.2, 0.2, 0.2].map(lit),
             lateral_force_limit_n: lit(3.9),
             axial_torque_limit_nmm: lit(12.0),
+            feedforward: FeedForwardConfig::default(),
         }
     }
 
@@ -189,16 +213,17 @@ impl<T: Real> HybridConfig<T> {
                 return Err(bad(name, 255, v));
             }
         }
-        Ok(())
+        self.feedforward.validate()
     }
 }
 
 /// The inputs of one tick.
 #[derive(Clone, Copy, Debug)]
 pub struct HybridInput<'a, T: Real> {
-    /// Measured PTM pose p_s = ᴮT_A (mm). Needed by [`Variant::Hybrid`]; ignored by (a) and (b).
+    /// Measured PTM pose p_s = ᴮT_A (mm). Needed by [`Variant::Hybrid`] and
+    /// [`Variant::FeedForward`]; ignored by (a) and (b).
     pub pose: Option<&'a Isometry3<T>>,
-    /// Registered pose p_d = ᴮT_A at registration (mm). Needed by [`Variant::Hybrid`].
+    /// Registered pose p_d = ᴮT_A at registration (mm). Needed by (c) and (d).
     pub registered: Option<&'a Isometry3<T>>,
     /// Measured wrench ξ_s on the file, in {F} (N, N·mm), gravity/bias compensated.
     pub wrench: &'a Wrench<T>,
@@ -206,6 +231,11 @@ pub struct HybridInput<'a, T: Real> {
     pub desired: &'a Wrench<T>,
     /// The file in use.
     pub file: &'a FileModel<T>,
+    /// The feed-forward ṗ_ff of (d): the twist of {F} in {F} (mm/s, rad/s) that keeps the file
+    /// still relative to the tooth ([`FeedForward::step`](super::FeedForward::step)). Used by
+    /// [`Variant::FeedForward`] only; `None` is no feed-forward (the safe state of a missing or
+    /// refused PTM sample).
+    pub feedforward: Option<&'a Vector6<T>>,
 }
 
 /// S2 limit check of one tick's measured wrench.
@@ -378,7 +408,7 @@ impl<T: Real> Hybrid<T> {
     /// let (p_d, file) = (Isometry3::translation(-10.0, 0.0, 0.0), FileModel::protaper_s1());
     /// let p_s = Isometry3::translation(-9.9, 0.0, 0.0);
     /// let (w, zero) = (Wrench::zero(), Wrench::zero());
-    /// let input = HybridInput { pose: Some(&p_s), registered: Some(&p_d), wrench: &w, desired: &zero, file: &file };
+    /// let input = HybridInput { pose: Some(&p_s), registered: Some(&p_d), wrench: &w, desired: &zero, file: &file, feedforward: None };
     /// let out = h.step(&input).unwrap();
     /// assert!((out.command[0] - 0.5).abs() < 1e-9); // k_p 5/s × 0.1 mm
     /// ```
@@ -404,7 +434,7 @@ impl<T: Real> Hybrid<T> {
     /// let (p_d, file) = (Isometry3::translation(-10.0, 0.0, 0.0), FileModel::protaper_s1());
     /// let w = Wrench::zero();
     /// let push = Wrench::new(Vector3::new(0.0, 0.0, -0.4), Vector3::zeros());
-    /// let input = HybridInput { pose: Some(&p_d), registered: Some(&p_d), wrench: &w, desired: &push, file: &file };
+    /// let input = HybridInput { pose: Some(&p_d), registered: Some(&p_d), wrench: &w, desired: &push, file: &file, feedforward: None };
     /// for _ in 0..50 {
     ///     // The target may advance into the canal (+z of {F}) at 1 mm/s at most.
     ///     h.step_limited(&input, |v| Some(v.map(|x| x.min(1.0)))).unwrap();
@@ -422,8 +452,15 @@ impl<T: Real> Hybrid<T> {
         let desired = input.desired.to_vector();
         check_finite(&desired, "desired wrench")?;
         let variant = self.params.variant;
-        let poses = match (variant, input.pose, input.registered) {
-            (Variant::Hybrid, Some(p_s), Some(p_d)) => {
+        let feedforward = match (variant, input.feedforward) {
+            (Variant::FeedForward, Some(ff)) => {
+                check_finite(ff, "feedforward")?;
+                Some(*ff)
+            }
+            _ => None,
+        };
+        let poses = match (variant.uses_ptm(), input.pose, input.registered) {
+            (true, Some(p_s), Some(p_d)) => {
                 for (name, p) in [("pose", p_s), ("registered pose", p_d)] {
                     let v = Vector6::new(
                         p.translation.vector.x,
@@ -443,10 +480,10 @@ impl<T: Real> Hybrid<T> {
                 }
                 Some((p_s, p_d))
             }
-            (Variant::Hybrid, None, _) => {
+            (true, None, _) => {
                 return Err(ControlError::MissingInput { input: "pose" });
             }
-            (Variant::Hybrid, _, None) => {
+            (true, _, None) => {
                 return Err(ControlError::MissingInput {
                     input: "registered pose",
                 });
@@ -499,7 +536,16 @@ impl<T: Real> Hybrid<T> {
                 }
                 self.offset = offset;
                 let e = self.pose_error(p_s, p_d);
-                (self.pd.step(&(e + offset))?, e)
+                let pd = self.pd.step(&(e + offset))?;
+                match feedforward {
+                    // (d): the PD's correction plus the patient's velocity, within the PD's
+                    // limits (F2: a non-finite sum is refused, never clamped).
+                    Some(ff) => {
+                        let lim = Vector6::from(self.params.pd.limit);
+                        (clamp_finite(&(pd + ff), &lim, "feedforward command")?, e)
+                    }
+                    None => (pd, e),
+                }
             }
             None => {
                 let lim = &self.params.admittance.limit;

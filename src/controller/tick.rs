@@ -5,7 +5,7 @@
 //! [`Workflow::fault`], the same choke point. The module docs of [`controller`](super) give
 //! the order and the responses; docs/faults.md the fault table.
 
-use nalgebra::{Isometry3, Vector3};
+use nalgebra::{Isometry3, Vector3, Vector6};
 
 use super::approach::ApproachLimiter;
 use super::config::ControllerConfig;
@@ -16,7 +16,7 @@ use super::following::FollowingMonitor;
 use super::hold::{HoldCause, HoldTimer};
 use super::io::{Inputs, Telemetry, Tick, WrenchSample};
 use super::speed::SpeedEstimator;
-use crate::control::{Hybrid, HybridInput, Variant};
+use crate::control::{FeedForward, Hybrid, HybridInput, Variant};
 use crate::deflection::Deflection;
 use crate::ft::Wrench;
 use crate::meca500::{Chain, DOF, KinematicsError, TwistMapper};
@@ -89,6 +89,10 @@ pub struct Controller<T: Real> {
     tilt: T,
     /// Patient speed from the anchor's position in {G} (F8).
     speed: SpeedEstimator<T>,
+    /// Variant (d): the patient-velocity feed-forward from the same anchor pose in {G}.
+    feedforward: FeedForward<T>,
+    /// This tick's feed-forward twist in {F} ((d) only; `None`: no feed-forward this tick).
+    feedforward_twist: Option<Vector6<T>>,
     /// F11: the integral of the commands against the measured joints.
     following: FollowingMonitor<T>,
     /// The last command sent and when (F11).
@@ -209,6 +213,11 @@ impl<T: Real> Controller<T> {
             SpeedEstimator::<T>::samples_for(config.speed_window, config.period),
             config.speed_filter_alpha,
         )?;
+        let feedforward = FeedForward::new(
+            &config.hybrid.feedforward,
+            lit(f64::from(config.hybrid.tick_hz)),
+        )
+        .map_err(ConfigError::Control)?;
         let following = FollowingMonitor::new(config.following)?;
         let approach = ApproachLimiter::new(config.approach)?;
         let mut last_obs = Observation::new(T::zero(), T::zero(), T::zero());
@@ -232,6 +241,8 @@ impl<T: Real> Controller<T> {
             last_wrench: Wrench::zero(),
             tilt: T::zero(),
             speed,
+            feedforward,
+            feedforward_twist: None,
             following,
             last_command: None,
             approach,
@@ -602,6 +613,8 @@ impl<T: Real> Controller<T> {
     ) -> Observation<T> {
         let automated = before.is_automated();
         let mut obs = self.last_obs;
+        // (d): no feed-forward unless this tick has a pose, a registration and the flange.
+        self.feedforward_twist = None;
         if let Some(w) = wrench {
             obs.force_z_n = w.force.z;
             obs.torque_z_nmm = w.torque.z;
@@ -622,10 +635,16 @@ impl<T: Real> Controller<T> {
                 // The anchor (patient) position in the robot base {G}: ᴳT_R ᴿT_B p_s.
                 match robot.flange.as_ref() {
                     Some(g_r) => {
-                        let p_g: Vector3<T> = (g_r * self.config.frames.base_in_flange * p_s)
-                            .translation
-                            .vector;
+                        let g_a = g_r * self.config.frames.base_in_flange * p_s;
+                        let p_g: Vector3<T> = g_a.translation.vector;
                         self.speed.update(now, &p_g);
+                        if self.config.hybrid.variant == Variant::FeedForward {
+                            // ᴳT_F from the measured flange; a refused input is no
+                            // feed-forward (the safe state), never a NaN command.
+                            let g_f = g_r * self.config.frames.file_in_flange;
+                            self.feedforward_twist =
+                                self.feedforward.step(now, Some(&g_a), &g_f).ok();
+                        }
                     }
                     None => self.speed.reset(),
                 }
@@ -735,6 +754,7 @@ impl<T: Real> Controller<T> {
                 wrench: w,
                 desired,
                 file: &self.config.file,
+                feedforward: self.feedforward_twist.as_ref(),
             };
             let approach = &self.approach;
             let result = match remaining {

@@ -390,6 +390,7 @@ fn controller(raw: &RawController, c: &mut ControllerConfig<f64>) -> Result<(), 
     if let Some(v) = &raw.variant {
         c.hybrid.variant = match v.as_str() {
             "hybrid" => Variant::Hybrid,
+            "feed_forward" => Variant::FeedForward,
             "admittance_compensator" => Variant::AdmittanceCompensator,
             "admittance_only" => Variant::AdmittanceOnly,
             other => {
@@ -397,7 +398,7 @@ fn controller(raw: &RawController, c: &mut ControllerConfig<f64>) -> Result<(), 
                     "variant",
                     Problem::UnknownName {
                         got: other.to_owned(),
-                        known: "hybrid, admittance_compensator, admittance_only".into(),
+                        known: "hybrid, feed_forward, admittance_compensator, admittance_only".into(),
                     },
                 ));
             }

@@ -1,5 +1,5 @@
 //! The Table V experiment (std only): the file statically inserted with 0.2 N while the patient
-//! simulator runs the slanted circle, with the paper's three controllers.
+//! simulator runs the slanted circle, with the paper's three controllers and endoctl's (d).
 //!
 //! The loop is the one inside [`Controller`](crate::Controller) without the workflow (Table V is
 //! not part of the surgical procedure, and its 0.2 N static push is not a workflow state): the
@@ -16,6 +16,21 @@
 //!    absolute values of the error e (the SE(3) error of [`Hybrid::pose_error`] of the true
 //!    ᴮT_A against p_ref: x, y, z in mm and φ, ψ, θ in degrees, in {F}) and of the measured,
 //!    compensated wrench on the file in {F} (N, N·mm).
+//!
+//! # The PTM ([`PtmChoice`])
+//! With [`PtmSensorConfig::unit`] set ([`AlignmentConfig::realistic`]) the strings belong to a
+//! built unit ([`ptm_unit`](super::ptm_unit)). [`PtmChoice::Nominal`]: the tracker solves with
+//! Table I's geometry on the raw readings (the paper's PTM). [`PtmChoice::Calibrated`]: the unit
+//! is first calibrated on the bench ([`ptm_bench::calibrate_unit`], streams 1–3 of the seed) and
+//! the tracker solves with the calibrated geometry on the readings passed through the
+//! calibration's reading model, as [`ControllerConfig::with_ptm_calibration`](crate::ControllerConfig::with_ptm_calibration)
+//! makes the controller do.
+//!
+//! # Variant (d)
+//! [`Variant::FeedForward`] gets its feed-forward as the controller forms it: the library's
+//! [`FeedForward`] stepped with ᴳT_A = ᴳT_R(q_meas) ᴿT_B p_s (the measured joints' flange pose and
+//! the tracker's pose) and the measured file pose ᴳT_R(q_meas) ᴿT_F; no feed-forward on a tick
+//! without a pose.
 
 use std::vec::Vec;
 
@@ -30,22 +45,56 @@ use super::{
     CALIBRATION_POSES, GRAVITY_BASE, Q0, canal_at_start, canal_in_anchor, frames, handpiece_load,
     identify_gravity,
 };
-use crate::control::{Hybrid, HybridConfig, HybridInput, Variant};
+use super::ptm_bench;
+use super::ptm_unit::PtmUnitErrors;
+use crate::control::{FeedForward, Hybrid, HybridConfig, HybridInput, Variant};
 use crate::deflection::FileModel;
 use crate::ft::Wrench;
 use crate::host::rng::Noise;
 use crate::meca500::{TwistMapper, TwistMapperConfig, flange_pose};
+use crate::ptm::calibration::{CalibrationDate, CalibrationError, UnitCalibration};
 use crate::ptm::{Geometry, Tracker, TrackerConfig};
+use crate::time::Instant;
 
 const DT: f64 = 0.002;
+
+/// Which geometry and reading model the tracker uses (module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PtmChoice {
+    /// Table I's geometry, the raw readings taken as lengths.
+    Nominal,
+    /// The unit's bench calibration: its geometry and its reading model.
+    Calibrated,
+}
+
+impl PtmChoice {
+    /// `"nominal"` or `"calibrated"` (the `ptm` key of the example's rows).
+    ///
+    /// ```
+    /// use endoctl::host::sim::alignment::PtmChoice;
+    /// assert_eq!(PtmChoice::Calibrated.label(), "calibrated");
+    /// ```
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Nominal => "nominal",
+            Self::Calibrated => "calibrated",
+        }
+    }
+}
+
+/// The day the simulated bench calibration is dated (any valid date: nothing checks it).
+const CALIBRATION_DATE: Option<CalibrationDate> = CalibrationDate::new(2026, 12, 18);
 
 /// Settings of one run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AlignmentConfig {
     /// Seed.
     pub seed: u64,
-    /// Controller (a), (b) or (c).
+    /// Controller (a), (b), (c) or (d).
     pub variant: Variant,
+    /// The tracker's geometry and reading model. Default [`PtmChoice::Nominal`];
+    /// [`PtmChoice::Calibrated`] needs a built unit ([`PtmSensorConfig::unit`]).
+    pub ptm_choice: PtmChoice,
     /// Mean patient speed, mm/s.
     pub speed_mm_s: f64,
     /// Static insertion force, N (the push on the file). Default 0.2 N.
@@ -80,6 +129,7 @@ impl AlignmentConfig {
         Self {
             seed,
             variant,
+            ptm_choice: PtmChoice::Nominal,
             speed_mm_s,
             insertion_force_n: 0.2,
             settle_s: 2.0,
@@ -91,6 +141,23 @@ impl AlignmentConfig {
             contact: ContactConfig::default(),
             trace_every: 25,
         }
+    }
+
+    /// [`new`](Self::new) on the realistic plant: the strings belong to a built PTM unit with
+    /// the default error magnitudes ([`PtmUnitErrors::default`], drawn from the seed), tracked
+    /// as `ptm_choice` says.
+    ///
+    /// ```
+    /// use endoctl::control::Variant;
+    /// use endoctl::host::sim::alignment::{AlignmentConfig, PtmChoice};
+    /// let c = AlignmentConfig::realistic(1, Variant::FeedForward, 2.0, PtmChoice::Calibrated);
+    /// assert!(c.ptm.unit.is_some());
+    /// ```
+    pub fn realistic(seed: u64, variant: Variant, speed_mm_s: f64, ptm_choice: PtmChoice) -> Self {
+        let mut c = Self::new(seed, variant, speed_mm_s);
+        c.ptm.unit = Some(PtmUnitErrors::default());
+        c.ptm_choice = ptm_choice;
+        c
     }
 }
 
@@ -110,8 +177,12 @@ pub struct AlignSample {
 /// The outcome of one run (means of absolute values after the skip).
 #[derive(Clone, Debug, PartialEq)]
 pub struct AlignmentResult {
-    /// 'a', 'b' or 'c'.
+    /// 'a', 'b', 'c' or 'd'.
     pub controller: char,
+    /// The tracker's PTM.
+    pub ptm: PtmChoice,
+    /// The calibration the tracker used ([`PtmChoice::Calibrated`]).
+    pub calibration: Option<UnitCalibration<f64>>,
     /// Mean patient speed, mm/s.
     pub speed_mm_s: f64,
     /// Mean |e_x|, |e_y|, |e_z|, mm.
@@ -152,15 +223,46 @@ pub fn run(config: &AlignmentConfig) -> Result<AlignmentResult, SimError> {
     spec.curve_radius_mm = f64::INFINITY;
     let mut canal = Canal::new(spec, config.contact, &mut noise);
     let mut ptm = PtmSensor::new(config.ptm, &geometry, None, &mut noise);
+    let calibration = match (config.ptm_choice, ptm.unit()) {
+        (PtmChoice::Nominal, _) => None,
+        (PtmChoice::Calibrated, Some(unit)) => {
+            let date = CALIBRATION_DATE.ok_or(SimError::PtmCalibration(
+                CalibrationError::InvalidOptions { field: "date" },
+            ))?;
+            let jig = super::ptm_accuracy::TrajectoryConfig::default().jig;
+            let bench = ptm_bench::calibrate_unit(
+                unit,
+                &geometry,
+                &jig,
+                config.seed,
+                ptm_bench::DEFAULT_POSES,
+                date,
+            )
+            .map_err(SimError::PtmCalibration)?;
+            Some(bench.unit)
+        }
+        (PtmChoice::Calibrated, None) => {
+            return Err(SimError::PtmCalibration(CalibrationError::InvalidOptions {
+                field: "ptm.unit (no built unit to calibrate)",
+            }));
+        }
+    };
+    let tracker_geometry = calibration.map_or(geometry, |c| c.geometry);
     let mut ft = FtSensor::new(config.ft, handpiece_load().map_err(SimError::Gravity)?);
     let gravity = identify_gravity(&mut ft, &CALIBRATION_POSES, 200, &mut noise)
         .map_err(SimError::Gravity)?;
-    let mut tracker = Tracker::new(geometry, TrackerConfig::default(), geometry.nominal_pose())
-        .map_err(|e| SimError::Config(crate::ConfigError::Ptm(e)))?;
+    let mut tracker = Tracker::new(
+        tracker_geometry,
+        TrackerConfig::default(),
+        tracker_geometry.nominal_pose(),
+    )
+    .map_err(|e| SimError::Config(crate::ConfigError::Ptm(e)))?;
     let mut params = HybridConfig::table_ii(config.variant);
     params.file_in_base = fr.file_in_base();
     let mut hybrid =
         Hybrid::new(params).map_err(|e| SimError::Config(crate::ConfigError::Control(e)))?;
+    let mut feedforward = FeedForward::new(&params.feedforward, 1.0 / DT)
+        .map_err(|e| SimError::Config(crate::ConfigError::Control(e)))?;
     let mapper = TwistMapper::new(&TwistMapperConfig::new(fr.file_in_flange))
         .map_err(|e| SimError::Config(crate::ConfigError::Kinematics(e)))?;
     let file_model = FileModel::<f64>::protaper_s1();
@@ -212,11 +314,17 @@ pub fn run(config: &AlignmentConfig) -> Result<AlignmentResult, SimError> {
         let strings = ptm.read_pose(&b_a, k as f64 * DT, &mut noise);
         let q_meas = arm.measure(&mut noise);
         // Controller blocks.
-        let pose = if registered.is_none() {
-            tracker.register(&strings).ok().map(|e| e.pose)
-        } else {
-            tracker.update(&strings).ok().map(|e| e.pose)
+        let lengths = match &calibration {
+            None => Ok(strings),
+            Some(cal) => cal.reading.lengths(&strings),
         };
+        let pose = lengths.ok().and_then(|l| {
+            if registered.is_none() {
+                tracker.register(&l).ok().map(|e| e.pose)
+            } else {
+                tracker.update(&l).ok().map(|e| e.pose)
+            }
+        });
         if registered.is_none() {
             registered = pose;
         }
@@ -225,6 +333,18 @@ pub fn run(config: &AlignmentConfig) -> Result<AlignmentResult, SimError> {
             .compensate_oriented(&raw, &r_gs_meas, &g_base)
             .ok()
             .map(|w| w.to_frame(&fr.sensor_in_file));
+        // (d): the feed-forward from ᴳT_A = ᴳT_R(q_meas) ᴿT_B p_s, as the controller forms it.
+        let ff = match (config.variant, pose.as_ref()) {
+            (Variant::FeedForward, Some(p_s)) => {
+                let g_r_meas = flange_pose(&q_meas);
+                let g_a = g_r_meas * fr.base_in_flange * p_s;
+                let at = Instant::from_micros(k.saturating_mul(2_000));
+                feedforward
+                    .step(at, Some(&g_a), &(g_r_meas * fr.file_in_flange))
+                    .ok()
+            }
+            _ => None,
+        };
         let mut command = None;
         if let (Some(w), Some(p_d)) = (wrench.as_ref(), registered.as_ref()) {
             let input = HybridInput {
@@ -233,6 +353,7 @@ pub fn run(config: &AlignmentConfig) -> Result<AlignmentResult, SimError> {
                 wrench: w,
                 desired: &desired,
                 file: &file_model,
+                feedforward: ff.as_ref(),
             };
             if let Ok(h) = hybrid.step(&input)
                 && let Ok(j) = mapper.joint_velocities(&q_meas, &h.command)
@@ -290,6 +411,8 @@ pub fn run(config: &AlignmentConfig) -> Result<AlignmentResult, SimError> {
     let m = |i: usize| sums.get(i).copied().unwrap_or(0.0) / (n.max(1) as f64);
     Ok(AlignmentResult {
         controller: config.variant.label(),
+        ptm: config.ptm_choice,
+        calibration,
         speed_mm_s: config.speed_mm_s,
         e_mm: [m(0), m(1), m(2)],
         e_deg: [m(3), m(4), m(5)],

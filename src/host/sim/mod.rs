@@ -18,7 +18,8 @@
 //! - The composition: [`surgery`] (plant + arm + controller + dentist + [`inject`] +
 //!   reporting), [`alignment`] (Table V), [`campaign`] with [`monitor`].
 //! - The PTM as built: [`ptm_unit`] (a drawn unit's true holes and potentiometer errors, used by
-//!   [`sensors`] when asked) and [`ptm_accuracy`] (the Table III bench test of such a unit).
+//!   [`sensors`] when asked), [`ptm_accuracy`] (the Table III bench test of such a unit) and
+//!   [`ptm_bench`] (its bench calibration, docs/ptm-calibration.md).
 //!
 //! The plant and the dentist need neither the controller nor the sim's arm, so a digital twin can
 //! drive them in real time from another source of joints (a protocol simulator's robot model,
@@ -66,6 +67,7 @@ pub mod monitor;
 pub mod patient;
 pub mod plant;
 pub mod ptm_accuracy;
+pub mod ptm_bench;
 pub mod ptm_unit;
 pub mod sensors;
 pub mod surgery;

@@ -180,6 +180,9 @@ pub enum SimError {
     Config(ConfigError),
     /// The gravity identification failed.
     Gravity(GravityError),
+    /// The bench calibration of the simulated PTM unit failed (or there was no unit to
+    /// calibrate).
+    PtmCalibration(crate::ptm::calibration::CalibrationError),
 }
 
 impl core::fmt::Display for SimError {
@@ -187,6 +190,7 @@ impl core::fmt::Display for SimError {
         match self {
             Self::Config(e) => write!(f, "simulation: {e}"),
             Self::Gravity(e) => write!(f, "simulation: gravity identification: {e}"),
+            Self::PtmCalibration(e) => write!(f, "simulation: PTM unit calibration: {e}"),
         }
     }
 }

@@ -107,6 +107,10 @@ const ROWS: [(char, PtmChoice); 6] = [
     ('d', PtmChoice::Calibrated),
 ];
 
+/// How much higher a mean contact force of (d) may be than (c)'s and still count as "no
+/// higher", N: a tenth of the Mini40's 0.01 N resolution.
+const FORCE_TOLERANCE_N: f64 = 0.001;
+
 /// The speeds, mm/s.
 const SPEEDS: [f64; 3] = [2.5, 2.0, 1.5];
 
@@ -156,7 +160,11 @@ fn goals(results: &[(AlignmentResult, Option<[f64; 12]>)]) -> Vec<String> {
         let half = whole.iter().all(|x| *x <= 0.5);
         let below = same_n.iter().chain(&same_c).all(|x| *x < 1.0);
         let lateral = |v: &[f64; 12]| (v[6] * v[6] + v[7] * v[7]).sqrt();
-        let forces = (0..3).all(|i| dn[6 + i] <= cn[6 + i] && dc[6 + i] <= cc[6 + i]);
+        // Mean |f| per axis, within a tenth of the sensor's 0.01 N resolution (the lateral means
+        // are the sensor's noise floor, about 0.004 N, in every (c) and (d) row).
+        let forces = (0..3).all(|i| {
+            dn[6 + i] <= cn[6 + i] + FORCE_TOLERANCE_N && dc[6 + i] <= cc[6 + i] + FORCE_TOLERANCE_N
+        });
         all = (all.0 && half, all.1 && below, all.2 && forces);
         lines.push(format!(
             "{speed} mm/s: calibrated (d) / nominal (c) per axis x y z phi psi theta: {} ({}); \

@@ -60,3 +60,33 @@ fn the_same_seed_gives_identical_output_and_another_seed_does_not() {
     let z = run(&c).unwrap();
     assert_ne!(x.trace, z.trace);
 }
+
+// Variant (d) on the realistic plant (a built PTM unit), both PTM choices: the feed-forward
+// removes the PD's lag, so the lateral error and the spin error are well below (c)'s with the
+// same PTM; the calibrated PTM's tracker runs without a refusal.
+#[test]
+fn feedforward_beats_hybrid_laterally_on_the_realistic_plant() {
+    use endoctl::host::sim::alignment::PtmChoice;
+    for ptm in [PtmChoice::Nominal, PtmChoice::Calibrated] {
+        let cell = |variant| {
+            let mut c = AlignmentConfig::realistic(3, variant, 2.5, ptm);
+            c.settle_s = 1.5;
+            c.duration_s = 8.0;
+            c.skip_s = 2.0;
+            run(&c).unwrap()
+        };
+        let (c, d) = (cell(Variant::Hybrid), cell(Variant::FeedForward));
+        assert_eq!((c.controller, d.controller, d.ptm), ('c', 'd', ptm));
+        assert_eq!(c.refused_ticks + d.refused_ticks, 0);
+        assert_eq!(d.calibration.is_some(), ptm == PtmChoice::Calibrated);
+        assert!(
+            lateral(&d) < 0.6 * lateral(&c),
+            "{ptm:?}: {:?} vs {:?}",
+            d.e_mm,
+            c.e_mm
+        );
+        assert!(d.e_deg[2] < 0.2 * c.e_deg[2], "{:?} vs {:?}", d.e_deg, c.e_deg);
+        // No more contact force to follow.
+        assert!(d.f_n[0] + d.f_n[1] <= c.f_n[0] + c.f_n[1] + 1e-3);
+    }
+}

@@ -47,7 +47,7 @@ use super::{
 };
 use super::ptm_bench;
 use super::ptm_unit::PtmUnitErrors;
-use crate::control::{FeedForward, Hybrid, HybridConfig, HybridInput, Variant};
+use crate::control::{FeedForward, FeedForwardConfig, Hybrid, HybridConfig, HybridInput, Variant};
 use crate::deflection::FileModel;
 use crate::ft::Wrench;
 use crate::host::rng::Noise;
@@ -115,6 +115,9 @@ pub struct AlignmentConfig {
     pub contact: ContactConfig,
     /// Ticks between trace samples (≥ 1). Default 25 (20 Hz).
     pub trace_every: u32,
+    /// The feed-forward estimator of (d). Default [`FeedForwardConfig::default`] (the
+    /// controller's).
+    pub feedforward: FeedForwardConfig<f64>,
 }
 
 impl AlignmentConfig {
@@ -140,6 +143,7 @@ impl AlignmentConfig {
             ft: FtSensorConfig::default(),
             contact: ContactConfig::default(),
             trace_every: 25,
+            feedforward: FeedForwardConfig::default(),
         }
     }
 
@@ -259,6 +263,7 @@ pub fn run(config: &AlignmentConfig) -> Result<AlignmentResult, SimError> {
     .map_err(|e| SimError::Config(crate::ConfigError::Ptm(e)))?;
     let mut params = HybridConfig::table_ii(config.variant);
     params.file_in_base = fr.file_in_base();
+    params.feedforward = config.feedforward;
     let mut hybrid =
         Hybrid::new(params).map_err(|e| SimError::Config(crate::ConfigError::Control(e)))?;
     let mut feedforward = FeedForward::new(&params.feedforward, 1.0 / DT)

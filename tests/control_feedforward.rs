@@ -1,0 +1,204 @@
+//! Variant (d), the patient-velocity feed-forward (docs/feedforward.md): the estimator recovers a
+//! constant patient twist, stays bounded and finite, refuses non-finite input, and the hybrid
+//! controller's (c) is unchanged by a feed-forward while (d) adds it (F2, F14).
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::indexing_slicing
+)]
+
+use endoctl::Instant;
+use endoctl::control::{
+    ControlError, FeedForward, FeedForwardConfig, Hybrid, HybridConfig, HybridInput, Variant,
+};
+use endoctl::deflection::FileModel;
+use endoctl::ft::Wrench;
+use endoctl::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
+use proptest::prelude::*;
+
+fn at(k: u64) -> Instant {
+    Instant::from_micros(2_000 * k)
+}
+
+/// The anchor after `s` seconds of the screw motion (v mm/s, ω rad/s) from `a0`.
+fn screw(a0: &Isometry3<f64>, v: &Vector3<f64>, w: &Vector3<f64>, s: f64) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::from(a0.translation.vector + v * s),
+        UnitQuaternion::from_scaled_axis(w * s) * a0.rotation,
+    )
+}
+
+proptest! {
+    /// A constant patient twist, any file pose: after the window and the filter have settled the
+    /// feed-forward is the velocity of the patient point at the file origin and the patient's
+    /// angular velocity, both in {F}.
+    #[test]
+    fn a_constant_patient_twist_is_recovered(
+        vx in -2.0f64..2.0, vy in -2.0f64..2.0, vz in -2.0f64..2.0,
+        wx in -0.02f64..0.02, wy in -0.02f64..0.02, wz in -0.02f64..0.02,
+        fx in -0.5f64..0.5, fy in -0.5f64..0.5, fz in -0.5f64..0.5,
+    ) {
+        let mut ff = FeedForward::new(&FeedForwardConfig::<f64>::default(), 500.0).unwrap();
+        let (v, w) = (Vector3::new(vx, vy, vz), Vector3::new(wx, wy, wz));
+        let a0 = Isometry3::translation(250.0, 10.0, 150.0);
+        let file = Isometry3::from_parts(
+            Translation3::new(230.0, 15.0, 170.0),
+            UnitQuaternion::from_euler_angles(fx, fy, fz),
+        );
+        let mut out = Vector6::zeros();
+        for k in 0..600u64 {
+            out = ff.step(at(k), Some(&screw(&a0, &v, &w, 0.002 * k as f64)), &file).unwrap();
+        }
+        let now = screw(&a0, &v, &w, 0.002 * 599.0);
+        let lever = file.translation.vector - now.translation.vector;
+        let want_v = file.rotation.inverse() * (v + w.cross(&lever));
+        let want_w = file.rotation.inverse() * w;
+        for i in 0..3 {
+            prop_assert!((out[i] - want_v[i]).abs() < 1e-4, "v[{}] {} vs {}", i, out[i], want_v[i]);
+            prop_assert!((out[i + 3] - want_w[i]).abs() < 1e-7, "w[{}]", i);
+        }
+    }
+
+    /// Whatever finite anchor poses come in (jumps included), the output is finite and within
+    /// the limits on every axis.
+    #[test]
+    fn the_output_is_finite_and_bounded(
+        xs in prop::collection::vec(-1.0e4f64..1.0e4, 40),
+        angle in -3.0f64..3.0,
+    ) {
+        let p = FeedForwardConfig::<f64>::default();
+        let mut ff = FeedForward::new(&p, 500.0).unwrap();
+        let file = Isometry3::identity();
+        for (k, x) in xs.iter().enumerate() {
+            let anchor = Isometry3::from_parts(
+                Translation3::new(*x, -x, 0.5 * x),
+                UnitQuaternion::from_euler_angles(angle * k as f64, 0.0, -angle),
+            );
+            let out = ff.step(at(k as u64), Some(&anchor), &file).unwrap();
+            for (i, (o, l)) in out.iter().zip(p.limit).enumerate() {
+                prop_assert!(o.is_finite() && o.abs() <= l, "axis {}: {}", i, o);
+            }
+        }
+    }
+
+    /// (c) ignores a feed-forward: its output is bit for bit the same with or without one.
+    #[test]
+    fn c_is_unchanged_by_a_feedforward(
+        ex in -1.0f64..1.0, ey in -1.0f64..1.0,
+        f0 in -3.0f64..3.0, f1 in -3.0f64..3.0, f5 in -0.05f64..0.05,
+        fx in -0.5f64..0.5,
+    ) {
+        let (p_d, file) = (Isometry3::translation(-10.0, 0.0, 0.0), FileModel::protaper_s1());
+        let p_s = Isometry3::translation(-10.0 + ex, ey, 0.0);
+        let w = Wrench::new(Vector3::new(fx, 0.0, -0.1), Vector3::zeros());
+        let push = Wrench::new(Vector3::new(0.0, 0.0, -0.2), Vector3::zeros());
+        let ff = Vector6::new(f0, f1, 0.0, 0.0, 0.0, f5);
+        let mut with = Hybrid::new(HybridConfig::<f64>::table_ii(Variant::Hybrid)).unwrap();
+        let mut without = with;
+        for _ in 0..12 {
+            let a = with.step(&HybridInput { pose: Some(&p_s), registered: Some(&p_d), wrench: &w, desired: &push, file: &file, feedforward: Some(&ff) }).unwrap();
+            let b = without.step(&HybridInput { pose: Some(&p_s), registered: Some(&p_d), wrench: &w, desired: &push, file: &file, feedforward: None }).unwrap();
+            prop_assert_eq!(a, b);
+        }
+    }
+}
+
+fn input<'a>(
+    p_s: &'a Isometry3<f64>,
+    p_d: &'a Isometry3<f64>,
+    w: &'a Wrench<f64>,
+    file: &'a FileModel<f64>,
+    ff: Option<&'a Vector6<f64>>,
+) -> HybridInput<'a, f64> {
+    HybridInput {
+        pose: Some(p_s),
+        registered: Some(p_d),
+        wrench: w,
+        desired: w,
+        file,
+        feedforward: ff,
+    }
+}
+
+// (d) = (c) + the feed-forward within the PD's limits; without one (d) is (c) exactly.
+#[test]
+fn d_adds_the_feedforward_to_c() {
+    let (p_d, file) = (Isometry3::translation(-10.0, 0.0, 0.0), FileModel::protaper_s1());
+    let p_s = Isometry3::translation(-9.9, 0.05, 0.0);
+    let w = Wrench::zero();
+    let ff = Vector6::new(2.5, -1.0, 0.3, 0.01, -0.02, 0.005);
+    let mut c = Hybrid::new(HybridConfig::<f64>::table_ii(Variant::Hybrid)).unwrap();
+    let mut d = Hybrid::new(HybridConfig::<f64>::table_ii(Variant::FeedForward)).unwrap();
+    let mut d_none = d;
+    for _ in 0..20 {
+        let oc = c.step(&input(&p_s, &p_d, &w, &file, None)).unwrap();
+        let od = d.step(&input(&p_s, &p_d, &w, &file, Some(&ff))).unwrap();
+        let on = d_none.step(&input(&p_s, &p_d, &w, &file, None)).unwrap();
+        assert_eq!(oc, on);
+        assert!((od.command - (oc.command + ff)).norm() < 1e-12, "{od:?}");
+        assert_eq!(od.pose_error, oc.pose_error);
+    }
+    // The sum is bounded by the PD's limits (10 mm/s).
+    let big = Vector6::new(50.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    let od = d.step(&input(&p_s, &p_d, &w, &file, Some(&big))).unwrap();
+    assert_eq!(od.command[0], 10.0);
+}
+
+// F2: a non-finite feed-forward is refused with a typed error, never a NaN command, and the
+// controller's state is kept (the next good tick gives what it would have given).
+#[test]
+fn f2_a_non_finite_feedforward_is_refused() {
+    let (p_d, file) = (Isometry3::translation(-10.0, 0.0, 0.0), FileModel::protaper_s1());
+    let p_s = Isometry3::translation(-9.9, 0.0, 0.0);
+    let w = Wrench::zero();
+    let mut d = Hybrid::new(HybridConfig::<f64>::table_ii(Variant::FeedForward)).unwrap();
+    let twin = d;
+    let bad = Vector6::new(0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0);
+    assert_eq!(
+        d.step(&input(&p_s, &p_d, &w, &file, Some(&bad))),
+        Err(ControlError::NonFiniteInput {
+            input: "feedforward",
+            index: 1
+        })
+    );
+    let mut twin = twin;
+    let good = Vector6::repeat(0.1);
+    assert_eq!(
+        d.step(&input(&p_s, &p_d, &w, &file, Some(&good))).unwrap(),
+        twin.step(&input(&p_s, &p_d, &w, &file, Some(&good))).unwrap()
+    );
+    // (d) needs the PTM pose as (c) does.
+    let mut i = input(&p_s, &p_d, &w, &file, Some(&good));
+    i.pose = None;
+    assert_eq!(
+        d.step(&i),
+        Err(ControlError::MissingInput { input: "pose" })
+    );
+}
+
+// F14: the estimator's parameters are validated with the hybrid's.
+#[test]
+fn f14_bad_feedforward_parameters_are_refused() {
+    let mut p = HybridConfig::<f64>::table_ii(Variant::FeedForward);
+    p.feedforward.limit[2] = -1.0;
+    assert!(matches!(
+        Hybrid::new(p),
+        Err(ControlError::InvalidParameter {
+            name: "feedforward.limit",
+            axis: 2,
+            ..
+        })
+    ));
+    let mut p = HybridConfig::<f64>::table_ii(Variant::Hybrid);
+    p.feedforward.window_samples = 0;
+    assert!(p.validate().is_err());
+}
+
+#[test]
+fn the_label_d_is_the_feedforward() {
+    assert_eq!(Variant::FeedForward.label(), 'd');
+    assert_eq!(Variant::from_label('d'), Some(Variant::FeedForward));
+    assert!(Variant::FeedForward.uses_ptm() && Variant::Hybrid.uses_ptm());
+    assert!(!Variant::AdmittanceCompensator.uses_ptm());
+}

@@ -202,3 +202,59 @@ fn the_label_d_is_the_feedforward() {
     assert!(Variant::FeedForward.uses_ptm() && Variant::Hybrid.uses_ptm());
     assert!(!Variant::AdmittanceCompensator.uses_ptm());
 }
+
+/// The controller with `variant` while the patient moves at 1 mm/s along y of {G}, the robot
+/// executing the commands exactly (the README's quick start): the alignment error after 0.7 s
+/// of Insertion.
+fn controller_alignment_after_motion(variant: Variant) -> f64 {
+    use endoctl::meca500::flange_pose;
+    use endoctl::prelude::*;
+    use endoctl::preset;
+    let mut config = preset::config::<f64>();
+    config.hybrid.variant = variant;
+    let mut controller = Controller::<f64>::new(config).unwrap();
+    let frames = preset::frames::<f64>();
+    let geometry = Geometry::<f64>::posterior();
+    let mut q = preset::q0::<f64>();
+    let anchor0 = flange_pose(&q) * frames.base_in_flange * geometry.nominal_pose();
+    let mut now = Instant::ZERO;
+    let mut alignment = f64::NAN;
+    for k in 0..400u32 {
+        now = now.saturating_add(Duration::from_millis(2));
+        let moving = f64::from(k.saturating_sub(50)) * 0.002;
+        let anchor = Isometry3::translation(0.0, moving, 0.0) * anchor0;
+        let pose = (flange_pose(&q) * frames.base_in_flange).inverse() * anchor;
+        let event = match k {
+            1 => Some(Event::PtmConnected),
+            2 => Some(Event::Register),
+            3 => Some(Event::Start),
+            _ => None,
+        };
+        let inputs = Inputs {
+            strings: Some(Sample { value: geometry.string_lengths(&pose), at: now }),
+            wrench: Some(WrenchSample { raw: Wrench::zero(), at: now, saturated: false, fault: false }),
+            joints: Some(Sample { value: q, at: now }),
+            robot_fault: false,
+            event,
+            estop: false,
+        };
+        let tick = controller.step(now, &inputs);
+        assert!(tick.faults.is_empty(), "{k}: {}", tick.faults);
+        assert_eq!(tick.state, if k < 3 { State::Idle } else { State::Insertion });
+        for (qi, v) in q.iter_mut().zip(tick.joint_velocities_rad_s) {
+            *qi += v * 0.002;
+        }
+        alignment = tick.telemetry.alignment_error_mm;
+    }
+    alignment
+}
+
+// The controller forms the feed-forward from the anchor in {G} when the variant is (d): a
+// patient moving at 1 mm/s is followed with a fraction of (c)'s lag (v / k_p = 0.2 mm).
+#[test]
+fn the_controller_feeds_the_patient_velocity_forward_in_d() {
+    let c = controller_alignment_after_motion(Variant::Hybrid);
+    let d = controller_alignment_after_motion(Variant::FeedForward);
+    assert!(c > 0.15 && c < 0.25, "(c) {c}");
+    assert!(d < 0.2 * c, "(d) {d} vs (c) {c}");
+}

@@ -29,11 +29,11 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::Parser;
+use endoctl::control::Variant;
 use endoctl::host::record::{RecordConfig, RecordWriter, TickRecord};
 use endoctl::host::sim::canal::PROTAPER;
 use endoctl::host::sim::patient::Jerk;
 use endoctl::host::sim::sensors::Slack;
-use endoctl::control::Variant;
 use endoctl::host::sim::surgery::{AuditEntry, Record, Summary, Surgery, SurgeryConfig};
 use endoctl::nalgebra::Vector3;
 use endoctl::workflow::State;
@@ -502,7 +502,9 @@ fn main() -> Result<(), Box<dyn Error>> {
     // seed: the plant's geometry and the gravity model identified from it; the files), format
     // `surgery`; `endoctl-host replay` rebuilds it with `SurgeryConfig::new(seed)`.
     let mut recorder = match &args.record {
-        Some(_) if args.jerk || args.slack || args.ptm_noise_um.is_some() || args.variant != 'c' => {
+        Some(_)
+            if args.jerk || args.slack || args.ptm_noise_um.is_some() || args.variant != 'c' =>
+        {
             return Err("--record goes with --seed and --files only".into());
         }
         Some(path) => Some(RecordWriter::create(

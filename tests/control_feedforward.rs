@@ -124,7 +124,10 @@ fn input<'a>(
 // (d) = (c) + the feed-forward within the PD's limits; without one (d) is (c) exactly.
 #[test]
 fn d_adds_the_feedforward_to_c() {
-    let (p_d, file) = (Isometry3::translation(-10.0, 0.0, 0.0), FileModel::protaper_s1());
+    let (p_d, file) = (
+        Isometry3::translation(-10.0, 0.0, 0.0),
+        FileModel::protaper_s1(),
+    );
     let p_s = Isometry3::translation(-9.9, 0.05, 0.0);
     let w = Wrench::zero();
     let ff = Vector6::new(2.5, -1.0, 0.3, 0.01, -0.02, 0.005);
@@ -149,7 +152,10 @@ fn d_adds_the_feedforward_to_c() {
 // controller's state is kept (the next good tick gives what it would have given).
 #[test]
 fn f2_a_non_finite_feedforward_is_refused() {
-    let (p_d, file) = (Isometry3::translation(-10.0, 0.0, 0.0), FileModel::protaper_s1());
+    let (p_d, file) = (
+        Isometry3::translation(-10.0, 0.0, 0.0),
+        FileModel::protaper_s1(),
+    );
     let p_s = Isometry3::translation(-9.9, 0.0, 0.0);
     let w = Wrench::zero();
     let mut d = Hybrid::new(HybridConfig::<f64>::table_ii(Variant::FeedForward)).unwrap();
@@ -166,7 +172,8 @@ fn f2_a_non_finite_feedforward_is_refused() {
     let good = Vector6::repeat(0.1);
     assert_eq!(
         d.step(&input(&p_s, &p_d, &w, &file, Some(&good))).unwrap(),
-        twin.step(&input(&p_s, &p_d, &w, &file, Some(&good))).unwrap()
+        twin.step(&input(&p_s, &p_d, &w, &file, Some(&good)))
+            .unwrap()
     );
     // (d) needs the PTM pose as (c) does.
     let mut i = input(&p_s, &p_d, &w, &file, Some(&good));
@@ -231,8 +238,16 @@ fn controller_alignment_after_motion(variant: Variant) -> f64 {
             _ => None,
         };
         let inputs = Inputs {
-            strings: Some(Sample { value: geometry.string_lengths(&pose), at: now }),
-            wrench: Some(WrenchSample { raw: Wrench::zero(), at: now, saturated: false, fault: false }),
+            strings: Some(Sample {
+                value: geometry.string_lengths(&pose),
+                at: now,
+            }),
+            wrench: Some(WrenchSample {
+                raw: Wrench::zero(),
+                at: now,
+                saturated: false,
+                fault: false,
+            }),
             joints: Some(Sample { value: q, at: now }),
             robot_fault: false,
             event,
@@ -240,7 +255,10 @@ fn controller_alignment_after_motion(variant: Variant) -> f64 {
         };
         let tick = controller.step(now, &inputs);
         assert!(tick.faults.is_empty(), "{k}: {}", tick.faults);
-        assert_eq!(tick.state, if k < 3 { State::Idle } else { State::Insertion });
+        assert_eq!(
+            tick.state,
+            if k < 3 { State::Idle } else { State::Insertion }
+        );
         for (qi, v) in q.iter_mut().zip(tick.joint_velocities_rad_s) {
             *qi += v * 0.002;
         }

@@ -85,7 +85,12 @@ fn feedforward_beats_hybrid_laterally_on_the_realistic_plant() {
             d.e_mm,
             c.e_mm
         );
-        assert!(d.e_deg[2] < 0.2 * c.e_deg[2], "{:?} vs {:?}", d.e_deg, c.e_deg);
+        assert!(
+            d.e_deg[2] < 0.2 * c.e_deg[2],
+            "{:?} vs {:?}",
+            d.e_deg,
+            c.e_deg
+        );
         // No more contact force to follow.
         assert!(d.f_n[0] + d.f_n[1] <= c.f_n[0] + c.f_n[1] + 1e-3);
     }

@@ -219,10 +219,10 @@ impl<T: Real> FeedForward<T> {
         // A sample from the past of the newest one (a clock step back) restarts the window.
         let newest_prev = (self.head + cap - 1).checked_rem(cap).unwrap_or(0);
         if self.count > 0
-            && self
-                .ring
-                .get(newest_prev)
-                .is_some_and(|(t, _)| at.checked_duration_since(*t).is_none_or(|d| d.as_micros() == 0))
+            && self.ring.get(newest_prev).is_some_and(|(t, _)| {
+                at.checked_duration_since(*t)
+                    .is_none_or(|d| d.as_micros() == 0)
+            })
         {
             self.count = 0;
             self.filtered = None;
@@ -392,12 +392,8 @@ mod tests {
             })
         );
         let mut bad_file = file;
-        bad_file.rotation = UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(
-            f64::INFINITY,
-            0.0,
-            0.0,
-            0.0,
-        ));
+        bad_file.rotation =
+            UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(f64::INFINITY, 0.0, 0.0, 0.0));
         let good = Isometry3::translation(0.2, 0.0, 0.0);
         assert!(f.step(t(100), Some(&good), &bad_file).is_err());
         assert_eq!(f.velocity_in_base(), before);

@@ -398,7 +398,8 @@ fn controller(raw: &RawController, c: &mut ControllerConfig<f64>) -> Result<(), 
                     "variant",
                     Problem::UnknownName {
                         got: other.to_owned(),
-                        known: "hybrid, feed_forward, admittance_compensator, admittance_only".into(),
+                        known: "hybrid, feed_forward, admittance_compensator, admittance_only"
+                            .into(),
                     },
                 ));
             }

@@ -39,14 +39,14 @@ use nalgebra::{Isometry3, Vector3};
 use super::arm::{Arm, ArmConfig};
 use super::canal::{Canal, CanalSpec, ContactConfig, PROTAPER};
 use super::patient::Motion;
+use super::ptm_bench;
+use super::ptm_unit::PtmUnitErrors;
 use super::sensors::{FtSensor, FtSensorConfig, PtmSensor, PtmSensorConfig};
 use super::surgery::SimError;
 use super::{
     CALIBRATION_POSES, GRAVITY_BASE, Q0, canal_at_start, canal_in_anchor, frames, handpiece_load,
     identify_gravity,
 };
-use super::ptm_bench;
-use super::ptm_unit::PtmUnitErrors;
 use crate::control::{FeedForward, FeedForwardConfig, Hybrid, HybridConfig, HybridInput, Variant};
 use crate::deflection::FileModel;
 use crate::ft::Wrench;

@@ -135,7 +135,10 @@ pub fn calibrate_unit(
     let mut chosen = std::vec![0usize; poses];
     let n = select_poses(&bases, nominal, &jig_guess, &options, &mut chosen)?;
     chosen.truncate(n);
-    let picked: Vec<_> = chosen.iter().filter_map(|&i| bases.get(i).copied()).collect();
+    let picked: Vec<_> = chosen
+        .iter()
+        .filter_map(|&i| bases.get(i).copied())
+        .collect();
     let criterion = observability(&picked, nominal, &jig_guess, &options);
     let quantum = PtmSensorConfig::default().quantum_mm;
     let mut read = Noise::stream(seed, 3);

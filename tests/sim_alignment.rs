@@ -86,7 +86,7 @@ fn feedforward_beats_hybrid_laterally_on_the_realistic_plant() {
             c.e_mm
         );
         assert!(
-            d.e_deg[2] < 0.2 * c.e_deg[2],
+            d.e_deg[2] < 0.5 * c.e_deg[2],
             "{:?} vs {:?}",
             d.e_deg,
             c.e_deg

@@ -47,9 +47,10 @@ pub const QUADRATIC_HALF_WIDTH_PER_MM: f64 = 2e-3;
 /// assert_eq!(o.quadratic_half_width_per_mm, 2e-3);
 /// ```
 pub fn options() -> CalibrationOptions<f64> {
-    let mut o = CalibrationOptions::default();
-    o.quadratic_half_width_per_mm = QUADRATIC_HALF_WIDTH_PER_MM;
-    o
+    CalibrationOptions {
+        quadratic_half_width_per_mm: QUADRATIC_HALF_WIDTH_PER_MM,
+        ..CalibrationOptions::default()
+    }
 }
 
 /// `count` candidate anchor poses ᴮT_A about the nominal pose (see the constants).

@@ -180,11 +180,11 @@ impl<T: Real> FeedForward<T> {
     ///
     /// ```
     /// use endoctl::control::{FeedForward, FeedForwardConfig};
-    /// use endoctl::nalgebra::Isometry3;
+    /// use endoctl::nalgebra::{Isometry3, Vector6};
     /// use endoctl::Instant;
     /// let mut ff = FeedForward::new(&FeedForwardConfig::<f64>::default(), 500.0).unwrap();
     /// let file = Isometry3::identity();
-    /// let mut v = Default::default();
+    /// let mut v = Vector6::zeros();
     /// for k in 0..500u64 {
     ///     // The patient moves at 2 mm/s along x of {G}.
     ///     let anchor = Isometry3::translation(0.004 * k as f64, 0.0, 0.0);
@@ -192,7 +192,7 @@ impl<T: Real> FeedForward<T> {
     /// }
     /// assert!((v[0] - 2.0).abs() < 1e-9 && v[1].abs() < 1e-12);
     /// // No sample this tick: no feed-forward.
-    /// assert_eq!(ff.step(Instant::from_micros(1_000_000), None, &file).unwrap(), Default::default());
+    /// assert_eq!(ff.step(Instant::from_micros(1_000_000), None, &file).unwrap(), Vector6::zeros());
     /// ```
     pub fn step(
         &mut self,

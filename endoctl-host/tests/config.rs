@@ -75,7 +75,7 @@ fn the_twin_is_the_simulations_controller_configuration() {
     assert_eq!(c.gravity, expected.gravity);
     assert_eq!(c.tracker, expected.tracker);
     assert_eq!(c.hybrid, expected.hybrid);
-    assert_eq!(c.file, expected.file);
+    assert_eq!(c.files, expected.files);
     assert_eq!(c.workflow, expected.workflow);
     assert_eq!(c.mapper, expected.mapper);
     assert_eq!(c.envelope, expected.envelope);
@@ -188,7 +188,7 @@ fn the_example_parses_and_validates_with_each_of_its_alternatives() {
     let strings = c.strings.unwrap();
     assert_eq!(strings.calibration[0].offset_mm, 100.0);
     assert_eq!((strings.min_mm, strings.max_mm), (30.0, 80.0));
-    assert_eq!(c.controller.file.l_ata_mm(), 15.0);
+    assert_eq!(c.controller.files.get(0).l_ata_mm(), 15.0);
     assert_eq!(c.files[1].name, "X1");
     assert_eq!(c.files[1].protaper(), None);
     assert_eq!(c.controller.geometry, Geometry::posterior());

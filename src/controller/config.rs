@@ -11,7 +11,7 @@ use super::error::ConfigError;
 use super::following::FollowingConfig;
 use super::speed::{SPEED_WINDOW_CAPACITY, SpeedEstimator};
 use crate::control::{HybridConfig, Variant};
-use crate::deflection::FileModel;
+use crate::deflection::{FileModel, FileSequence};
 use crate::ft::{GravityModel, STANDARD_GRAVITY};
 use crate::meca500::TwistMapperConfig;
 use crate::num::{Real, all_finite, lit};
@@ -101,8 +101,12 @@ pub struct ControllerConfig<T: Real> {
     /// Hybrid controller parameters (variant per configuration); `file_in_base` is overwritten
     /// from `frames`.
     pub hybrid: HybridConfig<T>,
-    /// The file's deflection model.
-    pub file: FileModel<T>,
+    /// The deflection model of each file of the procedure, in order: the tick uses the model of
+    /// the workflow's [`file_index`](crate::workflow::Workflow::file_index) (the number of
+    /// accepted file exchanges; past the last file, the last model). Default one file, the
+    /// ProTaper S1 preset ([`FileSequence::single`]); [`ControllerConfig::with_files`] sets a
+    /// sequence.
+    pub files: FileSequence<T>,
     /// Workflow configuration (holds the working length).
     pub workflow: WorkflowConfig<T>,
     /// Twist mapper configuration; `flange_to_file` is overwritten from `frames`.
@@ -147,7 +151,7 @@ impl<T: Real> ControllerConfig<T> {
             ptm_calibration: None,
             tracker: TrackerConfig::default(),
             hybrid: HybridConfig::table_ii(Variant::Hybrid),
-            file: FileModel::protaper_s1(),
+            files: FileSequence::single(FileModel::protaper_s1()),
             workflow: WorkflowConfig::with_working_length(working_length_mm),
             mapper: TwistMapperConfig::new(frames.file_in_flange),
             envelope: Envelope::s1(),
@@ -186,6 +190,24 @@ impl<T: Real> ControllerConfig<T> {
         self.ptm_unit_serial = Some(serial);
         self.ptm_calibration = Some(calibration);
         self.geometry = calibration.geometry;
+        Ok(())
+    }
+
+    /// One deflection model per file of the procedure, in the order the files are used (see
+    /// [`ControllerConfig::files`]). Refused (F14, [`ConfigError::Invalid`] with field `files`,
+    /// nothing changed): no model, or more than [`MAX_FILES`](crate::deflection::MAX_FILES).
+    ///
+    /// ```
+    /// use endoctl::deflection::FileModel;
+    /// let mut c = endoctl::preset::config();
+    /// let s1 = FileModel::<f64>::protaper_s1();
+    /// c.with_files(&[s1, s1.scaled(0.6).unwrap()]).unwrap();
+    /// assert_eq!(c.files.len(), 2);
+    /// assert_eq!(c.with_files(&[]), Err(endoctl::ConfigError::Invalid { field: "files" }));
+    /// ```
+    pub fn with_files(&mut self, models: &[FileModel<T>]) -> Result<(), ConfigError> {
+        self.files =
+            FileSequence::new(models).map_err(|_| ConfigError::Invalid { field: "files" })?;
         Ok(())
     }
 

@@ -734,7 +734,7 @@ impl<T: Real> Controller<T> {
                 registered: registered.as_ref(),
                 wrench: w,
                 desired,
-                file: &self.config.file,
+                file: self.config.files.get(self.workflow.file_index()),
             };
             let approach = &self.approach;
             let result = match remaining {

@@ -71,8 +71,10 @@
 
 mod error;
 mod fit;
+mod sequence;
 
 pub use error::DeflectionError;
+pub use sequence::{FileSequence, MAX_FILES};
 pub use fit::{
     DeflectionSample, FitBounds, FitOptions, FitReport, MAX_DAMPING_TRIES, MAX_FIT_ITERATIONS, fit,
     fit_with,
@@ -224,6 +226,47 @@ impl<T: Real> FileModel<T> {
             l_ata: lit(PROTAPER_L_ATA_MM),
             threshold: lit(DEFAULT_THRESHOLD_N),
         }
+    }
+
+    /// The same file shape with its compliance multiplied by `compliance_ratio` at every length:
+    /// λ and φ scaled, l_vta, l_ata and the threshold kept. For another file of a sequence built
+    /// from this one, `compliance_ratio` = (D_this / D_other)⁴ (the bending stiffness E·π D⁴/64
+    /// grows with the fourth power of the diameter; the simulator's
+    /// `host::sim::canal::FileSpec::stiffness_ratio` takes both diameters at mid-length of the
+    /// flutes). An assumption, not a measurement: the paper identifies each file from its own
+    /// deflections but prints no numbers (module docs), so the other ProTaper files are the S1
+    /// fit scaled by their diameter.
+    ///
+    /// Refused ([`DeflectionError::InvalidModel`], field `"compliance_ratio"`): a ratio that is
+    /// not finite and positive, or one that takes φ out of the finite range.
+    ///
+    /// ```
+    /// use endoctl::deflection::FileModel;
+    /// let s1 = FileModel::<f64>::protaper_s1();
+    /// let stiffer = s1.scaled(0.25).unwrap();
+    /// assert!((stiffer.compliance(12.0) - 0.25 * s1.compliance(12.0)).abs() < 1e-12);
+    /// assert_eq!(s1.scaled(1.0).unwrap(), s1);
+    /// assert!(s1.scaled(0.0).is_err() && s1.scaled(f64::NAN).is_err());
+    /// ```
+    pub fn scaled(self, compliance_ratio: T) -> Result<Self, DeflectionError> {
+        let phi = self.phi * compliance_ratio;
+        let lambda = self.lambda * compliance_ratio;
+        if !(compliance_ratio.is_finite()
+            && compliance_ratio > T::zero()
+            && phi.is_finite()
+            && phi > T::zero()
+            && lambda.is_finite())
+        {
+            return Err(DeflectionError::InvalidModel {
+                field: "compliance_ratio",
+                value: to_f32(compliance_ratio),
+            });
+        }
+        Ok(Self {
+            lambda,
+            phi,
+            ..self
+        })
     }
 
     /// λ, mm/N: the compliance at l = 0 (shank, chuck and handpiece).

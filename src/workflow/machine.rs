@@ -86,6 +86,8 @@ pub struct Workflow<T: Real, const N: usize = AUDIT_CAPACITY> {
     resume_depth_mm: Option<T>,
     /// Index into the cleaning force steps.
     force_step: usize,
+    /// Files exchanged so far: the index of the file in the handpiece (0 for the first).
+    file_index: usize,
     /// Since when |τ_z| has stayed within the reverse threshold in Cleaning & Shaping.
     within_since: Instant,
     consecutive_reverses: u8,
@@ -123,6 +125,7 @@ impl<T: Real, const N: usize> Workflow<T, N> {
             max_depth_mm: T::zero(),
             resume_depth_mm: None,
             force_step: 0,
+            file_index: 0,
             within_since: Instant::ZERO,
             consecutive_reverses: 0,
             over_lateral: 0,
@@ -157,6 +160,13 @@ impl<T: Real, const N: usize> Workflow<T, N> {
     /// Index (0-based) of the current cleaning force step.
     pub fn force_step(&self) -> usize {
         self.force_step
+    }
+
+    /// Index (0-based) of the file in the handpiece: the number of `FileExchange` events
+    /// accepted so far (in Idle, with or without `resume`; saturating). The controller picks
+    /// the file's deflection model by it ([`ControllerConfig::files`](crate::ControllerConfig::files)).
+    pub fn file_index(&self) -> usize {
+        self.file_index
     }
 
     /// Consecutive reverses since the torque was last cleared.
@@ -256,6 +266,7 @@ impl<T: Real, const N: usize> Workflow<T, N> {
                 }
             }
             (S::Idle, E::FileExchange { resume }) => {
+                self.file_index = self.file_index.saturating_add(1);
                 self.ptm_connected = false;
                 self.registered = false;
                 self.resume_depth_mm = if resume && self.max_depth_mm > T::zero() {
@@ -980,8 +991,10 @@ mod tests {
         );
         assert_eq!(wf.max_depth_mm(), 7.5);
         let o = Observation::new(0.0, 0.0, 0.0);
+        assert_eq!(wf.file_index(), 0);
         tick(&mut wf, o, Some(Event::FileExchange { resume: true }));
         assert_eq!(wf.resume_depth_mm(), Some(7.5));
+        assert_eq!(wf.file_index(), 1);
         assert!(!wf.ready());
         tick(&mut wf, o, Some(Event::PtmConnected));
         tick(&mut wf, o, Some(Event::Register));
@@ -1005,6 +1018,7 @@ mod tests {
         tick(&mut wf, Observation::new(0.0, 0.0, 0.0), None);
         tick(&mut wf, o, Some(Event::FileExchange { resume: false }));
         assert_eq!((wf.resume_depth_mm(), wf.max_depth_mm()), (None, 0.0));
+        assert_eq!(wf.file_index(), 2);
     }
 
     // F2, F12: a fault found after the tick's step halts from every state through the choke

@@ -6,7 +6,7 @@
 
 use endoctl::control::Variant;
 use endoctl::controller::SPEED_WINDOW_CAPACITY;
-use endoctl::deflection::FileModel;
+use endoctl::deflection::{FileModel, FileSequence};
 use endoctl::ft::GravityModel;
 use endoctl::hal::{ChannelCalibration, StringPotConfig, StringPotError};
 use endoctl::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -508,12 +508,12 @@ fn controller(raw: &RawController, c: &mut ControllerConfig<f64>) -> Result<(), 
             fm.finite("l_ata_mm", m.l_ata_mm)?,
         )
         .map_err(library::file_model)?;
-        c.file = match m.threshold_n {
+        c.files = FileSequence::single(match m.threshold_n {
             Some(t) => model
                 .with_threshold(fm.non_negative("threshold_n", t)?)
                 .map_err(library::file_model)?,
             None => model,
-        };
+        });
     }
     let en = At("controller.envelope");
     let e = &mut c.envelope;

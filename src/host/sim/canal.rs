@@ -136,6 +136,23 @@ impl FileSpec {
         s1.compliance(l_mm) * self.stiffness_ratio()
     }
 
+    /// The controller's deflection model of this file: the library's S1 model scaled by
+    /// [`FileSpec::stiffness_ratio`] ([`FileModel::scaled`]), the compliance
+    /// [`FileSpec::compliance_mm_per_n`] gives the plant. For S1 it is exactly
+    /// [`FileModel::protaper_s1`]. An error only for a spec whose ratio is not finite and
+    /// positive (a zero or NaN diameter).
+    ///
+    /// ```
+    /// use endoctl::deflection::FileModel;
+    /// use endoctl::host::sim::canal::PROTAPER;
+    /// assert_eq!(PROTAPER[0].deflection_model().unwrap(), FileModel::protaper_s1());
+    /// let f1 = PROTAPER[2].deflection_model().unwrap();
+    /// assert!((f1.compliance(12.0) - PROTAPER[2].compliance_mm_per_n(12.0)).abs() < 1e-12);
+    /// ```
+    pub fn deflection_model(&self) -> Result<FileModel<f64>, crate::deflection::DeflectionError> {
+        FileModel::<f64>::protaper_s1().scaled(self.stiffness_ratio())
+    }
+
     /// (D_S1 / D_file)⁴ at mid-length (see [`FileSpec::compliance_mm_per_n`]).
     pub fn stiffness_ratio(&self) -> f64 {
         let mid = FILE_TIP_MM / 2.0;
@@ -161,13 +178,17 @@ pub struct CanalSpec {
     pub curve_start_mm: f64,
     /// Radius of the curve, mm (`f64::INFINITY`: straight).
     pub curve_radius_mm: f64,
-    /// Spread of the dentin hardness: h = 1 ± spread (uniform, per 0.5 mm).
+    /// Mean wall hardness relative to the training canal's (1 = the simulator's calibrated
+    /// dentin-like wall; cutting is slower and torque higher in proportion).
+    pub hardness: f64,
+    /// Spread of the dentin hardness: h = hardness · (1 ± spread) (uniform, per 0.5 mm).
     pub hardness_spread: f64,
 }
 
 impl CanalSpec {
     /// A training canal like Table VI's acrylic blocks: 10.3 mm long, 1.5 mm orifice funnel over
-    /// 1 mm, ISO 15/.02, curving from 4 mm with a 30 mm radius, hardness 1 ± 0.3.
+    /// 1 mm, ISO 15/.02, curving from 4 mm with a 30 mm radius, hardness 1 ± 0.3 (the ten
+    /// Table VI models: [`table_vi`](super::table_vi)).
     pub fn training() -> Self {
         Self {
             length_mm: 10.3,
@@ -177,6 +198,7 @@ impl CanalSpec {
             taper: 0.02,
             curve_start_mm: 4.0,
             curve_radius_mm: 30.0,
+            hardness: 1.0,
             hardness_spread: 0.3,
         }
     }
@@ -279,7 +301,7 @@ impl Canal {
             let s = (k as f64 + 0.5) * CELL_MM;
             radius0.push(spec_radius(&spec, s));
             if k % per_segment == 0 {
-                h = 1.0 + spec.hardness_spread * noise.uniform(-1.0, 1.0);
+                h = spec.hardness * (1.0 + spec.hardness_spread * noise.uniform(-1.0, 1.0));
             }
             hardness.push(if s > spec.length_mm { 3.0 } else { h });
         }

@@ -16,7 +16,8 @@
 //! - The person: [`dentist`] (the scripted [`Dentist`](dentist::Dentist): hand wrench, buttons,
 //!   file exchanges), which sees only the time, the workflow state and the file's pose.
 //! - The composition: [`surgery`] (plant + arm + controller + dentist + [`inject`] +
-//!   reporting), [`alignment`] (Table V), [`campaign`] with [`monitor`].
+//!   reporting), [`alignment`] (Table V), [`table_vi`] (Table VI: ten canal models, each run
+//!   to its working length), [`campaign`] with [`monitor`].
 //! - The PTM as built: [`ptm_unit`] (a drawn unit's true holes and potentiometer errors, used by
 //!   [`sensors`] when asked) and [`ptm_accuracy`] (the Table III bench test of such a unit).
 //!
@@ -69,6 +70,7 @@ pub mod ptm_accuracy;
 pub mod ptm_unit;
 pub mod sensors;
 pub mod surgery;
+pub mod table_vi;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 

@@ -17,7 +17,8 @@
 //!    entrance (0.15 mm) and 1° of the canal axis for 0.3 s, the dentist sends PtmConnected, Register and
 //!    Start on three consecutive ticks and lets go.
 //! 3. The controller runs Insertion → Cleaning & Shaping (force steps, Reverse) → working length
-//!    → Disengage → Idle by itself.
+//!    → Disengage → Idle by itself, with the deflection model of the file in the handpiece
+//!    ([`FileSpec::deflection_model`] of each file, selected by the workflow's file index).
 //! 4. File exchange: in Idle the dentist holds the handpiece 3 mm out of the canal for
 //!    `exchange_s`, sends FileExchange { resume: true }, the plant's file becomes the next one,
 //!    and step 2 repeats.
@@ -408,6 +409,17 @@ impl Surgery {
             gravity,
         );
         cc.hybrid.variant = config.variant;
+        // One deflection model per file, each from the file's own compliance (the plant's).
+        if !config.files.is_empty() {
+            let bad = SimError::Config(ConfigError::Invalid { field: "files" });
+            let models = config
+                .files
+                .iter()
+                .map(FileSpec::deflection_model)
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|_| bad)?;
+            cc.with_files(&models).map_err(SimError::Config)?;
+        }
         let controller = Controller::new(cc).map_err(SimError::Config)?;
         // The dentist starts from a misaligned handpiece: the arm is moved (setup) so that the
         // file is offset from the entrance.

@@ -85,8 +85,11 @@ struct Line {
     length_after_mm: f64,
     working_length_mm: f64,
     deepest_tip_mm: f64,
+    deepest_tip_per_file_mm: Vec<f64>,
     reverses: u32,
     success: bool,
+    final_state: String,
+    fault: Option<String>,
     seed: u64,
     paper: Paper,
 }
@@ -120,8 +123,11 @@ fn line(r: &CanalResult, seed: u64) -> Line {
         length_after_mm: round(r.length_after_mm, 2),
         working_length_mm: round(r.working_length_mm, 2),
         deepest_tip_mm: round(r.deepest_tip_mm, 2),
+        deepest_tip_per_file_mm: r.deepest_tip_per_file_mm.iter().map(|&x| round(x, 2)).collect(),
         reverses: r.reverses,
         success: r.success,
+        final_state: r.final_state.to_string(),
+        fault: r.fault.map(|f| f.to_string()),
         seed,
         paper: paper(&r.paper),
     }

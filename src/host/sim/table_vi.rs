@@ -53,7 +53,7 @@ use std::vec::Vec;
 
 use super::canal::{CanalSpec, FileSpec, PROTAPER};
 use super::surgery::{SimError, Surgery, SurgeryConfig};
-use crate::workflow::State;
+use crate::workflow::{Reason, State};
 
 /// S2's lateral-force limit, N (docs/system.md §2).
 pub const S2_LATERAL_FORCE_N: f64 = 3.9;
@@ -288,6 +288,8 @@ pub struct CanalResult {
     pub working_length_mm: f64,
     /// Deepest true tip depth over all files, mm.
     pub deepest_tip_mm: f64,
+    /// Deepest true tip depth per file started, mm.
+    pub deepest_tip_per_file_mm: Vec<f64>,
     /// Largest true lateral force in the automated states, N.
     pub max_lateral_force_n: f64,
     /// Largest true |τ_z| in the automated states, mN·m.
@@ -300,6 +302,8 @@ pub struct CanalResult {
     pub success: bool,
     /// The final workflow state.
     pub final_state: State,
+    /// The latched reason if the run ended in Halted or Troubleshooting.
+    pub fault: Option<Reason>,
     /// The paper's row.
     pub paper: PaperRow,
 }
@@ -334,12 +338,14 @@ pub fn run_model(model: &TableViModel, seed: u64) -> Result<CanalResult, SimErro
         reached_working_length: reached,
         working_length_mm: model.working_length_mm(),
         deepest_tip_mm: s.files.iter().map(|f| f.max_tip_depth_mm).fold(0.0, f64::max),
+        deepest_tip_per_file_mm: s.files.iter().map(|f| f.max_tip_depth_mm).collect(),
         max_lateral_force_n: s.max_lateral_force_n,
         max_axial_torque_mnm: s.max_axial_torque_mnm,
         s2_violations,
         reverses: s.files.iter().map(|f| f.reverses).sum(),
         success: s.success,
         final_state: s.final_state,
+        fault: s.fault,
         paper: model.paper,
     })
 }

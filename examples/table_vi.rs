@@ -123,7 +123,11 @@ fn line(r: &CanalResult, seed: u64) -> Line {
         length_after_mm: round(r.length_after_mm, 2),
         working_length_mm: round(r.working_length_mm, 2),
         deepest_tip_mm: round(r.deepest_tip_mm, 2),
-        deepest_tip_per_file_mm: r.deepest_tip_per_file_mm.iter().map(|&x| round(x, 2)).collect(),
+        deepest_tip_per_file_mm: r
+            .deepest_tip_per_file_mm
+            .iter()
+            .map(|&x| round(x, 2))
+            .collect(),
         reverses: r.reverses,
         success: r.success,
         final_state: r.final_state.to_string(),
@@ -170,7 +174,11 @@ fn table(results: &[CanalResult]) -> String {
             p.enlarge_ratio,
             r.length_change_mm,
             p.length_after_mm - p.length_before_mm,
-            if r.reached_working_length { "yes" } else { "NO" },
+            if r.reached_working_length {
+                "yes"
+            } else {
+                "NO"
+            },
             r.max_lateral_force_n,
             r.max_axial_torque_mnm,
             r.s2_violations,

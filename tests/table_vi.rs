@@ -105,5 +105,8 @@ fn an_acrylic_and_a_resin_canal_reach_the_working_length_without_an_s2_violation
         assert!(r.deepest_tip_mm < r.length_before_mm, "{r:#?}");
     }
     let g = Goals::of(&results);
-    assert!(g.all_reached() && g.s2_violations == 0 && g.length_met(), "{g:?}");
+    assert!(
+        g.all_reached() && g.s2_violations == 0 && g.length_met(),
+        "{g:?}"
+    );
 }

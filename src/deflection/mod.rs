@@ -74,11 +74,11 @@ mod fit;
 mod sequence;
 
 pub use error::DeflectionError;
-pub use sequence::{FileSequence, MAX_FILES};
 pub use fit::{
     DeflectionSample, FitBounds, FitOptions, FitReport, MAX_DAMPING_TRIES, MAX_FIT_ITERATIONS, fit,
     fit_with,
 };
+pub use sequence::{FileSequence, MAX_FILES};
 
 use nalgebra::Vector2;
 

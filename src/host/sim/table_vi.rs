@@ -204,9 +204,27 @@ pub const TABLE_VI_MODELS: [TableViModel; 10] = [
         (3.5, 40.0),
         row(0.90, 2.47, 2.74, 9.88, 9.97),
     ),
-    resin("B1", 8.45, 2.05, (5.0, 20.0), row(3.04, 3.47, 1.14, 8.45, 8.41)),
-    resin("B2", 9.96, 2.29, (6.0, 20.0), row(3.94, 4.58, 1.16, 9.96, 10.00)),
-    resin("B3", 7.75, 1.57, (4.5, 15.0), row(2.09, 2.52, 1.21, 7.75, 7.56)),
+    resin(
+        "B1",
+        8.45,
+        2.05,
+        (5.0, 20.0),
+        row(3.04, 3.47, 1.14, 8.45, 8.41),
+    ),
+    resin(
+        "B2",
+        9.96,
+        2.29,
+        (6.0, 20.0),
+        row(3.94, 4.58, 1.16, 9.96, 10.00),
+    ),
+    resin(
+        "B3",
+        7.75,
+        1.57,
+        (4.5, 15.0),
+        row(2.09, 2.52, 1.21, 7.75, 7.56),
+    ),
     resin(
         "B4",
         14.34,
@@ -337,7 +355,11 @@ pub fn run_model(model: &TableViModel, seed: u64) -> Result<CanalResult, SimErro
         length_change_mm: s.length_after_mm - s.length_before_mm,
         reached_working_length: reached,
         working_length_mm: model.working_length_mm(),
-        deepest_tip_mm: s.files.iter().map(|f| f.max_tip_depth_mm).fold(0.0, f64::max),
+        deepest_tip_mm: s
+            .files
+            .iter()
+            .map(|f| f.max_tip_depth_mm)
+            .fold(0.0, f64::max),
         deepest_tip_per_file_mm: s.files.iter().map(|f| f.max_tip_depth_mm).collect(),
         max_lateral_force_n: s.max_lateral_force_n,
         max_axial_torque_mnm: s.max_axial_torque_mnm,

@@ -753,7 +753,7 @@ impl<T: Real> Controller<T> {
                 registered: registered.as_ref(),
                 wrench: w,
                 desired,
-                file: &self.config.file,
+                file: self.config.files.get(self.workflow.file_index()),
                 feedforward: self.feedforward_twist.as_ref(),
             };
             let approach = &self.approach;

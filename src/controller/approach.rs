@@ -55,6 +55,14 @@ pub struct ApproachConfig<T: Real> {
     /// PTM's depth error against the true tip. Default 0.15 mm (the tip is registered within
     /// 0.15 mm of the entrance, the string biases are within ±0.1 mm).
     pub margin_mm: T,
+    /// How far the position target itself (the hybrid's z offset, the desired depth) may go
+    /// beyond the working length, mm (finite, ≥ 0). The cap above acts on the file's measured
+    /// depth, but the target leads the file by v / k_p (2 mm at 10 mm/s); in a canal that does
+    /// not resist, the file would follow the target past the working length. The controller
+    /// therefore also limits with the target's own remaining distance, working length + this
+    /// − target depth, so the target stops here and the file, following it, still reaches the
+    /// working length. Default 0.1 mm. docs/table-vi.md measured the overshoot it removes.
+    pub target_beyond_mm: T,
 }
 
 impl<T: Real> Default for ApproachConfig<T> {
@@ -64,6 +72,7 @@ impl<T: Real> Default for ApproachConfig<T> {
             min_speed_mm_s: lit(0.5),
             free_speed_mm_s: lit(10.0),
             margin_mm: lit(0.15),
+            target_beyond_mm: lit(0.1),
         }
     }
 }
@@ -90,6 +99,11 @@ impl<T: Real> ApproachConfig<T> {
         if !(self.margin_mm.is_finite() && self.margin_mm >= T::zero()) {
             return Err(ConfigError::Invalid {
                 field: "approach.margin_mm",
+            });
+        }
+        if !(self.target_beyond_mm.is_finite() && self.target_beyond_mm >= T::zero()) {
+            return Err(ConfigError::Invalid {
+                field: "approach.target_beyond_mm",
             });
         }
         Ok(())

@@ -817,11 +817,15 @@ impl<T: Real> Controller<T> {
         if self.reentry_depth_mm.is_some_and(|d| depth_mm >= d) {
             self.reentry_depth_mm = None;
         }
-        let to_wl = self
-            .workflow
-            .config()
-            .working_length_mm
-            .map(|wl| wl - depth_mm);
+        // The file's remaining distance, and the position target's (F12: the target leads the
+        // file; it may not pass the working length by more than `target_beyond_mm`).
+        let target_mm = self.hybrid.offset().z;
+        let beyond = self.config.approach.target_beyond_mm;
+        let to_wl = self.workflow.config().working_length_mm.map(|wl| {
+            let file = wl - depth_mm;
+            let target = wl + beyond - target_mm;
+            if target < file { target } else { file }
+        });
         let to_reentry = self.reentry_depth_mm.map(|d| d - depth_mm);
         match (to_wl, to_reentry) {
             (Some(a), Some(b)) => Some(if b < a { b } else { a }),

@@ -103,6 +103,16 @@ fn an_acrylic_and_a_resin_canal_reach_the_working_length_without_an_s2_violation
         assert!(r.volume_ratio > 1.1, "{r:#?}");
         // Not through the apex.
         assert!(r.deepest_tip_mm < r.length_before_mm, "{r:#?}");
+        // F12 (I4): the true tip stays within 0.1 mm of the working length, even in B1, whose
+        // first files meet no resistance (before the approach limiter bounded the position
+        // target, B1's S2 reached 8.29 mm for a 7.95 mm working length).
+        assert!(
+            r.deepest_tip_mm <= r.working_length_mm + 0.1,
+            "{} {} {}",
+            r.model,
+            r.deepest_tip_mm,
+            r.working_length_mm
+        );
     }
     let g = Goals::of(&results);
     assert!(

@@ -310,6 +310,14 @@ mod tests {
         );
         assert_eq!(field(|c| c.margin_mm = -T::one()), "approach.margin_mm");
         assert_eq!(field(|c| c.margin_mm = nan::<T>()), "approach.margin_mm");
+        assert_eq!(
+            field(|c| c.target_beyond_mm = -T::one()),
+            "approach.target_beyond_mm"
+        );
+        assert_eq!(
+            field(|c| c.target_beyond_mm = nan::<T>()),
+            "approach.target_beyond_mm"
+        );
     }
 
     #[test]

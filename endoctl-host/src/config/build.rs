@@ -561,6 +561,9 @@ fn controller(raw: &RawController, c: &mut ControllerConfig<f64>) -> Result<(), 
     if let Some(v) = r.margin_mm {
         c.approach.margin_mm = ap.non_negative("margin_mm", v)?;
     }
+    if let Some(v) = r.target_beyond_mm {
+        c.approach.target_beyond_mm = ap.non_negative("target_beyond_mm", v)?;
+    }
     let mp = At("controller.mapper");
     if let Some(v) = raw.mapper.length_scale_mm {
         c.mapper.length_scale_mm = mp.positive("length_scale_mm", v)?;

@@ -222,6 +222,7 @@ pub(crate) struct RawApproach {
     pub min_speed_mm_s: Option<f64>,
     pub free_speed_mm_s: Option<f64>,
     pub margin_mm: Option<f64>,
+    pub target_beyond_mm: Option<f64>,
 }
 
 /// `[controller.mapper]`.

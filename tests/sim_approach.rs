@@ -19,7 +19,9 @@ fn s1_then_s2(seed: u64) -> SurgeryConfig {
 
 #[test]
 fn the_true_tip_stays_within_0_1_mm_of_the_working_length_after_a_reverse() {
-    for seed in [1, 2] {
+    // Seeds whose S2 reverses (seed 2 stopped reversing once the approach limiter also bounded
+    // the position target: its S2 now approaches more slowly).
+    for seed in [1, 3] {
         let c = s1_then_s2(seed);
         let wl = c.working_length_mm;
         let mut sim = Surgery::new(c).unwrap();

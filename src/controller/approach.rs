@@ -61,7 +61,7 @@ pub struct ApproachConfig<T: Real> {
     /// not resist, the file would follow the target past the working length. The controller
     /// therefore also limits with the target's own remaining distance, working length + this
     /// − target depth, so the target stops here and the file, following it, still reaches the
-    /// working length. Default 0.1 mm. docs/table-vi.md measured the overshoot it removes.
+    /// working length. Default 0.05 mm (docs/table-vi.md: the overshoot it removes, and why not 0.1).
     pub target_beyond_mm: T,
 }
 
@@ -72,7 +72,7 @@ impl<T: Real> Default for ApproachConfig<T> {
             min_speed_mm_s: lit(0.5),
             free_speed_mm_s: lit(10.0),
             margin_mm: lit(0.15),
-            target_beyond_mm: lit(0.1),
+            target_beyond_mm: lit(0.05),
         }
     }
 }

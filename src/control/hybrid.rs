@@ -39,8 +39,10 @@
 //!   file must have to stay put relative to the tooth and sat the PD's limits. The PD then only
 //!   corrects what the feed-forward misses instead of carrying the patient's whole velocity as a
 //!   lag of v / k_p (0.5 mm at 2.5 mm/s) — or, in the canal, as a contact force the admittance
-//!   turns into an offset. Without a feed-forward (`None`) (d) is (c) exactly
-//!   (docs/feedforward.md).
+//!   turns into an offset. (d) also leaks the lateral and tilt admittance offset
+//!   ([`FeedForwardConfig::offset_leak_per_s`]), so that a zero-mean force the sensor sees
+//!   (handpiece vibration) cannot walk it. Without a feed-forward (`None`) (d) is (c) apart
+//!   from that leak (docs/feedforward.md).
 //!
 //! For (a) and (b) the command is clamped to the admittance limits. (c) ignores
 //! [`HybridInput::feedforward`]: its output is bit for bit the same with or without one.

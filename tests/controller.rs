@@ -504,7 +504,13 @@ fn f12_working_length_disengages_with_depth_from_the_ptm() {
         let p_d = *r.c.tracker().registered_pose().unwrap();
         let (truth, _) = r.c.depth_and_alignment(&pose_before, &p_d);
         assert!((t.telemetry.depth_mm - truth).abs() < 1e-6);
-        assert!(t.telemetry.depth_mm >= -r.patient_z - 1e-6);
+        // The depth is the patient's approach plus the robot's own insertion. Near the working
+        // length the position target stops `target_beyond_mm` (0.05 mm) past it (F12), so while
+        // the tooth keeps coming the robot yields a little instead of pushing on (measured:
+        // −0.02 mm at most here), and the depth never passes the target's bound.
+        let robot = t.telemetry.depth_mm + r.patient_z;
+        assert!(robot >= -0.05, "{robot}");
+        assert!(t.telemetry.depth_mm <= 1.05 + 1e-6, "{}", t.telemetry.depth_mm);
     }
     assert!(disengaged);
 }

@@ -510,7 +510,11 @@ fn f12_working_length_disengages_with_depth_from_the_ptm() {
         // −0.02 mm at most here), and the depth never passes the target's bound.
         let robot = t.telemetry.depth_mm + r.patient_z;
         assert!(robot >= -0.05, "{robot}");
-        assert!(t.telemetry.depth_mm <= 1.05 + 1e-6, "{}", t.telemetry.depth_mm);
+        assert!(
+            t.telemetry.depth_mm <= 1.05 + 1e-6,
+            "{}",
+            t.telemetry.depth_mm
+        );
     }
     assert!(disengaged);
 }

@@ -328,11 +328,20 @@ impl<T: Real> Hybrid<T> {
                 *k = T::one() - leak / tick_hz;
             }
         }
+        // validate() refused a zero force rate; the checked division keeps the firmware free of
+        // a division-by-zero panic path that the optimizer cannot see past (F15).
+        let divider = params
+            .tick_hz
+            .checked_div(params.force_hz)
+            .ok_or(ControlError::InvalidRate {
+                name: "force_hz",
+                hz: 0.0,
+            })?;
         Ok(Self {
             offset_keep,
             admittance: Admittance::new(&params.admittance, force_hz)?,
             pd: Pd::new(&params.pd, tick_hz)?,
-            divider: params.tick_hz / params.force_hz,
+            divider,
             tick: 0,
             dt: T::one() / tick_hz,
             base_in_file: params.file_in_base.inverse(),

@@ -330,13 +330,14 @@ impl<T: Real> Hybrid<T> {
         }
         // validate() refused a zero force rate; the checked division keeps the firmware free of
         // a division-by-zero panic path that the optimizer cannot see past (F15).
-        let divider = params
-            .tick_hz
-            .checked_div(params.force_hz)
-            .ok_or(ControlError::InvalidRate {
-                name: "force_hz",
-                hz: 0.0,
-            })?;
+        let divider =
+            params
+                .tick_hz
+                .checked_div(params.force_hz)
+                .ok_or(ControlError::InvalidRate {
+                    name: "force_hz",
+                    hz: 0.0,
+                })?;
         Ok(Self {
             offset_keep,
             admittance: Admittance::new(&params.admittance, force_hz)?,

@@ -5,7 +5,7 @@
 //!
 //! ```text
 //! cargo run --release --example campaign -- --runs N --seed S [--json] [--threads T]
-//!     [--first R] [--quiet] [--variant c|d]
+//!     [--first R] [--quiet] [--variant c|d] [--ptm exact|nominal|calibrated]
 //! cargo run --release --example campaign -- --help
 //! ```
 //!
@@ -30,12 +30,13 @@ use clap::Parser;
 use endoctl::control::Variant;
 use endoctl::host::sim::campaign::{self, CampaignReport, RunReport};
 use endoctl::host::sim::monitor::Violation;
+use endoctl::host::sim::surgery::PtmSetup;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
 
 mod common;
-use common::round;
+use common::{parse_ptm, round};
 
 /// The fault campaign: seeded procedures with injected faults under an independent monitor.
 #[derive(Parser, Debug)]
@@ -65,6 +66,10 @@ struct Args {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// The PTM: `exact` strings (default), a built unit read with Table I's geometry
+    /// (`nominal`, the paper's PTM) or the same unit with its bench calibration (`calibrated`).
+    #[arg(long, value_name = "P", default_value = "exact", value_parser = parse_ptm)]
+    ptm: PtmSetup,
     /// The controller variant of every run: a, b, c (the paper's hybrid, default) or d (c + the
     /// patient-velocity feed-forward, docs/feedforward.md).
     #[arg(long, value_name = "V", default_value_t = 'c', value_parser = parse_variant)]
@@ -268,6 +273,7 @@ fn main() -> Result<ExitCode, Box<dyn Error>> {
             .map(|run| {
                 let mut config = campaign::run_config(args.seed, run);
                 config.variant = variant;
+                config = config.with_ptm(args.ptm);
                 let r = campaign::run_with(args.seed, run, config).map_err(|e| e.to_string());
                 pb.inc(1);
                 (run, r)

@@ -4,7 +4,8 @@
 //!
 //! ```text
 //! cargo run --release --example surgery [-- --seed N] [--out DIR] [--json] [--files N]
-//!     [--jerk] [--slack] [--ptm-noise-um X] [--quiet]
+//!     [--jerk] [--slack] [--ptm-noise-um X] [--variant a|b|c|d]
+//!     [--ptm exact|nominal|calibrated] [--quiet]
 //! cargo run --release --example surgery -- --help
 //! ```
 //!
@@ -18,7 +19,9 @@
 //!   `motion.svg` (like Fig. 18: patient motion and alignment error).
 //! - `--jerk`: a sudden 5 mm patient movement at 12 mm/s peak, 20 s in (the controller must halt);
 //!   `--slack`: string s3 comes loose 20 s in (Troubleshooting); `--ptm-noise-um`: the white
-//!   string noise (default 3.3 µm; see `endoctl::host::sim::surgery` on the F8 speed estimate).
+//!   string noise (default 3.3 µm; see `endoctl::host::sim::surgery` on the F8 speed estimate);
+//!   `--ptm`: exact strings (default), or a built PTM unit read with Table I's geometry
+//!   (`nominal`) or with its bench calibration (`calibrated`; docs/ptm-accuracy.md).
 
 // Fixed-size arrays indexed by constant positions; a host tool, not library code.
 #![allow(clippy::indexing_slicing)]
@@ -34,7 +37,7 @@ use endoctl::host::record::{RecordConfig, RecordWriter, TickRecord};
 use endoctl::host::sim::canal::PROTAPER;
 use endoctl::host::sim::patient::Jerk;
 use endoctl::host::sim::sensors::Slack;
-use endoctl::host::sim::surgery::{AuditEntry, Record, Summary, Surgery, SurgeryConfig};
+use endoctl::host::sim::surgery::{AuditEntry, PtmSetup, Record, Summary, Surgery, SurgeryConfig};
 use endoctl::nalgebra::Vector3;
 use endoctl::workflow::State;
 use plotters::prelude::*;
@@ -42,7 +45,7 @@ use serde::Serialize;
 
 mod common;
 use common::plot::{self, Layout};
-use common::round;
+use common::{parse_ptm, round};
 
 /// The simulated autonomous root-canal procedure (docs/system.md §7) with files S1, S2 and F1.
 #[derive(Parser, Debug)]
@@ -69,6 +72,10 @@ struct Args {
     /// White string noise of the PTM, µm (default: the simulator's 3.3 µm).
     #[arg(long, value_name = "X")]
     ptm_noise_um: Option<f64>,
+    /// The PTM: `exact` strings (default), a built unit read with Table I's geometry
+    /// (`nominal`, the paper's PTM) or the same unit with its bench calibration (`calibrated`).
+    #[arg(long, value_name = "P", default_value = "exact", value_parser = parse_ptm)]
+    ptm: PtmSetup,
     /// The controller variant: a, b, c (the paper's hybrid, default) or d (c + the patient-velocity
     /// feed-forward, docs/feedforward.md).
     #[arg(long, value_name = "V", default_value_t = 'c', value_parser = parse_variant)]
@@ -469,6 +476,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let args = Args::parse();
     let mut config = SurgeryConfig::new(args.seed);
     config.variant = Variant::from_label(args.variant).ok_or("bad variant")?;
+    config = config.with_ptm(args.ptm);
     if let Some(n) = args.files {
         config.files = PROTAPER
             .iter()
@@ -503,7 +511,11 @@ fn main() -> Result<(), Box<dyn Error>> {
     // `surgery`; `endoctl-host replay` rebuilds it with `SurgeryConfig::new(seed)`.
     let mut recorder = match &args.record {
         Some(_)
-            if args.jerk || args.slack || args.ptm_noise_um.is_some() || args.variant != 'c' =>
+            if args.jerk
+                || args.slack
+                || args.ptm_noise_um.is_some()
+                || args.variant != 'c'
+                || args.ptm != PtmSetup::Exact =>
         {
             return Err("--record goes with --seed and --files only".into());
         }

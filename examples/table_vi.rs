@@ -5,7 +5,7 @@
 //!
 //! ```text
 //! cargo run --release --example table_vi [-- --json] [--seed N] [--models A1,B1] [--quick]
-//!     [--csv PATH] [--check]
+//!     [--ptm calibrated|nominal|exact] [--csv PATH] [--check]
 //! cargo run --release --example table_vi -- --help
 //! ```
 //!
@@ -16,6 +16,10 @@
 //! - stderr: the goals (all reach the working length, no S2 violation, length change within
 //!   ±0.4 mm, volume ratio within 1.1–3.8×), each MET or MISSED.
 //! - `PATH` (default `target/table_vi.csv`): the simulated values beside the paper's.
+//! - `--ptm` (default `calibrated`): the PTM the procedure is measured with: a built unit
+//!   calibrated on the bench (the station with the unit's calibration file), the same unit read
+//!   with Table I's geometry (`nominal`, the paper's PTM), or exact strings (`exact`, the plant
+//!   before the built unit).
 //! - `--quick`: A1 and B1 only (CI). `--check`: exit status 1 if a canal run missed the working
 //!   length or had an S2 violation.
 
@@ -24,6 +28,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use clap::Parser;
+use endoctl::host::sim::surgery::PtmSetup;
 use endoctl::host::sim::table_vi::{
     CanalResult, Goals, PaperRow, TABLE_VI_MODELS, TableViModel, model, run_model,
 };
@@ -31,7 +36,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 mod common;
-use common::round;
+use common::{parse_ptm, round};
 
 /// Table VI of the paper from the simulation: ten canals shaped to their working length.
 #[derive(Parser, Debug)]
@@ -46,6 +51,10 @@ struct Args {
     /// Only these models, comma-separated (e.g. `A1,B1`).
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     models: Vec<String>,
+    /// The PTM: `calibrated` (a built unit with its bench calibration), `nominal` (the same
+    /// unit with Table I's geometry) or `exact` (exact strings).
+    #[arg(long, default_value = "calibrated", value_parser = parse_ptm)]
+    ptm: PtmSetup,
     /// A1 and B1 only (the short form CI runs).
     #[arg(long)]
     quick: bool,
@@ -71,6 +80,7 @@ struct Paper {
 #[derive(Serialize)]
 struct Line {
     model: &'static str,
+    ptm: &'static str,
     files: Vec<&'static str>,
     time_s: f64,
     volume_ratio: f64,
@@ -109,6 +119,7 @@ fn paper(p: &PaperRow) -> Paper {
 fn line(r: &CanalResult, seed: u64) -> Line {
     Line {
         model: r.model,
+        ptm: r.ptm.label(),
         files: r.files.clone(),
         time_s: round(r.time_s, 1),
         volume_ratio: round(r.volume_ratio, 2),
@@ -242,7 +253,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let models = selected(&args)?;
     let results = models
         .par_iter()
-        .map(|m| run_model(m, args.seed))
+        .map(|m| run_model(m, args.seed, args.ptm))
         .collect::<Result<Vec<_>, _>>()?;
     if args.json {
         for r in &results {
@@ -254,9 +265,10 @@ fn main() -> Result<(), Box<dyn Error>> {
     write_csv(&args.csv, &csv(&results))?;
     let g = Goals::of(&results);
     eprintln!(
-        "goals over {} canal(s), seed {}:\n  reach the working length: {}/{} {}\n  no S2 violation: {} ticks {}\n  length change within ±0.4 mm: max |ΔL| {:.2} mm {}\n  volume ratio within 1.1–3.8×: {:.2}–{:.2}× {}\n  (csv: {})",
+        "goals over {} canal(s), seed {}, {} PTM:\n  reach the working length: {}/{} {}\n  no S2 violation: {} ticks {}\n  length change within ±0.4 mm: max |ΔL| {:.2} mm {}\n  volume ratio within 1.1–3.8×: {:.2}–{:.2}× {}\n  (csv: {})",
         results.len(),
         args.seed,
+        args.ptm.label(),
         g.reached.0,
         g.reached.1,
         verdict(g.all_reached()),

@@ -7,6 +7,7 @@
 use endoctl::deflection::FileModel;
 use endoctl::host::rng::Noise;
 use endoctl::host::sim::canal::{Canal, ContactConfig, PROTAPER};
+use endoctl::host::sim::surgery::PtmSetup;
 use endoctl::host::sim::surgery::Surgery;
 use endoctl::host::sim::table_vi::{Goals, Material, TABLE_VI_MODELS, model, run_model};
 use endoctl::workflow::State;
@@ -91,11 +92,13 @@ fn the_controller_switches_to_the_next_file_s_model_on_each_exchange() {
 
 #[test]
 fn an_acrylic_and_a_resin_canal_reach_the_working_length_without_an_s2_violation() {
+    // On the harder plant: a built PTM unit with its bench calibration.
     let results: Vec<_> = ["A1", "B1"]
         .iter()
-        .map(|n| run_model(model(n).unwrap(), 1).unwrap())
+        .map(|n| run_model(model(n).unwrap(), 1, PtmSetup::Calibrated).unwrap())
         .collect();
     for r in &results {
+        assert_eq!(r.ptm, PtmSetup::Calibrated);
         assert!(r.reached_working_length, "{r:#?}");
         assert_eq!(r.s2_violations, 0, "{r:#?}");
         assert_eq!(r.final_state, State::Idle, "{r:#?}");
@@ -119,4 +122,50 @@ fn an_acrylic_and_a_resin_canal_reach_the_working_length_without_an_s2_violation
         g.all_reached() && g.s2_violations == 0 && g.length_met(),
         "{g:?}"
     );
+}
+
+/// The procedure on a built PTM unit: calibrated, the controller holds the unit's calibration
+/// (serial checked, F14); nominal, it holds none; a calibration without a built unit is refused.
+#[test]
+fn a_calibrated_procedure_gives_the_controller_the_unit_s_calibration() {
+    let m = model("A2").unwrap();
+    let cal = Surgery::new(m.surgery_config_with(2, PtmSetup::Calibrated)).unwrap();
+    let cfg = cal.controller().config();
+    let unit = cal.plant().ptm_unit().unwrap();
+    let c = cfg.ptm_calibration.unwrap();
+    assert_eq!(
+        (cfg.ptm_unit_serial, c.serial),
+        (Some(unit.serial()), unit.serial())
+    );
+    assert_eq!(cfg.geometry, c.geometry);
+    assert!(c.residual_mm < 0.05, "{}", c.residual_mm);
+    let nominal = Surgery::new(m.surgery_config_with(2, PtmSetup::Nominal)).unwrap();
+    assert!(nominal.controller().config().ptm_calibration.is_none());
+    assert!(nominal.plant().ptm_unit().is_some());
+    let mut bad = m.surgery_config(2);
+    bad.ptm_choice = endoctl::host::sim::ptm_bench::PtmChoice::Calibrated;
+    assert!(matches!(
+        Surgery::new(bad),
+        Err(endoctl::host::sim::surgery::SimError::PtmCalibration(_))
+    ));
+}
+
+/// F8 on the uncalibrated unit (docs/table-vi.md): A2, seed 2, read with Table I's geometry,
+/// halts on patient speed 0.27 s into Insertion while the true patient moves at most 2.24 mm/s;
+/// with the unit's calibration the same procedure passes that moment.
+#[test]
+fn f8_the_uncalibrated_unit_halts_falsely_on_patient_speed_and_the_calibrated_one_does_not() {
+    let m = model("A2").unwrap();
+    let run = |ptm| {
+        let mut sim = Surgery::new(m.surgery_config_with(2, ptm)).unwrap();
+        while !sim.done() && sim.time_s() < 2.0 {
+            sim.step();
+        }
+        (sim.state(), sim.audit().last().map(|a| a.reason))
+    };
+    let (state, reason) = run(PtmSetup::Nominal);
+    assert_eq!(state, State::Halted);
+    assert_eq!(reason, Some(endoctl::workflow::Reason::PatientSpeed));
+    let (state, _) = run(PtmSetup::Calibrated);
+    assert!(state.is_automated(), "{state:?}");
 }

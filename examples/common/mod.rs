@@ -23,3 +23,10 @@ pub fn round_e(x: f64, digits: usize) -> f64 {
 pub fn round_all<const N: usize>(xs: [f64; N], decimals: usize) -> [f64; N] {
     xs.map(|x| round(x, decimals))
 }
+
+/// The `--ptm` option of the procedure examples: `exact`, `nominal` or `calibrated`
+/// ([`PtmSetup`](endoctl::host::sim::surgery::PtmSetup)).
+pub fn parse_ptm(s: &str) -> Result<endoctl::host::sim::surgery::PtmSetup, String> {
+    endoctl::host::sim::surgery::PtmSetup::parse(s)
+        .ok_or_else(|| format!("{s:?}: expected exact, nominal or calibrated"))
+}

@@ -53,38 +53,15 @@ use crate::deflection::FileModel;
 use crate::ft::Wrench;
 use crate::host::rng::Noise;
 use crate::meca500::{TwistMapper, TwistMapperConfig, flange_pose};
-use crate::ptm::calibration::{CalibrationDate, CalibrationError, UnitCalibration};
+use crate::ptm::calibration::UnitCalibration;
 use crate::ptm::{Geometry, Tracker, TrackerConfig};
 use crate::time::Instant;
 
 const DT: f64 = 0.002;
 
-/// Which geometry and reading model the tracker uses (module docs).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PtmChoice {
-    /// Table I's geometry, the raw readings taken as lengths.
-    Nominal,
-    /// The unit's bench calibration: its geometry and its reading model.
-    Calibrated,
-}
-
-impl PtmChoice {
-    /// `"nominal"` or `"calibrated"` (the `ptm` key of the example's rows).
-    ///
-    /// ```
-    /// use endoctl::host::sim::alignment::PtmChoice;
-    /// assert_eq!(PtmChoice::Calibrated.label(), "calibrated");
-    /// ```
-    pub fn label(self) -> &'static str {
-        match self {
-            Self::Nominal => "nominal",
-            Self::Calibrated => "calibrated",
-        }
-    }
-}
-
-/// The day the simulated bench calibration is dated (any valid date: nothing checks it).
-const CALIBRATION_DATE: Option<CalibrationDate> = CalibrationDate::new(2026, 12, 18);
+/// Which geometry and reading model the tracker uses (module docs; defined in
+/// [`ptm_bench`], shared with the procedure).
+pub use super::ptm_bench::PtmChoice;
 
 /// Settings of one run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -271,30 +248,9 @@ pub fn run(config: &AlignmentConfig) -> Result<AlignmentResult, SimError> {
     spec.curve_radius_mm = f64::INFINITY;
     let mut canal = Canal::new(spec, config.contact, &mut noise);
     let mut ptm = PtmSensor::new(config.ptm, &geometry, None, &mut noise);
-    let calibration = match (config.ptm_choice, ptm.unit()) {
-        (PtmChoice::Nominal, _) => None,
-        (PtmChoice::Calibrated, Some(unit)) => {
-            let date = CALIBRATION_DATE.ok_or(SimError::PtmCalibration(
-                CalibrationError::InvalidOptions { field: "date" },
-            ))?;
-            let jig = super::ptm_accuracy::TrajectoryConfig::default().jig;
-            let bench = ptm_bench::calibrate_unit(
-                unit,
-                &geometry,
-                &jig,
-                config.seed,
-                ptm_bench::DEFAULT_POSES,
-                date,
-            )
+    let calibration =
+        ptm_bench::calibration_for(config.ptm_choice, ptm.unit(), &geometry, config.seed)
             .map_err(SimError::PtmCalibration)?;
-            Some(bench.unit)
-        }
-        (PtmChoice::Calibrated, None) => {
-            return Err(SimError::PtmCalibration(CalibrationError::InvalidOptions {
-                field: "ptm.unit (no built unit to calibrate)",
-            }));
-        }
-    };
     let tracker_geometry = calibration.map_or(geometry, |c| c.geometry);
     let mut ft = FtSensor::new(config.ft, handpiece_load().map_err(SimError::Gravity)?);
     let gravity = identify_gravity(&mut ft, &CALIBRATION_POSES, 200, &mut noise)

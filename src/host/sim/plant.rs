@@ -38,6 +38,7 @@ use nalgebra::{Isometry3, Vector3};
 
 use super::canal::{Canal, CanalSpec, Contact, ContactConfig, FileSpec, PROTAPER};
 use super::patient::{Jerk, Motion};
+use super::ptm_unit::PtmUnit;
 use super::sensors::{FtSensor, FtSensorConfig, PtmSensor, PtmSensorConfig, Slack};
 use super::{
     CALIBRATION_POSES, FILE_TIP_MM, Q0, TICK_US, canal_at_start, canal_in_anchor, frames,
@@ -297,6 +298,11 @@ impl Plant {
     /// The PTM geometry the strings are mounted on (the controller's too).
     pub fn geometry(&self) -> &Geometry<f64> {
         &self.geometry
+    }
+
+    /// The built PTM unit the strings belong to, if [`PtmSensorConfig::unit`] asked for one.
+    pub fn ptm_unit(&self) -> Option<&PtmUnit> {
+        self.ptm.unit()
     }
 }
 

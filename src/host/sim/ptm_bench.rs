@@ -82,6 +82,69 @@ pub fn candidates(nominal: &Geometry<f64>, count: usize, noise: &mut Noise) -> V
     out
 }
 
+/// Which geometry and reading model the tracker uses: the Table V experiment's
+/// ([`alignment`](super::alignment)) and the procedure's
+/// ([`SurgeryConfig::ptm_choice`](super::surgery::SurgeryConfig::ptm_choice)).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PtmChoice {
+    /// Table I's geometry, the raw readings taken as lengths (the paper's PTM).
+    #[default]
+    Nominal,
+    /// The unit's bench calibration ([`calibrate_unit`]): its geometry and its reading model.
+    Calibrated,
+}
+
+impl PtmChoice {
+    /// `"nominal"` or `"calibrated"` (the `ptm` key of the examples' rows).
+    ///
+    /// ```
+    /// use endoctl::host::sim::ptm_bench::PtmChoice;
+    /// assert_eq!(PtmChoice::Calibrated.label(), "calibrated");
+    /// assert_eq!(PtmChoice::default(), PtmChoice::Nominal);
+    /// ```
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Nominal => "nominal",
+            Self::Calibrated => "calibrated",
+        }
+    }
+}
+
+/// The day the simulated bench calibrations are dated (any valid date: nothing checks it).
+pub const CALIBRATION_DATE: Option<CalibrationDate> = CalibrationDate::new(2026, 12, 18);
+
+/// The calibration `choice` asks for: `None` for [`PtmChoice::Nominal`]; for
+/// [`PtmChoice::Calibrated`], `unit` calibrated on the bench ([`calibrate_unit`] with
+/// [`DEFAULT_POSES`], the bench trajectory's jig, streams 1–3 of `seed`, dated
+/// [`CALIBRATION_DATE`]). A calibration needs a built unit: `unit` `None` with
+/// [`PtmChoice::Calibrated`] is [`CalibrationError::InvalidOptions`].
+///
+/// ```
+/// use endoctl::host::sim::ptm_bench::{PtmChoice, calibration_for};
+/// let g = endoctl::ptm::Geometry::<f64>::posterior();
+/// assert_eq!(calibration_for(PtmChoice::Nominal, None, &g, 1), Ok(None));
+/// assert!(calibration_for(PtmChoice::Calibrated, None, &g, 1).is_err());
+/// ```
+pub fn calibration_for(
+    choice: PtmChoice,
+    unit: Option<&PtmUnit>,
+    nominal: &Geometry<f64>,
+    seed: u64,
+) -> Result<Option<UnitCalibration<f64>>, CalibrationError> {
+    match (choice, unit) {
+        (PtmChoice::Nominal, _) => Ok(None),
+        (PtmChoice::Calibrated, Some(unit)) => {
+            let date =
+                CALIBRATION_DATE.ok_or(CalibrationError::InvalidOptions { field: "date" })?;
+            let jig = super::ptm_accuracy::TrajectoryConfig::default().jig;
+            calibrate_unit(unit, nominal, &jig, seed, DEFAULT_POSES, date).map(|b| Some(b.unit))
+        }
+        (PtmChoice::Calibrated, None) => Err(CalibrationError::InvalidOptions {
+            field: "ptm.unit (no built unit to calibrate)",
+        }),
+    }
+}
+
 /// What [`calibrate_unit`] produced.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BenchCalibration {

@@ -46,6 +46,8 @@ use super::frames;
 use super::inject::{Fired, Injection, Injector, KindSet};
 use super::patient::Jerk;
 use super::plant::{Plant, PlantConfig, joints_at_offset, motor_target_rpm};
+use super::ptm_bench::{self, PtmChoice};
+use super::ptm_unit::PtmUnitErrors;
 use super::sensors::{FtSensorConfig, PtmSensorConfig, Slack};
 use crate::control::Variant;
 use crate::ft::GravityError;
@@ -81,8 +83,15 @@ pub struct SurgeryConfig {
     pub slack: Option<Slack>,
     /// Arm.
     pub arm: ArmConfig,
-    /// PTM strings.
+    /// PTM strings. Default exact strings (no built unit); [`SurgeryConfig::with_built_ptm`]
+    /// mounts a built unit.
     pub ptm: PtmSensorConfig,
+    /// The geometry and reading model the controller's tracker uses. Default
+    /// [`PtmChoice::Nominal`]. [`PtmChoice::Calibrated`] calibrates the built unit on the bench
+    /// first ([`ptm_bench::calibration_for`]) and gives the controller that calibration
+    /// ([`ControllerConfig::with_ptm_calibration`]), as a station with the unit's calibration
+    /// file does; it needs [`PtmSensorConfig::unit`].
+    pub ptm_choice: PtmChoice,
     /// F/T sensor.
     pub ft: FtSensorConfig,
     /// Controller variant. Default (c) hybrid.
@@ -123,6 +132,7 @@ impl SurgeryConfig {
             slack: None,
             arm: ArmConfig::default(),
             ptm: PtmSensorConfig::default(),
+            ptm_choice: PtmChoice::Nominal,
             ft: FtSensorConfig::default(),
             variant: Variant::Hybrid,
             exchange_s: 10.0,
@@ -130,6 +140,37 @@ impl SurgeryConfig {
             record_every: 10,
             initial_offset_mm: Vector3::new(1.0, -0.8, -2.0),
             injections: Vec::new(),
+        }
+    }
+
+    /// This procedure on a built PTM unit ([`PtmUnitErrors::default`], drawn from the seed) whose
+    /// tracker uses `choice`: the harder plant of docs/ptm-accuracy.md.
+    ///
+    /// ```
+    /// use endoctl::host::sim::{ptm_bench::PtmChoice, surgery::SurgeryConfig};
+    /// let c = SurgeryConfig::new(1).with_built_ptm(PtmChoice::Calibrated);
+    /// assert!(c.ptm.unit.is_some());
+    /// assert_eq!(c.ptm_choice, PtmChoice::Calibrated);
+    /// ```
+    pub fn with_built_ptm(mut self, choice: PtmChoice) -> Self {
+        self.ptm.unit = Some(PtmUnitErrors::default());
+        self.ptm_choice = choice;
+        self
+    }
+
+    /// This procedure measured with `ptm`: unchanged for [`PtmSetup::Exact`], else on a built
+    /// unit ([`with_built_ptm`](Self::with_built_ptm)) read nominally or with its calibration.
+    ///
+    /// ```
+    /// use endoctl::host::sim::surgery::{PtmSetup, SurgeryConfig};
+    /// assert_eq!(SurgeryConfig::new(1).with_ptm(PtmSetup::Exact), SurgeryConfig::new(1));
+    /// assert!(SurgeryConfig::new(1).with_ptm(PtmSetup::Nominal).ptm.unit.is_some());
+    /// ```
+    pub fn with_ptm(self, ptm: PtmSetup) -> Self {
+        match ptm {
+            PtmSetup::Exact => self,
+            PtmSetup::Nominal => self.with_built_ptm(PtmChoice::Nominal),
+            PtmSetup::Calibrated => self.with_built_ptm(PtmChoice::Calibrated),
         }
     }
 
@@ -158,6 +199,44 @@ impl SurgeryConfig {
     /// The joints the arm starts at ([`initial_joints`]).
     pub fn initial_joints(&self) -> [f64; 6] {
         initial_joints(self)
+    }
+}
+
+/// The PTM a procedure is measured with ([`SurgeryConfig::with_ptm`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PtmSetup {
+    /// Exact strings: the tracker's Table I geometry is the truth (noise and quantisation only;
+    /// [`SurgeryConfig::new`]'s plant).
+    Exact,
+    /// A built unit ([`PtmUnitErrors::default`](super::ptm_unit::PtmUnitErrors::default)) read
+    /// with Table I's geometry: the paper's uncalibrated PTM.
+    Nominal,
+    /// The same unit calibrated on the bench first ([`PtmChoice::Calibrated`]): the station with
+    /// the unit's calibration file.
+    Calibrated,
+}
+
+impl PtmSetup {
+    /// `"exact"`, `"nominal"` or `"calibrated"` (the examples' `ptm` key and `--ptm` values).
+    ///
+    /// ```
+    /// use endoctl::host::sim::surgery::PtmSetup;
+    /// assert_eq!(PtmSetup::Calibrated.label(), "calibrated");
+    /// assert_eq!(PtmSetup::parse("nominal"), Some(PtmSetup::Nominal));
+    /// ```
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Exact => "exact",
+            Self::Nominal => "nominal",
+            Self::Calibrated => "calibrated",
+        }
+    }
+
+    /// The choice labelled `label` ([`label`](Self::label)), if any.
+    pub fn parse(label: &str) -> Option<Self> {
+        [Self::Exact, Self::Nominal, Self::Calibrated]
+            .into_iter()
+            .find(|p| p.label() == label)
     }
 }
 
@@ -423,6 +502,17 @@ impl Surgery {
                 .collect::<Result<Vec<_>, _>>()
                 .map_err(|_| bad)?;
             cc.with_files(&models).map_err(SimError::Config)?;
+        }
+        if let Some(cal) = ptm_bench::calibration_for(
+            config.ptm_choice,
+            plant.ptm_unit(),
+            plant.geometry(),
+            config.seed,
+        )
+        .map_err(SimError::PtmCalibration)?
+        {
+            cc.with_ptm_calibration(cal.serial, cal)
+                .map_err(SimError::Config)?;
         }
         let controller = Controller::new(cc).map_err(SimError::Config)?;
         // The dentist starts from a misaligned handpiece: the arm is moved (setup) so that the

@@ -37,11 +37,18 @@
 //! - **Working length**: L − 0.5 mm, the convention of [`SurgeryConfig::new`].
 //!
 //! # The run
-//! [`run_model`] builds [`TableViModel::surgery_config`] (the default procedure of
+//! [`run_model`] builds [`TableViModel::surgery_config_with`] (the default procedure of
 //! [`SurgeryConfig::new`] — Table VI's random motion in a 20 mm cube at 1.8 mm/s mean, 10 s file
 //! exchanges, 1200 s limit — with the model's canal, files and working length; the controller
-//! gets each file's own deflection model) and steps it to the end, counting the ticks of the
-//! automated states whose true wrench exceeds S2 (3.9 N lateral, 12 mN·m axial).
+//! gets each file's own deflection model; the PTM as [`PtmSetup`] asks) and steps it to the end,
+//! counting the ticks of the automated states whose true wrench exceeds S2 (3.9 N lateral,
+//! 12 mN·m axial).
+//!
+//! **The PTM.** The example measures on the harder plant by default: a built PTM unit
+//! ([`PtmSetup::Calibrated`]: drawn from the seed, calibrated on the bench, the controller given
+//! that calibration, as a station with the unit's calibration file). [`PtmSetup::Nominal`] reads
+//! the same unit with Table I's geometry (the paper's PTM; docs/table-vi.md reports its false F8
+//! halts), [`PtmSetup::Exact`] gives exact strings.
 //!
 //! **Length change.** The paper measures the canal length before and after. The simulated canal
 //! keeps its centreline (cutting widens the wall, it does not move or straighten the canal), so
@@ -52,7 +59,7 @@
 use std::vec::Vec;
 
 use super::canal::{CanalSpec, FileSpec, PROTAPER};
-use super::surgery::{SimError, Surgery, SurgeryConfig};
+use super::surgery::{PtmSetup, SimError, Surgery, SurgeryConfig};
 use crate::workflow::{Reason, State};
 
 /// S2's lateral-force limit, N (docs/system.md §2).
@@ -104,6 +111,65 @@ pub struct TableViModel {
 const ACRYLIC_FILES: &[usize] = &[0, 1, 2];
 const RESIN_FILES: &[usize] = &[0, 1, 2, 3, 4];
 
+/// The assumed constants of each material (module docs): funnel depth, apical diameter and
+/// taper of the canal proper, wall hardness and its spread, and the files.
+struct MaterialSpec {
+    funnel_depth_mm: f64,
+    apical_diameter_mm: f64,
+    taper: f64,
+    hardness: f64,
+    files: &'static [usize],
+}
+
+const fn material_spec(material: Material) -> MaterialSpec {
+    match material {
+        Material::Acrylic => MaterialSpec {
+            funnel_depth_mm: 1.0,
+            apical_diameter_mm: 0.15,
+            taper: 0.02,
+            hardness: 1.0,
+            files: ACRYLIC_FILES,
+        },
+        Material::Resin => MaterialSpec {
+            funnel_depth_mm: 1.5,
+            apical_diameter_mm: 0.25,
+            taper: 0.04,
+            hardness: 1.2,
+            files: RESIN_FILES,
+        },
+    }
+}
+
+/// A model of `material`: the paper's `length_mm` and row, the solved orifice and the assumed
+/// curve (start, radius; mm).
+const fn canal_model(
+    name: &'static str,
+    material: Material,
+    length_mm: f64,
+    orifice_diameter_mm: f64,
+    curve: (f64, f64),
+    paper: PaperRow,
+) -> TableViModel {
+    let m = material_spec(material);
+    TableViModel {
+        name,
+        material,
+        canal: CanalSpec {
+            length_mm,
+            orifice_diameter_mm,
+            funnel_depth_mm: m.funnel_depth_mm,
+            apical_diameter_mm: m.apical_diameter_mm,
+            taper: m.taper,
+            curve_start_mm: curve.0,
+            curve_radius_mm: curve.1,
+            hardness: m.hardness,
+            hardness_spread: 0.3,
+        },
+        files: m.files,
+        paper,
+    }
+}
+
 const fn acrylic(
     name: &'static str,
     length_mm: f64,
@@ -111,23 +177,14 @@ const fn acrylic(
     curve: (f64, f64),
     paper: PaperRow,
 ) -> TableViModel {
-    TableViModel {
+    canal_model(
         name,
-        material: Material::Acrylic,
-        canal: CanalSpec {
-            length_mm,
-            orifice_diameter_mm,
-            funnel_depth_mm: 1.0,
-            apical_diameter_mm: 0.15,
-            taper: 0.02,
-            curve_start_mm: curve.0,
-            curve_radius_mm: curve.1,
-            hardness: 1.0,
-            hardness_spread: 0.3,
-        },
-        files: ACRYLIC_FILES,
+        Material::Acrylic,
+        length_mm,
+        orifice_diameter_mm,
+        curve,
         paper,
-    }
+    )
 }
 
 const fn resin(
@@ -137,23 +194,14 @@ const fn resin(
     curve: (f64, f64),
     paper: PaperRow,
 ) -> TableViModel {
-    TableViModel {
+    canal_model(
         name,
-        material: Material::Resin,
-        canal: CanalSpec {
-            length_mm,
-            orifice_diameter_mm,
-            funnel_depth_mm: 1.5,
-            apical_diameter_mm: 0.25,
-            taper: 0.04,
-            curve_start_mm: curve.0,
-            curve_radius_mm: curve.1,
-            hardness: 1.2,
-            hardness_spread: 0.3,
-        },
-        files: RESIN_FILES,
+        Material::Resin,
+        length_mm,
+        orifice_diameter_mm,
+        curve,
         paper,
-    }
+    )
 }
 
 const fn row(v0: f64, v1: f64, ratio: f64, l0: f64, l1: f64) -> PaperRow {
@@ -269,13 +317,25 @@ impl TableViModel {
         self.canal.length_mm - 0.5
     }
 
-    /// The procedure of this canal with `seed` (module docs, "The run").
+    /// The procedure of this canal with `seed` (module docs, "The run") on exact strings
+    /// ([`PtmSetup::Exact`]).
     pub fn surgery_config(&self, seed: u64) -> SurgeryConfig {
         let mut c = SurgeryConfig::new(seed);
         c.canal = self.canal;
         c.files = self.file_specs();
         c.working_length_mm = self.working_length_mm();
         c
+    }
+
+    /// The procedure of this canal with `seed` measured with `ptm`.
+    ///
+    /// ```
+    /// use endoctl::host::sim::{ptm_bench::PtmChoice, surgery::PtmSetup, table_vi::model};
+    /// let c = model("B1").unwrap().surgery_config_with(3, PtmSetup::Calibrated);
+    /// assert_eq!((c.ptm.unit.is_some(), c.ptm_choice), (true, PtmChoice::Calibrated));
+    /// ```
+    pub fn surgery_config_with(&self, seed: u64, ptm: PtmSetup) -> SurgeryConfig {
+        self.surgery_config(seed).with_ptm(ptm)
     }
 }
 
@@ -284,6 +344,8 @@ impl TableViModel {
 pub struct CanalResult {
     /// The model's name.
     pub model: &'static str,
+    /// The PTM the run was measured with.
+    pub ptm: PtmSetup,
     /// The files used, in order.
     pub files: Vec<&'static str>,
     /// Simulated time of the whole run (guiding, shaping and the exchanges), s.
@@ -326,9 +388,9 @@ pub struct CanalResult {
     pub paper: PaperRow,
 }
 
-/// Runs `model` with `seed` to the end (module docs).
-pub fn run_model(model: &TableViModel, seed: u64) -> Result<CanalResult, SimError> {
-    let mut sim = Surgery::new(model.surgery_config(seed))?;
+/// Runs `model` with `seed`, measured with `ptm`, to the end (module docs).
+pub fn run_model(model: &TableViModel, seed: u64, ptm: PtmSetup) -> Result<CanalResult, SimError> {
+    let mut sim = Surgery::new(model.surgery_config_with(seed, ptm))?;
     let mut s2_violations = 0u64;
     while !sim.done() {
         sim.step();
@@ -345,6 +407,7 @@ pub fn run_model(model: &TableViModel, seed: u64) -> Result<CanalResult, SimErro
     let reached = s.files.len() == files.len() && s.files.iter().all(|f| f.reached_working_length);
     Ok(CanalResult {
         model: model.name,
+        ptm,
         files,
         time_s: s.sim_time_s,
         volume_before_mm3: s.volume_before_mm3,

@@ -198,40 +198,68 @@ fn table(results: &[CanalResult]) -> String {
     s
 }
 
+/// The CSV's columns of one result: (header, value), the simulated value beside the paper's.
+fn csv_cells(r: &CanalResult) -> Vec<(&'static str, String)> {
+    let p = &r.paper;
+    vec![
+        ("model", r.model.to_string()),
+        ("ptm", r.ptm.label().to_string()),
+        ("files", r.files.join(" ")),
+        ("time_s", format!("{:.1}", r.time_s)),
+        (
+            "volume_before_sim_mm3",
+            format!("{:.3}", r.volume_before_mm3),
+        ),
+        (
+            "volume_before_paper_mm3",
+            format!("{:.2}", p.volume_before_mm3),
+        ),
+        ("volume_after_sim_mm3", format!("{:.3}", r.volume_after_mm3)),
+        (
+            "volume_after_paper_mm3",
+            format!("{:.2}", p.volume_after_mm3),
+        ),
+        ("volume_ratio_sim", format!("{:.3}", r.volume_ratio)),
+        ("volume_ratio_paper", format!("{:.2}", p.enlarge_ratio)),
+        ("length_before_sim_mm", format!("{:.2}", r.length_before_mm)),
+        (
+            "length_before_paper_mm",
+            format!("{:.2}", p.length_before_mm),
+        ),
+        ("length_after_sim_mm", format!("{:.2}", r.length_after_mm)),
+        ("length_after_paper_mm", format!("{:.2}", p.length_after_mm)),
+        ("length_change_sim_mm", format!("{:.2}", r.length_change_mm)),
+        (
+            "length_change_paper_mm",
+            format!("{:.2}", p.length_after_mm - p.length_before_mm),
+        ),
+        (
+            "reached_working_length",
+            r.reached_working_length.to_string(),
+        ),
+        ("success_paper", p.success.to_string()),
+        (
+            "max_lateral_force_n",
+            format!("{:.4}", r.max_lateral_force_n),
+        ),
+        (
+            "max_axial_torque_mnm",
+            format!("{:.3}", r.max_axial_torque_mnm),
+        ),
+        ("s2_violations", r.s2_violations.to_string()),
+    ]
+}
+
 fn csv(results: &[CanalResult]) -> String {
-    let mut s = String::from(
-        "model,files,time_s,volume_before_sim_mm3,volume_before_paper_mm3,volume_after_sim_mm3,\
-         volume_after_paper_mm3,volume_ratio_sim,volume_ratio_paper,length_before_sim_mm,\
-         length_before_paper_mm,length_after_sim_mm,length_after_paper_mm,length_change_sim_mm,\
-         length_change_paper_mm,reached_working_length,success_paper,max_lateral_force_n,\
-         max_axial_torque_mnm,s2_violations\n",
-    );
-    for r in results {
-        let p = &r.paper;
-        let _ = writeln!(
-            s,
-            "{},{},{:.1},{:.3},{:.2},{:.3},{:.2},{:.3},{:.2},{:.2},{:.2},{:.2},{:.2},{:.2},{:.2},{},{},{:.4},{:.3},{}",
-            r.model,
-            r.files.join(" "),
-            r.time_s,
-            r.volume_before_mm3,
-            p.volume_before_mm3,
-            r.volume_after_mm3,
-            p.volume_after_mm3,
-            r.volume_ratio,
-            p.enlarge_ratio,
-            r.length_before_mm,
-            p.length_before_mm,
-            r.length_after_mm,
-            p.length_after_mm,
-            r.length_change_mm,
-            p.length_after_mm - p.length_before_mm,
-            r.reached_working_length,
-            p.success,
-            r.max_lateral_force_n,
-            r.max_axial_torque_mnm,
-            r.s2_violations,
-        );
+    let mut s = String::new();
+    for (k, r) in results.iter().enumerate() {
+        let cells = csv_cells(r);
+        if k == 0 {
+            let header: Vec<&str> = cells.iter().map(|(h, _)| *h).collect();
+            let _ = writeln!(s, "{}", header.join(","));
+        }
+        let values: Vec<&str> = cells.iter().map(|(_, v)| v.as_str()).collect();
+        let _ = writeln!(s, "{}", values.join(","));
     }
     s
 }

@@ -48,6 +48,7 @@ use super::{
     CALIBRATION_POSES, GRAVITY_BASE, Q0, canal_at_start, canal_in_anchor, frames, handpiece_load,
     identify_gravity,
 };
+use crate::ConfigError;
 use crate::control::{FeedForward, FeedForwardConfig, Hybrid, HybridConfig, HybridInput, Variant};
 use crate::deflection::FileModel;
 use crate::ft::Wrench;
@@ -159,6 +160,50 @@ impl AlignmentConfig {
         c
     }
 
+    /// Checks the run's own settings (the sensors', arm's and contact's are checked where they
+    /// are built): speed, force and times finite and positive where they must be, the skip
+    /// shorter than the motion, the pivot, spin, vibration and lever finite and the last three
+    /// ≥ 0. [`run`] calls it first; a bad field is [`ConfigError::Invalid`] naming it (F14).
+    ///
+    /// ```
+    /// use endoctl::control::Variant;
+    /// use endoctl::host::sim::alignment::AlignmentConfig;
+    /// let mut c = AlignmentConfig::new(1, Variant::Hybrid, 2.5);
+    /// assert!(c.validate().is_ok());
+    /// c.skip_s = c.duration_s;
+    /// assert!(c.validate().is_err());
+    /// assert!(AlignmentConfig::new(1, Variant::Hybrid, 0.0).validate().is_err());
+    /// ```
+    pub fn validate(&self) -> Result<(), SimError> {
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        let non_negative = |x: f64| x.is_finite() && x >= 0.0;
+        let checks: [(&'static str, bool); 10] = [
+            ("alignment.speed_mm_s", positive(self.speed_mm_s)),
+            (
+                "alignment.insertion_force_n",
+                positive(self.insertion_force_n),
+            ),
+            ("alignment.settle_s", non_negative(self.settle_s)),
+            ("alignment.duration_s", positive(self.duration_s)),
+            (
+                "alignment.skip_s",
+                non_negative(self.skip_s) && self.skip_s < self.duration_s,
+            ),
+            ("alignment.trace_every", self.trace_every >= 1),
+            ("alignment.pivot_mm", self.pivot_mm.is_finite()),
+            ("alignment.spin_rpm", non_negative(self.spin_rpm)),
+            ("alignment.vibration_n", non_negative(self.vibration_n)),
+            (
+                "alignment.vibration_lever_mm",
+                non_negative(self.vibration_lever_mm),
+            ),
+        ];
+        match checks.iter().find(|(_, ok)| !ok) {
+            Some(&(field, _)) => Err(SimError::Config(ConfigError::Invalid { field })),
+            None => Ok(()),
+        }
+    }
+
     /// Writes the bench's plant constants ([`BenchParams`]) into this run's contact, motion
     /// pivot, spin and vibration.
     ///
@@ -239,6 +284,7 @@ pub struct AlignmentResult {
 /// assert!(r.e_mm[0] < 1.0);
 /// ```
 pub fn run(config: &AlignmentConfig) -> Result<AlignmentResult, SimError> {
+    config.validate()?;
     let mut noise = Noise::new(config.seed);
     // Its own stream: a run without vibration draws exactly what it drew before.
     let mut vibration = Noise::stream(config.seed, 0x76_69_62);

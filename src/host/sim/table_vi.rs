@@ -170,40 +170,6 @@ const fn canal_model(
     }
 }
 
-const fn acrylic(
-    name: &'static str,
-    length_mm: f64,
-    orifice_diameter_mm: f64,
-    curve: (f64, f64),
-    paper: PaperRow,
-) -> TableViModel {
-    canal_model(
-        name,
-        Material::Acrylic,
-        length_mm,
-        orifice_diameter_mm,
-        curve,
-        paper,
-    )
-}
-
-const fn resin(
-    name: &'static str,
-    length_mm: f64,
-    orifice_diameter_mm: f64,
-    curve: (f64, f64),
-    paper: PaperRow,
-) -> TableViModel {
-    canal_model(
-        name,
-        Material::Resin,
-        length_mm,
-        orifice_diameter_mm,
-        curve,
-        paper,
-    )
-}
-
 const fn row(v0: f64, v1: f64, ratio: f64, l0: f64, l1: f64) -> PaperRow {
     PaperRow {
         volume_before_mm3: v0,
@@ -217,71 +183,81 @@ const fn row(v0: f64, v1: f64, ratio: f64, l0: f64, l1: f64) -> PaperRow {
 
 /// The ten models of Table VI (module docs), in the paper's order.
 pub const TABLE_VI_MODELS: [TableViModel; 10] = [
-    acrylic(
+    canal_model(
         "A1",
+        Material::Acrylic,
         10.29,
         1.43,
         (4.0, 30.0),
         row(1.14, 2.71, 2.38, 10.29, 9.94),
     ),
-    acrylic(
+    canal_model(
         "A2",
+        Material::Acrylic,
         10.01,
         1.22,
         (4.0, 25.0),
         row(0.95, 3.65, 3.84, 10.01, 10.13),
     ),
-    acrylic(
+    canal_model(
         "A3",
+        Material::Acrylic,
         10.32,
         1.22,
         (5.0, 30.0),
         row(0.98, 3.52, 3.59, 10.32, 10.18),
     ),
-    acrylic(
+    canal_model(
         "A4",
+        Material::Acrylic,
         10.34,
         1.10,
         (4.5, 35.0),
         row(0.90, 2.47, 2.74, 10.34, 10.21),
     ),
-    acrylic(
+    canal_model(
         "A5",
+        Material::Acrylic,
         9.88,
         1.17,
         (3.5, 40.0),
         row(0.90, 2.47, 2.74, 9.88, 9.97),
     ),
-    resin(
+    canal_model(
         "B1",
+        Material::Resin,
         8.45,
         2.05,
         (5.0, 20.0),
         row(3.04, 3.47, 1.14, 8.45, 8.41),
     ),
-    resin(
+    canal_model(
         "B2",
+        Material::Resin,
         9.96,
         2.29,
         (6.0, 20.0),
         row(3.94, 4.58, 1.16, 9.96, 10.00),
     ),
-    resin(
+    canal_model(
         "B3",
+        Material::Resin,
         7.75,
         1.57,
         (4.5, 15.0),
         row(2.09, 2.52, 1.21, 7.75, 7.56),
     ),
-    resin(
+    canal_model(
         "B4",
+        Material::Resin,
         14.34,
         1.49,
         (9.0, 25.0),
         row(4.36, 7.36, 1.69, 14.34, 13.91),
     ),
-    resin(
+    canal_model(
         "B5",
+        Material::Resin,
         13.94,
         1.98,
         (8.0, 20.0),

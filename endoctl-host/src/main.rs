@@ -258,21 +258,24 @@ fn main() -> ExitCode {
             monitor,
             record,
         } => match StationConfig::load(&config) {
-            Ok(c) => match record_to(record, &config, &c).and_then(|r| {
-                endoctl_host::launch::run_station_with(
-                    &c,
-                    std::io::stdin().lock().lines(),
-                    monitor.options().as_ref(),
-                    r.as_ref(),
-                )
-                .map_err(|e| e.to_string())
-            }) {
-                Ok(_) => ExitCode::SUCCESS,
-                Err(e) => {
-                    eprintln!("{e}");
-                    ExitCode::FAILURE
+            Ok(c) => {
+                warn_uncalibrated(&c);
+                match record_to(record, &config, &c).and_then(|r| {
+                    endoctl_host::launch::run_station_with(
+                        &c,
+                        std::io::stdin().lock().lines(),
+                        monitor.options().as_ref(),
+                        r.as_ref(),
+                    )
+                    .map_err(|e| e.to_string())
+                }) {
+                    Ok(_) => ExitCode::SUCCESS,
+                    Err(e) => {
+                        eprintln!("{e}");
+                        ExitCode::FAILURE
+                    }
                 }
-            },
+            }
             Err(e) => {
                 eprintln!("{e}");
                 ExitCode::from(2)
@@ -280,6 +283,7 @@ fn main() -> ExitCode {
         },
         Cmd::Check { config } => match StationConfig::load(&config) {
             Ok(c) => {
+                warn_uncalibrated(&c);
                 let ptm = match &c.controller.ptm_calibration {
                     Some(cal) => format!(
                         "PTM unit {} calibrated {} ({} poses, residual {:.4} mm)",
@@ -302,6 +306,21 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
+    }
+}
+
+/// A station without its PTM unit's calibration runs on Table I's nominal geometry. Said on
+/// stderr (it is allowed: a lab may not have calibrated yet), with what the simulation measured
+/// for an uncalibrated built unit (docs/table-vi.md, docs/campaign.md).
+fn warn_uncalibrated(c: &StationConfig) {
+    if c.controller.ptm_calibration.is_none() {
+        eprintln!(
+            "warning: no [ptm] unit_calibration: the PTM is tracked on Table I's nominal geometry. \
+             In simulation an uncalibrated built unit halted 11 of 50 Table VI procedures falsely \
+             on patient speed (F8) and let the true file tip go up to 0.26 mm past the working \
+             length in a 1,000-run campaign (docs/table-vi.md); calibrate the unit \
+             (docs/ptm-calibration.md)."
+        );
     }
 }
 

@@ -2,16 +2,61 @@
 //! owns `Real` (the scalar bound of every numeric block), literals in the scalar type and
 //! finiteness checks; it uses nothing of the crate, only nalgebra.
 //!
-//! Every numeric block is generic over `T: Real`, which is `nalgebra::RealField + Copy`
-//! (implemented for `f32` and `f64`). On `no_std` nalgebra computes `sqrt`, `sin`, ... through
-//! `libm`; with `std` it uses the platform's maths library.
+//! Every numeric block is generic over `T: Real`, which is `nalgebra::RealField + Copy` with
+//! the constants zero and one usable in a `const fn` (implemented for `f32` and `f64`). On
+//! `no_std` nalgebra computes `sqrt`, `sin`, ... through `libm`; with `std` it uses the
+//! platform's maths library.
+//!
+//! The two constants exist for the `const` constructors of the blocks (a `Controller` built in
+//! a `static`, `Controller::uninit`): `RealField`'s `zero()` and `one()` are not `const`.
 
-use nalgebra::RealField;
+use nalgebra::{
+    ArrayStorage, Isometry3, Matrix3, Quaternion, RealField, SMatrix, Translation3, Unit, Vector3,
+};
 
-/// The scalar type of every numeric block: `f32` or `f64` (any `RealField + Copy`).
-pub trait Real: RealField + Copy {}
+/// The scalar type of every numeric block: `f32` or `f64`.
+pub trait Real: RealField + Copy {
+    /// 0, usable in a `const fn`.
+    const ZERO: Self;
+    /// 1, usable in a `const fn`.
+    const ONE: Self;
+}
 
-impl<T: RealField + Copy> Real for T {}
+impl Real for f32 {
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
+}
+
+impl Real for f64 {
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
+}
+
+/// The zero matrix, in a `const fn`.
+#[inline]
+pub(crate) const fn zeros_const<T: Real, const R: usize, const C: usize>() -> SMatrix<T, R, C> {
+    SMatrix::from_array_storage(ArrayStorage([[T::ZERO; R]; C]))
+}
+
+/// The zero 3-vector, in a `const fn`.
+#[inline]
+pub(crate) const fn zero3<T: Real>() -> Vector3<T> {
+    zeros_const()
+}
+
+/// The 3 × 3 identity, in a `const fn`.
+#[inline]
+pub(crate) const fn identity3<T: Real>() -> Matrix3<T> {
+    let (o, z) = (T::ONE, T::ZERO);
+    Matrix3::from_array_storage(ArrayStorage([[o, z, z], [z, o, z], [z, z, o]]))
+}
+
+/// The identity isometry, in a `const fn`.
+#[inline]
+pub(crate) const fn identity_isometry<T: Real>() -> Isometry3<T> {
+    let q = Quaternion::new(T::ONE, T::ZERO, T::ZERO, T::ZERO);
+    Isometry3::from_parts(Translation3 { vector: zero3() }, Unit::new_unchecked(q))
+}
 
 /// Converts an `f64` constant into `T` (exact for `f64`, rounded to nearest for `f32`).
 #[inline]

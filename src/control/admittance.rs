@@ -171,6 +171,35 @@ impl<T: Real> Admittance<T> {
     }
 }
 
+impl<T: Real> AdmittanceConfig<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            m: [T::ZERO; 6],
+            b: [T::ZERO; 6],
+            k: [T::ZERO; 6],
+            limit: [T::ZERO; 6],
+        }
+    }
+}
+
+impl<T: Real> Admittance<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        let z = crate::num::zeros_const();
+        Self {
+            alpha: z,
+            beta: z,
+            limit: z,
+            x_prev: z,
+            y_prev: z,
+            dt: T::ZERO,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -150,22 +150,31 @@ impl<T: Real> FeedForward<T> {
     /// assert!(FeedForward::new(&FeedForwardConfig::<f64>::default(), 0.0).is_err());
     /// ```
     pub fn new(params: &FeedForwardConfig<T>, rate_hz: T) -> Result<Self, ControlError> {
+        let mut f = Self::blank();
+        f.configure(params, rate_hz)?;
+        Ok(f)
+    }
+
+    /// [`FeedForward::new`] in place (the controller's `init`): validates, sets the
+    /// coefficients and empties the window without building a new ring (its 27 slots are
+    /// only read below the count, which restarts at zero). On error nothing changes.
+    pub(crate) fn configure(
+        &mut self,
+        params: &FeedForwardConfig<T>,
+        rate_hz: T,
+    ) -> Result<(), ControlError> {
         params.validate()?;
         let rate_hz = check_rate("rate_hz", rate_hz)?;
         let dt = T::one() / rate_hz;
-        let beta = T::one() - (-(T::two_pi() * params.cutoff_hz * dt)).exp();
-        let max_span_s = lit::<T>(2.0 * f64::from(params.window_samples)) * dt;
-        Ok(Self {
-            window: params.window_samples as usize,
-            beta,
-            max_span_s,
-            limit: Vector6::from(params.limit),
-            ring: [(Instant::ZERO, Isometry3::identity()); FEEDFORWARD_WINDOW_CAPACITY + 1],
-            head: 0,
-            count: 0,
-            filtered: None,
-            anchor: Vector3::zeros(),
-        })
+        self.beta = T::one() - (-(T::two_pi() * params.cutoff_hz * dt)).exp();
+        self.max_span_s = lit::<T>(2.0 * f64::from(params.window_samples)) * dt;
+        self.window = params.window_samples as usize;
+        self.limit = Vector6::from(params.limit);
+        self.head = 0;
+        self.count = 0;
+        self.filtered = None;
+        self.anchor = Vector3::zeros();
+        Ok(())
     }
 
     /// The window, in samples.
@@ -286,6 +295,38 @@ impl<T: Real> FeedForward<T> {
         let w_f = file.rotation.inverse() * w;
         let twist = Vector6::new(v_f.x, v_f.y, v_f.z, w_f.x, w_f.y, w_f.z);
         clamp_finite(&twist, &self.limit, "feedforward")
+    }
+}
+
+impl<T: Real> FeedForwardConfig<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            window_samples: 0,
+            cutoff_hz: T::ZERO,
+            limit: [T::ZERO; 6],
+            offset_leak_per_s: [T::ZERO; 6],
+        }
+    }
+}
+
+impl<T: Real> FeedForward<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            window: 0,
+            beta: T::ZERO,
+            max_span_s: T::ZERO,
+            limit: crate::num::zeros_const(),
+            ring: [(Instant::ZERO, crate::num::identity_isometry());
+                FEEDFORWARD_WINDOW_CAPACITY + 1],
+            head: 0,
+            count: 0,
+            filtered: None,
+            anchor: crate::num::zero3(),
+        }
     }
 }
 

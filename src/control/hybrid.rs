@@ -606,3 +606,44 @@ impl<T: Real> Hybrid<T> {
         })
     }
 }
+
+impl<T: Real> HybridConfig<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            variant: Variant::Hybrid,
+            tick_hz: 0,
+            force_hz: 0,
+            admittance: AdmittanceConfig::blank(),
+            pd: PdConfig::blank(),
+            k_f: [T::ZERO; 2],
+            file_in_base: crate::num::identity_isometry(),
+            max_offset: [T::ZERO; 6],
+            lateral_force_limit_n: T::ZERO,
+            axial_torque_limit_nmm: T::ZERO,
+            feedforward: FeedForwardConfig::blank(),
+        }
+    }
+}
+
+impl<T: Real> Hybrid<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        let z = crate::num::zeros_const();
+        Self {
+            params: HybridConfig::blank(),
+            base_in_file: crate::num::identity_isometry(),
+            admittance: Admittance::blank(),
+            pd: Pd::blank(),
+            divider: 0,
+            tick: 0,
+            dt: T::ZERO,
+            held: z,
+            offset: z,
+            offset_keep: z,
+            deflection: None,
+        }
+    }
+}

@@ -160,6 +160,36 @@ impl<T: Real> Pd<T> {
     }
 }
 
+impl<T: Real> PdConfig<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            k_p: [T::ZERO; 6],
+            k_d: [T::ZERO; 6],
+            derivative_cutoff_hz: T::ZERO,
+            limit: [T::ZERO; 6],
+        }
+    }
+}
+
+impl<T: Real> Pd<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        let z = crate::num::zeros_const();
+        Self {
+            k_p: z,
+            k_d: z,
+            limit: z,
+            gamma: T::ZERO,
+            inv_dt: T::ZERO,
+            e_prev: None,
+            de: z,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

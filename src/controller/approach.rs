@@ -194,6 +194,30 @@ impl<T: Real> ApproachLimiter<T> {
     }
 }
 
+impl<T: Real> ApproachConfig<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            gain_per_s: T::ZERO,
+            min_speed_mm_s: T::ZERO,
+            free_speed_mm_s: T::ZERO,
+            margin_mm: T::ZERO,
+            target_beyond_mm: T::ZERO,
+        }
+    }
+}
+
+impl<T: Real> ApproachLimiter<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            config: ApproachConfig::blank(),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

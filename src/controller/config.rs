@@ -131,33 +131,56 @@ impl<T: Real> ControllerConfig<T> {
         geometry: Geometry<T>,
         gravity: GravityModel<T>,
     ) -> Self {
-        Self {
-            period: Duration::from_millis(2),
-            max_age_strings: Duration::from_millis(2),
-            max_age_wrench: Duration::from_millis(2),
-            max_age_joints: Duration::from_millis(4),
-            hold_time: Duration::from_millis(20),
-            overrun_factor: 3,
-            ptm_reject_limit: 3,
-            speed_filter_alpha: lit(0.1),
-            speed_window: Duration::from_millis(80),
-            max_plausible_force_n: lit(240.0),
-            max_plausible_torque_nmm: lit(4000.0),
-            gravity_base: Vector3::new(T::zero(), T::zero(), -lit::<T>(STANDARD_GRAVITY)),
-            frames,
-            gravity,
-            geometry,
-            ptm_unit_serial: None,
-            ptm_calibration: None,
-            tracker: TrackerConfig::default(),
-            hybrid: HybridConfig::table_ii(Variant::Hybrid),
-            files: FileSequence::single(FileModel::protaper_s1()),
-            workflow: WorkflowConfig::with_working_length(working_length_mm),
-            mapper: TwistMapperConfig::new(frames.file_in_flange),
-            envelope: Envelope::s1(),
-            following: FollowingConfig::default(),
-            approach: ApproachConfig::default(),
-        }
+        let mut c = Self::blank();
+        c.set_defaults(working_length_mm, &frames, &geometry, &gravity);
+        c
+    }
+
+    /// [`ControllerConfig::new`] in place: writes the same defaults and the four given parts
+    /// into `self`, field by field, so that a configuration that lives in a `static` or inside
+    /// a [`Controller`](super::Controller) ([`Controller::init_from_parts`](super::Controller::init_from_parts))
+    /// is never built as a whole on the stack (1.6 KB in f32).
+    ///
+    /// ```
+    /// use endoctl::{ControllerConfig, preset};
+    /// let mut c = preset::config::<f32>();
+    /// c.overrun_factor = 7;
+    /// c.set_defaults(preset::WORKING_LENGTH_MM as f32, &preset::frames(),
+    ///     &endoctl::ptm::Geometry::posterior(), &preset::gravity());
+    /// assert_eq!(c, preset::config());
+    /// ```
+    pub fn set_defaults(
+        &mut self,
+        working_length_mm: T,
+        frames: &Frames<T>,
+        geometry: &Geometry<T>,
+        gravity: &GravityModel<T>,
+    ) {
+        self.period = Duration::from_millis(2);
+        self.max_age_strings = Duration::from_millis(2);
+        self.max_age_wrench = Duration::from_millis(2);
+        self.max_age_joints = Duration::from_millis(4);
+        self.hold_time = Duration::from_millis(20);
+        self.overrun_factor = 3;
+        self.ptm_reject_limit = 3;
+        self.speed_filter_alpha = lit(0.1);
+        self.speed_window = Duration::from_millis(80);
+        self.max_plausible_force_n = lit(240.0);
+        self.max_plausible_torque_nmm = lit(4000.0);
+        self.gravity_base = Vector3::new(T::zero(), T::zero(), -lit::<T>(STANDARD_GRAVITY));
+        self.frames = *frames;
+        self.gravity = *gravity;
+        self.geometry = *geometry;
+        self.ptm_unit_serial = None;
+        self.ptm_calibration = None;
+        self.tracker = TrackerConfig::default();
+        self.hybrid = HybridConfig::table_ii(Variant::Hybrid);
+        self.files = FileSequence::single(FileModel::protaper_s1());
+        self.workflow = WorkflowConfig::with_working_length(working_length_mm);
+        self.mapper = TwistMapperConfig::new(frames.file_in_flange);
+        self.envelope = Envelope::s1();
+        self.following = FollowingConfig::default();
+        self.approach = ApproachConfig::default();
     }
 
     /// The mounted unit `serial` with its calibration: checks that `calibration` was made for
@@ -479,5 +502,52 @@ pub(crate) mod tests {
                 field: "speed_window"
             })
         );
+    }
+}
+
+impl<T: Real> Frames<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        let i = crate::num::identity_isometry();
+        Self {
+            base_in_flange: i,
+            file_in_flange: i,
+            sensor_in_file: i,
+        }
+    }
+}
+
+impl<T: Real> ControllerConfig<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            period: Duration::ZERO,
+            max_age_strings: Duration::ZERO,
+            max_age_wrench: Duration::ZERO,
+            max_age_joints: Duration::ZERO,
+            hold_time: Duration::ZERO,
+            overrun_factor: 0,
+            ptm_reject_limit: 0,
+            speed_filter_alpha: T::ZERO,
+            speed_window: Duration::ZERO,
+            max_plausible_force_n: T::ZERO,
+            max_plausible_torque_nmm: T::ZERO,
+            gravity_base: crate::num::zero3(),
+            frames: Frames::blank(),
+            gravity: GravityModel::blank(),
+            geometry: Geometry::blank(),
+            ptm_unit_serial: None,
+            ptm_calibration: None,
+            tracker: TrackerConfig::blank(),
+            hybrid: HybridConfig::blank(),
+            files: FileSequence::blank(),
+            workflow: WorkflowConfig::blank(),
+            mapper: TwistMapperConfig::blank(),
+            envelope: Envelope::blank(),
+            following: FollowingConfig::blank(),
+            approach: ApproachConfig::blank(),
+        }
     }
 }

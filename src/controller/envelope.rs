@@ -149,6 +149,19 @@ impl fmt::Display for EnvelopeViolation {
 
 impl core::error::Error for EnvelopeViolation {}
 
+impl<T: Real> Envelope<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            radius_mm: T::ZERO,
+            depth_min_mm: T::ZERO,
+            depth_max_mm: T::ZERO,
+            tilt_max_rad: T::ZERO,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -9,7 +9,9 @@ use crate::meca500::KinematicsError;
 use crate::ptm::PtmError;
 use crate::workflow::WorkflowError;
 
-/// Why [`Controller::new`](super::Controller::new) refused a configuration (F14).
+/// Why [`Controller::new`](super::Controller::new) or [`Controller::init`](super::Controller::init)
+/// refused a configuration (F14), or why [`Controller::try_step`](super::Controller::try_step)
+/// did not run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum ConfigError {
@@ -39,6 +41,9 @@ pub enum ConfigError {
         /// The serial number the calibration was made for.
         calibration: u32,
     },
+    /// The controller was built with [`Controller::uninit`](super::Controller::uninit) and has
+    /// not been initialised successfully since (or its last `init` failed): it commands nothing.
+    NotInitialized,
 }
 
 impl fmt::Display for ConfigError {
@@ -64,6 +69,7 @@ impl fmt::Display for ConfigError {
                 f,
                 "controller config: the PTM calibration is for unit {calibration}, and the mounted unit's serial is not stated"
             ),
+            Self::NotInitialized => f.write_str("controller not initialised"),
         }
     }
 }

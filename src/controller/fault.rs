@@ -1,5 +1,6 @@
-//! The tick's faults: [`Fault`] (F1–F13 of docs/faults.md; F14 is refused at construction as a
-//! [`ConfigError`](super::ConfigError), F15 is proven at build time), the set [`Faults`] a
+//! The tick's faults: [`Fault`] (F1–F14 of docs/faults.md; F14, a bad configuration, is refused
+//! at construction as a [`ConfigError`](super::ConfigError) and is reported by the ticks of a
+//! controller that is not initialised; F15 is proven at build time), the set [`Faults`] a
 //! [`Tick`](super::Tick) carries, and the one table from each block's error or the workflow's
 //! latched [`Reason`] to its fault. It uses the vocabulary of the blocks below (ptm, workflow)
 //! and owns no state.
@@ -10,7 +11,7 @@ use crate::ptm::PtmError;
 use crate::workflow::Reason;
 
 /// A fault of docs/faults.md detected in a tick. Each variant has a descriptive name and its id
-/// of the fault table as an associated constant ([`Fault::F1`] … [`Fault::F13`]); the `u8`
+/// of the fault table as an associated constant ([`Fault::F1`] … [`Fault::F14`]); the `u8`
 /// representation is the id. Exhaustive on purpose: a new fault forces every `match` to handle
 /// it.
 ///
@@ -51,10 +52,13 @@ pub enum Fault {
     Workspace,
     /// F13: an illegal workflow event.
     IllegalEvent,
+    /// F14: no valid configuration: the controller is not initialised
+    /// ([`Controller::uninit`](super::Controller::uninit), or its last `init` was refused).
+    NotConfigured,
 }
 
 /// Every fault, in id order.
-pub const FAULTS: [Fault; 13] = [
+pub const FAULTS: [Fault; 14] = [
     Fault::StaleInput,
     Fault::NonFinite,
     Fault::StringRange,
@@ -68,6 +72,7 @@ pub const FAULTS: [Fault; 13] = [
     Fault::FollowingError,
     Fault::Workspace,
     Fault::IllegalEvent,
+    Fault::NotConfigured,
 ];
 
 impl Fault {
@@ -97,6 +102,8 @@ impl Fault {
     pub const F12: Self = Self::Workspace;
     /// F13: [`Fault::IllegalEvent`].
     pub const F13: Self = Self::IllegalEvent;
+    /// F14: [`Fault::NotConfigured`].
+    pub const F14: Self = Self::NotConfigured;
 
     /// The id in the fault table (1 for F1, …).
     pub const fn id(self) -> u8 {
@@ -119,6 +126,7 @@ impl Fault {
             Self::FollowingError => "robot does not follow its commands",
             Self::Workspace => "working length, workspace or joint limit exceeded",
             Self::IllegalEvent => "illegal workflow event",
+            Self::NotConfigured => "controller not configured",
         }
     }
 
@@ -276,7 +284,7 @@ mod tests {
             assert_eq!(set.len(), 1);
         }
         let all: Faults = FAULTS.into_iter().collect();
-        assert_eq!(all.iter().count(), 13);
+        assert_eq!(all.iter().count(), 14);
         assert_eq!(
             format!("{:#}", Faults::from_iter([Fault::F2])),
             "F2 non-finite input or value"

@@ -194,6 +194,32 @@ impl<T: Real> FollowingMonitor<T> {
     }
 }
 
+impl<T: Real> FollowingConfig<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            tolerance_rad: T::ZERO,
+            latency: Duration::ZERO,
+            time_constant: Duration::ZERO,
+        }
+    }
+}
+
+impl<T: Real> FollowingMonitor<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            tolerance: T::ZERO,
+            latency_s: T::ZERO,
+            tau_s: T::ZERO,
+            reference: None,
+            previous: [T::ZERO; DOF],
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

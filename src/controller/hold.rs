@@ -13,6 +13,11 @@ pub(crate) struct HoldTimer {
 }
 
 impl HoldTimer {
+    /// Not holding.
+    pub(crate) const fn new() -> Self {
+        Self { since: None }
+    }
+
     /// Marks `now` as a Hold tick (the first one starts the timer); returns whether the Hold
     /// has now lasted longer than `limit`.
     pub(crate) fn hold(&mut self, now: Instant, limit: Duration) -> bool {

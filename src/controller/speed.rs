@@ -86,6 +86,15 @@ impl<T: Real> SpeedEstimator<T> {
     /// smoothing factor `alpha` ∈ (0, 1]; outside those ranges the error names the field as
     /// the controller's configuration does (`speed_window`, `speed_filter_alpha`).
     pub fn new(window: usize, alpha: T) -> Result<Self, ConfigError> {
+        let mut s = Self::blank();
+        s.configure(window, alpha)?;
+        Ok(s)
+    }
+
+    /// [`SpeedEstimator::new`] in place (the controller's `init`): validates, then empties the
+    /// window and the filter without building a new ring (its slots are only read below the
+    /// count, which restarts at zero). On error nothing changes.
+    pub(crate) fn configure(&mut self, window: usize, alpha: T) -> Result<(), ConfigError> {
         if !(1..SPEED_WINDOW_CAPACITY).contains(&window) {
             return Err(ConfigError::Invalid {
                 field: "speed_window",
@@ -96,16 +105,14 @@ impl<T: Real> SpeedEstimator<T> {
                 field: "speed_filter_alpha",
             });
         }
-        Ok(Self {
-            window,
-            alpha,
-            ring: [(Instant::ZERO, Vector3::zeros()); SPEED_WINDOW_CAPACITY],
-            head: 0,
-            count: 0,
-            recent: [T::zero(); MEDIAN_OF],
-            recent_count: 0,
-            speed: T::zero(),
-        })
+        self.window = window;
+        self.alpha = alpha;
+        self.head = 0;
+        self.count = 0;
+        self.recent = [T::zero(); MEDIAN_OF];
+        self.recent_count = 0;
+        self.speed = T::zero();
+        Ok(())
     }
 
     /// The window in samples for a time `window` at tick `period` (rounded down, at least 1).
@@ -163,6 +170,23 @@ impl<T: Real> SpeedEstimator<T> {
             }
         }
         self.speed
+    }
+}
+
+impl<T: Real> SpeedEstimator<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            window: 0,
+            alpha: T::ZERO,
+            ring: [(Instant::ZERO, crate::num::zero3()); SPEED_WINDOW_CAPACITY],
+            head: 0,
+            count: 0,
+            recent: [T::ZERO; MEDIAN_OF],
+            recent_count: 0,
+            speed: T::ZERO,
+        }
     }
 }
 

@@ -8,7 +8,7 @@
 use nalgebra::{Isometry3, Vector3, Vector6};
 
 use super::approach::ApproachLimiter;
-use super::config::ControllerConfig;
+use super::config::{ControllerConfig, Frames};
 use super::envelope::Envelope;
 use super::error::ConfigError;
 use super::fault::{Fault, Faults};
@@ -18,10 +18,10 @@ use super::io::{Inputs, Telemetry, Tick, WrenchSample};
 use super::speed::SpeedEstimator;
 use crate::control::{FeedForward, Hybrid, HybridInput, Variant};
 use crate::deflection::Deflection;
-use crate::ft::Wrench;
+use crate::ft::{GravityModel, Wrench};
 use crate::meca500::{Chain, DOF, KinematicsError, TwistMapper};
 use crate::num::{Real, lit};
-use crate::ptm::{PtmError, Tracker};
+use crate::ptm::{Geometry, PtmError, Tracker};
 use crate::time::{Duration, Instant};
 use crate::workflow::{Event, Handpiece, Mode, Observation, Output, Reason, State, Workflow};
 
@@ -102,6 +102,8 @@ pub struct Controller<T: Real> {
     /// The deepest depth reached before the last Reverse (mm), a target of the approach limiter
     /// until the file is back there; `None` outside the automated states.
     reentry_depth_mm: Option<T>,
+    /// Whether the last [`Controller::init`] succeeded (false after [`Controller::uninit`]).
+    initialized: bool,
 }
 
 /// Faults noted so far in a tick, the controller's own fault event, and why the tick holds.
@@ -171,7 +173,9 @@ fn fresh(at: Instant, now: Instant, max_age: Duration) -> bool {
 }
 
 impl<T: Real> Controller<T> {
-    /// Validates the whole configuration (F14) and builds every block.
+    /// Validates the whole configuration (F14) and builds every block: [`Controller::uninit`]
+    /// followed by [`Controller::init`], returned by value (about 9.8 KB in f32, 14 KB in f64:
+    /// on a microcontroller, build it in place with those two instead).
     ///
     /// ```
     /// use endoctl::{Controller, ControllerConfig, preset};
@@ -186,69 +190,204 @@ impl<T: Real> Controller<T> {
     /// # Ok::<(), endoctl::ConfigError>(())
     /// ```
     pub fn new(config: ControllerConfig<T>) -> Result<Self, ConfigError> {
-        config.validate()?;
-        let mut hybrid_params = config.hybrid;
-        hybrid_params.file_in_base = config.frames.file_in_base();
-        let hybrid = Hybrid::new(hybrid_params).map_err(ConfigError::Control)?;
-        let mut hrc_params = hybrid_params;
-        hrc_params.variant = Variant::AdmittanceOnly;
-        let hrc = Hybrid::new(hrc_params).map_err(ConfigError::Control)?;
-        let mut mapper_config = config.mapper;
-        mapper_config.flange_to_file = config.frames.file_in_flange;
-        let mapper = TwistMapper::new(&mapper_config).map_err(ConfigError::Kinematics)?;
-        let workflow = Workflow::new(config.workflow).map_err(ConfigError::Workflow)?;
-        let tracker = Tracker::new(
+        let mut c = Self::uninit();
+        c.init(&config)?;
+        Ok(c)
+    }
+
+    /// A controller that is not initialised yet, as a constant: it can be the initialiser of a
+    /// `static` (the firmware's way to keep the controller off the stack, with no `unsafe` in
+    /// the library), then [`Controller::init`] or [`Controller::init_from_parts`] configures it
+    /// in place. Until one of them succeeds, [`Controller::step`] commands nothing: zero joint
+    /// velocity, the handpiece off, the state Idle, fault F14 (the configuration is refused
+    /// until it is given), and [`Controller::try_step`] returns
+    /// [`ConfigError::NotInitialized`]. It never panics.
+    ///
+    /// ```
+    /// use endoctl::{Controller, ConfigError, Fault, Instant, State, preset};
+    /// // A constant: the initialiser of a `static` (which a firmware takes once, mutably).
+    /// static SLOT: Controller<f32> = Controller::uninit();
+    /// assert!(!SLOT.is_initialized());
+    /// let mut c = Controller::<f32>::uninit();
+    /// let at = Instant::from_micros(2_000);
+    /// let tick = c.step(at, &preset::inputs_at(at));
+    /// assert_eq!((tick.state, tick.faults.contains(Fault::F14)), (State::Idle, true));
+    /// assert!(tick.joint_velocities_rad_s.iter().all(|x| *x == 0.0) && !tick.handpiece.enabled);
+    /// assert_eq!(c.try_step(at, &preset::inputs_at(at)), Err(ConfigError::NotInitialized));
+    /// ```
+    pub const fn uninit() -> Self {
+        let mut last_obs = Observation::new(T::ZERO, T::ZERO, T::ZERO);
+        last_obs.tracking_valid = false;
+        Self {
+            config: ControllerConfig::blank(),
+            tracker: Tracker::blank(),
+            hybrid: Hybrid::blank(),
+            hrc: Hybrid::blank(),
+            workflow: Workflow::blank(),
+            mapper: TwistMapper::blank(),
+            file_in_sensor: crate::num::identity_isometry(),
+            file_in_base: crate::num::identity_isometry(),
+            base_in_file: crate::num::identity_isometry(),
+            overrun_limit: Duration::ZERO,
+            last_good: None,
+            timing_faults: 0,
+            hold: HoldTimer::new(),
+            held: false,
+            ptm_rejects: 0,
+            last_obs,
+            last_wrench: Wrench::zero(),
+            tilt: T::ZERO,
+            speed: SpeedEstimator::blank(),
+            feedforward: FeedForward::blank(),
+            feedforward_twist: None,
+            following: FollowingMonitor::blank(),
+            last_command: None,
+            approach: ApproachLimiter::blank(),
+            reentry_depth_mm: None,
+            initialized: false,
+        }
+    }
+
+    /// Validates `config` (F14) and (re)builds every block in place, as [`Controller::new`] does:
+    /// the configuration is copied into the controller and each block is built and stored one
+    /// at a time, so the stack never holds a whole controller. Every run-time state restarts
+    /// (the workflow in Idle, nothing registered). On error the controller is left not
+    /// initialised (it commands nothing, see [`Controller::uninit`]) until an `init` succeeds.
+    ///
+    /// ```
+    /// use endoctl::{Controller, ConfigError, State, preset};
+    /// let mut c = Controller::<f64>::uninit();
+    /// let mut config = preset::config();
+    /// config.overrun_factor = 1;
+    /// assert!(c.init(&config).is_err() && !c.is_initialized());
+    /// config.overrun_factor = 3;
+    /// c.init(&config)?;
+    /// assert!(c.is_initialized() && c.state() == State::Idle);
+    /// # Ok::<(), ConfigError>(())
+    /// ```
+    pub fn init(&mut self, config: &ControllerConfig<T>) -> Result<(), ConfigError> {
+        self.initialized = false;
+        self.config = *config;
+        self.build()
+    }
+
+    /// [`Controller::init`] with the configuration of [`ControllerConfig::new`] made from its
+    /// four parts, written into the controller's own configuration field by field
+    /// ([`ControllerConfig::set_defaults`]): no configuration is built on the caller's stack.
+    /// `adjust` may then change any field before the validation (pass `|_| {}` for the
+    /// defaults).
+    ///
+    /// ```
+    /// use endoctl::{Controller, ConfigError, preset};
+    /// let mut c = Controller::<f32>::uninit();
+    /// c.init_from_parts(
+    ///     preset::WORKING_LENGTH_MM as f32,
+    ///     &preset::frames(),
+    ///     &endoctl::ptm::Geometry::posterior(),
+    ///     &preset::gravity(),
+    ///     |config| config.ptm_reject_limit = 2,
+    /// )?;
+    /// assert_eq!(c.config().ptm_reject_limit, 2);
+    /// # Ok::<(), ConfigError>(())
+    /// ```
+    pub fn init_from_parts(
+        &mut self,
+        working_length_mm: T,
+        frames: &Frames<T>,
+        geometry: &Geometry<T>,
+        gravity: &GravityModel<T>,
+        adjust: impl FnOnce(&mut ControllerConfig<T>),
+    ) -> Result<(), ConfigError> {
+        self.initialized = false;
+        self.config
+            .set_defaults(working_length_mm, frames, geometry, gravity);
+        adjust(&mut self.config);
+        self.build()
+    }
+
+    #[inline(never)]
+    fn build_hybrids(&mut self) -> Result<(), ConfigError> {
+        let mut hybrid_params = self.config.hybrid;
+        hybrid_params.file_in_base = self.config.frames.file_in_base();
+        self.hybrid = Hybrid::new(hybrid_params).map_err(ConfigError::Control)?;
+        hybrid_params.variant = Variant::AdmittanceOnly;
+        self.hrc = Hybrid::new(hybrid_params).map_err(ConfigError::Control)?;
+        Ok(())
+    }
+
+    #[inline(never)]
+    fn build_mapper_and_workflow(&mut self) -> Result<(), ConfigError> {
+        let mut mapper_config = self.config.mapper;
+        mapper_config.flange_to_file = self.config.frames.file_in_flange;
+        self.mapper = TwistMapper::new(&mapper_config).map_err(ConfigError::Kinematics)?;
+        self.workflow = Workflow::new(self.config.workflow).map_err(ConfigError::Workflow)?;
+        Ok(())
+    }
+
+    #[inline(never)]
+    fn build_tracker(&mut self) -> Result<(), ConfigError> {
+        let config = &self.config;
+        self.tracker = Tracker::new(
             config.geometry,
             config.tracker,
             config.geometry.nominal_pose(),
         )
         .map_err(ConfigError::Ptm)?;
-        let overrun_limit = config
+        Ok(())
+    }
+
+    /// Whether the last [`Controller::init`] (or [`Controller::new`]) succeeded.
+    pub fn is_initialized(&self) -> bool {
+        self.initialized
+    }
+
+    /// Validates `self.config` and builds every block from it, one field at a time; sets
+    /// `initialized` only when all succeeded.
+    fn build(&mut self) -> Result<(), ConfigError> {
+        self.initialized = false;
+        self.config.validate()?;
+        // One block per out-of-line call: each one's temporaries (a `Result` of the block and
+        // its parts) leave the stack before the next is built (the firmware's start-up stack).
+        self.build_hybrids()?;
+        self.build_mapper_and_workflow()?;
+        self.build_tracker()?;
+        let config = &self.config;
+        self.overrun_limit = config
             .period
             .checked_mul(u64::from(config.overrun_factor))
             .ok_or(ConfigError::Invalid {
                 field: "overrun_factor",
             })?;
-        let speed = SpeedEstimator::new(
+        self.speed.configure(
             SpeedEstimator::<T>::samples_for(config.speed_window, config.period),
             config.speed_filter_alpha,
         )?;
-        let feedforward = FeedForward::new(
-            &config.hybrid.feedforward,
-            lit(f64::from(config.hybrid.tick_hz)),
-        )
-        .map_err(ConfigError::Control)?;
-        let following = FollowingMonitor::new(config.following)?;
-        let approach = ApproachLimiter::new(config.approach)?;
+        self.feedforward
+            .configure(
+                &config.hybrid.feedforward,
+                lit(f64::from(config.hybrid.tick_hz)),
+            )
+            .map_err(ConfigError::Control)?;
+        self.following = FollowingMonitor::new(config.following)?;
+        self.approach = ApproachLimiter::new(config.approach)?;
+        self.file_in_sensor = config.frames.sensor_in_file;
+        self.file_in_base = config.frames.file_in_base();
+        self.base_in_file = self.file_in_base.inverse();
+        self.last_good = None;
+        self.timing_faults = 0;
+        self.hold = HoldTimer::new();
+        self.held = false;
+        self.ptm_rejects = 0;
         let mut last_obs = Observation::new(T::zero(), T::zero(), T::zero());
         last_obs.tracking_valid = false;
-        Ok(Self {
-            tracker,
-            hybrid,
-            hrc,
-            workflow,
-            mapper,
-            file_in_sensor: config.frames.sensor_in_file,
-            file_in_base: config.frames.file_in_base(),
-            base_in_file: config.frames.file_in_base().inverse(),
-            overrun_limit,
-            last_good: None,
-            timing_faults: 0,
-            hold: HoldTimer::default(),
-            held: false,
-            ptm_rejects: 0,
-            last_obs,
-            last_wrench: Wrench::zero(),
-            tilt: T::zero(),
-            speed,
-            feedforward,
-            feedforward_twist: None,
-            following,
-            last_command: None,
-            approach,
-            reentry_depth_mm: None,
-            config,
-        })
+        self.last_obs = last_obs;
+        self.last_wrench = Wrench::zero();
+        self.tilt = T::zero();
+        self.feedforward_twist = None;
+        self.last_command = None;
+        self.reentry_depth_mm = None;
+        self.initialized = true;
+        Ok(())
     }
 
     /// The configuration.
@@ -307,6 +446,9 @@ impl<T: Real> Controller<T> {
     /// # Ok::<(), endoctl::ConfigError>(())
     /// ```
     pub fn step(&mut self, now: Instant, inputs: &Inputs<T>) -> Tick<T> {
+        if !self.initialized {
+            return self.not_initialized();
+        }
         let before = self.workflow.state();
         let mut found = Findings::default();
 
@@ -344,6 +486,48 @@ impl<T: Real> Controller<T> {
 
         // Report: the command, the faults (with the workflow's latched one) and telemetry.
         self.report(&obs, pose, &act, found.faults)
+    }
+
+    /// [`Controller::step`] that says whether it ran: [`ConfigError::NotInitialized`] (and no
+    /// change of state) before a successful [`Controller::init`].
+    ///
+    /// ```
+    /// use endoctl::{Controller, Instant, preset};
+    /// let mut c = Controller::<f64>::new(preset::config())?;
+    /// let at = Instant::from_micros(2_000);
+    /// assert!(c.try_step(at, &preset::inputs_at(at)).is_ok());
+    /// # Ok::<(), endoctl::ConfigError>(())
+    /// ```
+    pub fn try_step(&mut self, now: Instant, inputs: &Inputs<T>) -> Result<Tick<T>, ConfigError> {
+        if self.initialized {
+            Ok(self.step(now, inputs))
+        } else {
+            Err(ConfigError::NotInitialized)
+        }
+    }
+
+    /// The tick of a controller that is not initialised: nothing moves, the handpiece is off,
+    /// F14 (module docs of [`Controller::uninit`]).
+    fn not_initialized(&self) -> Tick<T> {
+        let mut faults = Faults::default();
+        faults.insert(Fault::F14);
+        Tick {
+            joint_velocities_rad_s: [T::zero(); DOF],
+            handpiece: Handpiece::off(),
+            state: self.workflow.state(),
+            faults,
+            telemetry: Telemetry {
+                pose: None,
+                alignment_error_mm: T::zero(),
+                depth_mm: T::zero(),
+                tilt_rad: T::zero(),
+                patient_speed_mm_s: T::zero(),
+                force_setpoint: Wrench::zero(),
+                wrench: Wrench::zero(),
+                deflection: None,
+                hold: true,
+            },
+        }
     }
 
     /// The tick's result: the detected faults plus the workflow's latched fault

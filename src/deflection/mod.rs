@@ -420,6 +420,20 @@ pub(crate) fn compliance_raw<T: Real>(lambda: T, phi: T, l_vta: T, l: T) -> T {
     lambda + phi * l * l * l / (l_vta - l)
 }
 
+impl<T: Real> FileModel<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            lambda: T::ZERO,
+            phi: T::ZERO,
+            l_vta: T::ZERO,
+            l_ata: T::ZERO,
+            threshold: T::ZERO,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

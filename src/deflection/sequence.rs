@@ -84,6 +84,17 @@ impl<T: Real> FileSequence<T> {
     }
 }
 
+impl<T: Real> FileSequence<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            models: [FileModel::blank(); MAX_FILES],
+            len: 0,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

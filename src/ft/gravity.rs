@@ -677,6 +677,21 @@ impl<T: Real> GravityIdentification<T> {
     }
 }
 
+impl<T: Real> GravityModel<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        let z = crate::num::zero3();
+        Self {
+            mass_kg: T::ZERO,
+            com_mm: z,
+            force_bias_n: z,
+            torque_bias_nmm: z,
+            first_moment: z,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -33,10 +33,10 @@ impl<T: Real> Wrench<T> {
     }
 
     /// The zero wrench.
-    pub fn zero() -> Self {
+    pub const fn zero() -> Self {
         Self {
-            force: Vector3::zeros(),
-            torque: Vector3::zeros(),
+            force: crate::num::zero3(),
+            torque: crate::num::zero3(),
         }
     }
 

@@ -142,6 +142,17 @@ impl<T: Real> JointSpeedLimits<T> {
     }
 }
 
+impl<T: Real> JointSpeedLimits<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            max: [T::ZERO; DOF],
+            inv_max: [T::ZERO; DOF],
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -511,6 +511,17 @@ fn isometry<T: Real>(r: &Matrix3<T>, p: &Vector3<T>) -> Isometry3<T> {
     )
 }
 
+impl<T: Real> LinkTable<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            links: [[T::ZERO; 6]; DOF],
+            limits: [[T::ZERO; 2]; DOF],
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -477,6 +477,34 @@ fn check_inputs<T: Real>(q: &[T; DOF], twist_f: &Vector6<T>) -> Result<(), Kinem
     }
 }
 
+impl<T: Real> TwistMapperConfig<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            flange_to_file: crate::num::identity_isometry(),
+            length_scale_mm: T::ZERO,
+            min_singularity: T::ZERO,
+            speed_fraction: T::ZERO,
+        }
+    }
+}
+
+impl<T: Real> TwistMapper<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            r_rf: crate::num::identity3(),
+            p_rf: crate::num::zero3(),
+            inv_length: T::ZERO,
+            min_singularity: T::ZERO,
+            speed_limits: JointSpeedLimits::blank(),
+            table: LinkTable::blank(),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

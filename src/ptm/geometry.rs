@@ -281,6 +281,19 @@ fn check_set<T: Real>(points: &[Vector3<T>; STRINGS], set: PointSet) -> Result<(
     Ok(())
 }
 
+impl<T: Real> Geometry<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            anchors: [crate::num::zero3(); STRINGS],
+            bases: [crate::num::zero3(); STRINGS],
+            lever: T::ZERO,
+            soa: [crate::num::zeros_const(); 6],
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -320,6 +320,14 @@ fn retract<T: Real>(pose: &Isometry3<T>, step: &Vector6<T>, max_mm: T, max_rad: 
     )
 }
 
+impl<T: Real> Solver<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self { lin: None }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -492,3 +492,40 @@ fn predict<T: Real>(before: &Isometry3<T>, last: &Isometry3<T>) -> Isometry3<T> 
         nalgebra::UnitQuaternion::new_normalize(q),
     )
 }
+
+impl<T: Real> TrackerConfig<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            tolerance: T::ZERO,
+            max_iterations: 0,
+            max_condition: T::ZERO,
+            half_stroke_mm: T::ZERO,
+            sensor_range_mm: None,
+            max_jump_mm: T::ZERO,
+            max_jump_deg: T::ZERO,
+            max_string_rate_mm_s: T::ZERO,
+            predict: false,
+        }
+    }
+}
+
+impl<T: Real> Tracker<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            geometry: Geometry::blank(),
+            config: TrackerConfig::blank(),
+            jump_cos_half: T::ZERO,
+            solver: Solver::blank(),
+            initial: crate::num::identity_isometry(),
+            last: None,
+            before_last: None,
+            reference: None,
+            registered: None,
+            last_lengths: None,
+        }
+    }
+}

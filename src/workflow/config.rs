@@ -234,6 +234,34 @@ impl<T: Real> WorkflowConfig<T> {
     }
 }
 
+impl<T: Real> WorkflowConfig<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        let z = T::ZERO;
+        Self {
+            insertion_force_n: z,
+            cleaning_force_steps_n: [z; FORCE_STEPS],
+            force_step_period: Duration::ZERO,
+            reverse_torque_threshold_nmm: z,
+            cleaning_rpm: z,
+            reverse_rpm: z,
+            reverse_duration: Duration::ZERO,
+            max_consecutive_reverses: 0,
+            reverse_clear_time: Duration::ZERO,
+            disengage_force_n: z,
+            working_length_mm: None,
+            lateral_force_limit_n: z,
+            axial_torque_limit_nmm: z,
+            sustained_lateral_force_n: z,
+            sustained_axial_torque_nmm: z,
+            sustained_samples: 0,
+            tracking_error_limit_mm: z,
+            patient_speed_limit_mm_s: z,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

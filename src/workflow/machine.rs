@@ -569,6 +569,33 @@ impl<T: Real, const N: usize> Workflow<T, N> {
     }
 }
 
+impl<T: Real, const N: usize> Workflow<T, N> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            config: WorkflowConfig::blank(),
+            working_length_mm: T::ZERO,
+            state: State::Idle,
+            entered_at: Instant::ZERO,
+            last_now: None,
+            ptm_connected: false,
+            registered: false,
+            max_depth_mm: T::ZERO,
+            resume_depth_mm: None,
+            force_step: 0,
+            file_index: 0,
+            within_since: Instant::ZERO,
+            consecutive_reverses: 0,
+            over_lateral: 0,
+            over_torque: 0,
+            fault: None,
+            audit: AuditRing::new(),
+            transitions: 0,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -377,14 +377,14 @@ impl<T: Real> Observation<T> {
     /// assert!(o.wrench_valid && o.tracking_valid);
     /// assert_eq!(o.lateral_force_n, 0.0);
     /// ```
-    pub fn new(depth_mm: T, force_z_n: T, torque_z_nmm: T) -> Self {
+    pub const fn new(depth_mm: T, force_z_n: T, torque_z_nmm: T) -> Self {
         Self {
             depth_mm,
             force_z_n,
             torque_z_nmm,
-            lateral_force_n: T::zero(),
-            tracking_error_mm: T::zero(),
-            patient_speed_mm_s: T::zero(),
+            lateral_force_n: T::ZERO,
+            tracking_error_mm: T::ZERO,
+            patient_speed_mm_s: T::ZERO,
             wrench_valid: true,
             tracking_valid: true,
         }

@@ -13,8 +13,9 @@
 //!   (`subs`/`bne`, 2 instructions per turn, two lengths so the fixed overhead cancels), then
 //!   each `step` is timed with SysTick reads around it. Resolution: one count.
 //! - **Stack.** RAM from the end of `.bss` up to just below the current stack pointer is painted
-//!   with a pattern and scanned after the construction (`build`, out of line; the controller and
-//!   the scenario then live in statics). In the loop a 32 KiB window below main's stack pointer
+//!   with a pattern and scanned after the construction (`build`, out of line: the controller
+//!   lives in a static initialised with `Controller::uninit` and is configured in place with
+//!   `init_from_parts`; the scenario is moved into a static). In the loop a 32 KiB window below main's stack pointer
 //!   is scanned and repainted before each `step` (the deepest use by everything else) and after
 //!   it (the `step`'s own). Peak = top of the stack − deepest address touched.
 //! - **Flash.** From cortex-m-rt's linker symbols: the image ends at the load address of
@@ -26,7 +27,8 @@
 mod fastmath;
 mod scenario;
 
-use core::ptr::{addr_of, read_volatile, write_volatile};
+use core::ptr::{addr_of, addr_of_mut, read_volatile, write_volatile};
+use core::sync::atomic::{AtomicBool, Ordering};
 
 use cortex_m::peripheral::SYST;
 use cortex_m::peripheral::syst::SystClkSource;
@@ -287,17 +289,38 @@ fn exit(ok: bool) -> ! {
     loop {}
 }
 
-/// Builds the controller (default configuration) and the scenario (with the ADC bring-up)
-/// into statics (cortex-m's `singleton!`), out of line so that the construction's temporaries
-/// are not part of main's frame.
+/// The controller, in a `static` initialised with the constant [`Controller::uninit`] (in
+/// `.data`: no byte of it passes through the stack), handed out once.
+fn controller_slot() -> Option<&'static mut Controller<f32>> {
+    static TAKEN: AtomicBool = AtomicBool::new(false);
+    static mut CONTROLLER: Controller<f32> = Controller::uninit();
+    if TAKEN.swap(true, Ordering::AcqRel) {
+        return None;
+    }
+    // SAFETY: `TAKEN` lets this run once, so the reference is the only one to the static.
+    Some(unsafe { &mut *addr_of_mut!(CONTROLLER) })
+}
+
+/// Configures the controller in place (the rig preset's configuration written into the
+/// controller's own field by field with `init_from_parts`: neither the controller nor its
+/// configuration is built on the stack) and builds the scenario (with the ADC bring-up) into a
+/// static (cortex-m's `singleton!`), out of line so that the construction's temporaries are not
+/// part of main's frame.
 #[inline(never)]
 fn build() -> Option<(&'static mut Controller<f32>, &'static mut Scenario<f32>)> {
-    let Some(c) =
-        scenario::controller::<f32>().and_then(|c| cortex_m::singleton!(: Controller<f32> = c))
-    else {
+    let c = controller_slot()?;
+    if c.init_from_parts(
+        endoctl::preset::WORKING_LENGTH_MM as f32,
+        &scenario::frames(),
+        &endoctl::ptm::Geometry::posterior(),
+        &endoctl::preset::gravity(),
+        |_| {},
+    )
+    .is_err()
+    {
         hprintln!("endoctl-firmware: the default configuration was refused");
         return None;
-    };
+    }
     let Some(s) = Scenario::<f32>::new()
         .ok()
         .and_then(|s| cortex_m::singleton!(: Scenario<f32> = s))

@@ -99,7 +99,12 @@ pub(crate) fn clamp_finite<T: crate::num::Real>(
             index: i as u8,
         });
     }
-    Ok(v.zip_map(limit, |x, l| x.max(-l).min(l)))
+    // Comparisons, not `max`/`min` (libm's fmaxf/fminf calls on no_std): both operands are
+    // finite here (a limit is validated positive and finite).
+    Ok(v.zip_map(limit, |x, l| {
+        let lo = if x > -l { x } else { -l };
+        if lo < l { lo } else { l }
+    }))
 }
 
 /// Checks one per-axis parameter array: every value finite and > 0 (or ≥ 0 with `allow_zero`).

@@ -85,7 +85,7 @@ impl<T: Real> Envelope<T> {
         let m = r.to_rotation_matrix();
         let m = m.matrix();
         let (r13, r23, r33) = (m.m13, m.m23, m.m33);
-        (r13 * r13 + r23 * r23).sqrt().atan2(r33)
+        crate::fastmath::sqrt(r13 * r13 + r23 * r23).atan2(r33)
     }
 
     /// Whether (depth mm, lateral offset mm, tilt rad) is inside; a non-finite value is outside.

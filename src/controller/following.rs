@@ -163,7 +163,9 @@ impl<T: Real> FollowingMonitor<T> {
             self.previous = [T::zero(); DOF];
             return Ok(());
         };
-        let leak = (dt_s / self.tau_s).min(T::one());
+        let leak = dt_s / self.tau_s;
+        // A comparison rather than `min` (a libm call on no_std); NaN cannot reach here.
+        let leak = if leak < T::one() { leak } else { T::one() };
         let mut worst: Option<FollowingError> = None;
         let mut worst_abs = T::zero();
         let joints = r
@@ -174,7 +176,8 @@ impl<T: Real> FollowingMonitor<T> {
         for (i, (((ri, qi), vi), pi)) in joints.enumerate() {
             *ri += *vi * dt_s;
             let e = *qi - *ri;
-            let allowed = self.tolerance + vi.abs().max(pi.abs()) * self.latency_s;
+            let (va, pa) = (vi.abs(), pi.abs());
+            let allowed = self.tolerance + (if va > pa { va } else { pa }) * self.latency_s;
             if !(e.abs() <= allowed) && e.abs() > worst_abs {
                 worst_abs = e.abs();
                 worst = Some(FollowingError {

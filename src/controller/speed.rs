@@ -158,7 +158,7 @@ impl<T: Real> SpeedEstimator<T> {
                 && let Some(dt) = now.checked_duration_since(*t0)
                 && dt.as_micros() > 0
             {
-                let v = (p - p0).norm() / dt.as_secs_real::<T>();
+                let v = crate::fastmath::norm(&(p - p0)) / dt.as_secs_real::<T>();
                 if v.is_finite() {
                     let [_, b, c] = self.recent;
                     self.recent = [b, c, v];

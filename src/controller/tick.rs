@@ -425,7 +425,7 @@ impl<T: Real> Controller<T> {
         let t = m.translation.vector;
         (
             -t.z,
-            (t.x * t.x + t.y * t.y).sqrt(),
+            crate::fastmath::sqrt(t.x * t.x + t.y * t.y),
             Envelope::tilt_rad(&m.rotation),
         )
     }

@@ -50,7 +50,7 @@ impl<T: Real> Wrench<T> {
     /// assert_eq!(w.lateral_force(), 5.0);
     /// ```
     pub fn lateral_force(&self) -> T {
-        (self.force.x * self.force.x + self.force.y * self.force.y).sqrt()
+        crate::fastmath::sqrt(self.force.x * self.force.x + self.force.y * self.force.y)
     }
 
     /// `(f_x, f_y, f_z, τ_x, τ_y, τ_z)` in N and N·mm.

@@ -132,7 +132,10 @@ impl<T: Real> JointSpeedLimits<T> {
         for ((o, x), lim) in out.iter_mut().zip(qd.iter()).zip(&self.max) {
             // The clamp only absorbs the last rounding of x · scale or of |x| / lim (|x · scale| ≤
             // lim exactly in real arithmetic); both operands are finite here.
-            *o = (*x * scale).max(-*lim).min(*lim);
+            // Comparisons rather than `max`/`min` (libm calls on no_std), finite operands.
+            let v = *x * scale;
+            let v = if v > -*lim { v } else { -*lim };
+            *o = if v < *lim { v } else { *lim };
         }
         ClampedSpeeds {
             qd: out,

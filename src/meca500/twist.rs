@@ -440,10 +440,11 @@ impl<T: Real> Blocks<T> {
         let det_a = self.det_a * inv_l2 * inv_length;
         let det_c = self.det_c;
         let coupling = self.adj_c * self.b * adj_a;
-        let den = (adj_a.norm_squared() * det_c * det_c
-            + self.adj_c.norm_squared() * det_a * det_a
-            + coupling.norm_squared())
-        .sqrt();
+        let den = crate::fastmath::sqrt(
+            adj_a.norm_squared() * det_c * det_c
+                + self.adj_c.norm_squared() * det_a * det_a
+                + coupling.norm_squared(),
+        );
         let s = (det_a * det_c).abs() / den;
         // den = 0 only for a rank ≤ 1 matrix (0/0); NaN from non-finite input: both give 0.
         if s.is_finite() { s } else { T::zero() }

@@ -30,6 +30,7 @@
 use nalgebra::{Isometry3, Matrix6, Quaternion, Translation3, UnitQuaternion, Vector3, Vector6};
 
 use super::{Geometry, PtmError, STRINGS, kinematics};
+use crate::fastmath::{norm, sqrt};
 use crate::linalg::Lu6;
 use crate::num::Real;
 use crate::num::{lit, to_f32};
@@ -193,12 +194,12 @@ impl<T: Real> Solver<T> {
         let mut k = 0u32;
         loop {
             let mut r = (geometry.squared_lengths(&pose) - squared).component_mul(&half_inv);
-            let mut rn = r.norm();
+            let mut rn = norm(&r);
             // The square-root-free form r_i = (‖v_i‖² − l_i²)/(2 l_i) equals ‖v_i‖ − l_i times
             // (1 + (‖v_i‖ − l_i)/(2 l_i)); far from the solution, use the exact form.
             if !(rn <= exact_above) {
                 r = residual(geometry, &pose, lengths);
-                rn = r.norm();
+                rn = norm(&r);
             }
             let diverged = PtmError::Diverged {
                 iteration: k,
@@ -254,7 +255,7 @@ fn residual<T: Real>(g: &Geometry<T>, pose: &Isometry3<T>, lengths: &[T; STRINGS
     let v = g.string_vectors(pose);
     let mut r = Vector6::zeros();
     for ((ri, vi), l) in r.iter_mut().zip(&v).zip(lengths) {
-        *ri = vi.norm() - *l;
+        *ri = norm(vi) - *l;
     }
     r
 }
@@ -283,15 +284,22 @@ fn linearize<T: Real>(g: &Geometry<T>, pose: &Isometry3<T>) -> Result<Linearizat
 /// |q_a·q_b| = cos(θ/2) as θ ≈ √(8 (1 − |q_a·q_b|)), which needs no trigonometry and is within
 /// 1 % of θ below 0.5 rad: this is a cache-reuse heuristic, not a measurement.
 fn within<T: Real>(a: &Isometry3<T>, b: &Isometry3<T>, lever: T, radius: T) -> bool {
-    let dt = (a.translation.vector - b.translation.vector).norm();
+    let dt = norm(&(a.translation.vector - b.translation.vector));
     let cos_half = a.rotation.coords.dot(&b.rotation.coords).abs();
     let one_minus = T::one() - cos_half;
     let angle = if one_minus > T::zero() {
-        (one_minus * lit(8.0)).sqrt()
+        sqrt(one_minus * lit(8.0))
     } else {
         T::zero()
     };
     dt + lever * angle <= radius
+}
+
+/// q / ‖q‖ (as `UnitQuaternion::new_normalize`, with the crate's [`sqrt`]).
+#[inline]
+pub(super) fn normalize<T: Real>(q: Quaternion<T>) -> UnitQuaternion<T> {
+    let n = norm(&q.coords);
+    UnitQuaternion::new_unchecked(Quaternion::from(q.coords.unscale(n)))
 }
 
 /// Applies a step (δt, ω) with the left rotation increment, scaled to the step bounds.
@@ -303,17 +311,17 @@ fn retract<T: Real>(pose: &Isometry3<T>, step: &Vector6<T>, max_mm: T, max_rad: 
     let mut s = T::one();
     let nt2 = dt.norm_squared();
     if nt2 > max_mm * max_mm {
-        s = max_mm / nt2.sqrt();
+        s = max_mm / sqrt(nt2);
     }
     let nw2 = w.norm_squared();
     if nw2 * s * s > max_rad * max_rad {
-        s = max_rad / nw2.sqrt();
+        s = max_rad / sqrt(nw2);
     }
     // q ← normalize((1, ω/2) ⊗ q): agrees with exp(ω) ⊗ q to second order in |ω| and needs no
     // trigonometry; Newton's convergence rate depends only on first-order agreement.
     let half: T = lit(0.5);
     let dq = Quaternion::from_parts(T::one(), w * (s * half));
-    let rotation = UnitQuaternion::new_normalize(dq * pose.rotation.into_inner());
+    let rotation = normalize(dq * pose.rotation.into_inner());
     Isometry3::from_parts(
         Translation3::from(pose.translation.vector + dt * s),
         rotation,

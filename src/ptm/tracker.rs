@@ -417,7 +417,9 @@ impl<T: Real> Tracker<T> {
             });
         }
         if let (true, Some(last)) = (tracking, &self.last) {
-            let dt = (sol.pose.translation.vector - last.pose.translation.vector).norm();
+            let dt = crate::fastmath::norm(
+                &(sol.pose.translation.vector - last.pose.translation.vector),
+            );
             // cos(θ/2) = |q₁·q₂|: the rotation test needs no trigonometry on the accepting path.
             let cos_half = sol
                 .pose
@@ -489,7 +491,7 @@ fn predict<T: Real>(before: &Isometry3<T>, last: &Isometry3<T>) -> Isometry3<T> 
     let q = q1 * before.rotation.into_inner().conjugate() * q1;
     Isometry3::from_parts(
         nalgebra::Translation3::from(t1 + t1 - t0),
-        nalgebra::UnitQuaternion::new_normalize(q),
+        super::solver::normalize(q),
     )
 }
 

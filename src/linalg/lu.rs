@@ -134,6 +134,23 @@ impl<T: Real> Lu6<T> {
     /// ```
     #[inline]
     pub fn from_rows(rows: &[[T; N]; N], tolerance: T) -> Result<Self, LinalgError> {
+        let (mut f, threshold) = Self::begin(rows, tolerance)?;
+        f.eliminate::<0>(threshold)?;
+        f.eliminate::<1>(threshold)?;
+        f.eliminate::<2>(threshold)?;
+        f.eliminate::<3>(threshold)?;
+        f.eliminate::<4>(threshold)?;
+        f.eliminate::<5>(threshold)?;
+        Ok(f)
+    }
+
+    /// The staged form of [`from_rows`](Self::from_rows), for a caller that spreads the
+    /// factorization over several calls (the PTM solver's refresh, one stage per tick): the
+    /// input scan (‖A‖₁ and the finiteness check) and the not yet eliminated matrix, with the
+    /// absolute pivot threshold to pass to [`eliminate_column`](Self::eliminate_column) for
+    /// columns 0 to 5 in order. The result is the same, operation for operation.
+    #[inline]
+    pub(crate) fn begin(rows: &[[T; N]; N], tolerance: T) -> Result<(Self, T), LinalgError> {
         // One pass over the entries: the absolute column sums give ‖A‖₁, the scale of the pivot
         // tolerance, and a NaN or ±∞ entry makes its column sum non-finite.
         let mut sums = [-T::zero(); N];
@@ -147,19 +164,61 @@ impl<T: Real> Lu6<T> {
             return Err(LinalgError::NonFinite);
         }
         let threshold = norm * tolerance;
-        let mut f = Self {
+        let f = Self {
             lu: *rows,
             inv_diag: [T::zero(); N],
             perm: [0, 1, 2, 3, 4, 5],
             norm,
         };
-        f.eliminate::<0>(threshold)?;
-        f.eliminate::<1>(threshold)?;
-        f.eliminate::<2>(threshold)?;
-        f.eliminate::<3>(threshold)?;
-        f.eliminate::<4>(threshold)?;
-        f.eliminate::<5>(threshold)?;
-        Ok(f)
+        Ok((f, threshold))
+    }
+
+    /// Elimination step `column` (0–5, in order after [`begin`](Self::begin); other values do
+    /// nothing) of the staged factorization.
+    #[inline]
+    pub(crate) fn eliminate_column(
+        &mut self,
+        column: usize,
+        threshold: T,
+    ) -> Result<(), LinalgError> {
+        match column {
+            0 => self.eliminate::<0>(threshold),
+            1 => self.eliminate::<1>(threshold),
+            2 => self.eliminate::<2>(threshold),
+            3 => self.eliminate::<3>(threshold),
+            4 => self.eliminate::<4>(threshold),
+            5 => self.eliminate::<5>(threshold),
+            _ => Ok(()),
+        }
+    }
+
+    /// The absolute sum of column `k` (0–5; others give 0) of U⁻¹ L⁻¹, one of the six terms of
+    /// [`inverse_one_norm`](Self::inverse_one_norm), for a caller that spreads them over calls
+    /// and finishes with [`one_norm_of_sums`](Self::one_norm_of_sums).
+    #[inline]
+    pub(crate) fn inverse_column_abs_sum(&self, k: usize) -> T {
+        let col = match k {
+            0 => self.unit_solution::<0>(),
+            1 => self.unit_solution::<1>(),
+            2 => self.unit_solution::<2>(),
+            3 => self.unit_solution::<3>(),
+            4 => self.unit_solution::<4>(),
+            5 => self.unit_solution::<5>(),
+            _ => return T::zero(),
+        };
+        col.iter().fold(-T::zero(), |acc, v| acc + v.abs())
+    }
+
+    /// ‖A⁻¹‖₁ from the six sums of [`inverse_column_abs_sum`](Self::inverse_column_abs_sum), as
+    /// [`inverse_one_norm`](Self::inverse_one_norm) takes them.
+    #[inline]
+    pub(crate) fn one_norm_of_sums(sums: &[T; N]) -> Result<T, LinalgError> {
+        let best = max_sticky(sums);
+        if best.is_finite() {
+            Ok(best)
+        } else {
+            Err(LinalgError::NonFinite)
+        }
     }
 
     /// Elimination step K: pivot search in column K, row swap, multipliers, update of the
@@ -343,12 +402,7 @@ impl<T: Real> Lu6<T> {
         for (s, col) in sums.iter_mut().zip(self.unit_solutions()) {
             *s = col.iter().fold(-T::zero(), |acc, v| acc + v.abs());
         }
-        let best = max_sticky(&sums);
-        if best.is_finite() {
-            Ok(best)
-        } else {
-            Err(LinalgError::NonFinite)
-        }
+        Self::one_norm_of_sums(&sums)
     }
 
     /// ‖A‖₁ of the factored matrix (largest absolute column sum), kept from the factorization's

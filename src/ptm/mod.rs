@@ -42,7 +42,8 @@ mod tracker;
 pub use error::{PointSet, PtmError};
 pub use geometry::{Geometry, MIN_POINT_SEPARATION_MM, STRINGS};
 pub use solver::{
-    CONTRACTION, DIVERGENCE_FACTOR, MAX_ITERATIONS_LIMIT, MAX_STEP_MM, MAX_STEP_RAD,
-    REUSE_RADIUS_MM, SQUARED_FORM_BELOW_MM, STALL_LIMIT, Solution, Solver,
+    CONDITION_CHECK_SOLVES, CONTRACTION, DIVERGENCE_FACTOR, MAX_ITERATIONS_LIMIT, MAX_STEP_MM,
+    MAX_STEP_RAD, REFRESH_STAGES, REUSE_RADIUS_MM, SQUARED_FORM_BELOW_MM, STALL_LIMIT, Solution,
+    Solver,
 };
 pub use tracker::{Estimate, Tracker, TrackerConfig};

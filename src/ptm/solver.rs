@@ -27,9 +27,9 @@
 //! (‖v_i‖² − l_i²)/(2 l_i), which differs from ‖v_i‖ − l_i by the relative factor
 //! (‖v_i‖ − l_i)/(2 l_i): 1e-12 at the f64 tolerance, 1e-6 at the f32 one.
 
-use nalgebra::{Isometry3, Matrix6, Quaternion, Translation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3, Vector6};
 
-use super::{Geometry, PtmError, STRINGS, kinematics};
+use super::{Geometry, PtmError, STRINGS};
 use crate::fastmath::{norm, sqrt};
 use crate::linalg::Lu6;
 use crate::num::Real;
@@ -51,6 +51,19 @@ pub const DIVERGENCE_FACTOR: f64 = 1.0e3;
 pub const SQUARED_FORM_BELOW_MM: f64 = 0.01;
 /// Divergence: this many consecutive fresh Newton steps did not decrease the residual.
 pub const STALL_LIMIT: u32 = 4;
+/// Solves a refresh of the linearization takes, one stage per solve (module docs): the scaled
+/// Jacobian's rows (2 stages), its LU factorization (4) and the exact ‖J_s⁻¹‖₁ (3).
+pub const REFRESH_STAGES: u32 = 9;
+/// F4's bound, in solves (one per tracker update, i.e. per tick): the conditioning of a pose the
+/// solver reaches is checked — reported in [`Solution::condition`], which the tracker compares
+/// with its limit — at the latest this many solves later, and the condition every solve reports
+/// belongs to a pose reached at most this many solves before (and within [`REUSE_RADIUS_MM`] of
+/// the solution). 2 × [`REFRESH_STAGES`] − 1 = 17 (34 ms at 500 Hz). A refresh captures the
+/// solution of its first stage and commits at its last, and the next one starts in the next
+/// solve: a pose reached just after a capture is captured at most `REFRESH_STAGES` − 1 solves
+/// later and checked `REFRESH_STAGES` solves after that.
+pub const CONDITION_CHECK_SOLVES: u32 = 2 * REFRESH_STAGES - 1;
+
 /// Upper limit of [`TrackerConfig::max_iterations`](super::TrackerConfig::max_iterations),
 /// checked by its `validate` (F14): the bound of the Newton loop in every tick.
 ///
@@ -81,19 +94,54 @@ pub struct Solution<T: Real> {
     pub condition: T,
 }
 
-/// Linearization kept between iterations and between calls.
+/// Linearization kept between iterations and between calls: the LU factors of the scaled
+/// Jacobian J_s (rotation columns divided by the lever, [`kinematics`](super::kinematics)) at `pose`, and its exact
+/// 1-norm condition number ‖J_s‖₁‖J_s⁻¹‖₁.
 #[derive(Clone, Copy, Debug)]
 struct Linearization<T: Real> {
     pose: Isometry3<T>,
-    inverse: Matrix6<T>,
+    lu: Lu6<T>,
     condition: T,
+}
+
+/// The linearization being rebuilt in stages (module docs): stage `stage` runs next.
+#[derive(Clone, Copy, Debug)]
+struct Refresh<T: Real> {
+    stage: u32,
+    pose: Isometry3<T>,
+    rows: [[T; 6]; STRINGS],
+    /// The factorization in progress and its absolute pivot threshold.
+    lu: Option<(Lu6<T>, T)>,
+    sums: [T; 6],
+}
+
+impl<T: Real> Refresh<T> {
+    const fn blank() -> Self {
+        Self {
+            stage: 0,
+            pose: crate::num::identity_isometry(),
+            rows: [[T::ZERO; 6]; STRINGS],
+            lu: None,
+            sums: [T::ZERO; 6],
+        }
+    }
 }
 
 /// Newton–Raphson forward kinematics with a reusable linearization (module docs). The state is
 /// only a cache: any call may start from any guess.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 pub struct Solver<T: Real> {
     lin: Option<Linearization<T>>,
+    refresh: Refresh<T>,
+    /// Solves since the active linearization's pose was the solution (F4's bound,
+    /// [`CONDITION_CHECK_SOLVES`]).
+    age: u32,
+}
+
+impl<T: Real> Default for Solver<T> {
+    fn default() -> Self {
+        Self::new()
+    }
 }
 
 impl<T: Real> Solver<T> {
@@ -108,13 +156,19 @@ impl<T: Real> Solver<T> {
     /// let s = solver.solve(&g, &g.string_lengths(&truth), &Isometry3::identity(), 1e-10, 30).unwrap();
     /// assert!((s.pose.translation.vector - truth.translation.vector).norm() < 1e-9);
     /// ```
-    pub fn new() -> Self {
-        Self { lin: None }
+    pub const fn new() -> Self {
+        Self {
+            lin: None,
+            refresh: Refresh::blank(),
+            age: 0,
+        }
     }
 
-    /// Forgets the cached linearization.
+    /// Forgets the cached linearization (and the refresh in progress).
     pub fn clear(&mut self) {
         self.lin = None;
+        self.refresh.stage = 0;
+        self.age = 0;
     }
 
     /// Solves for the pose whose string lengths are `lengths` (mm), starting at `guess`, until the
@@ -136,8 +190,19 @@ impl<T: Real> Solver<T> {
         tolerance: T,
         max_iterations: u32,
     ) -> Result<Solution<T>, PtmError> {
-        let (pose, iterations, residual) =
-            self.newton(geometry, lengths, guess, tolerance, max_iterations)?;
+        let mut relinearized = false;
+        let newton = self.newton(
+            geometry,
+            lengths,
+            guess,
+            tolerance,
+            max_iterations,
+            &mut relinearized,
+        );
+        if relinearized {
+            self.restart_refresh();
+        }
+        let (pose, iterations, residual) = newton?;
         // The condition reported must belong to the solution's neighbourhood.
         let reuse: T = lit(REUSE_RADIUS_MM);
         let condition = match &self.lin {
@@ -145,9 +210,13 @@ impl<T: Real> Solver<T> {
             _ => {
                 let l = linearize(geometry, &pose)?;
                 self.lin = Some(l);
+                self.restart_refresh();
                 l.condition
             }
         };
+        // One stage of the refresh (module docs), from this solution.
+        self.advance_refresh(geometry, &pose);
+        self.age = self.age.saturating_add(1);
         Ok(Solution {
             pose,
             iterations,
@@ -156,8 +225,87 @@ impl<T: Real> Solver<T> {
         })
     }
 
+    /// A linearization computed at once (at this solve's pose): the refresh starts over.
+    fn restart_refresh(&mut self) {
+        self.refresh.stage = 0;
+        self.age = 0;
+    }
+
+    /// Runs the refresh's next stage: 0 captures `solution` and computes rows 0–2 of J_s there,
+    /// 1 rows 3–5, 2 the input scan and elimination 0, 3–5 eliminations 1, 2–3 and 4–5, 6–8 two
+    /// terms each of ‖J_s⁻¹‖₁; stage 8 then replaces the active linearization (its pose is
+    /// `REFRESH_STAGES` − 1 solves old). A matrix the factorization refuses, or a non-finite
+    /// condition, drops the active linearization instead: the next solve linearizes at once
+    /// (and refuses the pose, F4, if it is singular there too).
+    fn advance_refresh(&mut self, geometry: &Geometry<T>, solution: &Isometry3<T>) {
+        let r = &mut self.refresh;
+        let mut failed = false;
+        match r.stage {
+            0 => {
+                r.pose = *solution;
+                scaled_rows(geometry, &r.pose, 0, &mut r.rows);
+            }
+            1 => scaled_rows(geometry, &r.pose, 3, &mut r.rows),
+            2 => match Lu6::begin(&r.rows, Lu6::default_pivot_tolerance()) {
+                Ok((mut lu, threshold)) => {
+                    failed = lu.eliminate_column(0, threshold).is_err();
+                    r.lu = Some((lu, threshold));
+                }
+                Err(_) => failed = true,
+            },
+            3..=5 => match &mut r.lu {
+                Some((lu, threshold)) => {
+                    // Stage 3: column 1; 4: columns 2 and 3; 5: columns 4 and 5.
+                    let (first, last) = match r.stage {
+                        3 => (1, 1),
+                        4 => (2, 3),
+                        _ => (4, 5),
+                    };
+                    failed = (first..=last).any(|c| lu.eliminate_column(c, *threshold).is_err());
+                }
+                None => failed = true,
+            },
+            _ => match &r.lu {
+                Some((lu, _)) => {
+                    let first = 2 * (r.stage as usize - 6);
+                    for (k, s) in r.sums.iter_mut().enumerate().skip(first).take(2) {
+                        *s = lu.inverse_column_abs_sum(k);
+                    }
+                    if r.stage + 1 >= REFRESH_STAGES {
+                        match Lu6::<T>::one_norm_of_sums(&r.sums) {
+                            Ok(inv) if (lu.one_norm() * inv).is_finite() => {
+                                self.lin = Some(Linearization {
+                                    pose: r.pose,
+                                    lu: *lu,
+                                    condition: lu.one_norm() * inv,
+                                });
+                                self.age = REFRESH_STAGES - 1;
+                            }
+                            _ => failed = true,
+                        }
+                        r.stage = 0;
+                        r.lu = None;
+                        if failed {
+                            self.lin = None;
+                        }
+                        return;
+                    }
+                }
+                None => failed = true,
+            },
+        }
+        if failed {
+            self.lin = None;
+            r.stage = 0;
+            r.lu = None;
+        } else {
+            r.stage += 1;
+        }
+    }
+
     /// Newton–Raphson with a reused linearization towards `lengths` from `guess`; returns the pose,
-    /// the iterations used and the residual norm there (mm).
+    /// the iterations used and the residual norm there (mm). `relinearized` is set when it
+    /// computed a linearization.
     fn newton(
         &mut self,
         geometry: &Geometry<T>,
@@ -165,6 +313,7 @@ impl<T: Real> Solver<T> {
         guess: &Isometry3<T>,
         tolerance: T,
         max_iterations: u32,
+        relinearized: &mut bool,
     ) -> Result<(Isometry3<T>, u32, T), PtmError> {
         let reuse: T = lit(REUSE_RADIUS_MM);
         let contraction: T = lit(CONTRACTION);
@@ -185,6 +334,7 @@ impl<T: Real> Solver<T> {
             Some(l) if within(&l.pose, &pose, lever, reuse) => l,
             slot => {
                 fresh = true;
+                *relinearized = true;
                 slot.insert(linearize(geometry, &pose)?)
             }
         };
@@ -236,13 +386,16 @@ impl<T: Real> Solver<T> {
                         }
                     }
                     *lin = linearize(geometry, &pose)?;
+                    *relinearized = true;
                     fresh = true;
                 } else {
                     fresh = false;
                     stalls = 0;
                 }
             }
-            let step: Vector6<T> = -(lin.inverse * r);
+            // J δ = −r with J = J_s · diag(1, 1, 1, L, L, L)⁻¹: δ = (y_t, y_ω / L), J_s y = −r.
+            let y = lin.lu.solve(&r).map_err(|_| diverged)?;
+            let step = Vector6::new(-y.x, -y.y, -y.z, -y.w / lever, -y.a / lever, -y.b / lever);
             pose = retract(&pose, &step, max_step_mm, max_step_rad);
             prev = rn;
             k += 1;
@@ -260,22 +413,51 @@ fn residual<T: Real>(g: &Geometry<T>, pose: &Isometry3<T>, lengths: &[T; STRINGS
     r
 }
 
+/// Rows `from`..`from` + 3 of the scaled Jacobian J_s at `pose` (the formulas of
+/// [`kinematics::jacobian_rows`](super::kinematics::jacobian_rows) with the rotation columns divided by the lever; a zero-length
+/// string's row is zero).
+fn scaled_rows<T: Real>(
+    g: &Geometry<T>,
+    pose: &Isometry3<T>,
+    from: usize,
+    rows: &mut [[T; 6]; STRINGS],
+) {
+    let r = pose.rotation.to_rotation_matrix();
+    let t = pose.translation.vector;
+    let scale = T::one() / g.lever();
+    let strings = rows.iter_mut().zip(g.anchors()).zip(g.bases());
+    for ((row, a), b) in strings.skip(from).take(3) {
+        let ra = r * a;
+        let v = ra + t - b;
+        let l = norm(&v);
+        *row = if l > T::zero() {
+            let u = v * (T::one() / l);
+            let w = ra.cross(&u) * scale;
+            [u.x, u.y, u.z, w.x, w.y, w.z]
+        } else {
+            [T::zero(); 6]
+        };
+    }
+}
+
+/// The whole linearization at once (a cold start, a slow contraction, a pose outside the reuse
+/// radius): the same rows, factorization and condition number as the staged refresh.
 fn linearize<T: Real>(g: &Geometry<T>, pose: &Isometry3<T>) -> Result<Linearization<T>, PtmError> {
-    let (_, j) = kinematics::lengths_and_jacobian(g, pose);
     let singular = PtmError::IllConditioned {
         condition: f32::INFINITY,
         limit: f32::INFINITY,
     };
-    let inverse = Lu6::new(&j)
-        .and_then(|lu| lu.inverse())
-        .map_err(|_| singular)?;
-    let condition = kinematics::condition_number_1(g, &j, &inverse);
+    let mut rows = [[T::zero(); 6]; STRINGS];
+    scaled_rows(g, pose, 0, &mut rows);
+    scaled_rows(g, pose, 3, &mut rows);
+    let lu = Lu6::from_rows(&rows, Lu6::default_pivot_tolerance()).map_err(|_| singular)?;
+    let condition = lu.condition_number_1().map_err(|_| singular)?;
     if !condition.is_finite() {
         return Err(singular);
     }
     Ok(Linearization {
         pose: *pose,
-        inverse,
+        lu,
         condition,
     })
 }
@@ -332,7 +514,7 @@ impl<T: Real> Solver<T> {
     /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
     /// not a valid value to compute with.
     pub(crate) const fn blank() -> Self {
-        Self { lin: None }
+        Self::new()
     }
 }
 

@@ -144,13 +144,70 @@ impl<T: Real> Lu6<T> {
         Ok(f)
     }
 
-    /// The staged form of [`from_rows`](Self::from_rows), for a caller that spreads the
-    /// factorization over several calls (the PTM solver's refresh, one stage per tick): the
-    /// input scan (‖A‖₁ and the finiteness check) and the not yet eliminated matrix, with the
-    /// absolute pivot threshold to pass to [`eliminate_column`](Self::eliminate_column) for
-    /// columns 0 to 5 in order. The result is the same, operation for operation.
+    /// A placeholder (the identity's factors without its norm) for a factorization to be
+    /// written in place with [`restart`](Self::restart).
+    pub(crate) const fn blank() -> Self {
+        Self {
+            lu: [[T::ZERO; N]; N],
+            inv_diag: [T::ZERO; N],
+            perm: [0, 1, 2, 3, 4, 5],
+            norm: T::ZERO,
+        }
+    }
+
+    /// The matrix storage by rows, for a caller that writes the matrix to factor in place and
+    /// then calls [`restart_in_place`](Self::restart_in_place) (the factors are invalid until the
+    /// six eliminations ran).
+    pub(crate) fn rows_mut(&mut self) -> &mut [[T; N]; N] {
+        &mut self.lu
+    }
+
+    /// The staged form of [`from_rows`](Self::from_rows), in place, for a caller that spreads
+    /// the factorization over several calls (the PTM solver's refresh, one stage per tick): the
+    /// input scan (‖A‖₁ and the finiteness check) of the matrix written through
+    /// [`rows_mut`](Self::rows_mut); returns the absolute pivot threshold to pass to
+    /// [`eliminate_column`](Self::eliminate_column) for columns 0 to 5 in order. The result is
+    /// the same as `from_rows`', operation for operation.
     #[inline]
-    pub(crate) fn begin(rows: &[[T; N]; N], tolerance: T) -> Result<(Self, T), LinalgError> {
+    pub(crate) fn restart_in_place(&mut self, tolerance: T) -> Result<T, LinalgError> {
+        let (norm, threshold) = Self::scan(&self.lu, tolerance)?;
+        self.inv_diag = [T::zero(); N];
+        self.perm = [0, 1, 2, 3, 4, 5];
+        self.norm = norm;
+        Ok(threshold)
+    }
+
+    /// Column `k` (0–5; others give zeros) of U⁻¹ L⁻¹: column `permutation()[k]` of A⁻¹.
+    #[inline]
+    pub(crate) fn inverse_column(&self, k: usize) -> [T; N] {
+        match k {
+            0 => self.unit_solution::<0>(),
+            1 => self.unit_solution::<1>(),
+            2 => self.unit_solution::<2>(),
+            3 => self.unit_solution::<3>(),
+            4 => self.unit_solution::<4>(),
+            5 => self.unit_solution::<5>(),
+            _ => [T::zero(); N],
+        }
+    }
+
+    /// The start of [`from_rows`](Self::from_rows): the factorization not yet eliminated and
+    /// the absolute pivot threshold.
+    #[inline]
+    fn begin(rows: &[[T; N]; N], tolerance: T) -> Result<(Self, T), LinalgError> {
+        let (norm, threshold) = Self::scan(rows, tolerance)?;
+        let f = Self {
+            lu: *rows,
+            inv_diag: [T::zero(); N],
+            perm: [0, 1, 2, 3, 4, 5],
+            norm,
+        };
+        Ok((f, threshold))
+    }
+
+    /// ‖A‖₁ and the absolute pivot threshold, or [`LinalgError::NonFinite`].
+    #[inline]
+    fn scan(rows: &[[T; N]; N], tolerance: T) -> Result<(T, T), LinalgError> {
         // One pass over the entries: the absolute column sums give ‖A‖₁, the scale of the pivot
         // tolerance, and a NaN or ±∞ entry makes its column sum non-finite.
         let mut sums = [-T::zero(); N];
@@ -163,14 +220,7 @@ impl<T: Real> Lu6<T> {
         if !norm.is_finite() {
             return Err(LinalgError::NonFinite);
         }
-        let threshold = norm * tolerance;
-        let f = Self {
-            lu: *rows,
-            inv_diag: [T::zero(); N],
-            perm: [0, 1, 2, 3, 4, 5],
-            norm,
-        };
-        Ok((f, threshold))
+        Ok((norm, norm * tolerance))
     }
 
     /// Elimination step `column` (0–5, in order after [`begin`](Self::begin); other values do
@@ -192,25 +242,8 @@ impl<T: Real> Lu6<T> {
         }
     }
 
-    /// The absolute sum of column `k` (0–5; others give 0) of U⁻¹ L⁻¹, one of the six terms of
-    /// [`inverse_one_norm`](Self::inverse_one_norm), for a caller that spreads them over calls
-    /// and finishes with [`one_norm_of_sums`](Self::one_norm_of_sums).
-    #[inline]
-    pub(crate) fn inverse_column_abs_sum(&self, k: usize) -> T {
-        let col = match k {
-            0 => self.unit_solution::<0>(),
-            1 => self.unit_solution::<1>(),
-            2 => self.unit_solution::<2>(),
-            3 => self.unit_solution::<3>(),
-            4 => self.unit_solution::<4>(),
-            5 => self.unit_solution::<5>(),
-            _ => return T::zero(),
-        };
-        col.iter().fold(-T::zero(), |acc, v| acc + v.abs())
-    }
-
-    /// ‖A⁻¹‖₁ from the six sums of [`inverse_column_abs_sum`](Self::inverse_column_abs_sum), as
-    /// [`inverse_one_norm`](Self::inverse_one_norm) takes them.
+    /// ‖A⁻¹‖₁ from the absolute sums of the six columns of [`inverse_column`](Self::inverse_column),
+    /// as [`inverse_one_norm`](Self::inverse_one_norm) takes them.
     #[inline]
     pub(crate) fn one_norm_of_sums(sums: &[T; N]) -> Result<T, LinalgError> {
         let best = max_sticky(sums);

@@ -27,7 +27,7 @@
 //! (‖v_i‖² − l_i²)/(2 l_i), which differs from ‖v_i‖ − l_i by the relative factor
 //! (‖v_i‖ − l_i)/(2 l_i): 1e-12 at the f64 tolerance, 1e-6 at the f32 one.
 
-use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Isometry3, Matrix6, Quaternion, Translation3, UnitQuaternion, Vector3, Vector6};
 
 use super::{Geometry, PtmError, STRINGS};
 use crate::fastmath::{norm, sqrt};
@@ -52,13 +52,14 @@ pub const SQUARED_FORM_BELOW_MM: f64 = 0.01;
 /// Divergence: this many consecutive fresh Newton steps did not decrease the residual.
 pub const STALL_LIMIT: u32 = 4;
 /// Solves a refresh of the linearization takes, one stage per solve (module docs): the scaled
-/// Jacobian's rows (2 stages), its LU factorization (4) and the exact ‖J_s⁻¹‖₁ (3).
-pub const REFRESH_STAGES: u32 = 9;
+/// Jacobian's rows (2 stages), its LU factorization (3), the inverse's columns with the exact
+/// ‖J_s⁻¹‖₁ (3).
+pub const REFRESH_STAGES: u32 = 8;
 /// F4's bound, in solves (one per tracker update, i.e. per tick): the conditioning of a pose the
 /// solver reaches is checked — reported in [`Solution::condition`], which the tracker compares
 /// with its limit — at the latest this many solves later, and the condition every solve reports
 /// belongs to a pose reached at most this many solves before (and within [`REUSE_RADIUS_MM`] of
-/// the solution). 2 × [`REFRESH_STAGES`] − 1 = 17 (34 ms at 500 Hz). A refresh captures the
+/// the solution). 2 × [`REFRESH_STAGES`] − 1 = 15 (30 ms at 500 Hz). A refresh captures the
 /// solution of its first stage and commits at its last, and the next one starts in the next
 /// solve: a pose reached just after a capture is captured at most `REFRESH_STAGES` − 1 solves
 /// later and checked `REFRESH_STAGES` solves after that.
@@ -94,24 +95,36 @@ pub struct Solution<T: Real> {
     pub condition: T,
 }
 
-/// Linearization kept between iterations and between calls: the LU factors of the scaled
-/// Jacobian J_s (rotation columns divided by the lever, [`kinematics`](super::kinematics)) at `pose`, and its exact
-/// 1-norm condition number ‖J_s‖₁‖J_s⁻¹‖₁.
+/// Linearization kept between iterations and between calls: the inverse of the scaled Jacobian
+/// J_s (rotation columns divided by the lever, [`kinematics`](super::kinematics)) at `pose`, and
+/// its exact 1-norm condition number ‖J_s‖₁‖J_s⁻¹‖₁. `valid` is false until one was computed.
 #[derive(Clone, Copy, Debug)]
 struct Linearization<T: Real> {
+    valid: bool,
     pose: Isometry3<T>,
-    lu: Lu6<T>,
+    inverse: Matrix6<T>,
     condition: T,
 }
 
-/// The linearization being rebuilt in stages (module docs): stage `stage` runs next.
+impl<T: Real> Linearization<T> {
+    const fn blank() -> Self {
+        Self {
+            valid: false,
+            pose: crate::num::identity_isometry(),
+            inverse: crate::num::zeros_const(),
+            condition: T::ZERO,
+        }
+    }
+}
+
+/// The linearization being rebuilt in stages (module docs): stage `stage` runs next; the rows of
+/// J_s are written into the factorization's storage and factored there, and the inverse's
+/// columns into the spare slot of [`Solver`]'s double buffer.
 #[derive(Clone, Copy, Debug)]
 struct Refresh<T: Real> {
     stage: u32,
-    pose: Isometry3<T>,
-    rows: [[T; 6]; STRINGS],
-    /// The factorization in progress and its absolute pivot threshold.
-    lu: Option<(Lu6<T>, T)>,
+    lu: Lu6<T>,
+    threshold: T,
     sums: [T; 6],
 }
 
@@ -119,9 +132,8 @@ impl<T: Real> Refresh<T> {
     const fn blank() -> Self {
         Self {
             stage: 0,
-            pose: crate::num::identity_isometry(),
-            rows: [[T::ZERO; 6]; STRINGS],
-            lu: None,
+            lu: Lu6::blank(),
+            threshold: T::ZERO,
             sums: [T::ZERO; 6],
         }
     }
@@ -131,7 +143,10 @@ impl<T: Real> Refresh<T> {
 /// only a cache: any call may start from any guess.
 #[derive(Clone, Copy, Debug)]
 pub struct Solver<T: Real> {
-    lin: Option<Linearization<T>>,
+    /// The active linearization (`lins[active]`) and the one a refresh is writing: a refresh
+    /// commits by switching `active`, nothing is copied.
+    lins: [Linearization<T>; 2],
+    active: usize,
     refresh: Refresh<T>,
     /// Solves since the active linearization's pose was the solution (F4's bound,
     /// [`CONDITION_CHECK_SOLVES`]).
@@ -158,7 +173,8 @@ impl<T: Real> Solver<T> {
     /// ```
     pub const fn new() -> Self {
         Self {
-            lin: None,
+            lins: [Linearization::blank(), Linearization::blank()],
+            active: 0,
             refresh: Refresh::blank(),
             age: 0,
         }
@@ -166,9 +182,16 @@ impl<T: Real> Solver<T> {
 
     /// Forgets the cached linearization (and the refresh in progress).
     pub fn clear(&mut self) {
-        self.lin = None;
+        for l in &mut self.lins {
+            l.valid = false;
+        }
         self.refresh.stage = 0;
         self.age = 0;
+    }
+
+    /// The active linearization, if any.
+    fn active(&self) -> Option<&Linearization<T>> {
+        self.lins.get(self.active).filter(|l| l.valid)
     }
 
     /// Solves for the pose whose string lengths are `lengths` (mm), starting at `guess`, until the
@@ -205,13 +228,19 @@ impl<T: Real> Solver<T> {
         let (pose, iterations, residual) = newton?;
         // The condition reported must belong to the solution's neighbourhood.
         let reuse: T = lit(REUSE_RADIUS_MM);
-        let condition = match &self.lin {
+        let condition = match self.active() {
             Some(l) if within(&l.pose, &pose, geometry.lever(), reuse) => l.condition,
             _ => {
-                let l = linearize(geometry, &pose)?;
-                self.lin = Some(l);
                 self.restart_refresh();
-                l.condition
+                let Self {
+                    lins,
+                    active,
+                    refresh,
+                    ..
+                } = self;
+                let lin = lins.get_mut(*active).ok_or(SINGULAR)?;
+                linearize(geometry, &pose, lin, &mut refresh.lu)?;
+                lin.condition
             }
         };
         // One stage of the refresh (module docs), from this solution.
@@ -232,72 +261,72 @@ impl<T: Real> Solver<T> {
     }
 
     /// Runs the refresh's next stage: 0 captures `solution` and computes rows 0–2 of J_s there,
-    /// 1 rows 3–5, 2 the input scan and elimination 0, 3–5 eliminations 1, 2–3 and 4–5, 6–8 two
-    /// terms each of ‖J_s⁻¹‖₁; stage 8 then replaces the active linearization (its pose is
-    /// `REFRESH_STAGES` − 1 solves old). A matrix the factorization refuses, or a non-finite
-    /// condition, drops the active linearization instead: the next solve linearizes at once
-    /// (and refuses the pose, F4, if it is singular there too).
+    /// 1 rows 3–5, 2 the input scan and elimination 0, 3 eliminations 1–2, 4 eliminations 3–5,
+    /// 5–7 two columns each of J_s⁻¹ (and of ‖J_s⁻¹‖₁); stage 7 then makes it the active
+    /// linearization (its pose is `REFRESH_STAGES` − 1 solves old). A matrix the factorization
+    /// refuses, or a non-finite condition, drops the active linearization instead: the next
+    /// solve linearizes at once (and refuses the pose, F4, if it is singular there too).
     fn advance_refresh(&mut self, geometry: &Geometry<T>, solution: &Isometry3<T>) {
-        let r = &mut self.refresh;
+        let spare = 1 - self.active.min(1);
+        let Self {
+            lins, refresh: r, ..
+        } = self;
+        let Some(next) = lins.get_mut(spare) else {
+            return;
+        };
         let mut failed = false;
         match r.stage {
             0 => {
-                r.pose = *solution;
-                scaled_rows(geometry, &r.pose, 0, &mut r.rows);
+                next.valid = false;
+                next.pose = *solution;
+                scaled_rows(geometry, &next.pose, 0, r.lu.rows_mut());
             }
-            1 => scaled_rows(geometry, &r.pose, 3, &mut r.rows),
-            2 => match Lu6::begin(&r.rows, Lu6::default_pivot_tolerance()) {
-                Ok((mut lu, threshold)) => {
-                    failed = lu.eliminate_column(0, threshold).is_err();
-                    r.lu = Some((lu, threshold));
+            1 => scaled_rows(geometry, &next.pose, 3, r.lu.rows_mut()),
+            2 => match r.lu.restart_in_place(Lu6::default_pivot_tolerance()) {
+                Ok(threshold) => {
+                    r.threshold = threshold;
+                    failed = r.lu.eliminate_column(0, threshold).is_err();
                 }
                 Err(_) => failed = true,
             },
-            3..=5 => match &mut r.lu {
-                Some((lu, threshold)) => {
-                    // Stage 3: column 1; 4: columns 2 and 3; 5: columns 4 and 5.
-                    let (first, last) = match r.stage {
-                        3 => (1, 1),
-                        4 => (2, 3),
-                        _ => (4, 5),
-                    };
-                    failed = (first..=last).any(|c| lu.eliminate_column(c, *threshold).is_err());
-                }
-                None => failed = true,
-            },
-            _ => match &r.lu {
-                Some((lu, _)) => {
-                    let first = 2 * (r.stage as usize - 6);
-                    for (k, s) in r.sums.iter_mut().enumerate().skip(first).take(2) {
-                        *s = lu.inverse_column_abs_sum(k);
-                    }
-                    if r.stage + 1 >= REFRESH_STAGES {
-                        match Lu6::<T>::one_norm_of_sums(&r.sums) {
-                            Ok(inv) if (lu.one_norm() * inv).is_finite() => {
-                                self.lin = Some(Linearization {
-                                    pose: r.pose,
-                                    lu: *lu,
-                                    condition: lu.one_norm() * inv,
-                                });
-                                self.age = REFRESH_STAGES - 1;
-                            }
-                            _ => failed = true,
-                        }
-                        r.stage = 0;
-                        r.lu = None;
-                        if failed {
-                            self.lin = None;
-                        }
-                        return;
+            3 | 4 => {
+                let columns = if r.stage == 3 { 1..=2 } else { 3..=5 };
+                let threshold = r.threshold;
+                failed = columns
+                    .into_iter()
+                    .any(|c| r.lu.eliminate_column(c, threshold).is_err());
+            }
+            _ => {
+                let first = 2 * (r.stage as usize).saturating_sub(5);
+                let perm = r.lu.permutation();
+                let cols = &mut next.inverse.data.0;
+                for (k, s) in r.sums.iter_mut().enumerate().skip(first).take(2) {
+                    let y = r.lu.inverse_column(k);
+                    *s = y.iter().fold(-T::zero(), |acc, v| acc + v.abs());
+                    // Column perm[k] of A⁻¹ is column k of U⁻¹ L⁻¹ (nalgebra stores by columns).
+                    if let Some(c) = perm.get(k).and_then(|p| cols.get_mut(usize::from(*p))) {
+                        *c = y;
                     }
                 }
-                None => failed = true,
-            },
+                if r.stage + 1 >= REFRESH_STAGES {
+                    let norm = r.lu.one_norm();
+                    r.stage = 0;
+                    match Lu6::<T>::one_norm_of_sums(&r.sums) {
+                        // Finite column sums: every entry of the inverse is finite.
+                        Ok(inv) if (norm * inv).is_finite() => {
+                            next.condition = norm * inv;
+                            next.valid = true;
+                            self.active = spare;
+                            self.age = REFRESH_STAGES - 1;
+                        }
+                        _ => self.clear(),
+                    }
+                    return;
+                }
+            }
         }
         if failed {
-            self.lin = None;
-            r.stage = 0;
-            r.lu = None;
+            self.clear();
         } else {
             r.stage += 1;
         }
@@ -330,14 +359,19 @@ impl<T: Real> Solver<T> {
         // `fresh`: whether the linearization was computed at the iterate the last step started
         // from (then a slow step was a full Newton step, and refreshing cannot help).
         let mut fresh = false;
-        let lin = match &mut self.lin {
-            Some(l) if within(&l.pose, &pose, lever, reuse) => l,
-            slot => {
-                fresh = true;
-                *relinearized = true;
-                slot.insert(linearize(geometry, &pose)?)
-            }
-        };
+        let Self {
+            lins,
+            active,
+            refresh,
+            ..
+        } = self;
+        let lin = lins.get_mut(*active).ok_or(SINGULAR)?;
+        let workspace = &mut refresh.lu;
+        if !(lin.valid && within(&lin.pose, &pose, lever, reuse)) {
+            fresh = true;
+            *relinearized = true;
+            linearize(geometry, &pose, lin, workspace)?;
+        }
         let mut prev = T::zero();
         let mut growth_ref = T::zero();
         let mut stalls = 0u32;
@@ -385,7 +419,7 @@ impl<T: Real> Solver<T> {
                             stalls = 0;
                         }
                     }
-                    *lin = linearize(geometry, &pose)?;
+                    linearize(geometry, &pose, lin, workspace)?;
                     *relinearized = true;
                     fresh = true;
                 } else {
@@ -393,8 +427,9 @@ impl<T: Real> Solver<T> {
                     stalls = 0;
                 }
             }
-            // J δ = −r with J = J_s · diag(1, 1, 1, L, L, L)⁻¹: δ = (y_t, y_ω / L), J_s y = −r.
-            let y = lin.lu.solve(&r).map_err(|_| diverged)?;
+            // J δ = −r with J = J_s · diag(1, 1, 1, 1/L, 1/L, 1/L): δ = (y_t, y_ω / L) for
+            // y = −J_s⁻¹ r.
+            let y = lin.inverse * r;
             let step = Vector6::new(-y.x, -y.y, -y.z, -y.w / lever, -y.a / lever, -y.b / lever);
             pose = retract(&pose, &step, max_step_mm, max_step_rad);
             prev = rn;
@@ -440,26 +475,52 @@ fn scaled_rows<T: Real>(
     }
 }
 
-/// The whole linearization at once (a cold start, a slow contraction, a pose outside the reuse
-/// radius): the same rows, factorization and condition number as the staged refresh.
-fn linearize<T: Real>(g: &Geometry<T>, pose: &Isometry3<T>) -> Result<Linearization<T>, PtmError> {
-    let singular = PtmError::IllConditioned {
-        condition: f32::INFINITY,
-        limit: f32::INFINITY,
-    };
-    let mut rows = [[T::zero(); 6]; STRINGS];
-    scaled_rows(g, pose, 0, &mut rows);
-    scaled_rows(g, pose, 3, &mut rows);
-    let lu = Lu6::from_rows(&rows, Lu6::default_pivot_tolerance()).map_err(|_| singular)?;
-    let condition = lu.condition_number_1().map_err(|_| singular)?;
-    if !condition.is_finite() {
-        return Err(singular);
+/// A singular or non-finite linearization (F4).
+const SINGULAR: PtmError = PtmError::IllConditioned {
+    condition: f32::INFINITY,
+    limit: f32::INFINITY,
+};
+
+/// The whole linearization at once, written into `lin` (a cold start, a slow contraction, a
+/// pose outside the reuse radius): the same rows, factorization (in `workspace`), inverse and
+/// condition number as the staged refresh. On error `lin` is left invalid.
+fn linearize<T: Real>(
+    g: &Geometry<T>,
+    pose: &Isometry3<T>,
+    lin: &mut Linearization<T>,
+    workspace: &mut Lu6<T>,
+) -> Result<(), PtmError> {
+    lin.valid = false;
+    lin.pose = *pose;
+    scaled_rows(g, pose, 0, workspace.rows_mut());
+    scaled_rows(g, pose, 3, workspace.rows_mut());
+    let threshold = workspace
+        .restart_in_place(Lu6::default_pivot_tolerance())
+        .map_err(|_| SINGULAR)?;
+    for c in 0..6 {
+        workspace
+            .eliminate_column(c, threshold)
+            .map_err(|_| SINGULAR)?;
     }
-    Ok(Linearization {
-        pose: *pose,
-        lu,
-        condition,
-    })
+    let perm = workspace.permutation();
+    let mut sums = [T::zero(); 6];
+    let cols = &mut lin.inverse.data.0;
+    for (k, s) in sums.iter_mut().enumerate() {
+        let y = workspace.inverse_column(k);
+        *s = y.iter().fold(-T::zero(), |acc, v| acc + v.abs());
+        if let Some(c) = perm.get(k).and_then(|p| cols.get_mut(usize::from(*p))) {
+            *c = y;
+        }
+    }
+    let inv = Lu6::<T>::one_norm_of_sums(&sums).map_err(|_| SINGULAR)?;
+    let condition = workspace.one_norm() * inv;
+    // Finite column sums (`inv`): every entry of the inverse is finite.
+    if !condition.is_finite() {
+        return Err(SINGULAR);
+    }
+    lin.condition = condition;
+    lin.valid = true;
+    Ok(())
 }
 
 /// Whether ‖δt‖ + L·angle between two poses is at most `radius` (mm). The angle θ is taken from
@@ -522,6 +583,111 @@ impl<T: Real> Solver<T> {
 mod tests {
     use super::*;
     use crate::ptm::TrackerConfig;
+
+    /// The pose `s` mm along x (and a little rotation) from the nominal one.
+    fn along(g: &Geometry<f64>, s: f64) -> Isometry3<f64> {
+        Isometry3::new(
+            Vector3::new(s, 0.3 * s, -0.2 * s),
+            Vector3::new(0.002 * s, 0.0, 0.001 * s),
+        ) * g.nominal_pose()
+    }
+
+    /// The condition number of the scaled Jacobian at `pose`, computed directly.
+    fn condition_at(g: &Geometry<f64>, pose: &Isometry3<f64>) -> f64 {
+        let j = crate::ptm::kinematics::jacobian(g, pose);
+        let inv = j.try_inverse().unwrap();
+        crate::ptm::kinematics::condition_number_1(g, &j, &inv)
+    }
+
+    // F4: the staged refresh keeps the reported condition young: after every solve of a slow
+    // trajectory (no immediate re-linearization), the active linearization's pose is at most
+    // CONDITION_CHECK_SOLVES solves old and within the reuse radius, and a refresh commits
+    // every REFRESH_STAGES solves.
+    #[test]
+    fn f4_linearization_age_never_exceeds_the_bound() {
+        let g = Geometry::<f64>::posterior();
+        let mut solver = Solver::new();
+        let mut commits = 0;
+        let mut last_pose = None;
+        for k in 0..400 {
+            let truth = along(&g, 0.001 * f64::from(k));
+            let guess = last_pose.unwrap_or(truth);
+            let sol = solver
+                .solve(&g, &g.string_lengths(&truth), &guess, 1e-10, 30)
+                .unwrap();
+            assert!(
+                solver.age <= CONDITION_CHECK_SOLVES,
+                "solve {k}: age {}",
+                solver.age
+            );
+            let lin = solver.active().unwrap();
+            assert!(within(
+                &lin.pose,
+                &sol.pose,
+                g.lever(),
+                lit(REUSE_RADIUS_MM)
+            ));
+            assert!(sol.condition.is_finite() && sol.condition >= 1.0);
+            if last_pose.is_some() && solver.age == REFRESH_STAGES - 1 {
+                commits += 1;
+            }
+            last_pose = Some(sol.pose);
+        }
+        assert!(commits >= 400 / REFRESH_STAGES - 2, "{commits} refreshes");
+    }
+
+    // F4: a tracker moving slowly (inside the reuse radius, so nothing re-linearizes at once)
+    // into poses whose conditioning exceeds the limit refuses them (IllConditioned) at the
+    // latest CONDITION_CHECK_SOLVES updates after the first such pose, and never before it.
+    #[test]
+    fn f4_ill_conditioning_is_refused_within_condition_check_solves() {
+        let g = Geometry::<f64>::posterior();
+        let c0 = condition_at(&g, &along(&g, 0.0));
+        // The direction along which the conditioning worsens.
+        let dir = if condition_at(&g, &along(&g, 0.8)) > c0 {
+            1.0
+        } else {
+            -1.0
+        };
+        let c1 = condition_at(&g, &along(&g, 0.8 * dir));
+        assert!(
+            c1 > c0 * 1.001,
+            "the path must worsen the conditioning: {c0} → {c1}"
+        );
+        let limit = 0.5 * (c0 + c1);
+        let config = TrackerConfig {
+            max_condition: limit,
+            ..TrackerConfig::default()
+        };
+        let mut tracker = crate::ptm::Tracker::new(g, config, along(&g, 0.0)).unwrap();
+        let mut first_above = None;
+        let mut first_refused = None;
+        for k in 0..800 {
+            let truth = along(&g, 0.001 * dir * f64::from(k));
+            let result = tracker.update(&g.string_lengths(&truth));
+            if first_above.is_none() && condition_at(&g, &truth) > limit {
+                first_above = Some(k);
+            }
+            match result {
+                Ok(_) => {}
+                Err(PtmError::IllConditioned { .. }) => {
+                    first_refused = Some(k);
+                    break;
+                }
+                Err(e) => panic!("update {k}: {e:?}"),
+            }
+        }
+        let (above, refused) = (first_above.unwrap(), first_refused.unwrap());
+        assert!(
+            refused >= above,
+            "refused at {refused}, conditioning crossed at {above}"
+        );
+        assert!(
+            refused - above <= CONDITION_CHECK_SOLVES,
+            "refused {} updates after the crossing (bound {CONDITION_CHECK_SOLVES})",
+            refused - above
+        );
+    }
 
     // F14: the Newton loop's bound, the tick's one configured loop bound: the limit + 1
     // refused, the limit accepted.

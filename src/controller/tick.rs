@@ -1045,6 +1045,81 @@ mod tests {
     use crate::controller::config::tests::{config, frames};
     use crate::ptm::Geometry;
 
+    // F14: a controller not initialised commands nothing, whatever it is fed, and says why.
+    #[test]
+    fn f14_uninitialised_controller_commands_nothing() {
+        use crate::preset;
+        let mut c = Controller::<f64>::uninit();
+        assert!(!c.is_initialized());
+        for k in 1..50u64 {
+            let at = Instant::from_micros(2_000 * k);
+            let mut inputs = preset::inputs_at(at);
+            inputs.event = Some(if k % 2 == 0 {
+                Event::Start
+            } else {
+                Event::Register
+            });
+            let t = c.step(at, &inputs);
+            assert_eq!(t.state, State::Idle);
+            assert!(t.faults.contains(Fault::F14) && t.telemetry.hold);
+            assert!(t.joint_velocities_rad_s.iter().all(|x| *x == 0.0));
+            assert!(!t.handpiece.enabled);
+            assert_eq!(c.try_step(at, &inputs), Err(ConfigError::NotInitialized));
+        }
+        // A refused configuration leaves it so; a good one starts it in Idle.
+        let mut bad = preset::config::<f64>();
+        bad.overrun_factor = 1;
+        assert!(c.init(&bad).is_err() && !c.is_initialized());
+        c.init(&preset::config()).unwrap();
+        assert!(c.is_initialized());
+        let at = Instant::from_micros(200_000);
+        assert!(
+            !c.step(at, &preset::inputs_at(at))
+                .faults
+                .contains(Fault::F14)
+        );
+    }
+
+    // `new`, `uninit` + `init` and `init_from_parts` build the same controller: equal ticks.
+    #[test]
+    fn in_place_construction_equals_new() {
+        use crate::preset;
+        let mut a = Controller::<f32>::new(preset::config()).unwrap();
+        let mut b = Controller::<f32>::uninit();
+        b.init(&preset::config()).unwrap();
+        let mut c = Controller::<f32>::uninit();
+        c.init_from_parts(
+            preset::WORKING_LENGTH_MM as f32,
+            &preset::frames(),
+            &Geometry::posterior(),
+            &preset::gravity(),
+            |_| {},
+        )
+        .unwrap();
+        assert_eq!(a.config(), c.config());
+        let events = [
+            Some(Event::PtmConnected),
+            Some(Event::Register),
+            Some(Event::Start),
+        ];
+        for k in 1..40u64 {
+            let at = Instant::from_micros(2_000 * k);
+            let mut inputs = preset::inputs_at(at);
+            inputs.event = events.get(k as usize - 1).copied().flatten();
+            let (ta, tb, tc) = (
+                a.step(at, &inputs),
+                b.step(at, &inputs),
+                c.step(at, &inputs),
+            );
+            assert_eq!(ta, tb, "tick {k}");
+            assert_eq!(ta, tc, "tick {k}");
+        }
+        // Re-initialising restarts every state.
+        c.init(&preset::config()).unwrap();
+        assert_eq!(c.state(), State::Idle);
+        assert!(c.tracker().registered_pose().is_none());
+    }
+
     // F12: depth definition.
     #[test]
     fn depth_grows_when_the_patient_moves_toward_the_file() {

@@ -9,14 +9,36 @@
 //!    with the retraction q ← normalize((1, ω/2) ⊗ q), which equals exp(ω) ⊗ q up to O(|ω|³)
 //!    (rotation angle 2·atan(|ω|/2) instead of |ω|) and needs no sine or cosine: the Newton
 //!    iteration keeps its convergence because only the first-order term matters.
-//! 2. **A reused linearization (chord steps with automatic refresh).** The inverse Jacobian is
-//!    computed at some pose and kept; while the iterate stays within [`REUSE_RADIUS_MM`] of it, each
-//!    iteration costs one evaluation of the six lengths and a 6 × 6 matrix–vector product. When an
-//!    iteration contracts the residual by less than [`CONTRACTION`], the Jacobian is recomputed at the
-//!    current iterate (a true Newton step), so convergence is never slower than Newton's. The
-//!    linearization survives between calls, which is what makes a warm-started tracker cheap: the
-//!    pose moves ~25 µm per 10 ms tick at 2.5 mm/s, far inside the reuse radius.
-//! 3. **Bounded, guarded work.** At most `max_iterations` iterations; a step is scaled down to
+//! 2. **A reused linearization (chord steps with automatic refresh).** The inverse of the scaled
+//!    Jacobian J_s (rotation columns divided by the lever, so that its 1-norm condition number is
+//!    the F4 figure) is computed at some pose and kept; while the iterate stays within
+//!    [`REUSE_RADIUS_MM`] of it, each iteration costs one evaluation of the six lengths and a
+//!    6 × 6 matrix–vector product. When an iteration contracts the residual by less than
+//!    [`CONTRACTION`], or the guess is outside the reuse radius, the linearization is recomputed
+//!    at once at the current iterate (a true Newton step), so convergence is never slower than
+//!    Newton's. The linearization survives between calls, which is what makes a warm-started
+//!    tracker cheap: the pose moves ~25 µm per 10 ms tick at 2.5 mm/s, far inside the reuse
+//!    radius.
+//! 3. **A refresh spread over solves (F4).** Besides those immediate re-linearizations, every
+//!    solve runs one stage of a background refresh: the first stage takes the solve's solution,
+//!    the next ones compute J_s's rows there (2 stages), its LU factorization with
+//!    `linalg::Lu6` (3 stages: the input scan with elimination 0, eliminations 1–2, 3–5) and
+//!    the inverse's columns with the exact ‖J_s⁻¹‖₁ (3 stages of two unit-vector solves), and
+//!    the last one makes it the active linearization by switching the two slots of a double
+//!    buffer (nothing is copied). [`REFRESH_STAGES`] = 8 solves per refresh, and the next starts
+//!    in the next solve. A re-linearization of the whole matrix in one tick cost about 3,000
+//!    instructions on the Cortex-M4F, the worst stage costs a few hundred (docs/firmware.md).
+//!    **F4 bound:** the condition every solve reports ([`Solution::condition`], which the tracker
+//!    compares with its limit) belongs to a linearization computed at a pose within
+//!    [`REUSE_RADIUS_MM`] of the solution and reached at most [`CONDITION_CHECK_SOLVES`] = 15
+//!    solves earlier, and the conditioning of any pose the solver reaches is checked at the
+//!    latest 15 solves after it (one solve per tick: 30 ms at 500 Hz; at the S3 limit of
+//!    2.5 mm/s the patient moves 75 µm in that time). An immediate re-linearization (a cold
+//!    start, a large motion) checks its pose in the same solve. A factorization the refresh
+//!    refuses drops the linearization, so the next solve re-linearizes at once and refuses a
+//!    singular pose there (F4 in one solve). Tests: `f4_linearization_age_never_exceeds_the_bound`,
+//!    `f4_ill_conditioning_is_refused_within_condition_check_solves`.
+//! 4. **Bounded, guarded work.** At most `max_iterations` iterations; a step is scaled down to
 //!    [`MAX_STEP_MM`] / [`MAX_STEP_RAD`] (cold starts far from the solution); a non-finite iterate,
 //!    a residual that grows past [`DIVERGENCE_FACTOR`] times its start or stops decreasing for
 //!    [`STALL_LIMIT`] fresh Newton steps is reported as divergence.
@@ -612,6 +634,7 @@ mod tests {
         for k in 0..400 {
             let truth = along(&g, 0.001 * f64::from(k));
             let guess = last_pose.unwrap_or(truth);
+            let slot = solver.active;
             let sol = solver
                 .solve(&g, &g.string_lengths(&truth), &guess, 1e-10, 30)
                 .unwrap();
@@ -628,7 +651,7 @@ mod tests {
                 lit(REUSE_RADIUS_MM)
             ));
             assert!(sol.condition.is_finite() && sol.condition >= 1.0);
-            if last_pose.is_some() && solver.age == REFRESH_STAGES - 1 {
+            if solver.active != slot {
                 commits += 1;
             }
             last_pose = Some(sol.pose);

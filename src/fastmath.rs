@@ -73,7 +73,7 @@ pub fn sin_cos_f32(x: f32) -> (f32, f32) {
 /// ```
 #[inline]
 pub fn sqrt_f32(x: f32) -> f32 {
-    if !(x >= f32::MIN_POSITIVE && x <= f32::MAX) {
+    if !(f32::MIN_POSITIVE..=f32::MAX).contains(&x) {
         return ComplexField::sqrt(x);
     }
     // Halving the biased exponent: √x within 3.5 %.

@@ -348,6 +348,53 @@ fn pose_finite<T: Real>(p: &Isometry3<T>) -> bool {
     all_finite(p.translation.vector.iter()) && all_finite(p.rotation.coords.iter())
 }
 
+impl<T: Real> Frames<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        let i = crate::num::identity_isometry();
+        Self {
+            base_in_flange: i,
+            file_in_flange: i,
+            sensor_in_file: i,
+        }
+    }
+}
+
+impl<T: Real> ControllerConfig<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            period: Duration::ZERO,
+            max_age_strings: Duration::ZERO,
+            max_age_wrench: Duration::ZERO,
+            max_age_joints: Duration::ZERO,
+            hold_time: Duration::ZERO,
+            overrun_factor: 0,
+            ptm_reject_limit: 0,
+            speed_filter_alpha: T::ZERO,
+            speed_window: Duration::ZERO,
+            max_plausible_force_n: T::ZERO,
+            max_plausible_torque_nmm: T::ZERO,
+            gravity_base: crate::num::zero3(),
+            frames: Frames::blank(),
+            gravity: GravityModel::blank(),
+            geometry: Geometry::blank(),
+            ptm_unit_serial: None,
+            ptm_calibration: None,
+            tracker: TrackerConfig::blank(),
+            hybrid: HybridConfig::blank(),
+            files: FileSequence::blank(),
+            workflow: WorkflowConfig::blank(),
+            mapper: TwistMapperConfig::blank(),
+            envelope: Envelope::blank(),
+            following: FollowingConfig::blank(),
+            approach: ApproachConfig::blank(),
+        }
+    }
+}
+
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
@@ -502,52 +549,5 @@ pub(crate) mod tests {
                 field: "speed_window"
             })
         );
-    }
-}
-
-impl<T: Real> Frames<T> {
-    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
-    /// not a valid value to compute with.
-    pub(crate) const fn blank() -> Self {
-        let i = crate::num::identity_isometry();
-        Self {
-            base_in_flange: i,
-            file_in_flange: i,
-            sensor_in_file: i,
-        }
-    }
-}
-
-impl<T: Real> ControllerConfig<T> {
-    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
-    /// not a valid value to compute with.
-    pub(crate) const fn blank() -> Self {
-        Self {
-            period: Duration::ZERO,
-            max_age_strings: Duration::ZERO,
-            max_age_wrench: Duration::ZERO,
-            max_age_joints: Duration::ZERO,
-            hold_time: Duration::ZERO,
-            overrun_factor: 0,
-            ptm_reject_limit: 0,
-            speed_filter_alpha: T::ZERO,
-            speed_window: Duration::ZERO,
-            max_plausible_force_n: T::ZERO,
-            max_plausible_torque_nmm: T::ZERO,
-            gravity_base: crate::num::zero3(),
-            frames: Frames::blank(),
-            gravity: GravityModel::blank(),
-            geometry: Geometry::blank(),
-            ptm_unit_serial: None,
-            ptm_calibration: None,
-            tracker: TrackerConfig::blank(),
-            hybrid: HybridConfig::blank(),
-            files: FileSequence::blank(),
-            workflow: WorkflowConfig::blank(),
-            mapper: TwistMapperConfig::blank(),
-            envelope: Envelope::blank(),
-            following: FollowingConfig::blank(),
-            approach: ApproachConfig::blank(),
-        }
     }
 }

@@ -192,6 +192,8 @@ pub(crate) fn controller(e: LibError) -> ConfigError {
         LibError::Workflow(w) => workflow(w),
         LibError::Kinematics(k) => kinematics(k),
         LibError::PtmCalibrationUnit { .. } => lib("ptm", "unit_calibration", e),
+        // Not a configuration's fault (a controller used before `init`): no station key.
+        LibError::NotInitialized => lib("controller", "", e),
     }
 }
 

@@ -85,7 +85,7 @@ impl<T: Real> Envelope<T> {
         let m = r.to_rotation_matrix();
         let m = m.matrix();
         let (r13, r23, r33) = (m.m13, m.m23, m.m33);
-        (r13 * r13 + r23 * r23).sqrt().atan2(r33)
+        crate::fastmath::sqrt(r13 * r13 + r23 * r23).atan2(r33)
     }
 
     /// Whether (depth mm, lateral offset mm, tilt rad) is inside; a non-finite value is outside.
@@ -148,6 +148,19 @@ impl fmt::Display for EnvelopeViolation {
 }
 
 impl core::error::Error for EnvelopeViolation {}
+
+impl<T: Real> Envelope<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            radius_mm: T::ZERO,
+            depth_min_mm: T::ZERO,
+            depth_max_mm: T::ZERO,
+            tilt_max_rad: T::ZERO,
+        }
+    }
+}
 
 #[cfg(test)]
 mod tests {

@@ -440,10 +440,11 @@ impl<T: Real> Blocks<T> {
         let det_a = self.det_a * inv_l2 * inv_length;
         let det_c = self.det_c;
         let coupling = self.adj_c * self.b * adj_a;
-        let den = (adj_a.norm_squared() * det_c * det_c
-            + self.adj_c.norm_squared() * det_a * det_a
-            + coupling.norm_squared())
-        .sqrt();
+        let den = crate::fastmath::sqrt(
+            adj_a.norm_squared() * det_c * det_c
+                + self.adj_c.norm_squared() * det_a * det_a
+                + coupling.norm_squared(),
+        );
         let s = (det_a * det_c).abs() / den;
         // den = 0 only for a rank ≤ 1 matrix (0/0); NaN from non-finite input: both give 0.
         if s.is_finite() { s } else { T::zero() }
@@ -474,6 +475,34 @@ fn check_inputs<T: Real>(q: &[T; DOF], twist_f: &Vector6<T>) -> Result<(), Kinem
             index: i as u8,
         }),
         None => Ok(()),
+    }
+}
+
+impl<T: Real> TwistMapperConfig<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            flange_to_file: crate::num::identity_isometry(),
+            length_scale_mm: T::ZERO,
+            min_singularity: T::ZERO,
+            speed_fraction: T::ZERO,
+        }
+    }
+}
+
+impl<T: Real> TwistMapper<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            r_rf: crate::num::identity3(),
+            p_rf: crate::num::zero3(),
+            inv_length: T::ZERO,
+            min_singularity: T::ZERO,
+            speed_limits: JointSpeedLimits::blank(),
+            table: LinkTable::blank(),
+        }
     }
 }
 

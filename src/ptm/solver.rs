@@ -9,14 +9,36 @@
 //!    with the retraction q ← normalize((1, ω/2) ⊗ q), which equals exp(ω) ⊗ q up to O(|ω|³)
 //!    (rotation angle 2·atan(|ω|/2) instead of |ω|) and needs no sine or cosine: the Newton
 //!    iteration keeps its convergence because only the first-order term matters.
-//! 2. **A reused linearization (chord steps with automatic refresh).** The inverse Jacobian is
-//!    computed at some pose and kept; while the iterate stays within [`REUSE_RADIUS_MM`] of it, each
-//!    iteration costs one evaluation of the six lengths and a 6 × 6 matrix–vector product. When an
-//!    iteration contracts the residual by less than [`CONTRACTION`], the Jacobian is recomputed at the
-//!    current iterate (a true Newton step), so convergence is never slower than Newton's. The
-//!    linearization survives between calls, which is what makes a warm-started tracker cheap: the
-//!    pose moves ~25 µm per 10 ms tick at 2.5 mm/s, far inside the reuse radius.
-//! 3. **Bounded, guarded work.** At most `max_iterations` iterations; a step is scaled down to
+//! 2. **A reused linearization (chord steps with automatic refresh).** The inverse of the scaled
+//!    Jacobian J_s (rotation columns divided by the lever, so that its 1-norm condition number is
+//!    the F4 figure) is computed at some pose and kept; while the iterate stays within
+//!    [`REUSE_RADIUS_MM`] of it, each iteration costs one evaluation of the six lengths and a
+//!    6 × 6 matrix–vector product. When an iteration contracts the residual by less than
+//!    [`CONTRACTION`], or the guess is outside the reuse radius, the linearization is recomputed
+//!    at once at the current iterate (a true Newton step), so convergence is never slower than
+//!    Newton's. The linearization survives between calls, which is what makes a warm-started
+//!    tracker cheap: the pose moves ~25 µm per 10 ms tick at 2.5 mm/s, far inside the reuse
+//!    radius.
+//! 3. **A refresh spread over solves (F4).** Besides those immediate re-linearizations, every
+//!    solve runs one stage of a background refresh: the first stage takes the solve's solution,
+//!    the next ones compute J_s's rows there (2 stages), its LU factorization with
+//!    `linalg::Lu6` (3 stages: the input scan with elimination 0, eliminations 1–2, 3–5) and
+//!    the inverse's columns with the exact ‖J_s⁻¹‖₁ (3 stages of two unit-vector solves), and
+//!    the last one makes it the active linearization by switching the two slots of a double
+//!    buffer (nothing is copied). [`REFRESH_STAGES`] = 8 solves per refresh, and the next starts
+//!    in the next solve. A re-linearization of the whole matrix in one tick cost about 3,000
+//!    instructions on the Cortex-M4F, the worst stage costs a few hundred (docs/firmware.md).
+//!    **F4 bound:** the condition every solve reports ([`Solution::condition`], which the tracker
+//!    compares with its limit) belongs to a linearization computed at a pose within
+//!    [`REUSE_RADIUS_MM`] of the solution and reached at most [`CONDITION_CHECK_SOLVES`] = 15
+//!    solves earlier, and the conditioning of any pose the solver reaches is checked at the
+//!    latest 15 solves after it (one solve per tick: 30 ms at 500 Hz; at the S3 limit of
+//!    2.5 mm/s the patient moves 75 µm in that time). An immediate re-linearization (a cold
+//!    start, a large motion) checks its pose in the same solve. A factorization the refresh
+//!    refuses drops the linearization, so the next solve re-linearizes at once and refuses a
+//!    singular pose there (F4 in one solve). Tests: `f4_linearization_age_never_exceeds_the_bound`,
+//!    `f4_ill_conditioning_is_refused_within_condition_check_solves`.
+//! 4. **Bounded, guarded work.** At most `max_iterations` iterations; a step is scaled down to
 //!    [`MAX_STEP_MM`] / [`MAX_STEP_RAD`] (cold starts far from the solution); a non-finite iterate,
 //!    a residual that grows past [`DIVERGENCE_FACTOR`] times its start or stops decreasing for
 //!    [`STALL_LIMIT`] fresh Newton steps is reported as divergence.
@@ -29,7 +51,8 @@
 
 use nalgebra::{Isometry3, Matrix6, Quaternion, Translation3, UnitQuaternion, Vector3, Vector6};
 
-use super::{Geometry, PtmError, STRINGS, kinematics};
+use super::{Geometry, PtmError, STRINGS};
+use crate::fastmath::{norm, sqrt};
 use crate::linalg::Lu6;
 use crate::num::Real;
 use crate::num::{lit, to_f32};
@@ -50,6 +73,20 @@ pub const DIVERGENCE_FACTOR: f64 = 1.0e3;
 pub const SQUARED_FORM_BELOW_MM: f64 = 0.01;
 /// Divergence: this many consecutive fresh Newton steps did not decrease the residual.
 pub const STALL_LIMIT: u32 = 4;
+/// Solves a refresh of the linearization takes, one stage per solve (module docs): the scaled
+/// Jacobian's rows (2 stages), its LU factorization (3), the inverse's columns with the exact
+/// ‖J_s⁻¹‖₁ (3).
+pub const REFRESH_STAGES: u32 = 8;
+/// F4's bound, in solves (one per tracker update, i.e. per tick): the conditioning of a pose the
+/// solver reaches is checked — reported in [`Solution::condition`], which the tracker compares
+/// with its limit — at the latest this many solves later, and the condition every solve reports
+/// belongs to a pose reached at most this many solves before (and within [`REUSE_RADIUS_MM`] of
+/// the solution). 2 × [`REFRESH_STAGES`] − 1 = 15 (30 ms at 500 Hz). A refresh captures the
+/// solution of its first stage and commits at its last, and the next one starts in the next
+/// solve: a pose reached just after a capture is captured at most `REFRESH_STAGES` − 1 solves
+/// later and checked `REFRESH_STAGES` solves after that.
+pub const CONDITION_CHECK_SOLVES: u32 = 2 * REFRESH_STAGES - 1;
+
 /// Upper limit of [`TrackerConfig::max_iterations`](super::TrackerConfig::max_iterations),
 /// checked by its `validate` (F14): the bound of the Newton loop in every tick.
 ///
@@ -80,19 +117,68 @@ pub struct Solution<T: Real> {
     pub condition: T,
 }
 
-/// Linearization kept between iterations and between calls.
+/// Linearization kept between iterations and between calls: the inverse of the scaled Jacobian
+/// J_s (rotation columns divided by the lever, [`kinematics`](super::kinematics)) at `pose`, and
+/// its exact 1-norm condition number ‖J_s‖₁‖J_s⁻¹‖₁. `valid` is false until one was computed.
 #[derive(Clone, Copy, Debug)]
 struct Linearization<T: Real> {
+    valid: bool,
     pose: Isometry3<T>,
     inverse: Matrix6<T>,
     condition: T,
 }
 
+impl<T: Real> Linearization<T> {
+    const fn blank() -> Self {
+        Self {
+            valid: false,
+            pose: crate::num::identity_isometry(),
+            inverse: crate::num::zeros_const(),
+            condition: T::ZERO,
+        }
+    }
+}
+
+/// The linearization being rebuilt in stages (module docs): stage `stage` runs next; the rows of
+/// J_s are written into the factorization's storage and factored there, and the inverse's
+/// columns into the spare slot of [`Solver`]'s double buffer.
+#[derive(Clone, Copy, Debug)]
+struct Refresh<T: Real> {
+    stage: u32,
+    lu: Lu6<T>,
+    threshold: T,
+    sums: [T; 6],
+}
+
+impl<T: Real> Refresh<T> {
+    const fn blank() -> Self {
+        Self {
+            stage: 0,
+            lu: Lu6::blank(),
+            threshold: T::ZERO,
+            sums: [T::ZERO; 6],
+        }
+    }
+}
+
 /// Newton–Raphson forward kinematics with a reusable linearization (module docs). The state is
 /// only a cache: any call may start from any guess.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 pub struct Solver<T: Real> {
-    lin: Option<Linearization<T>>,
+    /// The active linearization (`lins[active]`) and the one a refresh is writing: a refresh
+    /// commits by switching `active`, nothing is copied.
+    lins: [Linearization<T>; 2],
+    active: usize,
+    refresh: Refresh<T>,
+    /// Solves since the active linearization's pose was the solution (F4's bound,
+    /// [`CONDITION_CHECK_SOLVES`]).
+    age: u32,
+}
+
+impl<T: Real> Default for Solver<T> {
+    fn default() -> Self {
+        Self::new()
+    }
 }
 
 impl<T: Real> Solver<T> {
@@ -107,13 +193,27 @@ impl<T: Real> Solver<T> {
     /// let s = solver.solve(&g, &g.string_lengths(&truth), &Isometry3::identity(), 1e-10, 30).unwrap();
     /// assert!((s.pose.translation.vector - truth.translation.vector).norm() < 1e-9);
     /// ```
-    pub fn new() -> Self {
-        Self { lin: None }
+    pub const fn new() -> Self {
+        Self {
+            lins: [Linearization::blank(), Linearization::blank()],
+            active: 0,
+            refresh: Refresh::blank(),
+            age: 0,
+        }
     }
 
-    /// Forgets the cached linearization.
+    /// Forgets the cached linearization (and the refresh in progress).
     pub fn clear(&mut self) {
-        self.lin = None;
+        for l in &mut self.lins {
+            l.valid = false;
+        }
+        self.refresh.stage = 0;
+        self.age = 0;
+    }
+
+    /// The active linearization, if any.
+    fn active(&self) -> Option<&Linearization<T>> {
+        self.lins.get(self.active).filter(|l| l.valid)
     }
 
     /// Solves for the pose whose string lengths are `lengths` (mm), starting at `guess`, until the
@@ -135,18 +235,39 @@ impl<T: Real> Solver<T> {
         tolerance: T,
         max_iterations: u32,
     ) -> Result<Solution<T>, PtmError> {
-        let (pose, iterations, residual) =
-            self.newton(geometry, lengths, guess, tolerance, max_iterations)?;
+        let mut relinearized = false;
+        let newton = self.newton(
+            geometry,
+            lengths,
+            guess,
+            tolerance,
+            max_iterations,
+            &mut relinearized,
+        );
+        if relinearized {
+            self.restart_refresh();
+        }
+        let (pose, iterations, residual) = newton?;
         // The condition reported must belong to the solution's neighbourhood.
         let reuse: T = lit(REUSE_RADIUS_MM);
-        let condition = match &self.lin {
+        let condition = match self.active() {
             Some(l) if within(&l.pose, &pose, geometry.lever(), reuse) => l.condition,
             _ => {
-                let l = linearize(geometry, &pose)?;
-                self.lin = Some(l);
-                l.condition
+                self.restart_refresh();
+                let Self {
+                    lins,
+                    active,
+                    refresh,
+                    ..
+                } = self;
+                let lin = lins.get_mut(*active).ok_or(SINGULAR)?;
+                linearize(geometry, &pose, lin, &mut refresh.lu)?;
+                lin.condition
             }
         };
+        // One stage of the refresh (module docs), from this solution.
+        self.advance_refresh(geometry, &pose);
+        self.age = self.age.saturating_add(1);
         Ok(Solution {
             pose,
             iterations,
@@ -155,8 +276,87 @@ impl<T: Real> Solver<T> {
         })
     }
 
+    /// A linearization computed at once (at this solve's pose): the refresh starts over.
+    fn restart_refresh(&mut self) {
+        self.refresh.stage = 0;
+        self.age = 0;
+    }
+
+    /// Runs the refresh's next stage: 0 captures `solution` and computes rows 0–2 of J_s there,
+    /// 1 rows 3–5, 2 the input scan and elimination 0, 3 eliminations 1–2, 4 eliminations 3–5,
+    /// 5–7 two columns each of J_s⁻¹ (and of ‖J_s⁻¹‖₁); stage 7 then makes it the active
+    /// linearization (its pose is `REFRESH_STAGES` − 1 solves old). A matrix the factorization
+    /// refuses, or a non-finite condition, drops the active linearization instead: the next
+    /// solve linearizes at once (and refuses the pose, F4, if it is singular there too).
+    fn advance_refresh(&mut self, geometry: &Geometry<T>, solution: &Isometry3<T>) {
+        let spare = 1 - self.active.min(1);
+        let Self {
+            lins, refresh: r, ..
+        } = self;
+        let Some(next) = lins.get_mut(spare) else {
+            return;
+        };
+        let mut failed = false;
+        match r.stage {
+            0 => {
+                next.valid = false;
+                next.pose = *solution;
+                scaled_rows(geometry, &next.pose, 0, r.lu.rows_mut());
+            }
+            1 => scaled_rows(geometry, &next.pose, 3, r.lu.rows_mut()),
+            2 => match r.lu.restart_in_place(Lu6::default_pivot_tolerance()) {
+                Ok(threshold) => {
+                    r.threshold = threshold;
+                    failed = r.lu.eliminate_column(0, threshold).is_err();
+                }
+                Err(_) => failed = true,
+            },
+            3 | 4 => {
+                let columns = if r.stage == 3 { 1..=2 } else { 3..=5 };
+                let threshold = r.threshold;
+                failed = columns
+                    .into_iter()
+                    .any(|c| r.lu.eliminate_column(c, threshold).is_err());
+            }
+            _ => {
+                let first = 2 * (r.stage as usize).saturating_sub(5);
+                let perm = r.lu.permutation();
+                let cols = &mut next.inverse.data.0;
+                for (k, s) in r.sums.iter_mut().enumerate().skip(first).take(2) {
+                    let y = r.lu.inverse_column(k);
+                    *s = y.iter().fold(-T::zero(), |acc, v| acc + v.abs());
+                    // Column perm[k] of A⁻¹ is column k of U⁻¹ L⁻¹ (nalgebra stores by columns).
+                    if let Some(c) = perm.get(k).and_then(|p| cols.get_mut(usize::from(*p))) {
+                        *c = y;
+                    }
+                }
+                if r.stage + 1 >= REFRESH_STAGES {
+                    let norm = r.lu.one_norm();
+                    r.stage = 0;
+                    match Lu6::<T>::one_norm_of_sums(&r.sums) {
+                        // Finite column sums: every entry of the inverse is finite.
+                        Ok(inv) if (norm * inv).is_finite() => {
+                            next.condition = norm * inv;
+                            next.valid = true;
+                            self.active = spare;
+                            self.age = REFRESH_STAGES - 1;
+                        }
+                        _ => self.clear(),
+                    }
+                    return;
+                }
+            }
+        }
+        if failed {
+            self.clear();
+        } else {
+            r.stage += 1;
+        }
+    }
+
     /// Newton–Raphson with a reused linearization towards `lengths` from `guess`; returns the pose,
-    /// the iterations used and the residual norm there (mm).
+    /// the iterations used and the residual norm there (mm). `relinearized` is set when it
+    /// computed a linearization.
     fn newton(
         &mut self,
         geometry: &Geometry<T>,
@@ -164,6 +364,7 @@ impl<T: Real> Solver<T> {
         guess: &Isometry3<T>,
         tolerance: T,
         max_iterations: u32,
+        relinearized: &mut bool,
     ) -> Result<(Isometry3<T>, u32, T), PtmError> {
         let reuse: T = lit(REUSE_RADIUS_MM);
         let contraction: T = lit(CONTRACTION);
@@ -180,25 +381,31 @@ impl<T: Real> Solver<T> {
         // `fresh`: whether the linearization was computed at the iterate the last step started
         // from (then a slow step was a full Newton step, and refreshing cannot help).
         let mut fresh = false;
-        let lin = match &mut self.lin {
-            Some(l) if within(&l.pose, &pose, lever, reuse) => l,
-            slot => {
-                fresh = true;
-                slot.insert(linearize(geometry, &pose)?)
-            }
-        };
+        let Self {
+            lins,
+            active,
+            refresh,
+            ..
+        } = self;
+        let lin = lins.get_mut(*active).ok_or(SINGULAR)?;
+        let workspace = &mut refresh.lu;
+        if !(lin.valid && within(&lin.pose, &pose, lever, reuse)) {
+            fresh = true;
+            *relinearized = true;
+            linearize(geometry, &pose, lin, workspace)?;
+        }
         let mut prev = T::zero();
         let mut growth_ref = T::zero();
         let mut stalls = 0u32;
         let mut k = 0u32;
         loop {
             let mut r = (geometry.squared_lengths(&pose) - squared).component_mul(&half_inv);
-            let mut rn = r.norm();
+            let mut rn = norm(&r);
             // The square-root-free form r_i = (‖v_i‖² − l_i²)/(2 l_i) equals ‖v_i‖ − l_i times
             // (1 + (‖v_i‖ − l_i)/(2 l_i)); far from the solution, use the exact form.
             if !(rn <= exact_above) {
                 r = residual(geometry, &pose, lengths);
-                rn = r.norm();
+                rn = norm(&r);
             }
             let diverged = PtmError::Diverged {
                 iteration: k,
@@ -234,14 +441,18 @@ impl<T: Real> Solver<T> {
                             stalls = 0;
                         }
                     }
-                    *lin = linearize(geometry, &pose)?;
+                    linearize(geometry, &pose, lin, workspace)?;
+                    *relinearized = true;
                     fresh = true;
                 } else {
                     fresh = false;
                     stalls = 0;
                 }
             }
-            let step: Vector6<T> = -(lin.inverse * r);
+            // J δ = −r with J = J_s · diag(1, 1, 1, 1/L, 1/L, 1/L): δ = (y_t, y_ω / L) for
+            // y = −J_s⁻¹ r.
+            let y = lin.inverse * r;
+            let step = Vector6::new(-y.x, -y.y, -y.z, -y.w / lever, -y.a / lever, -y.b / lever);
             pose = retract(&pose, &step, max_step_mm, max_step_rad);
             prev = rn;
             k += 1;
@@ -254,44 +465,106 @@ fn residual<T: Real>(g: &Geometry<T>, pose: &Isometry3<T>, lengths: &[T; STRINGS
     let v = g.string_vectors(pose);
     let mut r = Vector6::zeros();
     for ((ri, vi), l) in r.iter_mut().zip(&v).zip(lengths) {
-        *ri = vi.norm() - *l;
+        *ri = norm(vi) - *l;
     }
     r
 }
 
-fn linearize<T: Real>(g: &Geometry<T>, pose: &Isometry3<T>) -> Result<Linearization<T>, PtmError> {
-    let (_, j) = kinematics::lengths_and_jacobian(g, pose);
-    let singular = PtmError::IllConditioned {
-        condition: f32::INFINITY,
-        limit: f32::INFINITY,
-    };
-    let inverse = Lu6::new(&j)
-        .and_then(|lu| lu.inverse())
-        .map_err(|_| singular)?;
-    let condition = kinematics::condition_number_1(g, &j, &inverse);
-    if !condition.is_finite() {
-        return Err(singular);
+/// Rows `from`..`from` + 3 of the scaled Jacobian J_s at `pose` (the formulas of
+/// [`kinematics::jacobian_rows`](super::kinematics::jacobian_rows) with the rotation columns divided by the lever; a zero-length
+/// string's row is zero).
+fn scaled_rows<T: Real>(
+    g: &Geometry<T>,
+    pose: &Isometry3<T>,
+    from: usize,
+    rows: &mut [[T; 6]; STRINGS],
+) {
+    let r = pose.rotation.to_rotation_matrix();
+    let t = pose.translation.vector;
+    let scale = T::one() / g.lever();
+    let strings = rows.iter_mut().zip(g.anchors()).zip(g.bases());
+    for ((row, a), b) in strings.skip(from).take(3) {
+        let ra = r * a;
+        let v = ra + t - b;
+        let l = norm(&v);
+        *row = if l > T::zero() {
+            let u = v * (T::one() / l);
+            let w = ra.cross(&u) * scale;
+            [u.x, u.y, u.z, w.x, w.y, w.z]
+        } else {
+            [T::zero(); 6]
+        };
     }
-    Ok(Linearization {
-        pose: *pose,
-        inverse,
-        condition,
-    })
+}
+
+/// A singular or non-finite linearization (F4).
+const SINGULAR: PtmError = PtmError::IllConditioned {
+    condition: f32::INFINITY,
+    limit: f32::INFINITY,
+};
+
+/// The whole linearization at once, written into `lin` (a cold start, a slow contraction, a
+/// pose outside the reuse radius): the same rows, factorization (in `workspace`), inverse and
+/// condition number as the staged refresh. On error `lin` is left invalid.
+fn linearize<T: Real>(
+    g: &Geometry<T>,
+    pose: &Isometry3<T>,
+    lin: &mut Linearization<T>,
+    workspace: &mut Lu6<T>,
+) -> Result<(), PtmError> {
+    lin.valid = false;
+    lin.pose = *pose;
+    scaled_rows(g, pose, 0, workspace.rows_mut());
+    scaled_rows(g, pose, 3, workspace.rows_mut());
+    let threshold = workspace
+        .restart_in_place(Lu6::default_pivot_tolerance())
+        .map_err(|_| SINGULAR)?;
+    for c in 0..6 {
+        workspace
+            .eliminate_column(c, threshold)
+            .map_err(|_| SINGULAR)?;
+    }
+    let perm = workspace.permutation();
+    let mut sums = [T::zero(); 6];
+    let cols = &mut lin.inverse.data.0;
+    for (k, s) in sums.iter_mut().enumerate() {
+        let y = workspace.inverse_column(k);
+        *s = y.iter().fold(-T::zero(), |acc, v| acc + v.abs());
+        if let Some(c) = perm.get(k).and_then(|p| cols.get_mut(usize::from(*p))) {
+            *c = y;
+        }
+    }
+    let inv = Lu6::<T>::one_norm_of_sums(&sums).map_err(|_| SINGULAR)?;
+    let condition = workspace.one_norm() * inv;
+    // Finite column sums (`inv`): every entry of the inverse is finite.
+    if !condition.is_finite() {
+        return Err(SINGULAR);
+    }
+    lin.condition = condition;
+    lin.valid = true;
+    Ok(())
 }
 
 /// Whether ‖δt‖ + L·angle between two poses is at most `radius` (mm). The angle θ is taken from
 /// |q_a·q_b| = cos(θ/2) as θ ≈ √(8 (1 − |q_a·q_b|)), which needs no trigonometry and is within
 /// 1 % of θ below 0.5 rad: this is a cache-reuse heuristic, not a measurement.
 fn within<T: Real>(a: &Isometry3<T>, b: &Isometry3<T>, lever: T, radius: T) -> bool {
-    let dt = (a.translation.vector - b.translation.vector).norm();
+    let dt = norm(&(a.translation.vector - b.translation.vector));
     let cos_half = a.rotation.coords.dot(&b.rotation.coords).abs();
     let one_minus = T::one() - cos_half;
     let angle = if one_minus > T::zero() {
-        (one_minus * lit(8.0)).sqrt()
+        sqrt(one_minus * lit(8.0))
     } else {
         T::zero()
     };
     dt + lever * angle <= radius
+}
+
+/// q / ‖q‖ (as `UnitQuaternion::new_normalize`, with the crate's [`sqrt`]).
+#[inline]
+pub(super) fn normalize<T: Real>(q: Quaternion<T>) -> UnitQuaternion<T> {
+    let n = norm(&q.coords);
+    UnitQuaternion::new_unchecked(Quaternion::from(q.coords.unscale(n)))
 }
 
 /// Applies a step (δt, ω) with the left rotation increment, scaled to the step bounds.
@@ -303,27 +576,141 @@ fn retract<T: Real>(pose: &Isometry3<T>, step: &Vector6<T>, max_mm: T, max_rad: 
     let mut s = T::one();
     let nt2 = dt.norm_squared();
     if nt2 > max_mm * max_mm {
-        s = max_mm / nt2.sqrt();
+        s = max_mm / sqrt(nt2);
     }
     let nw2 = w.norm_squared();
     if nw2 * s * s > max_rad * max_rad {
-        s = max_rad / nw2.sqrt();
+        s = max_rad / sqrt(nw2);
     }
     // q ← normalize((1, ω/2) ⊗ q): agrees with exp(ω) ⊗ q to second order in |ω| and needs no
     // trigonometry; Newton's convergence rate depends only on first-order agreement.
     let half: T = lit(0.5);
     let dq = Quaternion::from_parts(T::one(), w * (s * half));
-    let rotation = UnitQuaternion::new_normalize(dq * pose.rotation.into_inner());
+    let rotation = normalize(dq * pose.rotation.into_inner());
     Isometry3::from_parts(
         Translation3::from(pose.translation.vector + dt * s),
         rotation,
     )
 }
 
+impl<T: Real> Solver<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self::new()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::ptm::TrackerConfig;
+
+    /// The pose `s` mm along x (and a little rotation) from the nominal one.
+    fn along(g: &Geometry<f64>, s: f64) -> Isometry3<f64> {
+        Isometry3::new(
+            Vector3::new(s, 0.3 * s, -0.2 * s),
+            Vector3::new(0.002 * s, 0.0, 0.001 * s),
+        ) * g.nominal_pose()
+    }
+
+    /// The condition number of the scaled Jacobian at `pose`, computed directly.
+    fn condition_at(g: &Geometry<f64>, pose: &Isometry3<f64>) -> f64 {
+        let j = crate::ptm::kinematics::jacobian(g, pose);
+        let inv = j.try_inverse().unwrap();
+        crate::ptm::kinematics::condition_number_1(g, &j, &inv)
+    }
+
+    // F4: the staged refresh keeps the reported condition young: after every solve of a slow
+    // trajectory (no immediate re-linearization), the active linearization's pose is at most
+    // CONDITION_CHECK_SOLVES solves old and within the reuse radius, and a refresh commits
+    // every REFRESH_STAGES solves.
+    #[test]
+    fn f4_linearization_age_never_exceeds_the_bound() {
+        let g = Geometry::<f64>::posterior();
+        let mut solver = Solver::new();
+        let mut commits = 0;
+        let mut last_pose = None;
+        for k in 0..400 {
+            let truth = along(&g, 0.001 * f64::from(k));
+            let guess = last_pose.unwrap_or(truth);
+            let slot = solver.active;
+            let sol = solver
+                .solve(&g, &g.string_lengths(&truth), &guess, 1e-10, 30)
+                .unwrap();
+            assert!(
+                solver.age <= CONDITION_CHECK_SOLVES,
+                "solve {k}: age {}",
+                solver.age
+            );
+            let lin = solver.active().unwrap();
+            assert!(within(
+                &lin.pose,
+                &sol.pose,
+                g.lever(),
+                lit(REUSE_RADIUS_MM)
+            ));
+            assert!(sol.condition.is_finite() && sol.condition >= 1.0);
+            if solver.active != slot {
+                commits += 1;
+            }
+            last_pose = Some(sol.pose);
+        }
+        assert!(commits >= 400 / REFRESH_STAGES - 2, "{commits} refreshes");
+    }
+
+    // F4: a tracker moving slowly (inside the reuse radius, so nothing re-linearizes at once)
+    // into poses whose conditioning exceeds the limit refuses them (IllConditioned) at the
+    // latest CONDITION_CHECK_SOLVES updates after the first such pose, and never before it.
+    #[test]
+    fn f4_ill_conditioning_is_refused_within_condition_check_solves() {
+        let g = Geometry::<f64>::posterior();
+        let c0 = condition_at(&g, &along(&g, 0.0));
+        // The direction along which the conditioning worsens.
+        let dir = if condition_at(&g, &along(&g, 0.8)) > c0 {
+            1.0
+        } else {
+            -1.0
+        };
+        let c1 = condition_at(&g, &along(&g, 0.8 * dir));
+        assert!(
+            c1 > c0 * 1.001,
+            "the path must worsen the conditioning: {c0} → {c1}"
+        );
+        let limit = 0.5 * (c0 + c1);
+        let config = TrackerConfig {
+            max_condition: limit,
+            ..TrackerConfig::default()
+        };
+        let mut tracker = crate::ptm::Tracker::new(g, config, along(&g, 0.0)).unwrap();
+        let mut first_above = None;
+        let mut first_refused = None;
+        for k in 0..800 {
+            let truth = along(&g, 0.001 * dir * f64::from(k));
+            let result = tracker.update(&g.string_lengths(&truth));
+            if first_above.is_none() && condition_at(&g, &truth) > limit {
+                first_above = Some(k);
+            }
+            match result {
+                Ok(_) => {}
+                Err(PtmError::IllConditioned { .. }) => {
+                    first_refused = Some(k);
+                    break;
+                }
+                Err(e) => panic!("update {k}: {e:?}"),
+            }
+        }
+        let (above, refused) = (first_above.unwrap(), first_refused.unwrap());
+        assert!(
+            refused >= above,
+            "refused at {refused}, conditioning crossed at {above}"
+        );
+        assert!(
+            refused - above <= CONDITION_CHECK_SOLVES,
+            "refused {} updates after the crossing (bound {CONDITION_CHECK_SOLVES})",
+            refused - above
+        );
+    }
 
     // F14: the Newton loop's bound, the tick's one configured loop bound: the limit + 1
     // refused, the limit accepted.

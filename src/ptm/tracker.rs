@@ -417,7 +417,9 @@ impl<T: Real> Tracker<T> {
             });
         }
         if let (true, Some(last)) = (tracking, &self.last) {
-            let dt = (sol.pose.translation.vector - last.pose.translation.vector).norm();
+            let dt = crate::fastmath::norm(
+                &(sol.pose.translation.vector - last.pose.translation.vector),
+            );
             // cos(θ/2) = |q₁·q₂|: the rotation test needs no trigonometry on the accepting path.
             let cos_half = sol
                 .pose
@@ -489,6 +491,43 @@ fn predict<T: Real>(before: &Isometry3<T>, last: &Isometry3<T>) -> Isometry3<T> 
     let q = q1 * before.rotation.into_inner().conjugate() * q1;
     Isometry3::from_parts(
         nalgebra::Translation3::from(t1 + t1 - t0),
-        nalgebra::UnitQuaternion::new_normalize(q),
+        super::solver::normalize(q),
     )
+}
+
+impl<T: Real> TrackerConfig<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            tolerance: T::ZERO,
+            max_iterations: 0,
+            max_condition: T::ZERO,
+            half_stroke_mm: T::ZERO,
+            sensor_range_mm: None,
+            max_jump_mm: T::ZERO,
+            max_jump_deg: T::ZERO,
+            max_string_rate_mm_s: T::ZERO,
+            predict: false,
+        }
+    }
+}
+
+impl<T: Real> Tracker<T> {
+    /// A placeholder for a controller that is not initialised yet (`Controller::uninit`): zeros,
+    /// not a valid value to compute with.
+    pub(crate) const fn blank() -> Self {
+        Self {
+            geometry: Geometry::blank(),
+            config: TrackerConfig::blank(),
+            jump_cos_half: T::ZERO,
+            solver: Solver::blank(),
+            initial: crate::num::identity_isometry(),
+            last: None,
+            before_last: None,
+            reference: None,
+            registered: None,
+            last_lengths: None,
+        }
+    }
 }

@@ -5,10 +5,16 @@
 //! [`BoardSample`] per control period, and the host answers with one [`BoardCommand`] per period.
 //! This module owns the two fixed-size little-endian datagrams, their CRC, the status word and the
 //! conversions to the library's units (string lengths in mm, the `Handpiece` command). It uses
-//! layer 1 (`num`) and the workflow's `Handpiece` and `Direction` types; it does no I/O and keeps
-//! no state: freshness of the sequence counter (F1) and the fault bits (F2) are judged by the
+//! layer 1 (`num`) and the workflow's `Handpiece` and `Direction` types; its codec does no I/O and
+//! keeps no state: freshness of the sequence counter (F1) and the fault bits (F2) are judged by the
 //! receiver (the station's `endoctl-host` crate), which also stamps each sample on the
 //! controller's clock.
+//!
+//! The board's own end is here too, I/O-free and without control logic, for the firmware
+//! (`examples/firmware-stm32f4`) and the host's tests alike: [`BoardEnd`] (commands taken with
+//! an advancing sequence, the motor watchdog [`CommandWatchdog`] counted in control periods, the
+//! sample numbering and its watchdog / e-stop bits) and the datagrams' framing on a byte stream
+//! (a UART): [`encode_frame`] and [`FrameDecoder`] (COBS with a zero delimiter).
 //!
 //! Both datagrams are fixed-size arrays so that an MCU can build them on the stack without
 //! allocation; `decode` checks, in order: length, magic, version, CRC, then every field (reserved
@@ -30,8 +36,11 @@
 mod command;
 mod crc;
 mod error;
+mod frame;
+mod link;
 mod sample;
 mod status;
+mod watchdog;
 mod wire;
 
 pub use command::{
@@ -39,11 +48,16 @@ pub use command::{
 };
 pub use crc::{BOARD_CRC, board_crc};
 pub use error::BoardError;
+pub use frame::{
+    FRAME_DELIMITER, FrameDecoder, FrameError, MAX_DATAGRAM_LEN, MAX_FRAME_LEN, encode_frame,
+};
+pub use link::{BoardEnd, BoardEndStats, CommandRefused, read_fault_status};
 pub use sample::{BoardSample, NM_PER_MM, SAMPLE_LEN, SAMPLE_MAGIC};
 pub use status::{
     BoardStatus, STATUS_ADC_FAULT_SHIFT, STATUS_BOARD_FAULT, STATUS_DEFINED, STATUS_ESTOP,
     STATUS_LENGTH_FAULTS, STATUS_MOTOR_WATCHDOG, STATUS_OUT_OF_RANGE_SHIFT,
 };
+pub use watchdog::CommandWatchdog;
 
 /// The protocol version both datagrams carry (byte 2).
 pub const BOARD_VERSION: u8 = 1;

@@ -1,0 +1,115 @@
+//! The motor off whatever happened: the panic handler, the hard-fault handler and the start-up
+//! failures drive the motor's enable line inactive and the PWM compare to 0 through the
+//! registers (they cannot borrow the drivers), log what happened over defmt, and stop. On the
+//! board the independent watchdog then resets the MCU (once started); the enable line's
+//! pull-down holds the motor off through the reset.
+//!
+//! With the `qemu` feature it also holds what the QEMU run needs: the timer clock QEMU uses, and
+//! the semihosting summary and exit after [`QEMU_TICKS`].
+
+use cortex_m_rt::{ExceptionFrame, exception};
+use stm32f4xx_hal::pac;
+
+use crate::board::MOTOR_ENABLE_PIN;
+
+/// Enable line inactive (PC8 low), then duty 0 (TIM3 CCR1), by register writes.
+pub fn motor_off() {
+    // SAFETY: two single-register writes that only ever turn the motor off; whoever owns the
+    // pins through the HAL is not running again (we are in a handler that never returns).
+    unsafe {
+        let gpioc = &*pac::GPIOC::ptr();
+        gpioc.bsrr().write(|w| w.bits(1 << (MOTOR_ENABLE_PIN + 16)));
+        let tim3 = &*pac::TIM3::ptr();
+        tim3.ccr1().write(|w| w.bits(0));
+    }
+}
+
+/// A start-up failure: motor off, log, stop.
+pub fn halt(what: &str, error: impl defmt::Format) -> ! {
+    motor_off();
+    defmt::error!("start-up failed ({}): {}; the motor is off", what, error);
+    stop(1)
+}
+
+fn stop(code: i32) -> ! {
+    #[cfg(feature = "qemu")]
+    {
+        cortex_m_semihosting::hprintln!("endoctl-stm32f4: stopped with motor off (code {})", code);
+        cortex_m_semihosting::debug::exit(cortex_m_semihosting::debug::EXIT_FAILURE);
+    }
+    let _ = code;
+    loop {
+        cortex_m::asm::wfi();
+    }
+}
+
+#[panic_handler]
+fn panic(info: &core::panic::PanicInfo) -> ! {
+    cortex_m::interrupt::disable();
+    motor_off();
+    defmt::error!("panic: {}; the motor is off", defmt::Display2Format(info));
+    stop(101)
+}
+
+#[exception]
+unsafe fn HardFault(frame: &ExceptionFrame) -> ! {
+    motor_off();
+    defmt::error!("hard fault at pc {=u32:#x}; the motor is off", frame.pc());
+    stop(102)
+}
+
+/// QEMU clocks the STM32F405's timers at 1 GHz whatever the RCC says.
+#[cfg(feature = "qemu")]
+pub const QEMU_TIMER_HZ: u32 = 1_000_000_000;
+
+/// Ticks the QEMU run lasts before it prints its summary and exits (2 s of virtual time).
+#[cfg(feature = "qemu")]
+pub const QEMU_TICKS: u32 = 1_000;
+
+/// TIM2 at 500 Hz on QEMU's 1 GHz timer clock (the HAL computed its prescaler for 16 MHz).
+#[cfg(feature = "qemu")]
+pub fn qemu_timer_clock() {
+    let psc = QEMU_TIMER_HZ / 1_000_000 - 1;
+    let arr = crate::board::PERIOD_US - 1;
+    // SAFETY: TIM2 is stopped-and-reconfigured before its interrupt is unmasked.
+    unsafe {
+        let tim2 = &*pac::TIM2::ptr();
+        tim2.psc().write(|w| w.bits(psc));
+        tim2.arr().write(|w| w.bits(arr));
+        tim2.egr().write(|w| w.ug().set_bit());
+        tim2.sr().write(|w| w.bits(0));
+    }
+}
+
+/// After each tick under QEMU: at [`QEMU_TICKS`] the summary line, then exit 0 if the motor is
+/// off (the host's commands of the run have stopped by then, so the watchdog must have tripped).
+#[cfg(feature = "qemu")]
+pub fn qemu_after_tick(
+    k: u32,
+    motor_on: bool,
+    stats: &endoctl::board::BoardEndStats,
+    state: Option<endoctl::workflow::State>,
+) {
+    if k < QEMU_TICKS {
+        return;
+    }
+    cortex_m_semihosting::hprintln!(
+        "endoctl-stm32f4: ticks={} state={:?} commands={} crc_errors={} format_errors={} stale_commands={} frame_errors={} watchdog_periods={} samples={} motor_on={}",
+        k,
+        state,
+        stats.commands,
+        stats.crc_errors,
+        stats.format_errors,
+        stats.stale_commands,
+        stats.frame_errors,
+        stats.watchdog_periods,
+        stats.samples,
+        motor_on
+    );
+    motor_off();
+    cortex_m_semihosting::debug::exit(if motor_on {
+        cortex_m_semihosting::debug::EXIT_FAILURE
+    } else {
+        cortex_m_semihosting::debug::EXIT_SUCCESS
+    });
+}

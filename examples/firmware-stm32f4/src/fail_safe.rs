@@ -90,11 +90,14 @@ pub fn qemu_after_tick(
     stats: &endoctl::board::BoardEndStats,
     state: Option<endoctl::workflow::State>,
 ) {
+    if motor_on {
+        MOTOR_ON_TICKS.fetch_add(1, core::sync::atomic::Ordering::Relaxed);
+    }
     if k < QEMU_TICKS {
         return;
     }
     cortex_m_semihosting::hprintln!(
-        "endoctl-stm32f4: ticks={} state={:?} commands={} crc_errors={} format_errors={} stale_commands={} frame_errors={} watchdog_periods={} samples={} motor_on={}",
+        "endoctl-stm32f4: ticks={} state={:?} commands={} crc_errors={} format_errors={} stale_commands={} frame_errors={} watchdog_periods={} samples={} motor_on_ticks={} motor_on={}",
         k,
         state,
         stats.commands,
@@ -104,6 +107,7 @@ pub fn qemu_after_tick(
         stats.frame_errors,
         stats.watchdog_periods,
         stats.samples,
+        MOTOR_ON_TICKS.load(core::sync::atomic::Ordering::Relaxed),
         motor_on
     );
     motor_off();
@@ -112,4 +116,20 @@ pub fn qemu_after_tick(
     } else {
         cortex_m_semihosting::debug::EXIT_SUCCESS
     });
+}
+
+/// Ticks at whose end the motor ran (QEMU summary).
+#[cfg(feature = "qemu")]
+static MOTOR_ON_TICKS: core::sync::atomic::AtomicU32 = core::sync::atomic::AtomicU32::new(0);
+
+/// Under QEMU only: one frame delimiter on the link once the UART receives, so that the test's
+/// host (`qemu/host_link.py`) knows when its commands will be heard (QEMU drops the bytes that
+/// arrive before the USART is enabled). A delimiter alone is an empty frame, ignored by a
+/// receiver; the board proper sends nothing before the host's first command.
+#[cfg(feature = "qemu")]
+pub fn qemu_link_ready(tx: &mut stm32f4xx_hal::serial::Tx<pac::USART1>) {
+    let _ = nb::block!(embedded_hal_nb::serial::Write::write(
+        tx,
+        endoctl::board::FRAME_DELIMITER
+    ));
 }

@@ -208,8 +208,10 @@ mod app {
             Ok(s) => s,
             Err(_) => crate::fail_safe::halt("link UART", ()),
         };
-        let (tx, mut rx) = serial.split();
+        let (mut tx, mut rx) = serial.split();
         rx.listen();
+        #[cfg(feature = "qemu")]
+        crate::fail_safe::qemu_link_ready(&mut tx);
         let (queue_in, commands) = cx.local.queue.split();
 
         *cx.local.controller_slot = board::build_controller();

@@ -10,6 +10,11 @@ use endoctl::{Controller, Duration};
 pub const PERIOD_US: u32 = 2_000;
 /// The control rate, Hz.
 pub const TICK_HZ: u32 = 1_000_000 / PERIOD_US;
+/// Frames the receive interrupt can hand to the tick between two ticks (one command per period
+/// normally; a host's jitter can bunch a few).
+pub const COMMAND_QUEUE: usize = 16;
+/// The rate of the motor's command-deadline check, Hz (TIM4; the deadline is 3 periods, 6 ms).
+pub const DEADLINE_HZ: u32 = 1_000;
 /// The host link's UART rate, baud (8N1): a 50-byte sample frame takes 0.54 ms of the period,
 /// an 18-byte command frame 0.2 ms. USART1 sits on APB2 (84 MHz): 0.15 % rate error.
 pub const LINK_BAUD: u32 = 921_600;

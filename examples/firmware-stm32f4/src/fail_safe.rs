@@ -24,6 +24,33 @@ pub fn motor_off() {
     }
 }
 
+/// Times the motor's command deadline turned the motor off (the tick stopped applying commands).
+static DEADLINE_TRIPS: core::sync::atomic::AtomicU32 = core::sync::atomic::AtomicU32::new(0);
+
+/// The `deadline` task turned the motor off: counted and logged.
+pub fn deadline_tripped() {
+    let n = DEADLINE_TRIPS.fetch_add(1, core::sync::atomic::Ordering::Relaxed);
+    defmt::warn!("motor command deadline: motor off (trip {})", n + 1);
+}
+
+/// Times the motor's command deadline tripped since start.
+pub fn deadline_trips() -> u32 {
+    DEADLINE_TRIPS.load(core::sync::atomic::Ordering::Relaxed)
+}
+
+/// Frames dropped by the receive interrupt for a full queue.
+static RX_OVERFLOWS: core::sync::atomic::AtomicU32 = core::sync::atomic::AtomicU32::new(0);
+
+/// The receive interrupt dropped a frame (the queue to the tick was full).
+pub fn rx_overflowed() {
+    RX_OVERFLOWS.fetch_add(1, core::sync::atomic::Ordering::Relaxed);
+}
+
+/// Frames dropped by the receive interrupt since start.
+pub fn rx_overflows() -> u32 {
+    RX_OVERFLOWS.load(core::sync::atomic::Ordering::Relaxed)
+}
+
 /// A start-up failure: motor off, log, stop.
 pub fn halt(what: &str, error: impl defmt::Format) -> ! {
     motor_off();
@@ -66,18 +93,25 @@ pub const QEMU_TIMER_HZ: u32 = 1_000_000_000;
 #[cfg(feature = "qemu")]
 pub const QEMU_TICKS: u32 = 1_000;
 
-/// TIM2 at 500 Hz on QEMU's 1 GHz timer clock (the HAL computed its prescaler for 16 MHz).
+/// TIM2 (500 Hz) and TIM4 (1 kHz) on QEMU's 1 GHz timer clock (the HAL computed their
+/// prescalers for 16 MHz): a 1 MHz count, and the period in µs.
 #[cfg(feature = "qemu")]
-pub fn qemu_timer_clock() {
+pub fn qemu_timer_clocks() {
     let psc = QEMU_TIMER_HZ / 1_000_000 - 1;
-    let arr = crate::board::PERIOD_US - 1;
-    // SAFETY: TIM2 is stopped-and-reconfigured before its interrupt is unmasked.
+    // SAFETY: both timers are reconfigured before their interrupts are unmasked (RTIC unmasks
+    // them after init).
     unsafe {
         let tim2 = &*pac::TIM2::ptr();
         tim2.psc().write(|w| w.bits(psc));
-        tim2.arr().write(|w| w.bits(arr));
+        tim2.arr().write(|w| w.bits(crate::board::PERIOD_US - 1));
         tim2.egr().write(|w| w.ug().set_bit());
         tim2.sr().write(|w| w.bits(0));
+        let tim4 = &*pac::TIM4::ptr();
+        tim4.psc().write(|w| w.bits(psc));
+        tim4.arr()
+            .write(|w| w.bits(1_000_000 / crate::board::DEADLINE_HZ - 1));
+        tim4.egr().write(|w| w.ug().set_bit());
+        tim4.sr().write(|w| w.bits(0));
     }
 }
 
@@ -97,7 +131,7 @@ pub fn qemu_after_tick(
         return;
     }
     cortex_m_semihosting::hprintln!(
-        "endoctl-stm32f4: ticks={} state={:?} commands={} crc_errors={} format_errors={} stale_commands={} frame_errors={} watchdog_periods={} samples={} motor_on_ticks={} motor_on={}",
+        "endoctl-stm32f4: ticks={} state={:?} commands={} crc_errors={} format_errors={} stale_commands={} frame_errors={} watchdog_periods={} samples={} motor_on_ticks={} deadline_trips={} rx_overflows={} motor_on={}",
         k,
         state,
         stats.commands,
@@ -108,6 +142,8 @@ pub fn qemu_after_tick(
         stats.watchdog_periods,
         stats.samples,
         MOTOR_ON_TICKS.load(core::sync::atomic::Ordering::Relaxed),
+        deadline_trips(),
+        rx_overflows(),
         motor_on
     );
     motor_off();
@@ -127,9 +163,12 @@ static MOTOR_ON_TICKS: core::sync::atomic::AtomicU32 = core::sync::atomic::Atomi
 /// arrive before the USART is enabled). A delimiter alone is an empty frame, ignored by a
 /// receiver; the board proper sends nothing before the host's first command.
 #[cfg(feature = "qemu")]
-pub fn qemu_link_ready(tx: &mut stm32f4xx_hal::serial::Tx<pac::USART1>) {
+pub fn qemu_link_ready(
+    mut tx: stm32f4xx_hal::serial::Tx<pac::USART1>,
+) -> stm32f4xx_hal::serial::Tx<pac::USART1> {
     let _ = nb::block!(embedded_hal_nb::serial::Write::write(
-        tx,
+        &mut tx,
         endoctl::board::FRAME_DELIMITER
     ));
+    tx
 }

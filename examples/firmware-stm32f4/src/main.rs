@@ -4,6 +4,7 @@
 //! # Tasks (RTIC 2; a higher number preempts a lower)
 //! | task | kind | priority | does |
 //! |---|---|---|---|
+//! | `deadline` | hardware, TIM4 update, 1 kHz | 5 | the motor's command deadline (`HandpieceMotor::watchdog`): the motor off when no tick has applied a command for 3 periods |
 //! | `uart_rx` | hardware, USART1 | 4 | one received byte → the frame decoder; a complete frame → the command queue (a few µs) |
 //! | `tick` | hardware, TIM2 update, 500 Hz | 3 | feeds the IWDG; reads the ADS131M06 (`StringPots`) and the e-stop; steps `Controller<f32>`; takes the queued host commands (`BoardEnd`); drives `HandpieceMotor`; spawns the sample and the telemetry |
 //! | `link_tx` | software | 2 | frames one `BoardSample` (COBS) and writes it to USART1 |
@@ -27,7 +28,8 @@
 //! In both modes the motor is off on any fault: a failed read leaves the last good sample to age
 //! into F1 (controller) or sends the sample with its fault bits (board); an e-stop, a driver
 //! error, a panic or a hard fault turns the enable line off; a stopped tick stops feeding the
-//! independent watchdog and the motor's own command deadline.
+//! independent watchdog (a reset in 20 ms) and lets the motor's own command deadline (the
+//! `deadline` task, 6 ms) turn it off.
 //!
 //! # Why a UART and not Ethernet
 //! The STM32F405 has no Ethernet MAC (the F407 has), QEMU's STM32F405 models a USART and no
@@ -54,7 +56,7 @@ mod app {
     use endoctl::{Controller, Inputs, Instant};
     use heapless::spsc::{Consumer, Producer, Queue};
     use stm32f4xx_hal::gpio::{Input, Output, PA4, PB12, PC7, PC8};
-    use stm32f4xx_hal::pac::{self, TIM2, TIM3, USART1};
+    use stm32f4xx_hal::pac::{self, TIM2, TIM3, TIM4, USART1};
     use stm32f4xx_hal::prelude::*;
     use stm32f4xx_hal::rcc::Config;
     use stm32f4xx_hal::serial::{self, Rx, Serial, Tx};
@@ -114,17 +116,23 @@ mod app {
         pub watchdog_periods: u32,
         /// Samples that could not be handed to `link_tx` (it was still sending).
         pub samples_dropped: u32,
+        /// Times the motor's command deadline turned the motor off.
+        pub deadline_trips: u32,
+        /// Frames the receive interrupt dropped because the queue to the tick was full.
+        pub rx_overflows: u32,
     }
 
     #[shared]
-    struct Shared {}
+    struct Shared {
+        motor: Motor,
+    }
 
     #[local]
     struct Local {
         timer: CounterHz<TIM2>,
+        deadline_timer: CounterHz<TIM4>,
         iwdg: IndependentWatchdog,
         pots: Pots,
-        motor: Motor,
         estop: EStop<PB12<Input>>,
         controller: &'static mut Option<Controller<f32>>,
         link: BoardEnd,
@@ -138,7 +146,7 @@ mod app {
 
     #[init(local = [
         controller_slot: Option<Controller<f32>> = None,
-        queue: Queue<Received, 8> = Queue::new(),
+        queue: Queue<Received, { board::COMMAND_QUEUE }> = Queue::new(),
     ])]
     fn init(cx: init::Context) -> (Shared, Local) {
         let dp = cx.device;
@@ -208,10 +216,10 @@ mod app {
             Ok(s) => s,
             Err(_) => crate::fail_safe::halt("link UART", ()),
         };
-        let (mut tx, mut rx) = serial.split();
+        let (tx, mut rx) = serial.split();
         rx.listen();
         #[cfg(feature = "qemu")]
-        crate::fail_safe::qemu_link_ready(&mut tx);
+        let tx = crate::fail_safe::qemu_link_ready(tx);
         let (queue_in, commands) = cx.local.queue.split();
 
         *cx.local.controller_slot = board::build_controller();
@@ -226,9 +234,14 @@ mod app {
         if timer.start(board::TICK_HZ.Hz()).is_err() {
             crate::fail_safe::halt("tick timer", ());
         }
+        let mut deadline_timer = dp.TIM4.counter_hz(&mut rcc);
+        if deadline_timer.start(board::DEADLINE_HZ.Hz()).is_err() {
+            crate::fail_safe::halt("deadline timer", ());
+        }
         #[cfg(feature = "qemu")]
-        crate::fail_safe::qemu_timer_clock();
+        crate::fail_safe::qemu_timer_clocks();
         timer.listen(Event::Update);
+        deadline_timer.listen(Event::Update);
         crate::clock::start(dp.TIM5, &mut rcc);
 
         defmt::info!(
@@ -237,12 +250,12 @@ mod app {
             rcc.clocks.sysclk().raw()
         );
         (
-            Shared {},
+            Shared { motor },
             Local {
                 timer,
+                deadline_timer,
                 iwdg,
                 pots,
-                motor,
                 estop,
                 controller: cx.local.controller_slot,
                 link: BoardEnd::new(),
@@ -279,18 +292,34 @@ mod app {
                 },
                 Err(_) => Received::Dropped,
             };
-            // A full queue means the tick has stopped taking commands: drop (the watchdog
-            // covers it).
-            let _ = cx.local.queue_in.enqueue(item);
+            // A full queue means the tick has stopped taking commands: drop and count (the
+            // watchdog covers it).
+            if cx.local.queue_in.enqueue(item).is_err() {
+                crate::fail_safe::rx_overflowed();
+            }
         }
     }
 
     /// The control period (module docs, "Tasks").
-    #[task(binds = TIM2, priority = 3, local = [
-        timer, iwdg, pots, motor, estop, controller, link, mode, commands,
+    /// The motor's command deadline, independent of the tick (module docs, "Tasks").
+    #[task(binds = TIM4, priority = 5, shared = [motor], local = [deadline_timer])]
+    fn deadline(mut cx: deadline::Context) {
+        cx.local.deadline_timer.clear_flags(Flag::Update);
+        let now = Instant::from_micros(crate::clock::now_us());
+        match cx.shared.motor.lock(|m| m.watchdog(now)) {
+            Ok(false) => {}
+            Ok(true) => crate::fail_safe::deadline_tripped(),
+            // A pin that cannot be written: the registers directly.
+            Err(_) => crate::fail_safe::motor_off(),
+        }
+    }
+
+    #[task(binds = TIM2, priority = 3, shared = [motor], local = [
+        timer, iwdg, pots, estop, controller, link, mode, commands,
         k: u32 = 0, last_state: Option<State> = None, last_faults: u16 = 0, samples_dropped: u32 = 0,
     ])]
     fn tick(cx: tick::Context) {
+        let mut motor = cx.shared.motor;
         let l = cx.local;
         l.timer.clear_flags(Flag::Update);
         l.iwdg.feed();
@@ -331,7 +360,7 @@ mod app {
         };
 
         // Act: any error has already disabled the motor.
-        let out = l.motor.apply(now, &command);
+        let out = motor.lock(|m| m.apply(now, &command));
         let motor_on = out.map(|o| o.enabled).unwrap_or(false);
 
         // Report.
@@ -365,6 +394,8 @@ mod app {
                 frames_dropped: st.frame_errors,
                 watchdog_periods: st.watchdog_periods,
                 samples_dropped: *l.samples_dropped,
+                deadline_trips: crate::fail_safe::deadline_trips(),
+                rx_overflows: crate::fail_safe::rx_overflows(),
             });
         }
         #[cfg(feature = "qemu")]
@@ -418,16 +449,20 @@ mod clock {
         // `now_us` only reads its counter.
     }
 
-    /// µs since [`start`]. Called from the tick only (every 2 ms, far below the 71-minute wrap).
+    /// µs since [`start`]. Called at least every 2 ms (the tick, the deadline), far below the
+    /// 71-minute wrap; the extension runs in a critical section (a few instructions) because
+    /// both callers may preempt each other.
     pub fn now_us() -> u64 {
-        // SAFETY: a read of the counter register of a timer that only `start` configured.
-        let cnt = unsafe { (*TIM5::ptr()).cnt().read().bits() };
-        let mut high = HIGH.load(Ordering::Relaxed);
-        if cnt < LAST.load(Ordering::Relaxed) {
-            high = high.wrapping_add(1);
-            HIGH.store(high, Ordering::Relaxed);
-        }
-        LAST.store(cnt, Ordering::Relaxed);
-        (u64::from(high) << 32) | u64::from(cnt)
+        cortex_m::interrupt::free(|_| {
+            // SAFETY: a read of the counter register of a timer that only `start` configured.
+            let cnt = unsafe { (*TIM5::ptr()).cnt().read().bits() };
+            let mut high = HIGH.load(Ordering::Relaxed);
+            if cnt < LAST.load(Ordering::Relaxed) {
+                high = high.wrapping_add(1);
+                HIGH.store(high, Ordering::Relaxed);
+            }
+            LAST.store(cnt, Ordering::Relaxed);
+            (u64::from(high) << 32) | u64::from(cnt)
+        })
     }
 }

@@ -15,10 +15,16 @@ field table), independently of the Rust codec. It checks, and exits 1 on any mis
 - every sample has the board-fault bit (QEMU has no ADS131M06 on SPI1: every read fails);
 - after the host went silent the watchdog bit (17) is set, to the end of the run;
 - the firmware's summary: every valid command taken, exactly one stale, one CRC error and one
-  dropped frame, the motor on for at least one tick, off at the end, exit status 0.
+  dropped frame, no frame lost to a full queue, the motor's command deadline never tripped
+  (a tick every period), the period measured on SysTick (168 MHz core clock) within 1.9–2.2 ms,
+  the motor on for at least one tick and off at the end, exit status 0.
 
-QEMU runs with `-icount shift=0` (virtual time from the instruction count, following real time
-while the firmware idles), so the 1,000 ticks take a few seconds. The QEMU run and every socket
+QEMU runs with `-icount shift=0,sleep=off`: virtual time comes from the instruction count alone
+(1 ns per instruction) and skips ahead while the firmware idles, so the 1,000 ticks (2 s of
+virtual time) take well under a second and the tick period does not depend on the host's load
+(with `sleep=on` virtual time follows real time while idle, and QEMU coalesces timer periods).
+The host's replies still take real time, so a command lands 0 to a few ticks after its sample;
+nothing below depends on that. The QEMU run and every socket
 wait are bounded (TIMEOUT_S).
 """
 
@@ -99,7 +105,7 @@ def main() -> int:
             "-display", "none",
             "-monitor", "none",
             "-semihosting-config", "enable=on,target=native",
-            "-icount", "shift=0",
+            "-icount", "shift=0,sleep=off",
             "-chardev", f"socket,id=link,host=127.0.0.1,port={port},server=off",
             "-serial", "chardev:link",
             "-kernel", elf,
@@ -191,11 +197,16 @@ def main() -> int:
             "stale_commands": "1",
             "crc_errors": "1",
             "frame_errors": "1",
+            "rx_overflows": "0",
+            "deadline_trips": "0",
             "motor_on": "false",
         }
         for k, v in expect.items():
             if f.get(k) != v:
                 failures.append(f"summary {k}={f.get(k)}, expected {v}")
+        lo, _, hi = f.get("period_core_clocks", "0..0").partition("..")
+        if not (int(lo) >= 168 * 1900 and int(hi) <= 168 * 2200):
+            failures.append(f"tick period {lo}..{hi} core clocks, not within 1.9-2.2 ms")
         if int(f.get("motor_on_ticks", "0")) < 1:
             failures.append("the motor never ran while commanded")
     if qemu.returncode != 0:

@@ -124,14 +124,23 @@ pub fn qemu_after_tick(
     stats: &endoctl::board::BoardEndStats,
     state: Option<endoctl::workflow::State>,
 ) {
+    use core::sync::atomic::Ordering::Relaxed;
     if motor_on {
-        MOTOR_ON_TICKS.fetch_add(1, core::sync::atomic::Ordering::Relaxed);
+        MOTOR_ON_TICKS.fetch_add(1, Relaxed);
+    }
+    let now = cortex_m::peripheral::SYST::get_current();
+    let last = LAST_SYST.swap(now, Relaxed);
+    // After the first tick, and far below the 24-bit counter's 100 ms wrap at 168 MHz.
+    if k > 1 {
+        let d = last.wrapping_sub(now) & 0x00FF_FFFF;
+        PERIOD_MIN.fetch_min(d, Relaxed);
+        PERIOD_MAX.fetch_max(d, Relaxed);
     }
     if k < QEMU_TICKS {
         return;
     }
     cortex_m_semihosting::hprintln!(
-        "endoctl-stm32f4: ticks={} state={:?} commands={} crc_errors={} format_errors={} stale_commands={} frame_errors={} watchdog_periods={} samples={} motor_on_ticks={} deadline_trips={} rx_overflows={} motor_on={}",
+        "endoctl-stm32f4: ticks={} state={:?} commands={} crc_errors={} format_errors={} stale_commands={} frame_errors={} watchdog_periods={} samples={} motor_on_ticks={} deadline_trips={} rx_overflows={} board_time_us={} period_core_clocks={}..{} motor_on={}",
         k,
         state,
         stats.commands,
@@ -144,6 +153,9 @@ pub fn qemu_after_tick(
         MOTOR_ON_TICKS.load(core::sync::atomic::Ordering::Relaxed),
         deadline_trips(),
         rx_overflows(),
+        crate::clock::now_us(),
+        PERIOD_MIN.load(Relaxed),
+        PERIOD_MAX.load(Relaxed),
         motor_on
     );
     motor_off();
@@ -153,6 +165,25 @@ pub fn qemu_after_tick(
         cortex_m_semihosting::debug::EXIT_SUCCESS
     });
 }
+
+/// Under QEMU only: SysTick free-running on the core clock (QEMU's netduinoplus2 runs it at
+/// 168 MHz of virtual time whatever the RCC says), to measure the tick period independently of
+/// the STM32 timers.
+#[cfg(feature = "qemu")]
+pub fn qemu_systick(mut syst: cortex_m::peripheral::SYST) {
+    syst.set_clock_source(cortex_m::peripheral::syst::SystClkSource::Core);
+    syst.set_reload(0x00FF_FFFF);
+    syst.clear_current();
+    syst.enable_counter();
+}
+
+/// The shortest and longest tick-to-tick SysTick interval seen (QEMU summary), core clocks.
+#[cfg(feature = "qemu")]
+static PERIOD_MIN: core::sync::atomic::AtomicU32 = core::sync::atomic::AtomicU32::new(u32::MAX);
+#[cfg(feature = "qemu")]
+static PERIOD_MAX: core::sync::atomic::AtomicU32 = core::sync::atomic::AtomicU32::new(0);
+#[cfg(feature = "qemu")]
+static LAST_SYST: core::sync::atomic::AtomicU32 = core::sync::atomic::AtomicU32::new(0);
 
 /// Ticks at whose end the motor ran (QEMU summary).
 #[cfg(feature = "qemu")]

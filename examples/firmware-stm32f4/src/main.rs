@@ -150,6 +150,8 @@ mod app {
     ])]
     fn init(cx: init::Context) -> (Shared, Local) {
         let dp = cx.device;
+        #[cfg(feature = "qemu")]
+        crate::fail_safe::qemu_systick(cx.core.SYST);
         #[cfg(not(feature = "qemu"))]
         let clocks = Config::hse(8.MHz())
             .sysclk(168.MHz())

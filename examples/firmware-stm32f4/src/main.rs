@@ -17,8 +17,9 @@
 //!
 //! # Modes (the MODE strap, read once at start-up)
 //! - **Controller** (strap open, reads high): the motor follows `Controller<f32>`'s handpiece
-//!   command. This board has no F/T sensor or robot link, so without them the controller stays in
-//!   Idle with the motor off (the inputs that would carry them are marked in `tick`).
+//!   command. This board has no F/T sensor or robot link: without them the controller holds,
+//!   then halts on F1 (no wrench, no joints), with the motor off (the inputs that would carry
+//!   them are marked in `tick`).
 //! - **I/O board** (strap to ground): the board of the host runtime (docs/io-board.md). The
 //!   motor follows the host's `BoardCommand`s, and turns off when none has been valid for
 //!   `WATCHDOG_PERIODS` = 3 periods; every period's string lengths go out in a `BoardSample`

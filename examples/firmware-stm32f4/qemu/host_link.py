@@ -6,7 +6,9 @@ feature, with USART1 on a loopback TCP socket that this script listens on. It pl
 docs/io-board.md: it waits for the firmware's ready byte, answers each sample frame with one
 command frame (150 rpm, forward) for the first COMMANDS samples, slips in one duplicated command
 (stale, F1), one command with a flipped bit (CRC error) and one frame that is not a command, then
-goes silent. The firmware exits through semihosting after its fixed number of ticks.
+goes silent; like the station it sends one command per look at the link, however many samples
+queued up. The firmware exits through semihosting after its fixed number of ticks (5,000:
+10 s of virtual time, ample for the 43 round trips even on a loaded machine).
 
 Its decoder is written from docs/io-board.md alone (COBS, CRC-32/ISO-HDLC = zlib.crc32, the
 field table), independently of the Rust codec. It checks, and exits 1 on any miss:
@@ -20,8 +22,8 @@ field table), independently of the Rust codec. It checks, and exits 1 on any mis
   the motor on for at least one tick and off at the end, exit status 0.
 
 QEMU runs with `-icount shift=0,sleep=off`: virtual time comes from the instruction count alone
-(1 ns per instruction) and skips ahead while the firmware idles, so the 1,000 ticks (2 s of
-virtual time) take well under a second and the tick period does not depend on the host's load
+(1 ns per instruction) and skips ahead while the firmware idles, so the 5,000 ticks (10 s of
+virtual time) take a second or two and the tick period does not depend on the host's load
 (with `sleep=on` virtual time follows real time while idle, and QEMU coalesces timer periods).
 The host's replies still take real time, so a command lands 0 to a few ticks after its sample;
 nothing below depends on that. The QEMU run and every socket
@@ -136,28 +138,30 @@ def main() -> int:
         if not chunk:
             break
         buf += chunk
+        fresh = 0
         while 0 in buf:
             end = buf.index(0)
             frame, buf = bytes(buf[:end]), buf[end + 1 :]
             if not frame:
                 ready = True
-                if sent == 0:
-                    conn.sendall(cobs_encode(command(0)))
-                    sent = 1
+                fresh += 1
                 continue
             try:
-                s = decode_sample(cobs_decode(frame))
+                samples.append(decode_sample(cobs_decode(frame)))
+                fresh += 1
             except ValueError as e:
                 failures.append(f"board frame refused: {e}")
-                continue
-            samples.append(s)
-            if sent < COMMANDS:
-                conn.sendall(cobs_encode(command(sent)))
-                sent += 1
-            elif extras:
-                conn.sendall(cobs_encode(extras.pop(0)))
-            elif silent_from is None:
-                silent_from = len(samples)
+        # Like the station, one command per look at the link however many samples queued up
+        # (it uses the newest): a host that fell behind does not send a burst.
+        if not fresh:
+            continue
+        if sent < COMMANDS:
+            conn.sendall(cobs_encode(command(sent)))
+            sent += 1
+        elif extras:
+            conn.sendall(cobs_encode(extras.pop(0)))
+        elif silent_from is None:
+            silent_from = len(samples)
     try:
         out, _ = qemu.communicate(timeout=TIMEOUT_S)
     except subprocess.TimeoutExpired:

@@ -89,9 +89,9 @@ unsafe fn HardFault(frame: &ExceptionFrame) -> ! {
 #[cfg(feature = "qemu")]
 pub const QEMU_TIMER_HZ: u32 = 1_000_000_000;
 
-/// Ticks the QEMU run lasts before it prints its summary and exits (2 s of virtual time).
+/// Ticks the QEMU run lasts before it prints its summary and exits (10 s of virtual time).
 #[cfg(feature = "qemu")]
-pub const QEMU_TICKS: u32 = 1_000;
+pub const QEMU_TICKS: u32 = 5_000;
 
 /// TIM2 (500 Hz) and TIM4 (1 kHz) on QEMU's 1 GHz timer clock (the HAL computed their
 /// prescalers for 16 MHz): a 1 MHz count, and the period in µs.

@@ -303,7 +303,6 @@ mod app {
         }
     }
 
-    /// The control period (module docs, "Tasks").
     /// The motor's command deadline, independent of the tick (module docs, "Tasks").
     #[task(binds = TIM4, priority = 5, shared = [motor], local = [deadline_timer])]
     fn deadline(mut cx: deadline::Context) {
@@ -317,6 +316,7 @@ mod app {
         }
     }
 
+    /// The control period (module docs, "Tasks").
     #[task(binds = TIM2, priority = 3, shared = [motor], local = [
         timer, iwdg, pots, estop, controller, link, mode, commands,
         k: u32 = 0, last_state: Option<State> = None, last_faults: u16 = 0, samples_dropped: u32 = 0,
@@ -331,8 +331,9 @@ mod app {
 
         // Sense.
         let read = l.pots.read(now);
+        // Pressed, or unreadable (fail-safe).
         let estop = l.estop.pressed();
-        let mut inputs = Inputs::<f32> {
+        let inputs = Inputs::<f32> {
             strings: l.pots.last(),
             // This board has no F/T sensor and no robot link: wire them here.
             wrench: None,
@@ -341,7 +342,6 @@ mod app {
             event: None,
             estop,
         };
-        let _ = l.estop.apply(&mut inputs);
 
         // Decide.
         let tick = l.controller.as_mut().map(|c| c.step(now, &inputs));
@@ -367,12 +367,13 @@ mod app {
         let motor_on = out.map(|o| o.enabled).unwrap_or(false);
 
         // Report.
-        let status = match &read {
-            Ok(_) => BoardStatus::OK,
-            Err(e) => read_fault_status(e),
+        // A failed read goes out as zeros with its fault bits (never the last good lengths
+        // under a new number), stamped now; a good one with the time it was latched.
+        let (lengths, latched, status) = match &read {
+            Ok(s) => (s.value, s.at, BoardStatus::OK),
+            Err(e) => ([0.0f32; 6], now, read_fault_status(e)),
         };
-        let lengths = l.pots.last().map_or([0.0f32; 6], |s| s.value);
-        if let Some(sample) = l.link.sample(now.as_micros(), &lengths, status)
+        if let Some(sample) = l.link.sample(latched.as_micros(), &lengths, status)
             && link_tx::spawn(sample).is_err()
         {
             *l.samples_dropped = l.samples_dropped.wrapping_add(1);
@@ -393,7 +394,10 @@ mod app {
                 read_failed: read.is_err(),
                 estop,
                 commands: st.commands,
-                refused: st.crc_errors + st.format_errors + st.stale_commands,
+                refused: st
+                    .crc_errors
+                    .saturating_add(st.format_errors)
+                    .saturating_add(st.stale_commands),
                 frames_dropped: st.frame_errors,
                 watchdog_periods: st.watchdog_periods,
                 samples_dropped: *l.samples_dropped,

@@ -182,10 +182,7 @@ fn corrupted_frames_are_typed_errors_and_the_stream_resyncs() {
     let v = host_decodes(&mut FrameDecoder::new(), &noisy);
     assert_eq!(v.samples, [good]);
     // 0x13 says 18 bytes follow before the next zero: only one does.
-    assert_eq!(
-        v.frame_errors,
-        [FrameError::Cobs { offset: 0 }, FrameError::Empty]
-    );
+    assert_eq!(v.frame_errors, [FrameError::Cobs, FrameError::Empty]);
     assert!(v.datagram_errors.is_empty());
     // A frame of the wrong length is the datagram's typed error.
     let v = host_decodes(&mut FrameDecoder::new(), &frame(&[0x50, 0x53]));
@@ -198,7 +195,7 @@ fn corrupted_frames_are_typed_errors_and_the_stream_resyncs() {
     );
     // A code byte that runs past the end of the frame.
     let v = host_decodes(&mut FrameDecoder::new(), &[0x05, 0x01, 0x02, 0x00]);
-    assert_eq!(v.frame_errors, [FrameError::Cobs { offset: 0 }]);
+    assert_eq!(v.frame_errors, [FrameError::Cobs]);
 }
 
 // The motor watchdog (docs/io-board.md, duty 2): two missed periods are ridden through, the

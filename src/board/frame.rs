@@ -12,8 +12,12 @@
 //! Why COBS rather than SLIP: the overhead is fixed (1 byte for a 48-byte sample, 50 bytes with
 //! the delimiter, against up to 98 for SLIP's escapes), so the worst-case time on the wire is
 //! known: at 921,600 baud (8N1, 92,160 bytes/s) a sample frame takes 0.54 ms of the 2 ms period.
-//! Why written here rather than taken from a crate: it is 60 lines, both ends (the firmware and
-//! the host's tests) use this one, and it has no indexing or panic path (F15).
+//! Why not all written here: the byte stuffing itself is the `corncobs` crate's (no_std, no
+//! allocation, no `unsafe`, fuzzed; [`corncobs::encode_buf`], [`corncobs::decode_in_place`]), and
+//! the buffer sizes come from its [`corncobs::max_encoded_len`]. What is ours is the frame
+//! assembly over a UART byte stream: bytes gathered up to the delimiter in a fixed buffer, a frame
+//! too long or empty refused, and the resynchronisation at the next zero. Both ends (the firmware
+//! and the host's tests) use this one, with no indexing or panic path (F15).
 //!
 //! ```
 //! use endoctl::board::{BoardCommand, FrameDecoder, MAX_FRAME_LEN, encode_frame};
@@ -38,10 +42,18 @@ use super::sample::SAMPLE_LEN;
 /// The longest datagram a frame carries, bytes (a sample).
 pub const MAX_DATAGRAM_LEN: usize = SAMPLE_LEN;
 /// The longest frame on the wire, bytes: the longest datagram, its COBS overhead byte and the
-/// delimiter.
-pub const MAX_FRAME_LEN: usize = MAX_DATAGRAM_LEN + 2;
+/// delimiter (`corncobs::max_encoded_len` of [`MAX_DATAGRAM_LEN`]).
+pub const MAX_FRAME_LEN: usize = corncobs::max_encoded_len(MAX_DATAGRAM_LEN);
 /// The byte that ends every frame.
-pub const FRAME_DELIMITER: u8 = 0;
+pub const FRAME_DELIMITER: u8 = corncobs::ZERO;
+
+// Every datagram is shorter than 254 bytes: one overhead byte, whatever its zeros (the figures
+// of the module docs and docs/io-board.md).
+const _: () = assert!(MAX_FRAME_LEN == MAX_DATAGRAM_LEN + 2);
+const _: () = assert!(FRAME_DELIMITER == 0);
+
+/// The most encoded bytes a frame holds before its delimiter.
+const MAX_ENCODED_LEN: usize = MAX_FRAME_LEN - 1;
 
 /// Why a frame was dropped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -56,10 +68,7 @@ pub enum FrameError {
     /// A delimiter right after another (or at the start): no datagram.
     Empty,
     /// The COBS structure is broken: a code byte points past the end of the frame.
-    Cobs {
-        /// Offset of the bad code byte in the frame.
-        offset: usize,
-    },
+    Cobs,
     /// [`encode_frame`]: the datagram is longer than [`MAX_DATAGRAM_LEN`] or the output buffer
     /// is shorter than the frame.
     Buffer {
@@ -75,12 +84,7 @@ impl fmt::Display for FrameError {
         match self {
             Self::TooLong { max } => write!(f, "board frame: no delimiter within {max} bytes"),
             Self::Empty => write!(f, "board frame: empty"),
-            Self::Cobs { offset } => {
-                write!(
-                    f,
-                    "board frame: COBS code at byte {offset} runs past the end"
-                )
-            }
+            Self::Cobs => write!(f, "board frame: a COBS code runs past the end"),
             Self::Buffer { needed, available } => write!(
                 f,
                 "board frame: {needed} bytes needed, {available} available"
@@ -90,6 +94,13 @@ impl fmt::Display for FrameError {
 }
 
 impl core::error::Error for FrameError {}
+
+impl From<corncobs::CobsError> for FrameError {
+    /// Either of corncobs' errors (`Truncated`, `Corrupt`) is a broken frame.
+    fn from(_: corncobs::CobsError) -> Self {
+        Self::Cobs
+    }
+}
 
 /// Writes `datagram` as one frame into `out` (COBS, then the delimiter) and returns the frame's
 /// length (the datagram's plus 2). Refused when the datagram is longer than
@@ -102,54 +113,31 @@ impl core::error::Error for FrameError {}
 /// assert_eq!(out[..5], [0x02, 0x11, 0x02, 0x22, 0x00]);
 /// ```
 pub fn encode_frame(datagram: &[u8], out: &mut [u8]) -> Result<usize, FrameError> {
-    let needed = datagram.len() + 2;
-    if datagram.len() > MAX_DATAGRAM_LEN || out.len() < needed {
+    let needed = corncobs::max_encoded_len(datagram.len());
+    if datagram.len() > MAX_DATAGRAM_LEN {
         return Err(FrameError::Buffer {
             needed,
-            available: if datagram.len() > MAX_DATAGRAM_LEN {
-                MAX_FRAME_LEN
-            } else {
-                out.len()
-            },
+            available: MAX_FRAME_LEN,
         });
     }
-    // Every datagram is shorter than 254 bytes, so a block never reaches the 0xFF code: a code
-    // byte is the distance to the next zero (or to the end), and the last block ends the frame.
-    let mut code_at = 0usize;
-    let mut code = 1u8;
-    let mut at = 1usize;
-    for &b in datagram {
-        if b == 0 {
-            if let Some(c) = out.get_mut(code_at) {
-                *c = code;
-            }
-            code_at = at;
-            code = 1;
-        } else {
-            if let Some(o) = out.get_mut(at) {
-                *o = b;
-            }
-            code = code.saturating_add(1);
-        }
-        at += 1;
-    }
-    if let Some(c) = out.get_mut(code_at) {
-        *c = code;
-    }
-    if let Some(d) = out.get_mut(at) {
-        *d = FRAME_DELIMITER;
-    }
-    Ok(at + 1)
+    let available = out.len();
+    let Some(frame) = out.get_mut(..needed) else {
+        return Err(FrameError::Buffer { needed, available });
+    };
+    // `encode_buf` panics only when its output is shorter than the encoded form, which is at
+    // most `max_encoded_len` of the input: `frame` is exactly that long, so it cannot panic. It
+    // writes the delimiter (corncobs' terminator, zero) itself.
+    Ok(corncobs::encode_buf(datagram, frame))
 }
 
 /// Reassembles frames from a byte stream, one byte at a time (from a UART's receive interrupt);
-/// no allocation, [`MAX_FRAME_LEN`] bytes of buffer.
+/// no allocation, `MAX_FRAME_LEN - 1` bytes of buffer (a frame before its delimiter).
 #[derive(Clone, Debug)]
 pub struct FrameDecoder {
-    encoded: [u8; MAX_FRAME_LEN],
+    // The frame's bytes before its delimiter; decoded in place at the delimiter.
+    encoded: [u8; MAX_ENCODED_LEN],
     len: usize,
     overflow: bool,
-    decoded: [u8; MAX_DATAGRAM_LEN],
 }
 
 impl Default for FrameDecoder {
@@ -167,10 +155,9 @@ impl FrameDecoder {
     /// ```
     pub const fn new() -> Self {
         Self {
-            encoded: [0; MAX_FRAME_LEN],
+            encoded: [0; MAX_ENCODED_LEN],
             len: 0,
             overflow: false,
-            decoded: [0; MAX_DATAGRAM_LEN],
         }
     }
 
@@ -184,19 +171,18 @@ impl FrameDecoder {
     pub fn push(&mut self, byte: u8) -> Option<Result<&[u8], FrameError>> {
         if byte != FRAME_DELIMITER {
             match self.encoded.get_mut(self.len) {
-                // The last slot is the delimiter's: a frame is at most MAX_FRAME_LEN - 1 bytes.
-                Some(slot) if self.len < MAX_FRAME_LEN - 1 => {
+                Some(slot) => {
                     *slot = byte;
                     self.len += 1;
                 }
-                _ => self.overflow = true,
+                None => self.overflow = true,
             }
             return None;
         }
         let len = core::mem::take(&mut self.len);
         if core::mem::take(&mut self.overflow) {
             return Some(Err(FrameError::TooLong {
-                max: MAX_FRAME_LEN - 1,
+                max: MAX_ENCODED_LEN,
             }));
         }
         if len == 0 {
@@ -206,36 +192,14 @@ impl FrameDecoder {
     }
 
     fn decode(&mut self, len: usize) -> Result<&[u8], FrameError> {
-        let encoded = self.encoded.get(..len).unwrap_or(&[]);
-        let mut out = 0usize;
-        let mut at = 0usize;
-        while let Some(&code) = encoded.get(at) {
-            // A zero code cannot occur (the delimiter ends the frame before); a code running
-            // past the end is a broken frame.
-            let end = at + usize::from(code);
-            let block = encoded
-                .get(at + 1..end)
-                .ok_or(FrameError::Cobs { offset: at })?;
-            for &b in block {
-                let slot = self
-                    .decoded
-                    .get_mut(out)
-                    .ok_or(FrameError::Cobs { offset: at })?;
-                *slot = b;
-                out += 1;
-            }
-            at = end;
-            // A zero follows each block but the last (codes are < 0xFF here: see encode_frame).
-            if at < len {
-                let slot = self
-                    .decoded
-                    .get_mut(out)
-                    .ok_or(FrameError::Cobs { offset: at })?;
-                *slot = 0;
-                out += 1;
-            }
-        }
-        Ok(self.decoded.get(..out).unwrap_or(&[]))
+        let encoded = self.encoded.get_mut(..len).unwrap_or(&mut []);
+        // `decode_in_place` never panics (corncobs tests this; its writes stay behind its reads
+        // within the slice, and a code that runs past the end is `Truncated`). The frame holds no
+        // zero (the delimiter ended it), so it is all one COBS message, and its decoded form, at
+        // most `MAX_ENCODED_LEN - 1` = `MAX_DATAGRAM_LEN` bytes, is at the start of `encoded`.
+        let n = corncobs::decode_in_place(encoded)?;
+        let decoded: &[u8] = encoded;
+        Ok(decoded.get(..n).unwrap_or(&[]))
     }
 }
 
@@ -292,6 +256,38 @@ mod tests {
                 assert_eq!(feed(&mut rx, &f[..n]), Some(Ok(data)));
             }
         }
+    }
+
+    #[test]
+    fn broken_codes_are_cobs_errors_and_the_next_frame_decodes() {
+        let mut rx = FrameDecoder::new();
+        // A code past the end, a 0xFF code (254 bytes said, 2 there), then a good frame.
+        assert_eq!(
+            feed(&mut rx, &[0x05, 0x01, 0x02, 0x00]),
+            Some(Err(FrameError::Cobs))
+        );
+        assert_eq!(
+            feed(&mut rx, &[0xFF, 0x01, 0x02, 0x00]),
+            Some(Err(FrameError::Cobs))
+        );
+        assert_eq!(
+            feed(&mut rx, &[0x02, 0x11, 0x01, 0x00]),
+            Some(Ok(vec![0x11, 0x00]))
+        );
+        assert_eq!(
+            FrameError::from(corncobs::CobsError::Corrupt),
+            FrameError::Cobs
+        );
+        // One byte more than the longest frame before the delimiter.
+        let mut long = vec![0x01; MAX_FRAME_LEN];
+        long.push(0);
+        assert_eq!(
+            feed(&mut rx, &long),
+            Some(Err(FrameError::TooLong {
+                max: MAX_FRAME_LEN - 1
+            }))
+        );
+        assert_eq!(rx.pending(), 0);
     }
 
     #[test]

@@ -4,7 +4,7 @@
 
 use endoctl::hal::{ActiveLevel, ChannelCalibration, MotorConfig, StringPotConfig};
 use endoctl::ptm::Geometry;
-use endoctl::{Controller, Duration};
+use endoctl::{ConfigError, Controller, Duration};
 
 /// The control period, µs (500 Hz: the controller configuration's period and the host's).
 pub const PERIOD_US: u32 = 2_000;
@@ -38,12 +38,19 @@ pub const IWDG_MS: u32 = 20;
 /// motor enable line on GPIOC and the PWM compare register on TIM3 channel 1.
 pub const MOTOR_ENABLE_PIN: u32 = 8;
 
-/// The controller, built from the rig preset's configuration (a unit's own calibration would be
-/// loaded here). The one place that constructs it: it returns by value today
-/// (`Controller::new`), and will build in place once the controller has a `const` constructor
-/// and an `init`.
-pub fn build_controller() -> Option<Controller<f32>> {
-    Controller::new(endoctl::preset::config()).ok()
+/// Configures the controller in place with the rig preset's configuration (a unit's own
+/// calibration would be applied in `adjust`): `init_from_parts` writes the defaults and the four
+/// parts into the controller's own configuration, so neither the controller (an RTIC `init`
+/// local, a `static` holding `Controller::uninit()`) nor its configuration passes through the
+/// stack. Until this succeeds the controller commands nothing (F14).
+pub fn init_controller(controller: &mut Controller<f32>) -> Result<(), ConfigError> {
+    controller.init_from_parts(
+        endoctl::preset::WORKING_LENGTH_MM as f32,
+        &endoctl::preset::frames(),
+        &Geometry::posterior(),
+        &endoctl::preset::gravity(),
+        |_| {},
+    )
 }
 
 /// The string potentiometers' calibration: each channel ±20 mm around the string's length at the

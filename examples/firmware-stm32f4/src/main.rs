@@ -135,7 +135,7 @@ mod app {
         iwdg: IndependentWatchdog,
         pots: Pots,
         estop: EStop<PB12<Input>>,
-        controller: &'static mut Option<Controller<f32>>,
+        controller: &'static mut Controller<f32>,
         link: BoardEnd,
         mode: RunMode,
         commands: Consumer<'static, Received>,
@@ -146,7 +146,7 @@ mod app {
     }
 
     #[init(local = [
-        controller_slot: Option<Controller<f32>> = None,
+        controller_slot: Controller<f32> = Controller::uninit(),
         queue: Queue<Received, { board::COMMAND_QUEUE }> = Queue::new(),
     ])]
     fn init(cx: init::Context) -> (Shared, Local) {
@@ -225,8 +225,7 @@ mod app {
         let tx = crate::fail_safe::qemu_link_ready(tx);
         let (queue_in, commands) = cx.local.queue.split();
 
-        *cx.local.controller_slot = board::build_controller();
-        if cx.local.controller_slot.is_none() {
+        if board::init_controller(cx.local.controller_slot).is_err() {
             defmt::error!("controller configuration refused: the motor stays off");
         }
 
@@ -344,7 +343,8 @@ mod app {
         };
 
         // Decide.
-        let tick = l.controller.as_mut().map(|c| c.step(now, &inputs));
+        // `None` when the configuration was refused (the controller then commands nothing).
+        let tick = l.controller.try_step(now, &inputs).ok();
         while let Some(item) = l.commands.dequeue() {
             match item {
                 Received::Command(bytes) => {

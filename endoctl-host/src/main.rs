@@ -316,8 +316,8 @@ fn warn_uncalibrated(c: &StationConfig) {
     if c.controller.ptm_calibration.is_none() {
         eprintln!(
             "warning: no [ptm] unit_calibration: the PTM is tracked on Table I's nominal geometry. \
-             In simulation an uncalibrated built unit halted 11 of 50 Table VI procedures falsely \
-             on patient speed (F8) and let the true file tip go up to 0.26 mm past the working \
+             In simulation an uncalibrated built unit halted 12 of 50 Table VI procedures falsely \
+             on patient speed (F8) and let the true file tip go up to 0.25 mm past the working \
              length in a 1,000-run campaign (docs/table-vi.md); calibrate the unit \
              (docs/ptm-calibration.md)."
         );

@@ -24,8 +24,8 @@ use endoctl::host::drivers::ethercat::EthercatFt;
 use endoctl::host::drivers::netft_udp::NetFtUdp;
 use endoctl::time::Duration;
 
-use crate::board::UdpBoard;
-use crate::config::{FtDevice, StationConfig};
+use crate::board::{Board, SerialBoard, UdpBoard};
+use crate::config::{BoardDevice, FtDevice, StationConfig};
 use crate::ft::{FtInput, FtSource};
 use crate::operator::{CommandChannel, CommandSender};
 use crate::record::RecordTo;
@@ -36,7 +36,7 @@ use crate::station::{Station, Status};
 use crate::telemetry::{Hub, RunSummary};
 
 /// The station of real devices.
-pub type DeviceStation = Station<RobotLink, FtInput, UdpBoard>;
+pub type DeviceStation = Station<RobotLink, FtInput, Board>;
 
 /// The SCHED_FIFO priority of the control thread.
 pub const CONTROL_PRIORITY: u8 = 80;
@@ -125,7 +125,12 @@ pub fn launch(
         }
     }
     .into_input();
-    let board = UdpBoard::connect(config.board.addr).map_err(at("PTM board"))?;
+    let board = match &config.board {
+        BoardDevice::Udp { addr } => Board::Udp(UdpBoard::connect(*addr).map_err(at("PTM board"))?),
+        BoardDevice::Serial { path, baud } => {
+            Board::Serial(SerialBoard::open(path, *baud).map_err(at("PTM board"))?)
+        }
+    };
     let controller = Controller::new(config.controller).map_err(at("controller"))?;
     let (channel, commands) = CommandChannel::new();
     let (mut station, statuses) = Station::new(

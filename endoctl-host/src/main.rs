@@ -296,7 +296,7 @@ fn main() -> ExitCode {
                     config.display(),
                     1_000_000 / c.station.period.as_micros().max(1),
                     c.robot.addr,
-                    c.board.addr,
+                    c.board,
                     c.files.len()
                 );
                 ExitCode::SUCCESS

@@ -118,7 +118,7 @@ fn the_twin_is_the_simulations_controller_configuration() {
 
     // Loopback devices, ports assigned by the twin; Net F/T.
     assert!(twin.robot.addr.ip().is_loopback() && twin.robot.addr.port() == 0);
-    assert!(twin.board.addr.ip().is_loopback());
+    assert!(twin.board.addr().unwrap().ip().is_loopback());
     // The driver's defaults, but the feed every 1 ms (max_age_joints is 4 ms).
     assert_eq!(
         twin.robot.driver,
@@ -548,6 +548,24 @@ const BROKEN: &[(&str, &str, &str, &str)] = &[
         "missing field `board`",
     ),
     (
+        "[devices.board]\naddr = \"127.0.0.1:0\"",
+        "[devices.board]\naddr = \"127.0.0.1:0\"\nserial = \"/dev/ttyACM0\"",
+        "[devices.board] addr:",
+        "either addr (UDP) or serial",
+    ),
+    (
+        "[devices.board]\naddr = \"127.0.0.1:0\"",
+        "[devices.board]\naddr = \"127.0.0.1:0\"\nbaud = 115200",
+        "[devices.board] baud:",
+        "baud only with serial",
+    ),
+    (
+        "[devices.board]\naddr = \"127.0.0.1:0\"",
+        "[devices.board]\nserial = \"/dev/ttyACM0\"\nbaud = 0",
+        "[devices.board] baud:",
+        "",
+    ),
+    (
         "[station]",
         "[extra]\nx = 1\n\n[station]",
         "extra (line",
@@ -640,4 +658,26 @@ fn load_reads_a_file_and_names_a_missing_one() {
         "{e}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `[devices.board]` on a serial port: the path and the rate (default 921,600 baud, the
+/// STM32F405 firmware's), shown by `check`'s Display.
+#[test]
+fn a_board_on_a_serial_port() {
+    use endoctl_host::config::BoardDevice;
+    let text = edit(
+        TWIN,
+        "[devices.board]\naddr = \"127.0.0.1:0\"",
+        "[devices.board]\nserial = \"/dev/ttyACM0\"",
+    );
+    let c = StationConfig::from_toml_str(&text).unwrap();
+    assert_eq!(
+        c.board,
+        BoardDevice::Serial {
+            path: "/dev/ttyACM0".into(),
+            baud: 921_600
+        }
+    );
+    assert_eq!(c.board.to_string(), "/dev/ttyACM0 at 921600 baud");
+    assert_eq!(c.board.addr(), None);
 }

@@ -130,6 +130,19 @@ impl BoardLink {
         }
     }
 
+    /// Counts a frame of a byte stream (the serial link) whose framing is broken: received, and
+    /// a datagram that does not decode (a format error).
+    ///
+    /// ```
+    /// let mut link = endoctl_host::board::BoardLink::new();
+    /// link.frame_failed();
+    /// assert_eq!((link.stats().received, link.stats().format_errors), (1, 1));
+    /// ```
+    pub fn frame_failed(&mut self) {
+        self.stats.received += 1;
+        self.stats.format_errors += 1;
+    }
+
     /// The next command datagram for `handpiece` at `now` (numbered, then the number advances).
     /// See [`BoardCommand::from_handpiece`]: a speed that is not a valid command turns the motor
     /// off.

@@ -1,9 +1,10 @@
 //! The station's end of the PTM acquisition board (docs/io-board.md): the six string lengths come
-//! in over UDP, the handpiece command goes out.
+//! in over UDP or a serial port, the handpiece command goes out.
 //!
-//! [`PtmSource`] is what the control loop sees; [`UdpBoard`] implements it over a socket around
-//! the I/O-free [`BoardLink`], which judges every datagram with the `endoctl::board` codec, and
-//! is also the station's [`BoardPort`](crate::station::BoardPort) (strings, emergency stop,
+//! [`PtmSource`] is what the control loop sees; [`UdpBoard`] implements it over a socket and
+//! [`SerialBoard`] over a serial port (the datagrams COBS-framed), both around the I/O-free
+//! [`BoardLink`], which judges every datagram with the `endoctl::board` codec; [`Board`], either
+//! of them, is the station's [`BoardPort`](crate::station::BoardPort) (strings, emergency stop,
 //! handpiece).
 //!
 //! # Time stamps
@@ -16,11 +17,14 @@
 mod error;
 mod link;
 mod port;
+mod serial;
 mod stats;
 mod udp;
 
 pub use error::BoardLinkError;
 pub use link::{BoardLink, Received};
+pub use port::Board;
+pub use serial::{DEFAULT_BAUD, MAX_READ_BYTES, SerialBoard};
 pub use stats::BoardStats;
 pub use udp::{MAX_DRAIN, UdpBoard};
 

@@ -26,9 +26,44 @@ pub const STATION_MONITORING_INTERVAL_S: f64 = 0.001;
 
 /// `[devices.board]`.
 pub(crate) fn board(raw: &RawBoard) -> Result<BoardDevice, ConfigError> {
-    Ok(BoardDevice {
-        addr: At("devices.board").addr("addr", &raw.addr)?,
-    })
+    let at = At("devices.board");
+    match (&raw.addr, &raw.serial) {
+        (Some(addr), None) => {
+            if raw.baud.is_some() {
+                return Err(at.err(
+                    "baud",
+                    Problem::Choice {
+                        expected: "baud only with serial",
+                    },
+                ));
+            }
+            Ok(BoardDevice::Udp {
+                addr: at.addr("addr", addr)?,
+            })
+        }
+        (None, Some(path)) if !path.trim().is_empty() => {
+            let baud = raw.baud.unwrap_or(crate::board::DEFAULT_BAUD);
+            if baud == 0 {
+                return Err(at.err("baud", Problem::Zero));
+            }
+            Ok(BoardDevice::Serial {
+                path: path.trim().to_owned(),
+                baud,
+            })
+        }
+        (None, Some(_)) => Err(at.err(
+            "serial",
+            Problem::Choice {
+                expected: "the serial port's path, e.g. /dev/ttyACM0",
+            },
+        )),
+        (Some(_), Some(_)) | (None, None) => Err(at.err(
+            "addr",
+            Problem::Choice {
+                expected: "either addr (UDP) or serial (a serial port), not both",
+            },
+        )),
+    }
 }
 
 fn std_micros(us: u64) -> StdDuration {

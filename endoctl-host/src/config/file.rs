@@ -324,5 +324,7 @@ pub(crate) enum RawFtDevice {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawBoard {
-    pub addr: String,
+    pub addr: Option<String>,
+    pub serial: Option<String>,
+    pub baud: Option<u32>,
 }

@@ -8,7 +8,7 @@ use std::path::Path;
 use super::build::build;
 use super::error::ConfigError;
 use super::parse::parse;
-use super::station::{FtDevice, StationConfig};
+use super::station::{BoardDevice, FtDevice, StationConfig};
 
 /// The digital twin's station file (`endoctl-host/twin.toml`), built into the crate.
 pub const TWIN_TOML: &str = include_str!("../../twin.toml");
@@ -35,7 +35,7 @@ impl StationConfig {
     /// let ft = "127.0.0.1:40002".parse().unwrap();
     /// let board = "127.0.0.1:40003".parse().unwrap();
     /// let twin = StationConfig::twin()?.with_device_addrs(robot, ft, board);
-    /// assert_eq!((twin.robot.addr, twin.board.addr), (robot, board));
+    /// assert_eq!((twin.robot.addr, twin.board.addr()), (robot, Some(board)));
     /// assert!(matches!(twin.ft, FtDevice::NetFt { addr, .. } if addr == ft));
     /// # Ok::<(), endoctl_host::config::ConfigError>(())
     /// ```
@@ -49,7 +49,7 @@ impl StationConfig {
         if let FtDevice::NetFt { addr, .. } = &mut self.ft {
             *addr = ft;
         }
-        self.board.addr = board;
+        self.board = BoardDevice::Udp { addr: board };
         self
     }
 

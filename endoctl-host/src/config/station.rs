@@ -139,9 +139,46 @@ pub enum FtDevice {
     },
 }
 
-/// `[devices.board]`: the PTM acquisition board (UDP).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct BoardDevice {
-    /// The board's address, `ip:port` (port 0: assigned by the twin).
-    pub addr: SocketAddr,
+/// `[devices.board]`: the PTM acquisition board, over UDP (`addr`) or a serial port (`serial`,
+/// `baud`; docs/io-board.md, "Over a UART").
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum BoardDevice {
+    /// Over UDP.
+    Udp {
+        /// The board's address, `ip:port` (port 0: assigned by the twin).
+        addr: SocketAddr,
+    },
+    /// Over a serial port: each datagram COBS-framed.
+    Serial {
+        /// The port's path (e.g. `/dev/ttyACM0`).
+        path: String,
+        /// Its rate, baud (8N1). Default [`DEFAULT_BAUD`](crate::board::DEFAULT_BAUD).
+        baud: u32,
+    },
+}
+
+impl BoardDevice {
+    /// The board's UDP address, `None` on a serial port.
+    ///
+    /// ```
+    /// use endoctl_host::config::BoardDevice;
+    /// let udp = BoardDevice::Udp { addr: "127.0.0.1:49153".parse().unwrap() };
+    /// assert_eq!(udp.addr().map(|a| a.port()), Some(49153));
+    /// assert_eq!(BoardDevice::Serial { path: "/dev/ttyACM0".into(), baud: 921_600 }.addr(), None);
+    /// ```
+    pub fn addr(&self) -> Option<SocketAddr> {
+        match self {
+            Self::Udp { addr } => Some(*addr),
+            Self::Serial { .. } => None,
+        }
+    }
+}
+
+impl core::fmt::Display for BoardDevice {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Udp { addr } => write!(f, "{addr}"),
+            Self::Serial { path, baud } => write!(f, "{path} at {baud} baud"),
+        }
+    }
 }

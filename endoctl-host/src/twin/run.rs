@@ -152,7 +152,7 @@ pub fn run(options: &TwinOptions) -> Result<TwinSummary, TwinError> {
             protocol: "ATI Net F/T RDT, UDP",
         },
         board: TwinLink {
-            address: config.board.addr.to_string(),
+            address: config.board.to_string(),
             protocol: "endoctl PTM board datagrams, UDP (docs/io-board.md)",
         },
     };

@@ -10,7 +10,7 @@
 //! 6e-4, 2e-7, then rounding): 16 instructions, within one unit in the last place of the
 //! correctly rounded result (tested) for every positive normal input; zero, subnormals,
 //! infinities, negatives and NaN go to `libm`. Used on the tick's paths through
-//! [`sqrt`] and [`norm`] (f64 keeps the platform's correctly rounded `sqrt`).
+//! the crate-internal `sqrt` and `norm` helpers (f64 keeps the platform's correctly rounded `sqrt`).
 //!
 //! Hand-written because no well-kept `no_std` crate offers it: `libm::sinf`/`cosf` evaluate in
 //! `f64` internally, which a Cortex-M4F has no hardware for (about 1,200 instructions per call

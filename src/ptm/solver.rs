@@ -113,7 +113,7 @@ pub struct Solution<T: Real> {
     /// ‖IK(pose) − l‖₂ at the returned pose, mm.
     pub residual: T,
     /// 1-norm condition number of the scaled Jacobian near the solution
-    /// ([`kinematics::condition_number_1`]).
+    /// ([`kinematics::condition_number_1`](crate::ptm::kinematics::condition_number_1)).
     pub condition: T,
 }
 

@@ -212,7 +212,9 @@ fn a_recorded_tick_allocates_nothing_on_the_control_thread() {
     let mut station = station.with_recorder(tx);
     station.tick(Instant::from_micros(2_000), 0);
     // The instrument sees an allocation.
-    assert!(allocation_counter::measure(|| drop(vec![1_u8; 16])).count_total > 0);
+    assert!(
+        allocation_counter::measure(|| drop(std::hint::black_box(vec![1_u8; 16]))).count_total > 0
+    );
     let mut i = 1_u64;
     let info = allocation_counter::measure(|| {
         // Queued and, past 64, dropped: both paths.

@@ -27,7 +27,7 @@
 
 use nalgebra::ComplexField;
 
-use crate::num::Real;
+use crate::num::{Real, lit};
 
 // π/2 in three parts: PIO2_1 has 8 significant bits, so k · PIO2_1 is exact for |k| < 2^16, and
 // the reduction x − k·(PIO2_1 + PIO2_2 + PIO2_3) keeps about 24 + 11 + … bits.
@@ -74,7 +74,8 @@ pub fn sin_cos_f32(x: f32) -> (f32, f32) {
 #[inline]
 pub fn sqrt_f32(x: f32) -> f32 {
     if !(f32::MIN_POSITIVE..=f32::MAX).contains(&x) {
-        return ComplexField::sqrt(x);
+        // √±0 = ±0 exactly (IEEE 754), without libm's call: a zero lateral force is common.
+        return if x == 0.0 { x } else { ComplexField::sqrt(x) };
     }
     // Halving the biased exponent: √x within 3.5 %.
     let mut y = f32::from_bits((x.to_bits() >> 1) + 0x1fbd_1df5);
@@ -92,6 +93,23 @@ pub(crate) fn sqrt<T: Real>(x: T) -> T {
     } else {
         x.sqrt()
     }
+}
+
+/// The rotation vector θ·axis of `q` (rad), as nalgebra's `UnitQuaternion::scaled_axis` computes
+/// it, operation for operation (the same result to the bit in `f64`), with the crate's [`sqrt`]
+/// for the one norm it needs: nalgebra's takes the norm of the vector part twice, two software
+/// square roots on `no_std` f32 (about 110 instructions a tick on the Cortex-M4F).
+#[inline]
+pub(crate) fn scaled_axis<T: Real>(q: &nalgebra::UnitQuaternion<T>) -> nalgebra::Vector3<T> {
+    let c = &q.quaternion().coords;
+    let (w, v) = (c.w, nalgebra::Vector3::new(c.x, c.y, c.z));
+    let v = if w >= T::zero() { v } else { -v };
+    let squared = v.norm_squared();
+    if !(squared > T::zero()) {
+        return nalgebra::Vector3::zeros();
+    }
+    let n = sqrt(squared);
+    v.unscale(n) * (n.atan2(w.abs()) * lit(2.0))
 }
 
 /// The Euclidean norm of a vector with [`sqrt`].

@@ -10,7 +10,6 @@
 
 use std::path::PathBuf;
 use std::sync::OnceLock;
-use std::time::Instant as StdInstant;
 
 use endoctl::ft::Wrench;
 use endoctl::host::record::{Recording, read};
@@ -183,11 +182,10 @@ fn a_full_record_queue_drops_and_counts_without_blocking() {
     let (tx, mut rx) = bounded(8).unwrap();
     let mut station = station.with_recorder(tx);
     let n = 20_000_u64;
-    let mut slowest = std::time::Duration::ZERO;
+    // Nobody drains `rx`: a push that waited for room would never return, so finishing the
+    // loop is the proof that a full queue does not block (no timing is asserted).
     for i in 0..n {
-        let t0 = StdInstant::now();
         station.tick(Instant::from_micros(2_000 * (i + 1)), 0);
-        slowest = slowest.max(t0.elapsed());
     }
     // Nobody drained: the first 8 are queued, the rest were dropped and counted.
     assert_eq!(station.stats().ticks, n);
@@ -197,10 +195,6 @@ fn a_full_record_queue_drops_and_counts_without_blocking() {
     assert_eq!(rx.pop().unwrap().t_us, 2_000);
     // NaN string lengths were recorded as given.
     assert!(rx.pop().unwrap().inputs.strings.unwrap().value[0].is_nan());
-    assert!(
-        slowest < std::time::Duration::from_millis(50),
-        "{slowest:?}"
-    );
 }
 
 #[test]

@@ -410,10 +410,12 @@ impl<T: Real> Hybrid<T> {
     /// assert!((e[0] - 0.5).abs() < 1e-12); // {F} = {B} here: the file follows along +x
     /// ```
     pub fn pose_error(&self, p_s: &Isometry3<T>, p_d: &Isometry3<T>) -> Vector6<T> {
-        let m = self.base_in_file * p_s * p_d.inverse() * self.params.file_in_base;
-        let t = m.translation.vector;
-        let w = m.rotation.scaled_axis();
-        Vector6::new(t.x, t.y, t.z, w.x, w.y, w.z)
+        error_of(&relative_pose(
+            &self.base_in_file,
+            p_s,
+            p_d,
+            &self.params.file_in_base,
+        ))
     }
 
     /// The S2 check of a wrench on the file (N, N·mm) against the configured limits.
@@ -477,6 +479,20 @@ impl<T: Real> Hybrid<T> {
     pub fn step_limited(
         &mut self,
         input: &HybridInput<'_, T>,
+        limit: impl FnOnce(&Vector6<T>) -> Option<Vector6<T>>,
+    ) -> Result<HybridOutput<T>, ControlError> {
+        self.step_relative(input, None, limit)
+    }
+
+    /// [`step_limited`](Self::step_limited) given M = ᶠT_B p_s p_d⁻¹ ᴮT_F of this tick's poses
+    /// (`relative`, computed by the caller with [`relative_pose`] and this block's ᴮT_F), which
+    /// it then does not compute again; `None` computes it. The controller forms M for the depth
+    /// and alignment anyway: computing it once saves about 200 instructions a tick on the
+    /// Cortex-M4F (`docs/firmware.md`).
+    pub(crate) fn step_relative(
+        &mut self,
+        input: &HybridInput<'_, T>,
+        relative: Option<&Isometry3<T>>,
         limit: impl FnOnce(&Vector6<T>) -> Option<Vector6<T>>,
     ) -> Result<HybridOutput<T>, ControlError> {
         // 1. Validate everything before touching any state.
@@ -568,7 +584,10 @@ impl<T: Real> Hybrid<T> {
                     };
                 }
                 self.offset = offset;
-                let e = self.pose_error(p_s, p_d);
+                let e = match relative {
+                    Some(m) => error_of(m),
+                    None => self.pose_error(p_s, p_d),
+                };
                 let pd = self.pd.step(&(e + offset))?;
                 match feedforward {
                     // (d): the PD's correction plus the patient's velocity, within the PD's
@@ -646,4 +665,24 @@ impl<T: Real> Hybrid<T> {
             deflection: None,
         }
     }
+}
+/// M = ᶠT_B p_s p_d⁻¹ ᴮT_F (mm): the measured PTM pose against the registered one, seen from the
+/// file ({F}); its translation is the hybrid's position error and the controller's depth and
+/// alignment. One function, so that both compute it the same way (to the last bit).
+#[inline]
+pub(crate) fn relative_pose<T: Real>(
+    base_in_file: &Isometry3<T>,
+    p_s: &Isometry3<T>,
+    p_d: &Isometry3<T>,
+    file_in_base: &Isometry3<T>,
+) -> Isometry3<T> {
+    base_in_file * p_s * p_d.inverse() * file_in_base
+}
+
+/// The pose error e = (t, θ·axis) of M (mm, rad).
+#[inline]
+fn error_of<T: Real>(m: &Isometry3<T>) -> Vector6<T> {
+    let t = m.translation.vector;
+    let w = crate::fastmath::scaled_axis(&m.rotation);
+    Vector6::new(t.x, t.y, t.z, w.x, w.y, w.z)
 }

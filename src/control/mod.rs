@@ -19,5 +19,6 @@ mod pd;
 pub use admittance::{Admittance, AdmittanceConfig};
 pub use error::ControlError;
 pub use feedforward::{FEEDFORWARD_WINDOW_CAPACITY, FeedForward, FeedForwardConfig};
+pub(crate) use hybrid::relative_pose;
 pub use hybrid::{Hybrid, HybridConfig, HybridInput, HybridOutput, LimitCheck, Variant};
 pub use pd::{Pd, PdConfig};

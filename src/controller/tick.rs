@@ -16,7 +16,7 @@ use super::following::FollowingMonitor;
 use super::hold::{HoldCause, HoldTimer};
 use super::io::{Inputs, Telemetry, Tick, WrenchSample};
 use super::speed::SpeedEstimator;
-use crate::control::{FeedForward, Hybrid, HybridInput, Variant};
+use crate::control::{FeedForward, Hybrid, HybridInput, Variant, relative_pose};
 use crate::deflection::Deflection;
 use crate::ft::{GravityModel, Wrench};
 use crate::meca500::{Chain, DOF, KinematicsError, TwistMapper};
@@ -65,6 +65,9 @@ pub struct Controller<T: Real> {
     hrc: Hybrid<T>,
     workflow: Workflow<T>,
     mapper: TwistMapper<T>,
+    /// The arm's chain at this tick's measured joints, written in place by the robot sensing
+    /// (valid when this tick's `Robot::chain` says so).
+    chain: Chain<T>,
     /// ᶠT_S.
     file_in_sensor: Isometry3<T>,
     /// ᴮT_F and its inverse (depth, alignment, tilt).
@@ -91,6 +94,9 @@ pub struct Controller<T: Real> {
     speed: SpeedEstimator<T>,
     /// Variant (d): the patient-velocity feed-forward from the same anchor pose in {G}.
     feedforward: FeedForward<T>,
+    /// This tick's M = ᶠT_B p_s p_d⁻¹ ᴮT_F (depth and alignment; the hybrid's pose error), `None`
+    /// without a pose and a registration this tick.
+    relative: Option<Isometry3<T>>,
     /// This tick's feed-forward twist in {F} ((d) only; `None`: no feed-forward this tick).
     feedforward_twist: Option<Vector6<T>>,
     /// F11: the integral of the commands against the measured joints.
@@ -135,8 +141,9 @@ impl Findings {
 
 /// The robot's side of the tick (sense phase).
 struct Robot<T: Real> {
-    /// The arm's chain at the measured joints (flange pose and Jacobian factors).
-    chain: Option<Chain<T>>,
+    /// The controller's `chain` holds the arm's chain at this tick's measured joints (flange
+    /// pose and Jacobian factors).
+    chain: bool,
     /// ᴳT_R at the measured joints.
     flange: Option<Isometry3<T>>,
 }
@@ -225,6 +232,7 @@ impl<T: Real> Controller<T> {
             hrc: Hybrid::blank(),
             workflow: Workflow::blank(),
             mapper: TwistMapper::blank(),
+            chain: Chain::blank(),
             file_in_sensor: crate::num::identity_isometry(),
             file_in_base: crate::num::identity_isometry(),
             base_in_file: crate::num::identity_isometry(),
@@ -239,6 +247,7 @@ impl<T: Real> Controller<T> {
             tilt: T::ZERO,
             speed: SpeedEstimator::blank(),
             feedforward: FeedForward::blank(),
+            relative: None,
             feedforward_twist: None,
             following: FollowingMonitor::blank(),
             last_command: None,
@@ -420,8 +429,17 @@ impl<T: Real> Controller<T> {
     /// Depth (mm), alignment error (mm) and tilt of the file axis (rad) of `p_s` against `p_d`
     /// (module docs; the tilt as [`Envelope::tilt_rad`]).
     pub fn depth_alignment_tilt(&self, p_s: &Isometry3<T>, p_d: &Isometry3<T>) -> (T, T, T) {
-        // M = ᶠT_B p_s p_d⁻¹ ᴮT_F (the translation equals the hybrid's pose error's).
-        let m = self.base_in_file * p_s * p_d.inverse() * self.file_in_base;
+        self.depth_alignment_tilt_of(&relative_pose(
+            &self.base_in_file,
+            p_s,
+            p_d,
+            &self.file_in_base,
+        ))
+    }
+
+    /// Depth, alignment and tilt of M = ᶠT_B p_s p_d⁻¹ ᴮT_F (its translation is the hybrid's
+    /// position error).
+    fn depth_alignment_tilt_of(&self, m: &Isometry3<T>) -> (T, T, T) {
         let t = m.translation.vector;
         (
             -t.z,
@@ -649,9 +667,19 @@ impl<T: Real> Controller<T> {
         if inputs.robot_fault {
             found.raise(Fault::F10, Event::RobotFault);
         }
-        let chain = joints.as_ref().map(|q| self.mapper.chain(q));
-        let flange = chain.as_ref().map(Chain::flange_pose);
-        Robot { chain, flange }
+        match joints.as_ref() {
+            Some(q) => {
+                self.mapper.chain_into(q, &mut self.chain);
+                Robot {
+                    chain: true,
+                    flange: Some(self.chain.flange_pose()),
+                }
+            }
+            None => Robot {
+                chain: false,
+                flange: None,
+            },
+        }
     }
 
     /// Sense, F/T: the status and the plausibility bound (F6 → [`Event::SensorFault`]), age
@@ -799,6 +827,7 @@ impl<T: Real> Controller<T> {
         let mut obs = self.last_obs;
         // (d): no feed-forward unless this tick has a pose, a registration and the flange.
         self.feedforward_twist = None;
+        self.relative = None;
         if let Some(w) = wrench {
             obs.force_z_n = w.force.z;
             obs.torque_z_nmm = w.torque.z;
@@ -808,7 +837,9 @@ impl<T: Real> Controller<T> {
         }
         match (pose, self.tracker.registered_pose().copied()) {
             (Some(p_s), Some(p_d)) => {
-                let (depth, align, tilt) = self.depth_alignment_tilt(p_s, &p_d);
+                let m = relative_pose(&self.base_in_file, p_s, &p_d, &self.file_in_base);
+                self.relative = Some(m);
+                let (depth, align, tilt) = self.depth_alignment_tilt_of(&m);
                 obs.depth_mm = depth;
                 obs.tracking_error_mm = align;
                 self.tilt = tilt;
@@ -819,12 +850,16 @@ impl<T: Real> Controller<T> {
                 // The anchor (patient) position in the robot base {G}: ᴳT_R ᴿT_B p_s.
                 match robot.flange.as_ref() {
                     Some(g_r) => {
-                        let g_a = g_r * self.config.frames.base_in_flange * p_s;
-                        let p_g: Vector3<T> = g_a.translation.vector;
+                        // The translation of (ᴳT_R ᴿT_B) p_s as the isometry product forms it,
+                        // without the rotation product that only (d) needs.
+                        let g_b = g_r * self.config.frames.base_in_flange;
+                        let p_g: Vector3<T> = g_b.translation.vector
+                            + g_b.rotation.transform_vector(&p_s.translation.vector);
                         self.speed.update(now, &p_g);
                         if self.config.hybrid.variant == Variant::FeedForward {
                             // ᴳT_F from the measured flange; a refused input is no
                             // feed-forward (the safe state), never a NaN command.
+                            let g_a = g_b * p_s;
                             let g_f = g_r * self.config.frames.file_in_flange;
                             self.feedforward_twist =
                                 self.feedforward.step(now, Some(&g_a), &g_f).ok();
@@ -916,7 +951,8 @@ impl<T: Real> Controller<T> {
         let mut failed = false;
         if out.allow_motion
             && !hold
-            && let (Some(chain), Some(w)) = (robot.chain.as_ref(), wrench)
+            && robot.chain
+            && let Some(w) = wrench
         {
             // F12: the approach limiter in the automated states where the file advances.
             let advancing = out.mode == Mode::Hybrid
@@ -941,9 +977,11 @@ impl<T: Real> Controller<T> {
                 feedforward: self.feedforward_twist.as_ref(),
             };
             let approach = &self.approach;
+            // The hybrid's ᴮT_F is the controller's (`build_hybrids`): this tick's M is its.
+            let relative = self.relative.as_ref();
             let result = match remaining {
-                Some(d) => block.step_limited(&input, |v| approach.step(d, v)),
-                None => block.step(&input),
+                Some(d) => block.step_relative(&input, relative, |v| approach.step(d, v)),
+                None => block.step_relative(&input, relative, |v| Some(*v)),
             };
             match result {
                 Ok(h) => {
@@ -952,7 +990,7 @@ impl<T: Real> Controller<T> {
                         // A zero twist is zero joint velocity at any configuration (no
                         // singularity hold for a robot that is not asked to move).
                         c if c.iter().all(|x| *x == T::zero()) => {}
-                        c => match self.mapper.joint_velocities_on(chain, &c) {
+                        c => match self.mapper.joint_velocities_on(&self.chain, &c) {
                             Ok(j) => qd = j.qd_rad_s,
                             Err(KinematicsError::NearSingular { .. }) => {
                                 found.note(Fault::F12);

@@ -388,6 +388,30 @@ pub struct Chain<T: Real> {
 }
 
 impl<T: Real> Chain<T> {
+    /// All zeros (a placeholder until [`TwistMapper::chain_into`](super::TwistMapper::chain_into)
+    /// writes a chain into it).
+    pub(crate) const fn blank() -> Self {
+        let zero = Vector3::new(T::ZERO, T::ZERO, T::ZERO);
+        Self {
+            frames: Frames {
+                z: [zero; DOF],
+                p: [zero; DOF],
+                r_flange: Matrix3::new(
+                    T::ZERO,
+                    T::ZERO,
+                    T::ZERO,
+                    T::ZERO,
+                    T::ZERO,
+                    T::ZERO,
+                    T::ZERO,
+                    T::ZERO,
+                    T::ZERO,
+                ),
+            },
+            non_finite: None,
+        }
+    }
+
     /// The flange pose in the base frame (translation mm), as [`flange_pose`].
     pub fn flange_pose(&self) -> Isometry3<T> {
         isometry(&self.frames.r_flange, &self.frames.p_flange())
@@ -412,15 +436,22 @@ pub(crate) fn frames<T: Real>(q: &[T; DOF]) -> Frames<T> {
 /// [`frames`] with a converted table.
 #[inline]
 pub(crate) fn frames_with<T: Real>(table: &LinkTable<T>, q: &[T; DOF]) -> Frames<T> {
-    let (mut x, mut y, mut z) = (Vector3::<T>::x(), Vector3::<T>::y(), Vector3::<T>::z());
-    let mut p = Vector3::<T>::zeros();
-    // Written in place (the caller's slot), not assembled from local arrays: the copies and the
-    // zeroing of two 72-byte arrays cost about 150 instructions a tick on the Cortex-M4F.
     let mut f = Frames {
         z: [Vector3::<T>::zeros(); DOF],
         p: [Vector3::<T>::zeros(); DOF],
         r_flange: Matrix3::identity(),
     };
+    frames_into(table, q, &mut f);
+    f
+}
+
+/// [`frames_with`] written into `f`, every field overwritten: the controller keeps its chain in
+/// place, and building a 180-byte `Frames` to copy it there cost a clear and two copies (about
+/// 400 instructions a tick on the Cortex-M4F, `docs/firmware.md`).
+#[inline]
+pub(crate) fn frames_into<T: Real>(table: &LinkTable<T>, q: &[T; DOF], f: &mut Frames<T>) {
+    let (mut x, mut y, mut z) = (Vector3::<T>::x(), Vector3::<T>::y(), Vector3::<T>::z());
+    let mut p = Vector3::<T>::zeros();
     let links = table.links.iter();
     for (((link, qi), zi), pi) in links.zip(q).zip(f.z.iter_mut()).zip(f.p.iter_mut()) {
         let [ca, sa, a_mm, d_mm, co, so] = *link;
@@ -443,7 +474,6 @@ pub(crate) fn frames_with<T: Real>(table: &LinkTable<T>, q: &[T; DOF]) -> Frames
         *pi = p;
     }
     f.r_flange = Matrix3::from_columns(&[x, y, z]);
-    f
 }
 
 /// Fills the geometric Jacobian of the flange origin from the chain's axes and origins.

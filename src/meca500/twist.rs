@@ -69,7 +69,8 @@ use nalgebra::{Isometry3, Matrix3, Vector3, Vector6};
 
 use super::joint_speed::{ClampedSpeeds, JointSpeedLimits};
 use super::kinematics::{
-    Chain, DOF, Frames, KinematicsError, LinkTable, check_finite_joints, frames, frames_with,
+    Chain, DOF, Frames, KinematicsError, LinkTable, check_finite_joints, frames, frames_into,
+    frames_with,
 };
 use crate::num::Real;
 use crate::num::{lit, to_f32};
@@ -224,6 +225,13 @@ impl<T: Real> TwistMapper<T> {
             frames: frames_with(&self.table, q),
             non_finite: q.iter().position(|x| !x.is_finite()).map(|i| i as u8),
         }
+    }
+
+    /// [`chain`](Self::chain) written into `chain` (the controller's own, kept between ticks:
+    /// no 180-byte temporary to copy).
+    pub(crate) fn chain_into(&self, q: &[T; DOF], chain: &mut Chain<T>) {
+        frames_into(&self.table, q, &mut chain.frames);
+        chain.non_finite = q.iter().position(|x| !x.is_finite()).map(|i| i as u8);
     }
 
     /// [`check_joints`](super::check_joints) with this mapper's converted limits (same result).

@@ -216,6 +216,21 @@ impl<T: Real> Solver<T> {
         self.lins.get(self.active).filter(|l| l.valid)
     }
 
+    /// The active slot (valid or not) and the refresh's LU workspace, borrowed together for an
+    /// immediate re-linearization.
+    fn active_mut_and_workspace(
+        &mut self,
+    ) -> Result<(&mut Linearization<T>, &mut Lu6<T>), PtmError> {
+        let Self {
+            lins,
+            active,
+            refresh,
+            ..
+        } = self;
+        let lin = lins.get_mut(*active).ok_or(SINGULAR)?;
+        Ok((lin, &mut refresh.lu))
+    }
+
     /// Solves for the pose whose string lengths are `lengths` (mm), starting at `guess`, until the
     /// residual norm is at most `tolerance` (mm) or `max_iterations` iterations were spent. Each
     /// iteration is one evaluation of the six lengths, one 6 × 6 matrix–vector product and at most
@@ -254,14 +269,8 @@ impl<T: Real> Solver<T> {
             Some(l) if within(&l.pose, &pose, geometry.lever(), reuse) => l.condition,
             _ => {
                 self.restart_refresh();
-                let Self {
-                    lins,
-                    active,
-                    refresh,
-                    ..
-                } = self;
-                let lin = lins.get_mut(*active).ok_or(SINGULAR)?;
-                linearize(geometry, &pose, lin, &mut refresh.lu)?;
+                let (lin, workspace) = self.active_mut_and_workspace()?;
+                linearize(geometry, &pose, lin, workspace)?;
                 lin.condition
             }
         };
@@ -381,14 +390,7 @@ impl<T: Real> Solver<T> {
         // `fresh`: whether the linearization was computed at the iterate the last step started
         // from (then a slow step was a full Newton step, and refreshing cannot help).
         let mut fresh = false;
-        let Self {
-            lins,
-            active,
-            refresh,
-            ..
-        } = self;
-        let lin = lins.get_mut(*active).ok_or(SINGULAR)?;
-        let workspace = &mut refresh.lu;
+        let (lin, workspace) = self.active_mut_and_workspace()?;
         if !(lin.valid && within(&lin.pose, &pose, lever, reuse)) {
             fresh = true;
             *relinearized = true;

@@ -49,4 +49,8 @@ pub trait PtmSource {
 
     /// The counters so far.
     fn stats(&self) -> BoardStats;
+
+    /// The status word of the last fresh sample, if any (its emergency-stop bit is the
+    /// station's e-stop input).
+    fn last_status(&self) -> Option<endoctl::board::BoardStatus>;
 }

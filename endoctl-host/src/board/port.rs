@@ -12,13 +12,14 @@ use super::stats::BoardStats;
 use super::udp::UdpBoard;
 use crate::station::BoardPort;
 
-impl BoardPort for UdpBoard {
+/// Every board transport is the station's board: the strings of [`PtmSource::poll`], the
+/// emergency-stop bit of the last fresh sample (latched while no fresh sample comes: the silence
+/// itself is the tracker's F1 to judge), and the handpiece command sent without waiting.
+impl<B: PtmSource> BoardPort for B {
     fn strings(&mut self, now: Instant) -> Option<Sample<[f64; STRINGS]>> {
         self.poll(now)
     }
 
-    /// The emergency-stop bit of the last fresh sample: latched while no fresh sample comes
-    /// (the silence itself is the tracker's F1 to judge).
     fn estop(&self) -> bool {
         self.last_status().is_some_and(|s| s.estop())
     }
@@ -37,16 +38,6 @@ pub enum Board {
     Udp(UdpBoard),
     /// Over a serial port.
     Serial(SerialBoard),
-}
-
-impl Board {
-    /// The status word of the last fresh sample, if any.
-    pub fn last_status(&self) -> Option<endoctl::board::BoardStatus> {
-        match self {
-            Self::Udp(b) => b.last_status(),
-            Self::Serial(b) => b.last_status(),
-        }
-    }
 }
 
 impl PtmSource for Board {
@@ -70,20 +61,11 @@ impl PtmSource for Board {
             Self::Serial(b) => b.stats(),
         }
     }
-}
 
-impl BoardPort for Board {
-    fn strings(&mut self, now: Instant) -> Option<Sample<[f64; STRINGS]>> {
-        self.poll(now)
-    }
-
-    /// As [`UdpBoard`]'s: the emergency-stop bit of the last fresh sample.
-    fn estop(&self) -> bool {
-        self.last_status().is_some_and(|s| s.estop())
-    }
-
-    fn handpiece(&mut self, now: Instant, command: &Handpiece<f64>) {
-        // A failed send is counted in the stats; the board's watchdog covers the lost command.
-        let _ = self.send(now, command);
+    fn last_status(&self) -> Option<endoctl::board::BoardStatus> {
+        match self {
+            Self::Udp(b) => b.last_status(),
+            Self::Serial(b) => b.last_status(),
+        }
     }
 }

@@ -166,4 +166,8 @@ impl PtmSource for SerialBoard {
     fn stats(&self) -> BoardStats {
         self.link.stats()
     }
+
+    fn last_status(&self) -> Option<BoardStatus> {
+        SerialBoard::last_status(self)
+    }
 }

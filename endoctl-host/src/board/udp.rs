@@ -128,4 +128,8 @@ impl PtmSource for UdpBoard {
     fn stats(&self) -> BoardStats {
         self.link.stats()
     }
+
+    fn last_status(&self) -> Option<BoardStatus> {
+        UdpBoard::last_status(self)
+    }
 }

@@ -112,6 +112,56 @@ pub(crate) fn scaled_axis<T: Real>(q: &nalgebra::UnitQuaternion<T>) -> nalgebra:
     v.unscale(n) * (n.atan2(w.abs()) * lit(2.0))
 }
 
+/// The unit quaternion of a rotation matrix, as nalgebra's `UnitQuaternion::from_rotation_matrix`
+/// computes it (the same four branches on the trace and the diagonal, operation for operation:
+/// the same result to the bit in `f64`), with the crate's [`sqrt`]: nalgebra's is libm's software
+/// `sqrtf` on `no_std` f32 (the arm's flange pose, once a tick).
+#[inline]
+pub(crate) fn quaternion_from_matrix<T: Real>(
+    m: &nalgebra::Matrix3<T>,
+) -> nalgebra::UnitQuaternion<T> {
+    let (m00, m01, m02) = (m.m11, m.m12, m.m13);
+    let (m10, m11, m12) = (m.m21, m.m22, m.m23);
+    let (m20, m21, m22) = (m.m31, m.m32, m.m33);
+    let tr = m00 + m11 + m22;
+    let quarter: T = lit(0.25);
+    let two: T = lit(2.0);
+    let q = if tr > T::zero() {
+        let denom = sqrt(tr + T::one()) * two;
+        nalgebra::Quaternion::new(
+            quarter * denom,
+            (m21 - m12) / denom,
+            (m02 - m20) / denom,
+            (m10 - m01) / denom,
+        )
+    } else if m00 > m11 && m00 > m22 {
+        let denom = sqrt(T::one() + m00 - m11 - m22) * two;
+        nalgebra::Quaternion::new(
+            (m21 - m12) / denom,
+            quarter * denom,
+            (m01 + m10) / denom,
+            (m02 + m20) / denom,
+        )
+    } else if m11 > m22 {
+        let denom = sqrt(T::one() + m11 - m00 - m22) * two;
+        nalgebra::Quaternion::new(
+            (m02 - m20) / denom,
+            (m01 + m10) / denom,
+            quarter * denom,
+            (m12 + m21) / denom,
+        )
+    } else {
+        let denom = sqrt(T::one() + m22 - m00 - m11) * two;
+        nalgebra::Quaternion::new(
+            (m10 - m01) / denom,
+            (m02 + m20) / denom,
+            (m12 + m21) / denom,
+            quarter * denom,
+        )
+    };
+    nalgebra::UnitQuaternion::new_unchecked(q)
+}
+
 /// The Euclidean norm of a vector with [`sqrt`].
 #[inline]
 pub(crate) fn norm<T: Real, const R: usize>(v: &nalgebra::SVector<T, R>) -> T {
@@ -146,6 +196,24 @@ mod tests {
                 .max((f64::from(c) - xd.cos()).abs());
         }
         worst
+    }
+
+    #[test]
+    fn quaternion_from_matrix_is_nalgebras_to_the_bit_in_f64() {
+        use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+        // The four branches: a positive trace, and each of the three diagonal maxima.
+        let axes = [
+            Vector3::new(0.3, -0.2, 0.9),
+            Vector3::new(1.0, 0.1, -0.1),
+            Vector3::new(0.1, 1.0, 0.2),
+            Vector3::new(-0.1, 0.2, 1.0),
+        ];
+        for (axis, angle) in axes.iter().zip([0.7, 3.0, 3.0, 3.0]) {
+            let r = Rotation3::new(axis.normalize() * angle);
+            let ours = super::quaternion_from_matrix(r.matrix());
+            let theirs = UnitQuaternion::from_rotation_matrix(&r);
+            assert_eq!(ours.coords, theirs.coords, "axis {axis:?} angle {angle}");
+        }
     }
 
     /// Within one ulp of the correctly rounded square root (std's) over the positive normal

@@ -73,7 +73,28 @@ pub(crate) fn to_f32<T: Real>(x: T) -> f32 {
 }
 
 /// Returns `true` when every component of the iterator is finite.
+///
+/// Branch-free: x · 0 is ±0 for a finite x and NaN for ±∞ and NaN, so the sum of the products is
+/// 0 exactly when every component is finite. On the Cortex-M4F that is one multiply-accumulate a
+/// component where `is_finite` is an absolute value, a compare, a flag transfer and a branch
+/// (the checks run on every input and output of the tick).
 #[inline]
 pub(crate) fn all_finite<'a, T: Real>(xs: impl IntoIterator<Item = &'a T>) -> bool {
-    xs.into_iter().all(|x| x.is_finite())
+    let zero = T::zero();
+    let mut sum = zero;
+    for x in xs {
+        sum += *x * zero;
+    }
+    sum == zero
+}
+
+/// The index of the first component that is not finite, if any: [`all_finite`] first, the
+/// search only when it fails (the cold path).
+#[inline]
+pub(crate) fn first_non_finite<T: Real>(xs: &[T]) -> Option<u8> {
+    if all_finite(xs) {
+        None
+    } else {
+        xs.iter().position(|x| !x.is_finite()).map(|i| i as u8)
+    }
 }

@@ -75,11 +75,8 @@ pub(crate) fn check_finite<T: crate::num::Real>(
     v: &nalgebra::Vector6<T>,
     input: &'static str,
 ) -> Result<(), ControlError> {
-    match v.iter().position(|x| !x.is_finite()) {
-        Some(i) => Err(ControlError::NonFiniteInput {
-            input,
-            index: i as u8,
-        }),
+    match crate::num::first_non_finite(v.as_slice()) {
+        Some(index) => Err(ControlError::NonFiniteInput { input, index }),
         None => Ok(()),
     }
 }
@@ -93,11 +90,8 @@ pub(crate) fn clamp_finite<T: crate::num::Real>(
     limit: &nalgebra::Vector6<T>,
     output: &'static str,
 ) -> Result<nalgebra::Vector6<T>, ControlError> {
-    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-        return Err(ControlError::NonFiniteOutput {
-            output,
-            index: i as u8,
-        });
+    if let Some(index) = crate::num::first_non_finite(v.as_slice()) {
+        return Err(ControlError::NonFiniteOutput { output, index });
     }
     // Comparisons, not `max`/`min` (libm's fmaxf/fminf calls on no_std): both operands are
     // finite here (a limit is validated positive and finite).

@@ -182,7 +182,7 @@ impl<T: Real> ApproachLimiter<T> {
     /// # Ok::<(), endoctl::ConfigError>(())
     /// ```
     pub fn step(&self, remaining_mm: T, command: &Vector6<T>) -> Option<Vector6<T>> {
-        if !command.iter().all(|x| x.is_finite()) {
+        if !crate::num::all_finite(command.iter()) {
             return None;
         }
         let cap = self.cap_mm_s(remaining_mm)?;

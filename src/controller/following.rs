@@ -155,7 +155,8 @@ impl<T: Real> FollowingMonitor<T> {
     /// `dt_s` the time since it (s, ≥ 0). A non-finite input re-anchors and is not an error here
     /// (the controller's F2 check owns it).
     pub fn check(&mut self, q: &[T; DOF], qd: &[T; DOF], dt_s: T) -> Result<(), FollowingError> {
-        let finite = q.iter().chain(qd.iter()).all(|x| x.is_finite())
+        let finite = crate::num::all_finite(q)
+            && crate::num::all_finite(qd)
             && dt_s.is_finite()
             && dt_s >= T::zero();
         let Some(mut r) = self.reference.filter(|_| finite) else {

@@ -138,7 +138,7 @@ impl<T: Real> SpeedEstimator<T> {
     /// the window has filled since the last reset and three window speeds are known the speed is
     /// unchanged. A non-finite position resets the window.
     pub fn update(&mut self, now: Instant, p: &Vector3<T>) -> T {
-        if !p.iter().all(|x| x.is_finite()) {
+        if !crate::num::all_finite(p.iter()) {
             self.reset();
             return self.speed;
         }

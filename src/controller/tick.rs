@@ -157,20 +157,33 @@ struct Act<T: Real> {
 }
 
 /// Finite and not subnormal (F2).
-fn usable<'a, T: Real>(xs: impl IntoIterator<Item = &'a T>) -> bool {
+fn usable<T: Real>(xs: &[T]) -> bool {
+    if core::mem::size_of::<T>() == core::mem::size_of::<f32>() {
+        // T is f32 (the conversion is the identity): the bits of |x| are 0 (±0) or in the normal
+        // range [0x0080_0000, 0x7f80_0000) — integer operations without a branch a component,
+        // where the comparisons below are three compares and branches on the Cortex-M4F.
+        let mut ok = true;
+        for x in xs {
+            let f: f32 = x.to_subset_unchecked();
+            let b = f.to_bits() & 0x7fff_ffff;
+            ok &= (b == 0) | (b.wrapping_sub(0x0080_0000) < 0x7f00_0000);
+        }
+        return ok;
+    }
     // The smallest normal number of T (f32 or f64).
     let min_normal: T = if T::default_epsilon() > lit(1e-10) {
         lit(f64::from(f32::MIN_POSITIVE))
     } else {
         lit(f64::MIN_POSITIVE)
     };
-    xs.into_iter()
+    xs.iter()
         .all(|x| x.is_finite() && (*x == T::zero() || x.abs() >= min_normal))
 }
 
 /// Some component finite and of magnitude above `limit` (F6 plausibility).
-fn implausible<'a, T: Real>(xs: impl IntoIterator<Item = &'a T>, limit: T) -> bool {
-    xs.into_iter().any(|x| x.is_finite() && x.abs() > limit)
+fn implausible<T: Real>(xs: &[T], limit: T) -> bool {
+    // A slice, not nalgebra's strided matrix iterator: the loop unrolls (3 components).
+    xs.iter().any(|x| x.is_finite() && x.abs() > limit)
 }
 
 /// A sample is fresh when it is not from the future and not older than `max_age`.
@@ -632,7 +645,7 @@ impl<T: Real> Controller<T> {
     ) -> Robot<T> {
         let joints = match inputs.joints {
             Some(s) if fresh(s.at, now, self.config.max_age_joints) => {
-                if usable(s.value.iter()) {
+                if usable(&s.value) {
                     Some(s.value)
                 } else {
                     found.note(Fault::F2);
@@ -703,13 +716,13 @@ impl<T: Real> Controller<T> {
             // F6: a finite reading beyond the plausibility bound is a sensor fault, whatever its
             // age and in every state (NaN and ±∞ fail `is_finite` and stay F2 below).
             Some(w)
-                if implausible(w.raw.force.iter(), max_force)
-                    || implausible(w.raw.torque.iter(), max_torque) =>
+                if implausible(w.raw.force.as_slice(), max_force)
+                    || implausible(w.raw.torque.as_slice(), max_torque) =>
             {
                 found.raise(Fault::F6, Event::SensorFault);
             }
             Some(w) if fresh(w.at, now, self.config.max_age_wrench) => {
-                if !(usable(w.raw.force.iter()) && usable(w.raw.torque.iter())) {
+                if !(usable(w.raw.force.as_slice()) && usable(w.raw.torque.as_slice())) {
                     found.note(Fault::F2);
                 } else if let Some(g_r) = flange {
                     let r_gs = g_r.rotation
@@ -1010,7 +1023,8 @@ impl<T: Real> Controller<T> {
         let over = qd
             .iter()
             .zip(limits.iter())
-            .any(|(x, l)| !(x.is_finite() && x.abs() <= *l));
+            // NaN and ±∞ fail the comparison (a limit is finite): no separate finiteness test.
+            .any(|(x, l)| !(x.abs() <= *l));
         if failed || over {
             found.note(Fault::F2);
             out = self.workflow.fault(now, Reason::InvalidCommand);

@@ -75,7 +75,8 @@ impl<T: Real> Wrench<T> {
 
     /// Whether all six components are finite (F2).
     pub fn is_finite(&self) -> bool {
-        crate::num::all_finite(self.force.iter()) && crate::num::all_finite(self.torque.iter())
+        crate::num::all_finite(self.force.as_slice())
+            && crate::num::all_finite(self.torque.as_slice())
     }
 
     /// Eq. 3: the same physical wrench expressed in another frame {F}, given the pose of the

@@ -107,7 +107,7 @@ impl<T: Real> JointSpeedLimits<T> {
     /// # Ok::<(), endoctl::meca500::KinematicsError>(())
     /// ```
     pub fn clamp(&self, qd: &[T; DOF]) -> ClampedSpeeds<T> {
-        if qd.iter().any(|x| !x.is_finite()) {
+        if !crate::num::all_finite(qd) {
             return ClampedSpeeds {
                 qd: [T::zero(); DOF],
                 scale: T::zero(),

@@ -30,9 +30,7 @@
 use core::f64::consts::PI;
 use core::fmt;
 
-use nalgebra::{
-    Isometry3, Matrix3, Matrix6, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6,
-};
+use nalgebra::{Isometry3, Matrix3, Matrix6, Translation3, Vector3, Vector6};
 
 use crate::num::Real;
 use crate::num::{lit, to_f32};
@@ -279,11 +277,8 @@ impl core::error::Error for KinematicsError {}
 
 /// Checks that every joint angle (rad) is finite.
 pub(crate) fn check_finite_joints<T: Real>(q: &[T; DOF]) -> Result<(), KinematicsError> {
-    match q.iter().position(|x| !x.is_finite()) {
-        Some(i) => Err(KinematicsError::NonFiniteInput {
-            input: "q",
-            index: i as u8,
-        }),
+    match crate::num::first_non_finite(q) {
+        Some(index) => Err(KinematicsError::NonFiniteInput { input: "q", index }),
         None => Ok(()),
     }
 }
@@ -539,7 +534,7 @@ pub fn flange_pose_and_jacobian<T: Real>(q: &[T; DOF]) -> (Isometry3<T>, Matrix6
 fn isometry<T: Real>(r: &Matrix3<T>, p: &Vector3<T>) -> Isometry3<T> {
     Isometry3::from_parts(
         Translation3::from(*p),
-        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*r)),
+        crate::fastmath::quaternion_from_matrix(r),
     )
 }
 

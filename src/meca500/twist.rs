@@ -73,7 +73,7 @@ use super::kinematics::{
     frames_with,
 };
 use crate::num::Real;
-use crate::num::{lit, to_f32};
+use crate::num::{first_non_finite, lit, to_f32};
 
 /// Configuration of a [`TwistMapper`]; build with [`TwistMapperConfig::new`], adjust the public
 /// fields, then [`TwistMapper::new`] validates it.
@@ -223,7 +223,7 @@ impl<T: Real> TwistMapper<T> {
     pub fn chain(&self, q: &[T; DOF]) -> Chain<T> {
         Chain {
             frames: frames_with(&self.table, q),
-            non_finite: q.iter().position(|x| !x.is_finite()).map(|i| i as u8),
+            non_finite: first_non_finite(q),
         }
     }
 
@@ -231,7 +231,7 @@ impl<T: Real> TwistMapper<T> {
     /// no 180-byte temporary to copy).
     pub(crate) fn chain_into(&self, q: &[T; DOF], chain: &mut Chain<T>) {
         frames_into(&self.table, q, &mut chain.frames);
-        chain.non_finite = q.iter().position(|x| !x.is_finite()).map(|i| i as u8);
+        chain.non_finite = first_non_finite(q);
     }
 
     /// [`check_joints`](super::check_joints) with this mapper's converted limits (same result).
@@ -345,10 +345,10 @@ impl<T: Real> TwistMapper<T> {
         if let Some(index) = chain.non_finite {
             return Err(KinematicsError::NonFiniteInput { input: "q", index });
         }
-        if let Some(i) = twist_f.iter().position(|x| !x.is_finite()) {
+        if let Some(index) = first_non_finite(twist_f.as_slice()) {
             return Err(KinematicsError::NonFiniteInput {
                 input: "twist",
-                index: i as u8,
+                index,
             });
         }
         let f = &chain.frames;
@@ -362,8 +362,8 @@ impl<T: Real> TwistMapper<T> {
         }
         let xi = self.flange_twist_at(&f.r_flange, twist_f);
         let qd = blocks.solve(f, &xi);
-        if let Some(i) = qd.iter().position(|x| !x.is_finite()) {
-            return Err(KinematicsError::NonFiniteOutput { joint: i as u8 });
+        if let Some(joint) = first_non_finite(qd.as_slice()) {
+            return Err(KinematicsError::NonFiniteOutput { joint });
         }
         let ClampedSpeeds {
             qd: qd_rad_s,
@@ -477,10 +477,10 @@ impl<T: Real> Blocks<T> {
 
 fn check_inputs<T: Real>(q: &[T; DOF], twist_f: &Vector6<T>) -> Result<(), KinematicsError> {
     check_finite_joints(q)?;
-    match twist_f.iter().position(|x| !x.is_finite()) {
-        Some(i) => Err(KinematicsError::NonFiniteInput {
+    match first_non_finite(twist_f.as_slice()) {
+        Some(index) => Err(KinematicsError::NonFiniteInput {
             input: "twist",
-            index: i as u8,
+            index,
         }),
         None => Ok(()),
     }

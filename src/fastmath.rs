@@ -8,9 +8,12 @@
 //! instructions). [`sqrt_f32`] starts from the exponent-halving bit estimate (relative error
 //! below 3.5 %) and takes three Heron steps y ← (y + x/y)/2 (the error squares each time:
 //! 6e-4, 2e-7, then rounding): 16 instructions, within one unit in the last place of the
-//! correctly rounded result (tested) for every positive normal input; zero, subnormals,
-//! infinities, negatives and NaN go to `libm`. Used on the tick's paths through
-//! the crate-internal `sqrt` and `norm` helpers (f64 keeps the platform's correctly rounded `sqrt`).
+//! correctly rounded result (tested) for every positive normal input; ±0 returns itself, and
+//! subnormals, infinities, negatives and NaN go to `libm`. Used on the tick's paths through
+//! the crate-internal `sqrt` and `norm` helpers (f64 keeps the platform's correctly rounded `sqrt`),
+//! and in two of nalgebra's algorithms re-stated operation for operation with that square root
+//! (`scaled_axis`, the rotation vector; `quaternion_from_matrix`, the flange pose's quaternion):
+//! nalgebra's own call libm's `sqrtf` on `no_std`.
 //!
 //! Hand-written because no well-kept `no_std` crate offers it: `libm::sinf`/`cosf` evaluate in
 //! `f64` internally, which a Cortex-M4F has no hardware for (about 1,200 instructions per call

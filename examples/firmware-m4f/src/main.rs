@@ -310,7 +310,7 @@ fn controller_slot() -> Option<&'static mut Controller<f32>> {
 fn build() -> Option<(&'static mut Controller<f32>, &'static mut Scenario<f32>)> {
     let c = controller_slot()?;
     if c.init_from_parts(
-        endoctl::preset::WORKING_LENGTH_MM as f32,
+        scenario::WORKING_LENGTH_MM as f32,
         &scenario::frames(),
         &endoctl::ptm::Geometry::posterior(),
         &endoctl::preset::gravity(),

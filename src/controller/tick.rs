@@ -1194,4 +1194,26 @@ mod tests {
         let (depth, align) = c.depth_and_alignment(&p_s, &p_d);
         assert!(depth.abs() < 1e-9 && (align - 0.5).abs() < 1e-9);
     }
+
+    /// The tick hands both hybrid blocks the M it formed for the depth (`step_relative`), which
+    /// is right only while their ᴮT_F is the controller's: their own pose error of the same
+    /// poses must equal the one of that M to the bit, in f32 and f64.
+    #[test]
+    fn the_hybrids_pose_error_is_that_of_the_controllers_m() {
+        fn check<T: Real>(c: &Controller<T>) {
+            let p_d = Geometry::<T>::posterior().nominal_pose();
+            let p_s = Isometry3::new(
+                Vector3::new(lit(0.31), lit(-0.2), lit(1.7)),
+                Vector3::new(lit(0.01), lit(-0.02), lit(0.015)),
+            ) * p_d;
+            let m = relative_pose(&c.base_in_file, &p_s, &p_d, &c.file_in_base);
+            let t = m.translation.vector;
+            let w = crate::fastmath::scaled_axis(&m.rotation);
+            let expected = nalgebra::Vector6::new(t.x, t.y, t.z, w.x, w.y, w.z);
+            assert_eq!(c.hybrid.pose_error(&p_s, &p_d), expected);
+            assert_eq!(c.hrc.pose_error(&p_s, &p_d), expected);
+        }
+        check(&Controller::<f64>::new(config()).unwrap());
+        check(&Controller::<f32>::new(crate::preset::config()).unwrap());
+    }
 }

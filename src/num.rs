@@ -98,3 +98,43 @@ pub(crate) fn first_non_finite<T: Real>(xs: &[T]) -> Option<u8> {
         xs.iter().position(|x| !x.is_finite()).map(|i| i as u8)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{all_finite, first_non_finite};
+
+    /// F2: the branch-free sum refuses exactly the non-finite components (the largest finite
+    /// values and −0 included among the finite), and the index is that of the first one.
+    #[test]
+    fn f2_all_finite_and_first_non_finite_in_f32_and_f64() {
+        fn check<T: super::Real + From<f32>>(special: [f32; 3]) {
+            let finite = [
+                0.0f32,
+                -0.0,
+                1.0,
+                -1.0,
+                f32::MAX,
+                f32::MIN,
+                f32::MIN_POSITIVE,
+                1e-45,
+            ];
+            let finite: [T; 8] = finite.map(T::from);
+            assert!(all_finite(&finite));
+            assert_eq!(first_non_finite(&finite), None);
+            for bad in special.map(T::from) {
+                for i in 0..finite.len() {
+                    let mut xs = finite;
+                    xs[i] = bad;
+                    assert!(!all_finite(&xs), "{i}");
+                    assert_eq!(first_non_finite(&xs), Some(i as u8));
+                    xs[finite.len() - 1] = bad;
+                    assert_eq!(first_non_finite(&xs), Some(i as u8));
+                }
+            }
+        }
+        let special = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY];
+        check::<f32>(special);
+        check::<f64>(special);
+        assert!(all_finite(&[f64::MAX, f64::MIN, 5e-324]));
+    }
+}

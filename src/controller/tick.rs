@@ -1195,6 +1195,46 @@ mod tests {
         assert!(depth.abs() < 1e-9 && (align - 0.5).abs() < 1e-9);
     }
 
+    /// F2: `usable`'s f32 bit test agrees with the comparisons it replaces (finite, and zero or
+    /// normal) on every special value and around each boundary of the normal range.
+    #[test]
+    fn f2_usable_bit_test_is_the_f32_definition() {
+        let reference = |x: f32| x.is_finite() && (x == 0.0 || x.abs() >= f32::MIN_POSITIVE);
+        let mut xs = vec![
+            0.0f32,
+            -0.0,
+            f32::NAN,
+            -f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::MAX,
+            f32::MIN,
+            1.0,
+        ];
+        for bits in [
+            1u32,
+            0x007f_ffff,
+            0x0080_0000,
+            0x0080_0001,
+            0x7f7f_ffff,
+            0x7f80_0001,
+        ] {
+            for b in [bits, bits | 0x8000_0000] {
+                xs.push(f32::from_bits(b));
+            }
+        }
+        for x in xs {
+            assert_eq!(usable(&[x]), reference(x), "{x:e} ({:#010x})", x.to_bits());
+            assert_eq!(usable(&[1.0, x, 2.0]), reference(x), "{x:e}");
+            // f64 takes the comparisons: the same answer for the same value's f64 rules.
+            let wide = f64::from(x);
+            let wide_ref = wide.is_finite() && (wide == 0.0 || wide.abs() >= f64::MIN_POSITIVE);
+            assert_eq!(usable(&[wide]), wide_ref, "{wide:e}");
+        }
+        assert!(!usable(&[f64::MIN_POSITIVE / 2.0]));
+        assert!(usable::<f32>(&[]));
+    }
+
     /// The tick hands both hybrid blocks the M it formed for the depth (`step_relative`), which
     /// is right only while their ᴮT_F is the controller's: their own pose error of the same
     /// poses must equal the one of that M to the bit, in f32 and f64.

@@ -443,32 +443,107 @@ pub(crate) fn frames_with<T: Real>(table: &LinkTable<T>, q: &[T; DOF]) -> Frames
 /// [`frames_with`] written into `f`, every field overwritten: the controller keeps its chain in
 /// place, and building a 180-byte `Frames` to copy it there cost a clear and two copies (about
 /// 400 instructions a tick on the Cortex-M4F, `docs/firmware.md`).
+///
+/// The link constants are [`LINKS`], known at compile time and all multiples of 90°: each
+/// link's rotations are specialised on them ([`rot_x`], [`offset`]) and a zero a or d is
+/// skipped, so the loop, once unrolled, keeps only the products that are not by 0 or ±1
+/// (about 200 of the chain's 600 instructions a tick on the Cortex-M4F). The result is that of
+/// the general formulas to the bit, up to the sign of zero components (a unit test compares
+/// them).
 #[inline]
 pub(crate) fn frames_into<T: Real>(table: &LinkTable<T>, q: &[T; DOF], f: &mut Frames<T>) {
-    let (mut x, mut y, mut z) = (Vector3::<T>::x(), Vector3::<T>::y(), Vector3::<T>::z());
-    let mut p = Vector3::<T>::zeros();
-    let links = table.links.iter();
-    for (((link, qi), zi), pi) in links.zip(q).zip(f.z.iter_mut()).zip(f.p.iter_mut()) {
-        let [ca, sa, a_mm, d_mm, co, so] = *link;
-        let (st, ct) = crate::fastmath::sin_cos(*qi);
-        // θ + offset by the angle-sum identities (offsets are exact multiples of 90°).
-        let c = ct * co - st * so;
-        let s = st * co + ct * so;
-        // TransX(a_{i−1}) along the previous x.
-        p += x * a_mm;
-        // RotX(α_{i−1}): R · Rx(α) has columns (x, ca·y + sa·z, ca·z − sa·y).
-        let y1 = y * ca + z * sa;
-        z = z * ca - y * sa;
-        // RotZ(θ): columns (c·x + s·y1, c·y1 − s·x, z).
-        let x2 = x * c + y1 * s;
-        y = y1 * c - x * s;
-        x = x2;
-        // TransZ(d_i) along the new z (the joint axis).
-        p += z * d_mm;
-        *zi = z;
-        *pi = p;
+    let mut s = Axes {
+        x: Vector3::x(),
+        y: Vector3::y(),
+        z: Vector3::z(),
+        p: Vector3::zeros(),
+    };
+    // Written out link by link (a loop is not unrolled, and its tests on the constants would
+    // run every tick).
+    let [k1, k2, k3, k4, k5, k6] = &LINKS;
+    let [t1, t2, t3, t4, t5, t6] = &table.links;
+    let [q1, q2, q3, q4, q5, q6] = q;
+    let [z1, z2, z3, z4, z5, z6] = &mut f.z;
+    let [p1, p2, p3, p4, p5, p6] = &mut f.p;
+    link(k1, t1, *q1, &mut s, z1, p1);
+    link(k2, t2, *q2, &mut s, z2, p2);
+    link(k3, t3, *q3, &mut s, z3, p3);
+    link(k4, t4, *q4, &mut s, z4, p4);
+    link(k5, t5, *q5, &mut s, z5, p5);
+    link(k6, t6, *q6, &mut s, z6, p6);
+    f.r_flange = Matrix3::from_columns(&[s.x, s.y, s.z]);
+}
+
+/// The axes and origin of the frame reached so far along the chain.
+struct Axes<T: Real> {
+    x: Vector3<T>,
+    y: Vector3<T>,
+    z: Vector3<T>,
+    p: Vector3<T>,
+}
+
+/// One link of [`frames_into`]: `k` its constants, `t` the same in `T`, `qi` its joint angle;
+/// writes the joint's axis and origin.
+#[inline(always)]
+fn link<T: Real>(
+    k: &Link,
+    t: &[T; 6],
+    qi: T,
+    s: &mut Axes<T>,
+    zi: &mut Vector3<T>,
+    pi: &mut Vector3<T>,
+) {
+    let [_, _, a_mm, d_mm, _, _] = *t;
+    let (st, ct) = crate::fastmath::sin_cos(qi);
+    // θ + offset by the angle-sum identities.
+    let (c, sn) = offset(k, ct, st);
+    // TransX(a_{i−1}) along the previous x.
+    if k.a_mm != 0.0 {
+        s.p += s.x * a_mm;
     }
-    f.r_flange = Matrix3::from_columns(&[x, y, z]);
+    // RotX(α_{i−1}): R · Rx(α) has columns (x, ca·y + sa·z, ca·z − sa·y).
+    let (y1, z1) = rot_x(k, s.y, s.z);
+    s.z = z1;
+    // RotZ(θ): columns (c·x + s·y1, c·y1 − s·x, z).
+    let x2 = s.x * c + y1 * sn;
+    s.y = y1 * c - s.x * sn;
+    s.x = x2;
+    // TransZ(d_i) along the new z (the joint axis).
+    if k.d_mm != 0.0 {
+        s.p += s.z * d_mm;
+    }
+    *zi = s.z;
+    *pi = s.p;
+}
+
+/// (ca·y + sa·z, ca·z − sa·y) for link `k`'s α, with the products by 0 and ±1 left out.
+#[inline(always)]
+fn rot_x<T: Real>(k: &Link, y: Vector3<T>, z: Vector3<T>) -> (Vector3<T>, Vector3<T>) {
+    match (k.cos_alpha, k.sin_alpha) {
+        (1.0, 0.0) => (y, z),
+        (0.0, 1.0) => (z, -y),
+        (0.0, -1.0) => (-z, y),
+        (ca, sa) => {
+            let (ca, sa): (T, T) = (lit(ca), lit(sa));
+            (y * ca + z * sa, z * ca - y * sa)
+        }
+    }
+}
+
+/// (cos, sin) of θ + offset from (cos θ, sin θ) for link `k`'s offset, with the products by 0
+/// and ±1 left out.
+#[inline(always)]
+fn offset<T: Real>(k: &Link, ct: T, st: T) -> (T, T) {
+    match (k.cos_offset, k.sin_offset) {
+        (1.0, 0.0) => (ct, st),
+        (0.0, -1.0) => (st, -ct),
+        (0.0, 1.0) => (-st, ct),
+        (-1.0, 0.0) => (-ct, -st),
+        (co, so) => {
+            let (co, so): (T, T) = (lit(co), lit(so));
+            (ct * co - st * so, st * co + ct * so)
+        }
+    }
 }
 
 /// Fills the geometric Jacobian of the flange origin from the chain's axes and origins.
@@ -604,6 +679,77 @@ mod tests {
                 * tr(0.0, row.d_mm);
         }
         t
+    }
+
+    /// The chain with the general formulas (every product by cos α, sin α, the offset's cos and
+    /// sin, a and d taken): what `frames_into` computed before it was specialised on [`LINKS`].
+    fn general_frames<T: Real>(q: &[T; DOF]) -> Frames<T> {
+        let table = LinkTable::<T>::new();
+        let (mut x, mut y, mut z) = (Vector3::<T>::x(), Vector3::<T>::y(), Vector3::<T>::z());
+        let mut p = Vector3::<T>::zeros();
+        let mut f = Frames {
+            z: [Vector3::zeros(); DOF],
+            p: [Vector3::zeros(); DOF],
+            r_flange: Matrix3::identity(),
+        };
+        for (i, qi) in q.iter().enumerate() {
+            let [ca, sa, a_mm, d_mm, co, so] = table.links[i];
+            let (st, ct) = crate::fastmath::sin_cos(*qi);
+            let c = ct * co - st * so;
+            let s = st * co + ct * so;
+            p += x * a_mm;
+            let y1 = y * ca + z * sa;
+            z = z * ca - y * sa;
+            let x2 = x * c + y1 * s;
+            y = y1 * c - x * s;
+            x = x2;
+            p += z * d_mm;
+            f.z[i] = z;
+            f.p[i] = p;
+        }
+        f.r_flange = Matrix3::from_columns(&[x, y, z]);
+        f
+    }
+
+    fn specialised_chain_is_the_general_one_to_the_bit<T: Real>() {
+        let mut configurations = vec![[T::zero(); DOF]];
+        for k in 0..200 {
+            let x = f64::from(k);
+            let q = [
+                (0.7 * x).sin() * 2.9,
+                (1.1 * x).cos() * 1.2,
+                (0.3 * x).sin() * 1.5,
+                (1.7 * x).cos() * 2.9,
+                (2.3 * x).sin() * 1.9,
+                (0.9 * x).cos() * 6.0,
+            ];
+            configurations.push(q.map(lit::<T>));
+        }
+        // Right angles, where components are exactly zero.
+        configurations.push([0.0, 1.0, -1.0, 0.5, 0.0, 3.0].map(|c| lit::<T>(c * PI / 2.0)));
+        for q in &configurations {
+            let general = general_frames(q);
+            let mut fast = Frames {
+                z: [Vector3::repeat(T::one()); DOF],
+                p: [Vector3::repeat(T::one()); DOF],
+                r_flange: Matrix3::zeros(),
+            };
+            frames_into(&LinkTable::new(), q, &mut fast);
+            // `==` on floats: equal values, +0 and −0 alike.
+            assert!(fast.z == general.z, "axes at {q:?}");
+            assert!(fast.p == general.p, "origins at {q:?}");
+            assert!(fast.r_flange == general.r_flange, "flange at {q:?}");
+        }
+    }
+
+    #[test]
+    fn specialised_chain_is_the_general_one_to_the_bit_f64() {
+        specialised_chain_is_the_general_one_to_the_bit::<f64>();
+    }
+
+    #[test]
+    fn specialised_chain_is_the_general_one_to_the_bit_f32() {
+        specialised_chain_is_the_general_one_to_the_bit::<f32>();
     }
 
     fn fk_matches_literal_chain<T: Real>(tol_mm: f64, tol_rot: f64) {

@@ -550,8 +550,11 @@ fn linearize<T: Real>(
 /// Whether ‖δt‖ + L·angle between two poses is at most `radius` (mm). The angle θ is taken from
 /// |q_a·q_b| = cos(θ/2) as θ ≈ √(8 (1 − |q_a·q_b|)), which needs no trigonometry and is within
 /// 1 % of θ below 0.5 rad: this is a cache-reuse heuristic, not a measurement.
+///
+/// One square root: ‖δt‖ ≤ s with s = radius − L·θ is tested as s ≥ 0 and ‖δt‖² ≤ s². A NaN
+/// anywhere fails it.
 fn within<T: Real>(a: &Isometry3<T>, b: &Isometry3<T>, lever: T, radius: T) -> bool {
-    let dt = norm(&(a.translation.vector - b.translation.vector));
+    let dt2 = (a.translation.vector - b.translation.vector).norm_squared();
     let cos_half = a.rotation.coords.dot(&b.rotation.coords).abs();
     let one_minus = T::one() - cos_half;
     let angle = if one_minus > T::zero() {
@@ -559,7 +562,8 @@ fn within<T: Real>(a: &Isometry3<T>, b: &Isometry3<T>, lever: T, radius: T) -> b
     } else {
         T::zero()
     };
-    dt + lever * angle <= radius
+    let slack = radius - lever * angle;
+    slack >= T::zero() && dt2 <= slack * slack
 }
 
 /// q / ‖q‖ (as `UnitQuaternion::new_normalize`, with the crate's [`sqrt`]).
@@ -621,6 +625,46 @@ mod tests {
         let j = crate::ptm::kinematics::jacobian(g, pose);
         let inv = j.try_inverse().unwrap();
         crate::ptm::kinematics::condition_number_1(g, &j, &inv)
+    }
+
+    /// `within` with one square root decides as ‖δt‖ + L·θ ≤ radius with two does, except
+    /// within rounding of the boundary, over pairs of poses spread across it.
+    #[test]
+    fn within_with_one_square_root_is_the_two_root_test() {
+        let g = Geometry::<f64>::posterior();
+        let lever = g.lever();
+        let radius = REUSE_RADIUS_MM;
+        let two_roots = |a: &Isometry3<f64>, b: &Isometry3<f64>| {
+            let dt = (a.translation.vector - b.translation.vector).norm();
+            let c = a.rotation.coords.dot(&b.rotation.coords).abs();
+            let angle = if 1.0 - c > 0.0 {
+                (8.0 * (1.0 - c)).sqrt()
+            } else {
+                0.0
+            };
+            (dt + lever * angle, dt + lever * angle <= radius)
+        };
+        let (mut inside, mut outside) = (0, 0);
+        let a = g.nominal_pose();
+        for k in 0..2000 {
+            let x = f64::from(k);
+            let scale = 2.0 * radius * (0.37 * x).sin().abs();
+            let b = Isometry3::new(
+                Vector3::new((0.7 * x).sin(), (1.3 * x).cos(), (2.1 * x).sin()) * scale * 0.6,
+                Vector3::new((0.5 * x).cos(), (1.9 * x).sin(), (0.9 * x).cos()) * scale * 0.4
+                    / lever,
+            ) * a;
+            let (distance, expected) = two_roots(&a, &b);
+            if (distance - radius).abs() > 1e-9 * radius {
+                assert_eq!(within(&a, &b, lever, radius), expected, "k {k}: {distance}");
+                if expected { inside += 1 } else { outside += 1 }
+            }
+            assert!(!within(&a, &b, lever, f64::NAN));
+        }
+        assert!(
+            inside > 100 && outside > 100,
+            "{inside} inside, {outside} outside"
+        );
     }
 
     // F4: the staged refresh keeps the reported condition young: after every solve of a slow

@@ -62,12 +62,20 @@ fn the_twin_is_the_simulations_controller_configuration() {
         surgery.working_length_mm,
         CanalSpec::training().length_mm - 0.5
     );
-    let expected = ControllerConfig::new(
+    let mut expected = ControllerConfig::new(
         surgery.working_length_mm,
         frames(),
         Geometry::posterior(),
         handpiece_load().unwrap(),
     );
+    // One deflection model per file, each the file's own, as the simulation configures them.
+    let models: Vec<_> = surgery
+        .files
+        .iter()
+        .map(|f| f.deflection_model().unwrap())
+        .collect();
+    expected.with_files(&models).unwrap();
+    assert_eq!(twin.files.len(), surgery.files.len());
     // Field by field first, so that a difference names its field.
     let c = &twin.controller;
     assert_eq!(c.frames, expected.frames);
@@ -215,7 +223,7 @@ force_bias_n = [0.15, -0.08, 0.30]
 torque_bias_nmm = [2.0, -1.5, 0.8]
 [workflow]
 working_length_mm = 9.8
-files = ["S1"]
+files = ["S1", "S2", "F1"]
 [devices.robot]
 addr = "127.0.0.1:10000"
 [devices.ft]
@@ -680,4 +688,67 @@ fn a_board_on_a_serial_port() {
     );
     assert_eq!(c.board.to_string(), "/dev/ttyACM0 at 921600 baud");
     assert_eq!(c.board.addr(), None);
+}
+
+#[test]
+fn each_file_gets_its_own_deflection_model_unless_one_is_given() {
+    // The example's S1, S2, F1: each the S1 fit scaled by the file's own bending stiffness.
+    let example = StationConfig::from_toml_str(EXAMPLE).unwrap_or_else(|e| panic!("{e}"));
+    let files = &example.controller.files;
+    assert_eq!(files.len(), 3);
+    for (i, f) in PROTAPER.iter().take(3).enumerate() {
+        assert_eq!(*files.get(i), f.deflection_model().unwrap(), "{}", f.name);
+    }
+    // S2 and F1 are thicker than S1 at mid-length: stiffer, so less compliant, at every length.
+    for l in [2.0, 8.0, 14.0] {
+        let s1 = files.get(0).compliance(l);
+        assert!(files.get(1).compliance(l) < s1 && files.get(2).compliance(l) < s1);
+    }
+    // A custom file gets its model from its own shape.
+    let text = uncomment(EXAMPLE, "# [[workflow.file_spec]]");
+    let text = edit(
+        &text,
+        "files = [\"S1\", \"S2\", \"F1\"]",
+        "files = [\"X1\", \"S1\"]",
+    );
+    let c = StationConfig::from_toml_str(&text).unwrap_or_else(|e| panic!("{e}"));
+    let x1 = c.files[0].clone();
+    let spec = endoctl::host::sim::canal::FileSpec {
+        name: "X1",
+        tip_diameter_mm: x1.tip_diameter_mm,
+        taper: x1.taper,
+        taper_change: x1.taper_change,
+        max_diameter_mm: x1.max_diameter_mm,
+    };
+    assert_eq!(*c.controller.files.get(0), spec.deflection_model().unwrap());
+    assert_eq!(
+        *c.controller.files.get(1),
+        PROTAPER[0].deflection_model().unwrap()
+    );
+    // `[controller.file_model]` is the one model of every file.
+    let text = uncomment(EXAMPLE, "# [controller.file_model]");
+    let c = StationConfig::from_toml_str(&text).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(c.controller.files.len(), 1);
+    assert_eq!(c.controller.files.get(2), c.controller.files.get(0));
+    assert_eq!(c.controller.files.get(0).l_ata_mm(), 15.0);
+    // More files than the controller holds models for is refused at `workflow.files`.
+    let many = format!("files = [{}]", vec!["\"S1\""; 9].join(", "));
+    let text = edit(EXAMPLE, "files = [\"S1\", \"S2\", \"F1\"]", &many);
+    match StationConfig::from_toml_str(&text).unwrap_err() {
+        ConfigError::Invalid { key, problem } => {
+            assert_eq!(
+                (key.table.as_str(), key.name.as_str()),
+                ("workflow", "files")
+            );
+            assert_eq!(
+                problem,
+                Problem::OutOfRange {
+                    got: 9.0,
+                    min: 1.0,
+                    max: 8.0
+                }
+            );
+        }
+        other => panic!("{other:?}"),
+    }
 }

@@ -44,6 +44,10 @@ pub(crate) fn build(raw: RawStation, resolve: Resolve<'_>) -> Result<StationConf
     let ptm_unit_calibration = ptm_unit(&raw.ptm, &mut c, resolve)?;
     ft_limits(&raw.ft, &mut c)?;
     controller(&raw.controller, &mut c)?;
+    let procedure_files = files::files(&raw.workflow)?;
+    if raw.controller.file_model.is_none() {
+        c.files = files::models(&procedure_files)?;
+    }
     workflow(&raw.workflow, &mut c)?;
     check_relations(&c)?;
     check_blocks(&c)?;
@@ -67,7 +71,7 @@ pub(crate) fn build(raw: RawStation, resolve: Resolve<'_>) -> Result<StationConf
     Ok(StationConfig {
         ptm_unit_calibration,
         strings: strings(&raw.ptm)?,
-        files: files::files(&raw.workflow)?,
+        files: procedure_files,
         robot,
         ft: devices::ft(&raw.devices.ft, period_us)?,
         board: devices::board(&raw.devices.board)?,

@@ -1,7 +1,9 @@
 //! `[workflow] files` and `[[workflow.file_spec]]` → the procedure's [`StationFile`]s: each name
-//! a ProTaper preset or a spec of this file, specs checked and unique.
+//! a ProTaper preset or a spec of this file, specs checked and unique; and, unless
+//! `[controller.file_model]` gives one model for all of them, each file's own deflection model.
 
-use endoctl::host::sim::canal::PROTAPER;
+use endoctl::deflection::{FileModel, FileSequence, MAX_FILES};
+use endoctl::host::sim::canal::{FileSpec, PROTAPER};
 
 use super::error::{ConfigError, Problem};
 use super::file::RawWorkflow;
@@ -91,4 +93,39 @@ pub(crate) fn files(raw: &RawWorkflow) -> Result<Vec<StationFile>, ConfigError> 
                 })
         })
         .collect()
+}
+
+/// One deflection model per file, in the procedure's order: the library's ProTaper S1 fit
+/// ([`FileModel::protaper_s1`]) scaled by the file's bending stiffness relative to S1's,
+/// (D_S1 / D_file)⁴ at mid-length ([`FileSpec::deflection_model`], the simulation's plant law),
+/// so S1 keeps the fit itself and a thicker file deflects less under the same force. More files
+/// than [`MAX_FILES`] is an error at `workflow.files`.
+pub(crate) fn models(files: &[StationFile]) -> Result<FileSequence<f64>, ConfigError> {
+    let at = At("workflow");
+    if files.len() > MAX_FILES {
+        return Err(at.err(
+            "files",
+            Problem::OutOfRange {
+                got: files.len() as f64,
+                min: 1.0,
+                max: MAX_FILES as f64,
+            },
+        ));
+    }
+    let models = files
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            let spec = FileSpec {
+                name: "",
+                tip_diameter_mm: f.tip_diameter_mm,
+                taper: f.taper,
+                taper_change: f.taper_change,
+                max_diameter_mm: f.max_diameter_mm,
+            };
+            spec.deflection_model()
+                .map_err(|e| at.err(format!("files[{i}]"), Problem::Library(e.to_string())))
+        })
+        .collect::<Result<Vec<FileModel<f64>>, _>>()?;
+    FileSequence::new(&models).map_err(|e| at.err("files", Problem::Library(e.to_string())))
 }

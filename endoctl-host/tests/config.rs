@@ -732,7 +732,7 @@ fn each_file_gets_its_own_deflection_model_unless_one_is_given() {
     assert_eq!(c.controller.files.get(2), c.controller.files.get(0));
     assert_eq!(c.controller.files.get(0).l_ata_mm(), 15.0);
     // More files than the controller holds models for is refused at `workflow.files`.
-    let many = format!("files = [{}]", vec!["\"S1\""; 9].join(", "));
+    let many = format!("files = [{}]", ["\"S1\""; 9].join(", "));
     let text = edit(EXAMPLE, "files = [\"S1\", \"S2\", \"F1\"]", &many);
     match StationConfig::from_toml_str(&text).unwrap_err() {
         ConfigError::Invalid { key, problem } => {

@@ -24,11 +24,19 @@
 //! (|p| + bound width), or when no free parameter can move (every gradient points out of the box),
 //! or when even the most damped step cannot lower the residual (a minimum to working precision).
 //! Reaching `max_iterations` first is reported as `converged: false`, with the best point found.
+//!
+//! The iteration itself is the crate's one bounded Levenberg–Marquardt (crate-private
+//! `linalg::bounded_lm`), which the PTM calibration
+//! ([`ptm::calibration`](crate::ptm::calibration)) runs on its 9 unknowns; this module owns the
+//! model (residual, normal equations), the checks and the report.
+
+use core::convert::Infallible;
 
 use nalgebra::{Matrix3, Vector3};
 
 use super::{DeflectionError, FileModel, compliance_raw};
-use crate::linalg::damping::{MAX_DAMPING, MIN_DAMPING, project, raise};
+use crate::linalg::bounded_lm::{Outcome, Settings, minimize};
+use crate::linalg::damping::{MAX_DAMPING, project};
 use crate::num::Real;
 use crate::num::{lit, to_f32};
 
@@ -288,7 +296,6 @@ pub fn fit_with<T: Real>(
     bounds.check(l_ata)?;
     let lo = bounds.low();
     let hi = bounds.high();
-    let width = hi - lo;
     let fixed = lo.zip_map(&hi, |a, b| if a == b { T::one() } else { T::zero() });
     let free_count = fixed.iter().filter(|f| **f == T::zero()).count();
     let needed = u32::try_from(free_count.max(1)).unwrap_or(u32::MAX);
@@ -318,8 +325,8 @@ pub fn fit_with<T: Real>(
         initial.phi_per_n_mm(),
         initial.l_vta_mm(),
     );
-    let mut p = project(start, &lo, &hi);
-    let mut cost = rss(samples, &p);
+    let p = project(start, &lo, &hi);
+    let cost = rss(samples, &p);
     if !cost.is_finite() {
         return Err(DeflectionError::NonFiniteResidual);
     }
@@ -333,90 +340,29 @@ pub fn fit_with<T: Real>(
         }
     }
 
-    let mut mu = options.initial_damping;
-    let mut iterations = 0;
-    let mut converged = cost == T::zero();
-    while !converged && iterations < options.max_iterations {
-        iterations += 1;
-        let (a, g) = normal_equations(samples, &p);
-        // Active set: fixed parameters, and parameters at a bound whose descent direction (+g for
-        // the residual r = δ − model) leaves the box, are held this iteration.
-        let mut scale = Vector3::zeros();
-        for i in 0..3 {
-            let (Some(&pi), Some(&gi), Some(&li), Some(&hi_i), Some(&fi), Some(&aii)) = (
-                p.get(i),
-                g.get(i),
-                lo.get(i),
-                hi.get(i),
-                fixed.get(i),
-                a.get((i, i)),
-            ) else {
-                continue;
-            };
-            let held = fi != T::zero()
-                || (pi <= li && gi < T::zero())
-                || (pi >= hi_i && gi > T::zero())
-                || !(aii > T::zero());
-            if let Some(s) = scale.get_mut(i) {
-                *s = if held {
-                    T::zero()
-                } else {
-                    T::one() / aii.sqrt()
-                };
-            }
-        }
-        if scale.iter().all(|s| *s == T::zero()) {
-            // Stationary on the box: every free direction points outward.
-            converged = true;
-            break;
-        }
-        // Jacobi-scaled system: held rows/columns become identity with a zero right-hand side.
-        let s = Matrix3::from_diagonal(&scale);
-        let held = Matrix3::from_diagonal(
-            &scale.map(|x| if x == T::zero() { T::one() } else { T::zero() }),
-        );
-        let a_s = s * a * s + held;
-        let b_s = s * g;
-        let mut accepted = false;
-        for _ in 0..MAX_DAMPING_TRIES {
-            let step = (a_s + Matrix3::identity() * mu)
-                .cholesky()
-                .map(|c| s * c.solve(&b_s))
-                .filter(|d| crate::num::all_finite(d.iter()));
-            let Some(step) = step else {
-                if !raise(&mut mu) {
-                    break;
-                }
-                continue;
-            };
-            let candidate = project(p + step, &lo, &hi);
-            let c_cost = rss(samples, &candidate);
-            if c_cost.is_finite() && c_cost <= cost {
-                let moved = candidate - p;
-                let small_step = moved
-                    .iter()
-                    .zip(p.iter().zip(width.iter()))
-                    .all(|(d, (x, w))| d.abs() <= options.step_tolerance * (x.abs() + *w));
-                let small_cost = cost - c_cost <= options.cost_tolerance * cost;
-                p = candidate;
-                cost = c_cost;
-                mu *= lit(0.1);
-                if mu < lit(MIN_DAMPING) {
-                    mu = lit(MIN_DAMPING);
-                }
-                accepted = true;
-                converged = small_step || small_cost;
-                break;
-            }
-            if !raise(&mut mu) {
-                break;
-            }
-        }
-        if !accepted {
-            // Even the most damped (gradient-like) step cannot lower the residual.
-            converged = true;
-        }
-    }
+    let settings = Settings {
+        lo,
+        hi,
+        width: hi - lo,
+        fixed: [0, 1, 2].map(|i| fixed.get(i).is_some_and(|f| *f != T::zero())),
+        max_iterations: options.max_iterations,
+        max_damping_tries: MAX_DAMPING_TRIES,
+        initial_damping: options.initial_damping,
+        cost_tolerance: options.cost_tolerance,
+        step_tolerance: options.step_tolerance,
+    };
+    let Ok(Outcome {
+        x: p,
+        cost,
+        iterations,
+        converged,
+    }) = minimize(
+        &settings,
+        p,
+        cost,
+        |x| Ok::<_, Infallible>(normal_equations(samples, x)),
+        |x| Some(rss(samples, x)),
+    );
 
     let model = FileModel::new(p.x, p.y, p.z, l_ata)?.with_threshold(initial.threshold_n())?;
     let max_residual_mm = samples

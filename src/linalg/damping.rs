@@ -1,6 +1,7 @@
-//! The two steps every bounded Levenberg–Marquardt fit of the crate shares (the deflection fit,
-//! the PTM calibration): raising the Marquardt damping up to a cap, and projecting a point onto
-//! its box. One copy, so that the fits cannot drift apart in these rules.
+//! Two rules of the crate's bounded Levenberg–Marquardt iteration (`bounded_lm`, shared by the
+//! deflection fit and the PTM calibration): raising the Marquardt damping up to a cap, and
+//! projecting a point onto its box. The fits also use them directly (the damping cap bounds
+//! their options; the start is projected into the box).
 
 use nalgebra::SVector;
 

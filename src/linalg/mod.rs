@@ -3,8 +3,8 @@
 //! inverse and the 1-norm condition number), its typed refusal ([`LinalgError`]) and the matrix 1-norm ([`one_norm`]); it is
 //! `no_std`, allocation-free and panic-free (no indexing, no unwrapping: fixed arrays walked by
 //! iterators and `get`), generic over `f32`/`f64`, and uses only `num` and nalgebra. It also
-//! holds the damping and box-projection steps that the crate's bounded Levenberg–Marquardt fits
-//! share (`damping`, crate-private).
+//! holds the bounded Levenberg–Marquardt iteration that the crate's fits share (`bounded_lm`,
+//! crate-private) and its damping and box-projection rules (`damping`, crate-private).
 //!
 //! The PTM solver inverts its length Jacobian with it once per re-linearization, and the design
 //! tools compute the exact 1-norm condition number ‖J_s‖₁‖J_s⁻¹‖₁ of every evaluated pose from
@@ -24,6 +24,7 @@
 //! assert!(cond >= 1.0 && cond < 10.0);
 //! ```
 
+pub(crate) mod bounded_lm;
 pub(crate) mod damping;
 mod lu;
 

@@ -1,12 +1,13 @@
-//! One string's identification: the reading model, its Jacobian and the bounded
-//! Levenberg–Marquardt on the 9 × 9 normal equations (the module docs give the algorithm).
+//! One string's identification: the reading model, its Jacobian, the conditioning check and the
+//! run of the crate's bounded Levenberg–Marquardt (`linalg::bounded_lm`) on the 9 × 9 normal
+//! equations (the module docs give the algorithm).
 
 use nalgebra::{Isometry3, SMatrix, SVector, SymmetricEigen, Vector3};
 
 use super::{CalibrationError, CalibrationOptions, CalibrationSample};
-use crate::linalg::damping::{MIN_DAMPING, project, raise};
+use crate::linalg::bounded_lm::{Outcome, Settings, minimize};
 use crate::num::Real;
-use crate::num::{lit, to_f32};
+use crate::num::to_f32;
 
 /// Unknowns of one string: p (3, mm, robot frame), b (3, mm, {B}), β (mm), g, c (1/mm).
 pub(super) const PARAMS: usize = 9;
@@ -161,12 +162,11 @@ pub(super) fn fit_string<T: Real>(
     let index = u8::try_from(string).unwrap_or(u8::MAX);
     let lo = start - half;
     let hi = start + half;
-    let width = half + half;
     let fixed: [bool; PARAMS] = parts(half).map(|h| h == T::zero());
     let non_finite = CalibrationError::NonFiniteResidual { string: index };
 
-    let mut x = *start;
-    let mut cost = rss(samples, string, &x, reference).ok_or(non_finite)?;
+    let x = *start;
+    let cost = rss(samples, string, &x, reference).ok_or(non_finite)?;
     let (a0, _) = normal_equations(pairs(samples, string), &x, reference).ok_or(non_finite)?;
     let rcond = scaled_rcond(&a0, &fixed);
     if !(rcond >= options.min_reciprocal_condition) || rcond == T::zero() {
@@ -176,88 +176,29 @@ pub(super) fn fit_string<T: Real>(
         });
     }
 
-    let mut mu = options.initial_damping;
-    let mut iterations = 0;
-    let mut converged = cost == T::zero();
-    while !converged && iterations < options.max_iterations {
-        iterations += 1;
-        let (a, g) = normal_equations(pairs(samples, string), &x, reference).ok_or(non_finite)?;
-        // Active set: fixed parameters, and parameters at a bound whose descent direction (+g)
-        // leaves the box, are held this iteration.
-        let mut scale = Vec9::zeros();
-        for (i, s) in scale.iter_mut().enumerate() {
-            let (Some(&xi), Some(&gi), Some(&li), Some(&hi_i), Some(&fi), Some(&aii)) = (
-                x.get(i),
-                g.get(i),
-                lo.get(i),
-                hi.get(i),
-                fixed.get(i),
-                a.get((i, i)),
-            ) else {
-                continue;
-            };
-            let held = fi
-                || (xi <= li && gi < T::zero())
-                || (xi >= hi_i && gi > T::zero())
-                || !(aii > T::zero());
-            *s = if held {
-                T::zero()
-            } else {
-                T::one() / aii.sqrt()
-            };
-        }
-        if scale.iter().all(|s| *s == T::zero()) {
-            converged = true;
-            break;
-        }
-        let s = Mat9::from_diagonal(&scale);
-        let held =
-            Mat9::from_diagonal(&scale.map(|v| if v == T::zero() { T::one() } else { T::zero() }));
-        let a_s = s * a * s + held;
-        let b_s = s * g;
-        let mut accepted = false;
-        for _ in 0..MAX_DAMPING_TRIES {
-            let step = (a_s + Mat9::identity() * mu)
-                .cholesky()
-                .map(|c| s * c.solve(&b_s))
-                .filter(|d| crate::num::all_finite(d.iter()));
-            let Some(step) = step else {
-                if !raise(&mut mu) {
-                    break;
-                }
-                continue;
-            };
-            let candidate = project(x + step, &lo, &hi);
-            match rss(samples, string, &candidate, reference) {
-                Some(c_cost) if c_cost <= cost => {
-                    let moved = candidate - x;
-                    let small_step = moved
-                        .iter()
-                        .zip(x.iter().zip(width.iter()))
-                        .all(|(d, (v, w))| d.abs() <= options.step_tolerance * (v.abs() + *w));
-                    let small_cost = cost - c_cost <= options.cost_tolerance * cost;
-                    x = candidate;
-                    cost = c_cost;
-                    mu *= lit(0.1);
-                    if mu < lit(MIN_DAMPING) {
-                        mu = lit(MIN_DAMPING);
-                    }
-                    accepted = true;
-                    converged = small_step || small_cost;
-                    break;
-                }
-                _ => {
-                    if !raise(&mut mu) {
-                        break;
-                    }
-                }
-            }
-        }
-        if !accepted {
-            // Even the most damped step cannot lower the residual: a minimum to working precision.
-            converged = true;
-        }
-    }
+    let settings = Settings {
+        lo,
+        hi,
+        width: half + half,
+        fixed,
+        max_iterations: options.max_iterations,
+        max_damping_tries: MAX_DAMPING_TRIES,
+        initial_damping: options.initial_damping,
+        cost_tolerance: options.cost_tolerance,
+        step_tolerance: options.step_tolerance,
+    };
+    let Outcome {
+        x,
+        cost,
+        iterations,
+        converged,
+    } = minimize(
+        &settings,
+        x,
+        cost,
+        |x| normal_equations(pairs(samples, string), x, reference).ok_or(non_finite),
+        |x| rss(samples, string, x, reference),
+    )?;
     Ok(StringFit {
         x,
         rss: cost,

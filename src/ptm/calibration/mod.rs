@@ -19,8 +19,9 @@
 //! # Algorithm (bounded work, no allocation)
 //! The strings decouple: string i's readings depend only on its own unknowns
 //! (p_i, b_i, o_i, g_i[, c_i]): 8 unknowns, or 9 with the quadratic term. [`calibrate`] therefore
-//! runs six independent bounded Levenberg–Marquardt fits on 9 × 9 normal equations, in the style
-//! of [`deflection::fit`](crate::deflection::fit): per iteration one pass over the samples
+//! runs six independent bounded Levenberg–Marquardt fits on 9 × 9 normal equations, with the same
+//! iteration as [`deflection::fit`](crate::deflection::fit) (one copy, the crate-private
+//! `linalg::bounded_lm`): per iteration one pass over the samples
 //! accumulates JᵀJ and Jᵀr; the Jacobi-scaled, Marquardt-damped system is solved by Cholesky;
 //! the step is projected onto the box; a step that does not lower the residual is retried with
 //! μ × 10 (at most [`MAX_DAMPING_TRIES`] times). Parameters at a bound whose gradient points out of

@@ -8,60 +8,17 @@
     clippy::panic
 )]
 
-use std::net::SocketAddr;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+mod common;
+
 use std::time::Duration;
 
-use endoctl::board::BoardStatus;
-use endoctl::ft::Wrench;
-use endoctl::host::meca500_sim::{SimConfig, Simulator};
-use endoctl::host::sim::Q0;
-use endoctl::ptm::Geometry;
-use endoctl_host::config::StationConfig;
 use endoctl_host::launch::run_station_recorded;
 use endoctl_host::record::RecordTo;
-use endoctl_host::twin::board_server::BoardServer;
-use endoctl_host::twin::netft_server::NetFtServer;
 
 #[test]
 fn the_station_runs_on_devices_takes_commands_and_stops() {
-    let loopback = SocketAddr::from(([127, 0, 0, 1], 0));
-    let sim =
-        Simulator::start(SimConfig::new(loopback).with_initial_joints_deg(Q0.map(f64::to_degrees)))
-            .unwrap();
-    let mut netft = NetFtServer::bind(loopback).unwrap();
-    let mut board = BoardServer::bind_loopback(2_000).unwrap();
-    let config = StationConfig::twin().unwrap().with_device_addrs(
-        sim.local_addr(),
-        netft.local_addr().unwrap(),
-        board.local_addr().unwrap(),
-    );
-    // The sensors: a still handpiece in air, the strings at the nominal pose (bounded loop).
-    let stop = Arc::new(AtomicBool::new(false));
-    let pump = {
-        let stop = Arc::clone(&stop);
-        std::thread::spawn(move || {
-            let g = Geometry::<f64>::posterior();
-            let lengths = g.string_lengths(&g.nominal_pose());
-            let start = std::time::Instant::now();
-            let weight = Wrench::new(
-                nalgebra::Vector3::new(0.15, -0.08, 0.30),
-                nalgebra::Vector3::zeros(),
-            );
-            while !stop.load(Ordering::Acquire) && start.elapsed() < Duration::from_secs(60) {
-                let now_us = start.elapsed().as_micros() as u64;
-                netft.poll();
-                netft.publish(&weight, false);
-                board.recv_commands(now_us);
-                board
-                    .send_sample(now_us, &lengths, BoardStatus::OK)
-                    .unwrap();
-                std::thread::sleep(Duration::from_millis(1));
-            }
-            board.stats()
-        })
-    };
+    let devices = common::Devices::start();
+    let config = devices.config.clone();
     // The operator: an unknown line (refused), stop, reset, then quit; 0.3 s between lines.
     let lines = ["no such command", "stop", "reset", "quit"]
         .into_iter()
@@ -73,8 +30,7 @@ fn the_station_runs_on_devices_takes_commands_and_stops() {
     let file = std::env::temp_dir().join(format!("endoctl-launch-{}.mcap", std::process::id()));
     let record = RecordTo::new(&file, endoctl_host::config::TWIN_TOML);
     let summary = run_station_recorded(&config, lines, Some(&record)).unwrap();
-    stop.store(true, Ordering::Release);
-    let board_stats = pump.join().unwrap();
+    let (sim, board_stats) = devices.stop_pump();
     // The station streamed motor commands to the board all along, and the robot's velocity
     // commands reached the simulator.
     assert!(board_stats.commands > 100, "{board_stats:?}");

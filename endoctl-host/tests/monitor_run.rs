@@ -10,22 +10,15 @@
     clippy::panic
 )]
 
+mod common;
+
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use endoctl::board::BoardStatus;
-use endoctl::ft::Wrench;
-use endoctl::host::meca500_sim::{SimConfig, Simulator};
-use endoctl::host::sim::Q0;
-use endoctl::ptm::Geometry;
-use endoctl_host::config::StationConfig;
 use endoctl_host::launch::run_station_with;
 use endoctl_host::monitor::MonitorOptions;
-use endoctl_host::twin::board_server::BoardServer;
-use endoctl_host::twin::netft_server::NetFtServer;
 
 fn request(addr: SocketAddr, method: &str, path: &str) -> (u16, String) {
     let mut s = TcpStream::connect(addr).unwrap();
@@ -43,42 +36,8 @@ fn request(addr: SocketAddr, method: &str, path: &str) -> (u16, String) {
 
 #[test]
 fn run_with_the_monitor_serves_the_station_on_loopback() {
-    let loopback = SocketAddr::from(([127, 0, 0, 1], 0));
-    let sim =
-        Simulator::start(SimConfig::new(loopback).with_initial_joints_deg(Q0.map(f64::to_degrees)))
-            .unwrap();
-    let mut netft = NetFtServer::bind(loopback).unwrap();
-    let mut board = BoardServer::bind_loopback(2_000).unwrap();
-    let config = StationConfig::twin().unwrap().with_device_addrs(
-        sim.local_addr(),
-        netft.local_addr().unwrap(),
-        board.local_addr().unwrap(),
-    );
-    // The sensors: a still handpiece in air, the strings at the nominal pose (bounded loop).
-    let stop = Arc::new(AtomicBool::new(false));
-    let pump = {
-        let stop = Arc::clone(&stop);
-        std::thread::spawn(move || {
-            let g = Geometry::<f64>::posterior();
-            let lengths = g.string_lengths(&g.nominal_pose());
-            let start = std::time::Instant::now();
-            let weight = Wrench::new(
-                nalgebra::Vector3::new(0.15, -0.08, 0.30),
-                nalgebra::Vector3::zeros(),
-            );
-            while !stop.load(Ordering::Acquire) && start.elapsed() < Duration::from_secs(60) {
-                let now_us = start.elapsed().as_micros() as u64;
-                netft.poll();
-                netft.publish(&weight, false);
-                board.recv_commands(now_us);
-                board
-                    .send_sample(now_us, &lengths, BoardStatus::OK)
-                    .unwrap();
-                std::thread::sleep(Duration::from_millis(1));
-            }
-            board.stats()
-        })
-    };
+    let devices = common::Devices::start();
+    let config = devices.config.clone();
     let port = TcpListener::bind("127.0.0.1:0")
         .unwrap()
         .local_addr()
@@ -104,8 +63,7 @@ fn run_with_the_monitor_serves_the_station_on_loopback() {
         )
     });
     let summary = run_station_with(&config, lines, Some(&monitor), None).unwrap();
-    stop.store(true, Ordering::Release);
-    pump.join().unwrap();
+    devices.stop_pump();
     let ((geometry_code, geometry), (start_code, _)) = probe.join().unwrap();
     assert_eq!(geometry_code, 200);
     assert!(geometry.contains("straight (nominal)"), "{geometry}");

@@ -4,7 +4,7 @@
 //!
 //! Random streams of the seed: 0 draws the unit (`Noise::new(seed)`), 1 the candidate poses, 2
 //! the jig drawing's error, 3 the calibration readings, 4 and 5 the bench test's readings
-//! before and after.
+//! before and after, 6 and 7 the held test's (`Run::held`) before and after.
 
 // Fixed-size arrays indexed by constant positions; a host tool, not library code.
 #![allow(clippy::indexing_slicing, dead_code)]
@@ -14,7 +14,7 @@ use std::error::Error;
 
 use endoctl::host::rng::Noise;
 use endoctl::host::sim::ptm_accuracy::{
-    AccuracyReport, TrajectoryConfig, accuracy, bench_trajectory,
+    AccuracyReport, TestProtocol, TrajectoryConfig, accuracy, accuracy_with, bench_trajectory,
 };
 use endoctl::host::sim::ptm_bench::calibrate_unit;
 use endoctl::host::sim::ptm_unit::{PtmUnit, PtmUnitErrors};
@@ -22,6 +22,11 @@ use endoctl::ptm::calibration::{Calibration, CalibrationDate, UnitCalibration};
 use endoctl::ptm::{Geometry, STRINGS};
 
 pub use endoctl::host::sim::ptm_bench::DEFAULT_POSES;
+
+/// The held test beside the Table III one: every 100th pose of the trajectory (300 of the
+/// default 30 000), 100 readings averaged at each (the same number of readings as the
+/// continuous test).
+pub const HELD: TestProtocol = TestProtocol::held(100, 100);
 
 /// One run's settings.
 #[derive(Clone, Copy, Debug)]
@@ -36,6 +41,8 @@ pub struct Run {
     pub date: CalibrationDate,
     /// The bench test's trajectory (before and after).
     pub trajectory: TrajectoryConfig,
+    /// The held test's protocol on the same trajectory ([`HELD`] by default).
+    pub held: TestProtocol,
 }
 
 /// What a run measured.
@@ -51,6 +58,10 @@ pub struct Outcome {
     pub before: AccuracyReport,
     /// The bench test with the calibrated geometry and corrected readings.
     pub after: AccuracyReport,
+    /// The held test (`Run::held`) before.
+    pub before_held: AccuracyReport,
+    /// The held test (`Run::held`) after.
+    pub after_held: AccuracyReport,
     /// Readings of the `after` test the reading model could not invert (given to the tracker as
     /// NaN lengths, so refused and counted in `after.refused` too).
     pub not_invertible: usize,
@@ -60,6 +71,11 @@ impl Outcome {
     /// before / after, combined mm.
     pub fn improvement(&self) -> f64 {
         self.before.figures.combined_mm / self.after.figures.combined_mm
+    }
+
+    /// before / after of the held test, combined mm.
+    pub fn held_improvement(&self) -> f64 {
+        self.before_held.figures.combined_mm / self.after_held.figures.combined_mm
     }
 }
 
@@ -123,12 +139,30 @@ pub fn run(r: &Run) -> Result<Outcome, Box<dyn Error>> {
         &trajectory,
         &mut Noise::stream(r.seed, 5),
     )?;
+    let before_held = accuracy_with(
+        &unit,
+        &nominal,
+        |x| *x,
+        &trajectory,
+        &r.held,
+        &mut Noise::stream(r.seed, 6),
+    )?;
+    let after_held = accuracy_with(
+        &unit,
+        &unit_cal.geometry,
+        correct,
+        &trajectory,
+        &r.held,
+        &mut Noise::stream(r.seed, 7),
+    )?;
     Ok(Outcome {
         calibration,
         unit: unit_cal,
         observability: criterion,
         before,
         after,
+        before_held,
+        after_held,
         not_invertible: failed.get(),
     })
 }

@@ -12,7 +12,9 @@
 //! mean 3-D error, mm), `before_deg`, `after_deg`, `improvement` (before_mm / after_mm),
 //! `residual_mm`, `before_e_mm`, `after_e_mm`, `before_e_deg`, `after_e_deg` ([x, y, z]),
 //! `observability`, `converged`, `refused` (samples the tracker refused after calibration),
-//! `not_invertible`, `goal`. `--out` writes the calibration file.
+//! `not_invertible`, `goal`, and `held` (the same test with every 100th pose held for 100
+//! averaged readings, which the strings' noise does not floor: `before_mm`, `after_mm`,
+//! `improvement`, `before_deg`, `after_deg`, `poses`). `--out` writes the calibration file.
 
 // Fixed-size arrays indexed by constant positions; a host tool, not library code.
 #![allow(clippy::indexing_slicing)]
@@ -84,6 +86,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         poses: args.poses,
         date,
         trajectory: TrajectoryConfig::default(),
+        held: bench::HELD,
     };
     let o = bench::run(&run)?;
     if let Some(path) = &args.out {
@@ -112,6 +115,16 @@ fn main() -> Result<(), Box<dyn Error>> {
             "refused": o.after.refused,
             "not_invertible": o.not_invertible,
             "goal": {"after_mm_max": AFTER_MM_MAX, "improvement_min": IMPROVEMENT_MIN, "met": met},
+            "held": {
+                "pose_every": bench::HELD.pose_every,
+                "readings_per_pose": bench::HELD.readings_per_pose,
+                "poses": o.after_held.samples,
+                "before_mm": round(o.before_held.figures.combined_mm, 4),
+                "after_mm": round(o.after_held.figures.combined_mm, 4),
+                "before_deg": round(o.before_held.figures.combined_deg, 4),
+                "after_deg": round(o.after_held.figures.combined_deg, 4),
+                "improvement": round(o.held_improvement(), 2),
+            },
         });
         println!("{v}");
         return Ok(());
@@ -151,6 +164,17 @@ fn main() -> Result<(), Box<dyn Error>> {
         if met { "met" } else { "NOT met" },
         o.after.refused,
         o.not_invertible
+    );
+    println!(
+        "held test (every {}th pose, {} readings averaged): before {:.4} mm, after {:.4} mm, \
+         {:.1}x; {:.4}° -> {:.4}°",
+        bench::HELD.pose_every,
+        bench::HELD.readings_per_pose,
+        o.before_held.figures.combined_mm,
+        o.after_held.figures.combined_mm,
+        o.held_improvement(),
+        o.before_held.figures.combined_deg,
+        o.after_held.figures.combined_deg
     );
     Ok(())
 }

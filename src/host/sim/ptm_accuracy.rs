@@ -295,6 +295,95 @@ pub fn accuracy(
     trajectory: &BenchTrajectory,
     noise: &mut Noise,
 ) -> Result<AccuracyReport, PtmError> {
+    accuracy_with(
+        unit,
+        tracker_geometry,
+        correct,
+        trajectory,
+        &TestProtocol::continuous(),
+        noise,
+    )
+}
+
+/// How the bench test samples its trajectory: every pose with one reading
+/// ([`continuous`](Self::continuous), the Table III test of [`accuracy`]), or every n-th pose
+/// held while several readings are averaged ([`held`](Self::held), a static test in the manner
+/// of ISO 9283's pose accuracy, measured at rest). Averaging k readings divides the strings'
+/// white noise by √k, so the held test resolves errors below the continuous test's noise floor.
+/// Between the compared poses the tracker follows the trajectory on single readings, as on the
+/// continuous test (fed only the compared poses, its 2 mm, 2° jump check would refuse a unit's
+/// pose 100 samples on); only the compared poses count in the figures and in `refused`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TestProtocol {
+    /// Poses of the trajectory between two compared poses (1: every pose); ≥ 1.
+    pub pose_every: usize,
+    /// Readings averaged at each compared pose (1: a single reading); ≥ 1.
+    pub readings_per_pose: usize,
+}
+
+impl TestProtocol {
+    /// Every pose, one reading each.
+    ///
+    /// ```
+    /// use endoctl::host::sim::ptm_accuracy::TestProtocol;
+    /// assert_eq!(TestProtocol::continuous().readings_per_pose, 1);
+    /// ```
+    pub const fn continuous() -> Self {
+        Self {
+            pose_every: 1,
+            readings_per_pose: 1,
+        }
+    }
+
+    /// Every `pose_every`-th pose, held for `readings_per_pose` readings whose mean is tracked.
+    ///
+    /// ```
+    /// use endoctl::host::sim::ptm_accuracy::TestProtocol;
+    /// let p = TestProtocol::held(100, 100);
+    /// assert_eq!((p.pose_every, p.readings_per_pose), (100, 100));
+    /// ```
+    pub const fn held(pose_every: usize, readings_per_pose: usize) -> Self {
+        Self {
+            pose_every,
+            readings_per_pose,
+        }
+    }
+}
+
+/// [`accuracy`] with a [`TestProtocol`]; `continuous()` gives exactly [`accuracy`]'s figures. A
+/// zero in the protocol is [`PtmError::InvalidConfig`] naming it.
+///
+/// ```
+/// use endoctl::host::{rng::Noise, sim::{ptm_accuracy::*, ptm_unit::{PtmUnit, PtmUnitErrors}}};
+/// let g = endoctl::ptm::Geometry::<f64>::posterior();
+/// let mut c = TrajectoryConfig::default();
+/// c.duration_s = 4.0;
+/// let t = bench_trajectory(&c, &g).unwrap();
+/// let unit = PtmUnit::draw(&g, &PtmUnitErrors::none().with_noise(0.0033), 0, &mut Noise::new(1));
+/// let run = |p: &TestProtocol| accuracy_with(&unit, &g, |x| *x, &t, p, &mut Noise::new(2));
+/// let continuous = run(&TestProtocol::continuous()).unwrap().figures.combined_mm;
+/// let held = run(&TestProtocol::held(20, 100)).unwrap().figures.combined_mm;
+/// assert!(held < 0.2 * continuous, "{held} {continuous}");
+/// assert!(run(&TestProtocol::held(0, 10)).is_err());
+/// ```
+pub fn accuracy_with(
+    unit: &PtmUnit,
+    tracker_geometry: &Geometry<f64>,
+    correct: impl Fn(&[f64; STRINGS]) -> [f64; STRINGS],
+    trajectory: &BenchTrajectory,
+    protocol: &TestProtocol,
+    noise: &mut Noise,
+) -> Result<AccuracyReport, PtmError> {
+    if protocol.pose_every == 0 {
+        return Err(PtmError::InvalidConfig {
+            field: "protocol.pose_every",
+        });
+    }
+    if protocol.readings_per_pose == 0 {
+        return Err(PtmError::InvalidConfig {
+            field: "protocol.readings_per_pose",
+        });
+    }
     let quantum = PtmSensorConfig::default().quantum_mm;
     let measure = |pose: &Isometry3<f64>, noise: &mut Noise| {
         let raw = unit
@@ -327,8 +416,26 @@ pub fn accuracy(
     let mut sum_deg = [0.0; 3];
     let (mut sum_norm, mut sum_angle, mut max_mm, mut max_deg) = (0.0, 0.0, 0.0_f64, 0.0_f64);
     let (mut samples, mut refused) = (0usize, 0usize);
-    for (b_a, k) in trajectory.anchor_in_base.iter().zip(0..).skip(1) {
-        let lengths = measure(b_a, noise);
+    for (b_a, k) in trajectory.anchor_in_base.iter().zip(0usize..).skip(1) {
+        // Between the compared poses the tracker follows the moving robot on single readings,
+        // as it does on the continuous test; those samples are not compared.
+        let compared = (k - 1) % protocol.pose_every == 0;
+        if !compared {
+            let _ = tracker.update(&measure(b_a, noise));
+            continue;
+        }
+        let lengths = if protocol.readings_per_pose == 1 {
+            measure(b_a, noise)
+        } else {
+            let k_readings = protocol.readings_per_pose as f64;
+            let mut mean = [0.0; STRINGS];
+            for _ in 0..protocol.readings_per_pose {
+                for (m, l) in mean.iter_mut().zip(measure(b_a, noise)) {
+                    *m += l / k_readings;
+                }
+            }
+            mean
+        };
         let Ok(est) = tracker.update(&lengths) else {
             refused += 1;
             continue;

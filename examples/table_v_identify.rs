@@ -2,15 +2,20 @@
 //! (b) and (c) untouched as predictions (`endoctl::host::sim::bench`, docs/table-v-bench.md).
 //!
 //! ```text
-//! cargo run --release --example table_v_identify [-- --json] [--iterations N] [--seconds S]
+//! cargo run --release --example table_v_identify [-- --json] [--iterations N] [--restarts R] [--seconds S]
 //! ```
 //!
-//! A bounded Nelder–Mead (argmin) on six constants, each mapped into its bounds (log scale for
-//! the stiffnesses, compliances and the torque coefficient), minimizes Σ ln(sim/paper)² over the
-//! 36 (a) cells. It starts from the soft plant the simulation used before. The output lists the
-//! identified constants, the cost before and after, and every cell of (a), (b), (c) as
-//! sim/paper with the factor, and whether it is within the issue's goal (1.5× for (a), 2× for
-//! (b), (c)). `--json`: one object. `--iterations` and `--seconds` give CI a short form.
+//! A bounded Nelder–Mead (argmin) on eleven constants (eight of the plant, the three phases of
+//! the platform's rotations), each mapped into its bounds (log scale for the stiffnesses,
+//! compliances and the torque coefficient), minimizes Σ ln(sim/paper)² over the 36 (a) cells.
+//! It starts from the soft plant the simulation used before and runs in three stages: (1) the
+//! eight plant constants with the phases held at 0, 120°, 240°; (2) the roll and pitch phases
+//! on a 45° grid at those constants; (3) all eleven from the grid's best. Each search is
+//! restarted `--restarts` times (default 2) from a fresh simplex around its best point. The
+//! output lists the identified constants, the cost before and after, and every cell of (a),
+//! (b), (c) as sim/paper with the factor, and whether it is within the issue's goal (1.5× for
+//! (a), 2× for (b), (c)). `--json`: one object. `--iterations`, `--restarts` and `--seconds`
+//! give CI a short form.
 
 // Fixed-size arrays indexed by constant positions; a host tool, not library code.
 #![allow(clippy::indexing_slicing)]
@@ -35,8 +40,12 @@ struct Args {
     #[arg(long)]
     json: bool,
     /// Nelder–Mead iterations.
-    #[arg(long, default_value_t = 120)]
+    #[arg(long, default_value_t = 250)]
     iterations: u64,
+    /// Restarts: after each search a new simplex is built around its best point and the search
+    /// runs again (a simplex that has collapsed along a flat valley cannot leave it otherwise).
+    #[arg(long, default_value_t = 2)]
+    restarts: u32,
     /// Seconds of motion per cell (default: one full circle).
     #[arg(long, value_name = "S")]
     seconds: Option<f64>,
@@ -50,18 +59,37 @@ struct Args {
 }
 
 /// Names, bounds and scale of the identified constants, in the order of the search vector.
-const BOUNDS: [(&str, f64, f64, bool); 8] = [
-    ("lateral_stiffness", 0.5, 40.0, true),
-    ("mount_compliance_mm_per_n", 0.1, 30.0, true),
-    ("axial_compliance_mm_per_n", 0.05, 5.0, true),
+const BOUNDS: [(&str, f64, f64, bool); 11] = [
+    ("lateral_stiffness", 0.05, 40.0, true),
+    ("mount_compliance_mm_per_n", 0.1, 300.0, true),
+    ("axial_compliance_mm_per_n", 0.005, 5.0, true),
     ("runout_mm", 0.0, 1.0, false),
     ("cutting_torque", 0.5, 10.0, true),
-    ("pivot_mm", 0.0, 120.0, false),
+    ("pivot_mm", -60.0, 120.0, false),
     ("vibration_n", 0.0, 0.6, false),
     ("vibration_lever_mm", 0.0, 30.0, false),
+    ("roll_phase_deg", 0.0, 360.0, false),
+    ("pitch_phase_deg", 0.0, 360.0, false),
+    ("yaw_phase_deg", 0.0, 360.0, false),
 ];
 
-/// The bench of a search vector u ∈ [0, 1]⁶ (clamped): log or linear between the bounds.
+/// The initial simplex around `u`: `u` and one step of 0.15 (of the box) along each axis,
+/// inward where a step outward would leave the box.
+fn simplex_around(u: &[f64]) -> Vec<Vec<f64>> {
+    let mut simplex = vec![u.to_vec()];
+    for i in 0..u.len() {
+        let mut v = u.to_vec();
+        v[i] = if v[i] + 0.15 <= 1.0 {
+            v[i] + 0.15
+        } else {
+            v[i] - 0.15
+        };
+        simplex.push(v);
+    }
+    simplex
+}
+
+/// The bench of a search vector u ∈ [0, 1]¹¹ (clamped): log or linear between the bounds.
 fn bench_of(u: &[f64], spin_rpm: f64) -> BenchParams {
     let v: Vec<f64> = BOUNDS
         .iter()
@@ -84,6 +112,7 @@ fn bench_of(u: &[f64], spin_rpm: f64) -> BenchParams {
         pivot_mm: v[5],
         vibration_n: v[6],
         vibration_lever_mm: v[7],
+        rotation_phase_deg: [v[8], v[9], v[10]],
         spin_rpm,
     }
 }
@@ -99,6 +128,9 @@ fn u_of(b: &BenchParams) -> Vec<f64> {
         b.pivot_mm,
         b.vibration_n,
         b.vibration_lever_mm,
+        b.rotation_phase_deg[0],
+        b.rotation_phase_deg[1],
+        b.rotation_phase_deg[2],
     ];
     BOUNDS
         .iter()
@@ -133,15 +165,58 @@ impl CostFunction for Problem {
     }
 }
 
-/// The problem shared with the executor, so its evaluation count can be read afterwards.
-struct Shared(std::sync::Arc<Problem>);
+/// The problem shared with the executor (so its evaluation count can be read afterwards),
+/// searching only the constants `free` of the full vector, the others held at `base`.
+#[derive(Clone)]
+struct Shared {
+    problem: std::sync::Arc<Problem>,
+    free: Vec<usize>,
+    base: Vec<f64>,
+}
+
+impl Shared {
+    fn full(&self, u: &[f64]) -> Vec<f64> {
+        let mut full = self.base.clone();
+        for (&i, &x) in self.free.iter().zip(u) {
+            full[i] = x;
+        }
+        full
+    }
+}
 
 impl CostFunction for Shared {
     type Param = Vec<f64>;
     type Output = f64;
     fn cost(&self, u: &Self::Param) -> Result<f64, argmin::core::Error> {
-        self.0.cost(u)
+        self.problem.cost(&self.full(u))
     }
+}
+
+/// Nelder–Mead on the constants `free` from `u`, restarted `restarts` times from a fresh simplex
+/// around its best point; returns the full vector.
+fn search(
+    problem: &std::sync::Arc<Problem>,
+    u: Vec<f64>,
+    free: Vec<usize>,
+    iterations: u64,
+    restarts: u32,
+) -> Result<Vec<f64>, Box<dyn Error>> {
+    let shared = Shared {
+        problem: problem.clone(),
+        free,
+        base: u,
+    };
+    let mut best: Vec<f64> = shared.free.iter().map(|&i| shared.base[i]).collect();
+    for _ in 0..=restarts {
+        let solver = NelderMead::new(simplex_around(&best)).with_sd_tolerance(1e-4)?;
+        let res = Executor::new(shared.clone(), solver)
+            .configure(|s| s.max_iters(iterations))
+            .run()?;
+        if let Some(b) = res.state().get_best_param() {
+            best = b.clone();
+        }
+    }
+    Ok(shared.full(&best))
 }
 
 #[derive(Serialize)]
@@ -180,6 +255,7 @@ struct BenchJson {
     pivot_mm: f64,
     vibration_n: f64,
     vibration_lever_mm: f64,
+    rotation_phase_deg: [f64; 3],
 }
 
 impl From<&BenchParams> for BenchJson {
@@ -193,6 +269,7 @@ impl From<&BenchParams> for BenchJson {
             pivot_mm: round(b.pivot_mm, 3),
             vibration_n: round(b.vibration_n, 4),
             vibration_lever_mm: round(b.vibration_lever_mm, 3),
+            rotation_phase_deg: b.rotation_phase_deg.map(|x| round(x, 2)),
         }
     }
 }
@@ -219,27 +296,33 @@ fn main() -> Result<(), Box<dyn Error>> {
         spin_rpm,
     };
     let cost_start = cost(&start, args.seconds, args.seed);
-    // Initial simplex: the start and one step of 0.15 (of the box) along each axis.
-    let mut simplex = vec![u0.clone()];
-    for i in 0..u0.len() {
-        let mut v = u0.clone();
-        v[i] = if v[i] + 0.15 <= 1.0 {
-            v[i] + 0.15
-        } else {
-            v[i] - 0.15
-        };
-        simplex.push(v);
-    }
     let evaluations = std::sync::Arc::new(problem);
     let best = if args.evaluate {
         BenchParams::identified()
     } else {
-        let solver = NelderMead::new(simplex).with_sd_tolerance(1e-4)?;
-        let res = Executor::new(Shared(evaluations.clone()), solver)
-            .configure(|s| s.max_iters(args.iterations))
-            .run()?;
-        let best_u = res.state().get_best_param().cloned().unwrap_or(u0);
-        bench_of(&best_u, spin_rpm)
+        // 1. The eight plant constants, the platform's phases held at 0, 120°, 240°.
+        let plant: Vec<usize> = (0..8).collect();
+        let u1 = search(&evaluations, u0, plant, args.iterations, args.restarts)?;
+        // 2. The roll and pitch phases on a 45° grid at those constants (a simplex started
+        //    at one phase does not cross the ridges between the others).
+        let mut u2 = u1.clone();
+        let mut best_cost = f64::INFINITY;
+        for roll in 0..8 {
+            for pitch in 0..8 {
+                let mut u = u1.clone();
+                u[8] = f64::from(roll) / 8.0;
+                u[9] = f64::from(pitch) / 8.0;
+                let c = evaluations.cost(&u)?;
+                if c < best_cost {
+                    best_cost = c;
+                    u2 = u;
+                }
+            }
+        }
+        // 3. All eleven from there.
+        let all: Vec<usize> = (0..BOUNDS.len()).collect();
+        let u3 = search(&evaluations, u2, all, args.iterations, args.restarts)?;
+        bench_of(&u3, spin_rpm)
     };
     let cost_identified = cost(&best, args.seconds, args.seed);
     let evaluations = evaluations
@@ -291,7 +374,8 @@ fn main() -> Result<(), Box<dyn Error>> {
     }
     println!(
         "identified from (a): k_l {:.3} N/mm/mm, c_m {:.3} mm/N, c_ax {:.3} mm/N, runout {:.3} mm, \
-         mu_c {:.3}, pivot {:.1} mm, vibration {:.3} N at {:.1} mm (spin {spin_rpm} rpm assumed)",
+         mu_c {:.3}, pivot {:.1} mm, vibration {:.3} N at {:.1} mm, roll/pitch/yaw phases \
+         {:.1}/{:.1}/{:.1} deg (spin {spin_rpm} rpm assumed)",
         best.lateral_stiffness,
         best.mount_compliance_mm_per_n,
         best.axial_compliance_mm_per_n,
@@ -299,7 +383,10 @@ fn main() -> Result<(), Box<dyn Error>> {
         best.cutting_torque,
         best.pivot_mm,
         best.vibration_n,
-        best.vibration_lever_mm
+        best.vibration_lever_mm,
+        best.rotation_phase_deg[0],
+        best.rotation_phase_deg[1],
+        best.rotation_phase_deg[2]
     );
     println!(
         "cost Σ ln(sim/paper)² over the 36 (a) cells: {:.3} → {:.3} ({} evaluations)",

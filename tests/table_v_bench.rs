@@ -87,3 +87,42 @@ fn the_identified_bench_is_closer_to_the_a_rows_than_the_soft_plant() {
         "identified {identified}, soft {soft}"
     );
 }
+
+#[test]
+fn each_platform_rotation_is_its_sinusoid_at_its_phase() {
+    use endoctl::host::sim::patient::Motion;
+    let phases = [97.0, 300.0, 15.0];
+    // Pivot at the entrance: the rotation is the platform's roll, pitch, yaw exactly.
+    let m = Motion::table_v_bench(2.5, 0.0, phases);
+    let w = 2.5 / 20.0; // rad/s on the 20 mm circle
+    let a = 5.0_f64.to_radians();
+    for k in 0..50 {
+        let t = 1.3 * f64::from(k);
+        let (roll, pitch, yaw) = m.offset(t).rotation.euler_angles();
+        for (got, phase) in [roll, pitch, yaw].into_iter().zip(phases) {
+            let alpha = phase.to_radians();
+            let want = a * ((w * t + alpha).sin() - alpha.sin());
+            assert!((got - want).abs() < 1e-12, "t {t}: {got} vs {want}");
+        }
+    }
+    // The paper-agnostic default is 0, 120°, 240°.
+    assert_eq!(
+        Motion::table_v_bench(2.5, 30.0, [0.0, 120.0, 240.0]),
+        Motion::table_v(2.5)
+    );
+}
+
+#[test]
+fn the_platform_phases_set_how_much_the_file_rolls_in_a() {
+    // In (a) the file turns with the torque of the wall force that makes it follow the circle;
+    // the identified phases and the first identification's (0, 120°, 240°) give different e_φ.
+    let identified = BenchParams::identified();
+    let mut first = identified;
+    first.rotation_phase_deg = [0.0, 120.0, 240.0];
+    let e_phi = |b: &BenchParams| {
+        cells(&run_cell(b, Variant::AdmittanceOnly, 2.5, Some(20.0), 1).unwrap())[3]
+    };
+    let (a, b) = (e_phi(&identified), e_phi(&first));
+    assert!(a.is_finite() && b.is_finite());
+    assert!((a - b).abs() > 0.2 * a.min(b), "identified {a}, first {b}");
+}

@@ -97,6 +97,9 @@ pub struct AlignmentConfig {
     /// Distance of the patient simulator's rotation pivot beyond the canal entrance along the
     /// canal axis, mm (the Stewart platform's centre; [`Motion::table_v`]). Default 30 mm.
     pub pivot_mm: f64,
+    /// Phases of the patient simulator's roll, pitch and yaw sinusoids, degrees
+    /// ([`Motion::table_v_bench`]). Default 0, 120°, 240°.
+    pub rotation_phase_deg: [f64; 3],
     /// Spin of the file during the test, rpm (> 0 forward). Default 0.
     pub spin_rpm: f64,
     /// Handpiece vibration: standard deviation of a lateral force on the file, per axis of {F}
@@ -134,6 +137,7 @@ impl AlignmentConfig {
             contact: ContactConfig::default(),
             trace_every: 25,
             pivot_mm: 30.0,
+            rotation_phase_deg: [0.0, 120.0, 240.0],
             spin_rpm: 0.0,
             vibration_n: 0.0,
             vibration_lever_mm: 0.0,
@@ -162,8 +166,8 @@ impl AlignmentConfig {
 
     /// Checks the run's own settings (the sensors', arm's and contact's are checked where they
     /// are built): speed, force and times finite and positive where they must be, the skip
-    /// shorter than the motion, the pivot, spin, vibration and lever finite and the last three
-    /// ≥ 0. [`run`] calls it first; a bad field is [`ConfigError::Invalid`] naming it (F14).
+    /// shorter than the motion, the pivot, phases, spin, vibration and lever finite and the last
+    /// three ≥ 0. [`run`] calls it first; a bad field is [`ConfigError::Invalid`] naming it (F14).
     ///
     /// ```
     /// use endoctl::control::Variant;
@@ -173,11 +177,15 @@ impl AlignmentConfig {
     /// c.skip_s = c.duration_s;
     /// assert!(c.validate().is_err());
     /// assert!(AlignmentConfig::new(1, Variant::Hybrid, 0.0).validate().is_err());
+    /// let mut c = AlignmentConfig::new(1, Variant::Hybrid, 2.5);
+    /// c.rotation_phase_deg[1] = f64::NAN;
+    /// let e = c.validate().unwrap_err();
+    /// assert!(format!("{e:?}").contains("alignment.rotation_phase_deg"), "{e:?}");
     /// ```
     pub fn validate(&self) -> Result<(), SimError> {
         let positive = |x: f64| x.is_finite() && x > 0.0;
         let non_negative = |x: f64| x.is_finite() && x >= 0.0;
-        let checks: [(&'static str, bool); 10] = [
+        let checks: [(&'static str, bool); 11] = [
             ("alignment.speed_mm_s", positive(self.speed_mm_s)),
             (
                 "alignment.insertion_force_n",
@@ -191,6 +199,10 @@ impl AlignmentConfig {
             ),
             ("alignment.trace_every", self.trace_every >= 1),
             ("alignment.pivot_mm", self.pivot_mm.is_finite()),
+            (
+                "alignment.rotation_phase_deg",
+                crate::num::all_finite(self.rotation_phase_deg.iter()),
+            ),
             ("alignment.spin_rpm", non_negative(self.spin_rpm)),
             ("alignment.vibration_n", non_negative(self.vibration_n)),
             (
@@ -205,14 +217,15 @@ impl AlignmentConfig {
     }
 
     /// Writes the bench's plant constants ([`BenchParams`]) into this run's contact, motion
-    /// pivot, spin and vibration.
+    /// pivot and phases, spin and vibration.
     ///
     /// ```
     /// use endoctl::control::Variant;
     /// use endoctl::host::sim::{alignment::AlignmentConfig, bench::BenchParams};
     /// let mut c = AlignmentConfig::new(1, Variant::Hybrid, 2.5);
     /// c.apply_bench(&BenchParams::identified());
-    /// assert_eq!((c.pivot_mm, c.spin_rpm), (0.0, 150.0));
+    /// assert_eq!((c.pivot_mm, c.spin_rpm), (-12.438, 150.0));
+    /// assert_eq!(c.rotation_phase_deg, [217.03, 127.38, 250.18]);
     /// c.apply_bench(&BenchParams::soft());
     /// assert_eq!(c, AlignmentConfig::new(1, Variant::Hybrid, 2.5));
     /// ```
@@ -223,6 +236,7 @@ impl AlignmentConfig {
         self.contact.runout_mm = b.runout_mm;
         self.contact.cutting_torque = b.cutting_torque;
         self.pivot_mm = b.pivot_mm;
+        self.rotation_phase_deg = b.rotation_phase_deg;
         self.spin_rpm = b.spin_rpm;
         self.vibration_n = b.vibration_n;
         self.vibration_lever_mm = b.vibration_lever_mm;
@@ -319,7 +333,11 @@ pub fn run(config: &AlignmentConfig) -> Result<AlignmentResult, SimError> {
     let file_model = FileModel::<f64>::protaper_s1();
     let file = PROTAPER[0];
     let mut arm = Arm::new(config.arm, Q0);
-    let motion = Motion::table_v_pivot(config.speed_mm_s, config.pivot_mm);
+    let motion = Motion::table_v_bench(
+        config.speed_mm_s,
+        config.pivot_mm,
+        config.rotation_phase_deg,
+    );
     let g_base = Vector3::from(GRAVITY_BASE);
     let desired = Wrench::new(
         Vector3::new(0.0, 0.0, -config.insertion_force_n),

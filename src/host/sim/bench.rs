@@ -9,14 +9,22 @@
 //!
 //! | constant | symbol | what it is | bounds |
 //! |---|---|---|---|
-//! | [`BenchParams::lateral_stiffness`] | k_l | wall spring per mm of canal, N/mm per mm | 0.5–40 |
-//! | [`BenchParams::mount_compliance_mm_per_n`] | c_m | handpiece, holder and tooth mount, mm/N | 0.1–30 |
-//! | [`BenchParams::axial_compliance_mm_per_n`] | c_ax | chuck and file along the axis, mm/N | 0.05–5 |
+//! | [`BenchParams::lateral_stiffness`] | k_l | wall spring per mm of canal, N/mm per mm | 0.05–40 |
+//! | [`BenchParams::mount_compliance_mm_per_n`] | c_m | handpiece, holder and tooth mount, mm/N | 0.1–300 |
+//! | [`BenchParams::axial_compliance_mm_per_n`] | c_ax | chuck and file along the axis, mm/N | 0.005–5 |
 //! | [`BenchParams::runout_mm`] | r | eccentricity of the spinning file at its tip, mm | 0–1 |
 //! | [`BenchParams::cutting_torque`] | μ_c | torque per unit wall load while spinning | 0.5–10 |
-//! | [`BenchParams::pivot_mm`] | — | the Stewart platform's rotation centre beyond the entrance, mm | 0–120 |
+//! | [`BenchParams::pivot_mm`] | — | the Stewart platform's rotation centre beyond the entrance, mm | −60–120 |
 //! | [`BenchParams::vibration_n`] | σ_v | handpiece vibration on the file, per lateral axis and tick, N | 0–0.6 |
 //! | [`BenchParams::vibration_lever_mm`] | l_v | where it acts below the origin of {F}, mm | 0–30 |
+//! | [`BenchParams::rotation_phase_deg`] | α_φ, α_ψ, α_θ | phases of the platform's roll, pitch and yaw sinusoids against its circle, degrees | 0–360 each |
+//!
+//! The pivot and the phases are the patient simulator's, not the contact's: the paper gives the
+//! circle, the 5° amplitude and the mean speeds, but neither the platform's centre of rotation
+//! nor when in the circle each rotation peaks. They matter: in (a) the file turns with the
+//! torque of the wall force that makes it follow the circle, and whether that turn adds to the
+//! patient's own roll and pitch or takes from it is set by the phases (with the first
+//! identification's phases, 0, 120°, 240°, e_φ was 8.4–8.9° against the paper's 3.8–4.7°).
 //!
 //! Assumed, not identified: the file spins at the workflow's cleaning speed, 150 rpm
 //! ([`BenchParams::spin_rpm`]; the paper says the file was "statically inserted" and does not say
@@ -32,7 +40,8 @@
 //! that is not the following force. Two such loads are modelled, and the fit chooses:
 //! - the **runout** of a spinning file (a lateral force turning at the spin rate, 2.5 Hz at
 //!   150 rpm): inside the admittance's bandwidth, so in (a) the file yields to it and the sensor
-//!   sees little; the fit drives it to zero;
+//!   sees little; through the identified soft mount it hardly loads the wall, and the cost
+//!   barely depends on it;
 //! - **handpiece vibration** (the motor and the contra-angle's gears run at hundreds of hertz,
 //!   far above the 500 Hz loop's Nyquist rate, so the sampled force is white): it loads every
 //!   variant alike, as the paper's (c) rows show, and, integrated by the admittance, makes the

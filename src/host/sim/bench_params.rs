@@ -17,6 +17,9 @@ pub struct BenchParams {
     pub cutting_torque: f64,
     /// Rotation pivot of the patient simulator beyond the canal entrance, mm.
     pub pivot_mm: f64,
+    /// Phases of the patient simulator's roll, pitch and yaw sinusoids relative to the circle,
+    /// degrees ([`Motion::table_v_bench`](super::patient::Motion::table_v_bench)).
+    pub rotation_phase_deg: [f64; 3],
     /// Handpiece vibration σ per lateral axis, N ([`AlignmentConfig::vibration_n`](super::alignment::AlignmentConfig::vibration_n)).
     pub vibration_n: f64,
     /// Where the vibration acts below the origin of {F}, mm.
@@ -42,6 +45,7 @@ impl BenchParams {
             runout_mm: c.runout_mm,
             cutting_torque: c.cutting_torque,
             pivot_mm: 30.0,
+            rotation_phase_deg: [0.0, 120.0, 240.0],
             vibration_n: 0.0,
             vibration_lever_mm: 0.0,
             spin_rpm: 0.0,
@@ -49,26 +53,27 @@ impl BenchParams {
     }
 
     /// The constants identified from Table V's (a) rows by `examples/table_v_identify.rs`
-    /// (seed 1, 250 Nelder–Mead iterations, 465 evaluations; Σ ln(sim/paper)² over the 36 (a)
-    /// cells 55.5 → 7.33), rounded as that example prints them. Three sit on a bound of the search
-    /// (k_l at 0.5, c_m at 30 mm/N, the pivot at 0 mm: docs/table-v-bench.md says what that
-    /// means); the runout is 3 µm, i.e. the fit does not want it.
+    /// (seed 1; three stages, 2,122 evaluations; Σ ln(sim/paper)² over the 36 (a) cells
+    /// 55.5 → 1.97), rounded as that example prints them. None sits on a bound of the search;
+    /// docs/table-v-bench.md says what they mean and what they do not.
     ///
     /// ```
     /// use endoctl::host::sim::bench::BenchParams;
     /// let b = BenchParams::identified();
-    /// assert!(b.vibration_n > 0.4 && b.mount_compliance_mm_per_n > 10.0);
+    /// assert!(b.vibration_n > 0.3 && b.mount_compliance_mm_per_n > 10.0);
+    /// assert_eq!(b.rotation_phase_deg, [217.03, 127.38, 250.18]);
     /// ```
     pub fn identified() -> Self {
         Self {
-            lateral_stiffness: 0.5,
-            mount_compliance_mm_per_n: 30.0,
-            axial_compliance_mm_per_n: 0.052,
-            runout_mm: 0.003,
-            cutting_torque: 6.986,
-            pivot_mm: 0.0,
-            vibration_n: 0.496,
-            vibration_lever_mm: 7.0,
+            lateral_stiffness: 0.0797,
+            mount_compliance_mm_per_n: 58.999,
+            axial_compliance_mm_per_n: 0.0256,
+            runout_mm: 0.3642,
+            cutting_torque: 7.1274,
+            pivot_mm: -12.438,
+            rotation_phase_deg: [217.03, 127.38, 250.18],
+            vibration_n: 0.3704,
+            vibration_lever_mm: 8.575,
             spin_rpm: 150.0,
         }
     }

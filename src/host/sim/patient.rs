@@ -8,7 +8,10 @@
 //! - [`Motion::SlantedCircle`] (Table V): a circle of radius r in a plane tilted about x of
 //!   {P0} so that its extent along the canal axis z is the given depth (r = 20, depth 20 →
 //!   30° tilt); constant speed v, so the mean speed is v. Roll, pitch and yaw are sinusoids of
-//!   the given amplitude with the circle's period, phases 0, 120°, 240°.
+//!   the given amplitude A with the circle's period T and phases α_φ, α_ψ, α_θ,
+//!   A (sin(2πt/T + α) − sin α), so that every angle starts at 0. The paper gives the amplitude
+//!   and the mean speed only; [`Motion::table_v`] takes the phases 0, 120°, 240°, and the Table
+//!   V bench identifies them ([`Motion::table_v_bench`], `sim::bench`).
 //! - [`Motion::Random`] (Table VI): a smooth random curve (three sinusoids per axis, seeded)
 //!   scaled into a cube of the given edge, travelled with a local speed proportional to the
 //!   square root of the raw curve's (clamped to 0.3–1.25 of its mean: the motion slows down in
@@ -41,6 +44,8 @@ pub enum Motion {
         rotation_deg: f64,
         /// Rotation pivot in {P0}, mm (the platform centre below the tooth).
         pivot_mm: Vector3<f64>,
+        /// Phases α of the roll, pitch and yaw sinusoids relative to the circle, degrees.
+        phases_deg: [f64; 3],
     },
     /// Table VI's smooth random motion (module docs), built by [`Motion::random`].
     Random(Box<RandomPath>),
@@ -109,12 +114,28 @@ impl Motion {
     /// assert_eq!(Motion::table_v_pivot(2.5, 30.0), Motion::table_v(2.5));
     /// ```
     pub fn table_v_pivot(speed_mm_s: f64, pivot_mm: f64) -> Self {
+        Self::table_v_bench(speed_mm_s, pivot_mm, [0.0, 120.0, 240.0])
+    }
+
+    /// [`Motion::table_v_pivot`] with the roll, pitch and yaw sinusoids at the phases
+    /// `phases_deg` (degrees; module docs): the paper gives neither the platform's centre nor
+    /// these phases, so the Table V bench identifies both.
+    ///
+    /// ```
+    /// use endoctl::host::sim::patient::Motion;
+    /// assert_eq!(Motion::table_v_bench(2.5, 30.0, [0.0, 120.0, 240.0]), Motion::table_v(2.5));
+    /// // Every angle starts at 0, whatever its phase.
+    /// let m = Motion::table_v_bench(2.5, 30.0, [90.0, 200.0, 300.0]);
+    /// assert!(m.offset(0.0).rotation.angle() < 1e-12);
+    /// ```
+    pub fn table_v_bench(speed_mm_s: f64, pivot_mm: f64, phases_deg: [f64; 3]) -> Self {
         Self::SlantedCircle {
             radius_mm: 20.0,
             depth_mm: 20.0,
             speed_mm_s,
             rotation_deg: 5.0,
             pivot_mm: Vector3::new(0.0, 0.0, pivot_mm),
+            phases_deg,
         }
     }
 
@@ -196,6 +217,7 @@ impl Motion {
                 speed_mm_s,
                 rotation_deg,
                 pivot_mm,
+                phases_deg,
             } => {
                 let w = speed_mm_s / radius_mm;
                 let tilt = (depth_mm / (2.0 * radius_mm)).clamp(-1.0, 1.0).asin();
@@ -206,9 +228,12 @@ impl Motion {
                     radius_mm * s * tilt.sin(),
                 );
                 let a = rotation_deg.to_radians();
-                let ang = |phase: f64| a * ((w * t_s + phase).sin() - phase.sin());
-                let third = core::f64::consts::TAU / 3.0;
-                let r = UnitQuaternion::from_euler_angles(ang(0.0), ang(third), ang(2.0 * third));
+                let ang = |phase_deg: f64| {
+                    let phase = phase_deg.to_radians();
+                    a * ((w * t_s + phase).sin() - phase.sin())
+                };
+                let [roll, pitch, yaw] = phases_deg.map(ang);
+                let r = UnitQuaternion::from_euler_angles(roll, pitch, yaw);
                 about_pivot(p, r, *pivot_mm)
             }
             Self::Random(path) => {

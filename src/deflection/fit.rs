@@ -35,8 +35,8 @@ use core::convert::Infallible;
 use nalgebra::{Matrix3, Vector3};
 
 use super::{DeflectionError, FileModel, compliance_raw};
-use crate::linalg::bounded_lm::{Outcome, Settings, minimize};
-use crate::linalg::damping::{MAX_DAMPING, project};
+use crate::linalg::bounded_lm::{Outcome, Settings, check_iteration, default_tolerances, minimize};
+use crate::linalg::damping::project;
 use crate::num::Real;
 use crate::num::{lit, to_f32};
 
@@ -198,11 +198,11 @@ pub struct FitOptions<T: Real> {
 
 impl<T: Real> Default for FitOptions<T> {
     fn default() -> Self {
-        let wide = T::default_epsilon() < lit(1e-10);
+        let (cost_tolerance, step_tolerance) = default_tolerances();
         Self {
             max_iterations: 100,
-            cost_tolerance: lit(if wide { 1e-14 } else { 1e-6 }),
-            step_tolerance: lit(if wide { 1e-12 } else { 1e-6 }),
+            cost_tolerance,
+            step_tolerance,
             initial_damping: lit(1e-3),
         }
     }
@@ -210,21 +210,14 @@ impl<T: Real> Default for FitOptions<T> {
 
 impl<T: Real> FitOptions<T> {
     fn check(&self) -> Result<(), DeflectionError> {
-        let pos = |x: T| x.is_finite() && x > T::zero();
-        let bad = |field| Err(DeflectionError::InvalidOptions { field });
-        if self.max_iterations == 0 || self.max_iterations > MAX_FIT_ITERATIONS {
-            return bad("max_iterations");
-        }
-        if !(self.cost_tolerance.is_finite() && self.cost_tolerance >= T::zero()) {
-            return bad("cost_tolerance");
-        }
-        if !(self.step_tolerance.is_finite() && self.step_tolerance >= T::zero()) {
-            return bad("step_tolerance");
-        }
-        if !(pos(self.initial_damping) && self.initial_damping < lit(MAX_DAMPING)) {
-            return bad("initial_damping");
-        }
-        Ok(())
+        check_iteration(
+            self.max_iterations,
+            MAX_FIT_ITERATIONS,
+            self.cost_tolerance,
+            self.step_tolerance,
+            self.initial_damping,
+        )
+        .map_err(|field| DeflectionError::InvalidOptions { field })
     }
 }
 

@@ -29,6 +29,45 @@ use nalgebra::{SMatrix, SVector};
 use super::damping::{MIN_DAMPING, project, raise};
 use crate::num::{Real, lit};
 
+/// The fits' default stopping tolerances (cost, step) for `T`: (1e-14, 1e-12) where `T` has
+/// f64's precision, (1e-6, 1e-6) otherwise.
+pub(crate) fn default_tolerances<T: Real>() -> (T, T) {
+    if T::default_epsilon() < lit(1e-10) {
+        (lit(1e-14), lit(1e-12))
+    } else {
+        (lit(1e-6), lit(1e-6))
+    }
+}
+
+/// Checks the iteration settings every fit's options carry: `max_iterations` in 1 ..= `cap`,
+/// both tolerances finite and ≥ 0, the initial damping finite, > 0 and below the damping cap.
+/// `Err` names the first bad field (the fit wraps it in its own error).
+pub(crate) fn check_iteration<T: Real>(
+    max_iterations: u32,
+    cap: u32,
+    cost_tolerance: T,
+    step_tolerance: T,
+    initial_damping: T,
+) -> Result<(), &'static str> {
+    let non_negative = |x: T| x.is_finite() && x >= T::zero();
+    if max_iterations == 0 || max_iterations > cap {
+        return Err("max_iterations");
+    }
+    if !non_negative(cost_tolerance) {
+        return Err("cost_tolerance");
+    }
+    if !non_negative(step_tolerance) {
+        return Err("step_tolerance");
+    }
+    if !(initial_damping.is_finite()
+        && initial_damping > T::zero()
+        && initial_damping < lit(super::damping::MAX_DAMPING))
+    {
+        return Err("initial_damping");
+    }
+    Ok(())
+}
+
 /// The box and the stopping rules of one run.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Settings<T: Real, const D: usize> {

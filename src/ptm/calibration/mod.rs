@@ -110,6 +110,7 @@ pub use unit::{CalibrationDate, UnitCalibration};
 use lm::{PARAMS, QUAD, Vec9};
 
 use super::{Geometry, STRINGS};
+use crate::linalg::bounded_lm::{check_iteration, default_tolerances};
 use crate::num::Real;
 use crate::num::lit;
 
@@ -191,10 +192,11 @@ pub struct CalibrationOptions<T: Real> {
 impl<T: Real> Default for CalibrationOptions<T> {
     fn default() -> Self {
         let wide = T::default_epsilon() < lit(1e-10);
+        let (cost_tolerance, step_tolerance) = default_tolerances();
         Self {
             max_iterations: 100,
-            cost_tolerance: lit(if wide { 1e-14 } else { 1e-6 }),
-            step_tolerance: lit(if wide { 1e-12 } else { 1e-6 }),
+            cost_tolerance,
+            step_tolerance,
             initial_damping: lit(1e-3),
             point_half_width_mm: lit(3.0),
             offset_half_width_mm: lit(5.0),
@@ -218,21 +220,14 @@ impl<T: Real> CalibrationOptions<T> {
     pub fn validate(&self) -> Result<(), CalibrationError> {
         let bad = |field| Err(CalibrationError::InvalidOptions { field });
         let non_negative = |x: T| x.is_finite() && x >= T::zero();
-        if self.max_iterations == 0 || self.max_iterations > MAX_CALIBRATION_ITERATIONS {
-            return bad("max_iterations");
-        }
-        if !non_negative(self.cost_tolerance) {
-            return bad("cost_tolerance");
-        }
-        if !non_negative(self.step_tolerance) {
-            return bad("step_tolerance");
-        }
-        if !(self.initial_damping.is_finite()
-            && self.initial_damping > T::zero()
-            && self.initial_damping < lit(1e30))
-        {
-            return bad("initial_damping");
-        }
+        check_iteration(
+            self.max_iterations,
+            MAX_CALIBRATION_ITERATIONS,
+            self.cost_tolerance,
+            self.step_tolerance,
+            self.initial_damping,
+        )
+        .or_else(bad)?;
         if !non_negative(self.point_half_width_mm) {
             return bad("point_half_width_mm");
         }

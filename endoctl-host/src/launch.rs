@@ -224,6 +224,10 @@ where
 
 /// [`run_station`] with the live monitor page (`--monitor`, `docs/monitor.md`) if `monitor`,
 /// recording the run to `record` if given (`--record`, [`crate::record`]).
+///
+/// A station without its PTM unit's calibration that does not accept the written geometry
+/// either ([`StationConfig::ptm_geometry_refusal`]) is refused here, at the step `"ptm
+/// calibration"`, before the monitor, the recording or any device is opened.
 pub fn run_station_with<I>(
     config: &StationConfig,
     lines: I,
@@ -233,6 +237,12 @@ pub fn run_station_with<I>(
 where
     I: Iterator<Item = std::io::Result<String>>,
 {
+    if let Some(why) = config.ptm_geometry_refusal() {
+        return Err(LaunchError {
+            step: "ptm calibration",
+            message: format!("{why}; {}", crate::config::PTM_UNCALIBRATED_COST),
+        });
+    }
     let mut subscribers = Vec::new();
     let monitor = crate::monitor::Monitor::start_for(
         monitor,

@@ -4,6 +4,8 @@
 //!   station against the digital twin over loopback sockets, in real time (`docs/twin.md`).
 //! - `endoctl-host run --config station.toml`: the station on real devices
 //!   (`docs/run-on-your-robot.md`); operator commands are read from the terminal, one per line.
+//!   A station without its PTM unit's calibration is refused (exit 2) unless its file says
+//!   `[ptm] nominal_geometry = true`.
 //! - `endoctl-host check --config station.toml`: read and validate a station file.
 //! - `endoctl-host replay FILE.mcap [--json]`: replay a recording (`twin --record`, `run
 //!   --record`) bit for bit (`docs/recording.md`).
@@ -259,6 +261,15 @@ fn main() -> ExitCode {
             record,
         } => match StationConfig::load(&config) {
             Ok(c) => {
+                // Refused before any device is opened (run_station_with would refuse it too).
+                if let Some(why) = c.ptm_geometry_refusal() {
+                    eprintln!(
+                        "{}: {why}; {}",
+                        config.display(),
+                        endoctl_host::config::PTM_UNCALIBRATED_COST
+                    );
+                    return ExitCode::from(2);
+                }
                 warn_uncalibrated(&c);
                 match record_to(record, &config, &c).and_then(|r| {
                     endoctl_host::launch::run_station_with(
@@ -309,18 +320,20 @@ fn main() -> ExitCode {
     }
 }
 
-/// A station without its PTM unit's calibration runs on Table I's nominal geometry. Said on
-/// stderr (it is allowed: a lab may not have calibrated yet), with what the simulation measured
-/// for an uncalibrated built unit (docs/table-vi.md, docs/campaign.md).
+/// A station without its PTM unit's calibration: `run` refuses it unless it accepts the written
+/// geometry (`[ptm] nominal_geometry = true`); either way it is said on stderr, with what the
+/// simulation measured for an uncalibrated built unit (docs/table-vi.md, docs/campaign.md).
 fn warn_uncalibrated(c: &StationConfig) {
-    if c.controller.ptm_calibration.is_none() {
-        eprintln!(
-            "warning: no [ptm] unit_calibration: the PTM is tracked on Table I's nominal geometry. \
-             In simulation an uncalibrated built unit halted 12 of 50 Table VI procedures falsely \
-             on patient speed (F8) and let the true file tip go up to 0.25 mm past the working \
-             length in a 1,000-run campaign (docs/table-vi.md); calibrate the unit \
-             (docs/ptm-calibration.md)."
-        );
+    if c.controller.ptm_calibration.is_some() {
+        return;
+    }
+    let cost = endoctl_host::config::PTM_UNCALIBRATED_COST;
+    match c.ptm_geometry_refusal() {
+        Some(why) => eprintln!("warning: `run` refuses this station: {why}; {cost}."),
+        None => eprintln!(
+            "warning: no [ptm] unit_calibration, nominal_geometry = true: the PTM is tracked on \
+             the station file's geometry; {cost}. Calibrate the unit (docs/ptm-calibration.md)."
+        ),
     }
 }
 

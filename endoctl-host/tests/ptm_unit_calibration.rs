@@ -2,7 +2,8 @@
 //! (a calibration file, read relative to the station file) give the controller the unit's
 //! geometry and reading model; a calibration made for another unit, a missing serial or a
 //! missing or broken file is refused naming the key; a recording carries the file and replay
-//! rebuilds the same controller from it.
+//! rebuilds the same controller from it. A station with neither a calibration nor `[ptm]
+//! nominal_geometry = true` is refused by `run` before it opens a device.
 #![allow(
     clippy::unwrap_used,
     clippy::expect_used,
@@ -18,7 +19,11 @@ use endoctl::nalgebra::Vector3;
 use endoctl::ptm::Geometry;
 use endoctl::ptm::calibration::{CalibrationDate, ReadingModel, UnitCalibration};
 use endoctl::{Controller, Inputs, Instant, Sample};
-use endoctl_host::config::{StationConfig, TWIN_TOML};
+use endoctl_host::config::{PTM_UNCALIBRATED, StationConfig, TWIN_TOML};
+use endoctl_host::launch::run_station;
+
+/// The twin's acceptance of its exact Table I strings.
+const NOMINAL: &str = "nominal_geometry = true";
 
 fn calibration(serial: u32) -> UnitCalibration<f64> {
     let nominal = Geometry::<f64>::posterior();
@@ -51,7 +56,9 @@ fn station(name: &str, serial: Option<u32>, file: &str, made_for: u32) -> PathBu
         keys.push_str(&format!("unit_serial = {s}\n"));
     }
     keys.push_str(&format!("unit_calibration = \"{file}\"\n"));
-    let text = TWIN_TOML.replacen("[ptm]\n", &format!("[ptm]\n{keys}"), 1);
+    let text = TWIN_TOML
+        .replacen(NOMINAL, "", 1)
+        .replacen("[ptm]\n", &format!("[ptm]\n{keys}"), 1);
     assert_ne!(text, TWIN_TOML);
     std::fs::write(dir.join("station.toml"), text).unwrap();
     dir.join("station.toml")
@@ -164,4 +171,78 @@ fn a_recording_carries_the_calibration_file_and_replays_from_it() {
     changed.config.files[0].1 = to_toml(&cal);
     let r = endoctl_host::replay::replay(&changed).unwrap();
     assert!(!r.identical, "{r:?}");
+}
+
+/// The twin's station file without `nominal_geometry = true`: a lab's file before calibration.
+fn uncalibrated_station(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("endoctl-unit-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    assert!(TWIN_TOML.contains(NOMINAL));
+    std::fs::write(dir.join("station.toml"), TWIN_TOML.replacen(NOMINAL, "", 1)).unwrap();
+    dir.join("station.toml")
+}
+
+#[test]
+fn f14_nominal_geometry_and_a_unit_calibration_together_are_refused_with_the_key() {
+    let path = station("both", Some(1042), "cal/ptm.toml", 1042);
+    let text = std::fs::read_to_string(&path).unwrap().replacen(
+        "[ptm]\n",
+        &format!("[ptm]\n{NOMINAL}\n"),
+        1,
+    );
+    std::fs::write(&path, text).unwrap();
+    let e = StationConfig::load(&path).unwrap_err();
+    assert!(e.to_string().starts_with("[ptm] nominal_geometry:"), "{e}");
+    // `nominal_geometry = false` is the default, and allowed with a calibration.
+    let path = station("both-false", Some(1042), "cal/ptm.toml", 1042);
+    let text = std::fs::read_to_string(&path).unwrap().replacen(
+        "[ptm]\n",
+        "[ptm]\nnominal_geometry = false\n",
+        1,
+    );
+    std::fs::write(&path, text).unwrap();
+    let s = StationConfig::load(&path).unwrap();
+    assert!(!s.ptm_nominal_geometry);
+    assert_eq!(s.ptm_geometry_refusal(), None);
+}
+
+#[test]
+fn f14_a_station_without_calibration_or_nominal_geometry_is_refused_before_any_device() {
+    let s = StationConfig::load(uncalibrated_station("lib")).unwrap();
+    assert!(!s.ptm_nominal_geometry && s.ptm_unit_calibration.is_none());
+    assert_eq!(s.ptm_geometry_refusal(), Some(PTM_UNCALIBRATED));
+    // The devices are the twin's `:0` placeholders: had the refusal not come first, the
+    // bring-up would have failed at a device step instead.
+    let e = run_station(&s, std::iter::empty()).unwrap_err();
+    assert_eq!(e.step, "ptm calibration", "{e}");
+    assert!(e.message.starts_with(PTM_UNCALIBRATED), "{e}");
+    assert!(e.message.contains("12 of 50"), "{e}");
+    // The twin accepts its nominal geometry; so does a calibrated station.
+    assert_eq!(StationConfig::twin().unwrap().ptm_geometry_refusal(), None);
+    let calibrated = StationConfig::load(station("cal", Some(1042), "cal/ptm.toml", 1042)).unwrap();
+    assert_eq!(calibrated.ptm_geometry_refusal(), None);
+}
+
+#[test]
+fn f14_the_binary_refuses_to_run_an_uncalibrated_station_and_check_warns() {
+    let path = uncalibrated_station("bin");
+    let bin = env!("CARGO_BIN_EXE_endoctl-host");
+    let run = std::process::Command::new(bin)
+        .args(["run", "--config"])
+        .arg(&path)
+        .stdin(std::process::Stdio::null())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{err}");
+    assert!(err.contains(PTM_UNCALIBRATED), "{err}");
+    assert!(!err.contains("station running"), "{err}");
+    let check = std::process::Command::new(bin)
+        .args(["check", "--config"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&check.stderr);
+    assert!(check.status.success(), "{err}");
+    assert!(err.contains("`run` refuses this station"), "{err}");
 }

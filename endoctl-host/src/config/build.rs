@@ -42,6 +42,16 @@ pub(crate) fn build(raw: RawStation, resolve: Resolve<'_>) -> Result<StationConf
     c.hybrid.tick_hz = u32::try_from(1_000_000 / period_us).unwrap_or(u32::MAX);
     tracker(&raw.ptm, &mut c.tracker)?;
     let ptm_unit_calibration = ptm_unit(&raw.ptm, &mut c, resolve)?;
+    let ptm_nominal_geometry = raw.ptm.nominal_geometry.unwrap_or(false);
+    if ptm_nominal_geometry && ptm_unit_calibration.is_some() {
+        return Err(At("ptm").err(
+            "nominal_geometry",
+            Problem::Choice {
+                expected: "nominal_geometry or a unit_calibration, not both (the calibration \
+                           replaces the written geometry)",
+            },
+        ));
+    }
     ft_limits(&raw.ft, &mut c)?;
     controller(&raw.controller, &mut c)?;
     let procedure_files = files::files(&raw.workflow)?;
@@ -70,6 +80,7 @@ pub(crate) fn build(raw: RawStation, resolve: Resolve<'_>) -> Result<StationConf
     }
     Ok(StationConfig {
         ptm_unit_calibration,
+        ptm_nominal_geometry,
         strings: strings(&raw.ptm)?,
         files: procedure_files,
         robot,

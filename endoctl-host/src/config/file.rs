@@ -64,6 +64,7 @@ pub(crate) struct RawPtm {
     pub calibration: Option<RawStringCalibration>,
     pub unit_serial: Option<i64>,
     pub unit_calibration: Option<String>,
+    pub nominal_geometry: Option<bool>,
 }
 
 /// `[ptm.tracker]`.

@@ -35,4 +35,7 @@ pub use build::DEFAULT_TELEMETRY_CAPACITY;
 pub use devices::{DEFAULT_NETFT_READ_TIMEOUT_US, STATION_MONITORING_INTERVAL_S};
 pub use error::{ConfigError, Key, Problem};
 pub use load::TWIN_TOML;
-pub use station::{BoardDevice, FtDevice, RobotDevice, StationConfig, StationFile, StationParams};
+pub use station::{
+    BoardDevice, FtDevice, PTM_UNCALIBRATED, PTM_UNCALIBRATED_COST, RobotDevice, StationConfig,
+    StationFile, StationParams,
+};

@@ -28,6 +28,12 @@ pub struct StationConfig {
     /// names it and its text (its content is in `controller`: the unit's serial, the calibrated
     /// geometry and reading model; the text is kept for recordings). `None` without one.
     pub ptm_unit_calibration: Option<CalibrationText>,
+    /// `[ptm] nominal_geometry`: the station file accepts tracking the PTM on the geometry it
+    /// writes (the preset or its points) without the unit's calibration. A station with neither
+    /// this nor `unit_calibration` is refused by [`crate::launch::run_station_with`]
+    /// ([`StationConfig::ptm_geometry_refusal`]). Default `false`; `true` together with a
+    /// `unit_calibration` is a configuration error.
+    pub ptm_nominal_geometry: bool,
     /// `[workflow] files`: the files of the procedure, in order (at least one).
     pub files: Vec<StationFile>,
     /// `[devices.robot]`.
@@ -36,6 +42,42 @@ pub struct StationConfig {
     pub ft: FtDevice,
     /// `[devices.board]`.
     pub board: BoardDevice,
+}
+
+/// Why a station on real devices refuses its PTM geometry, said by
+/// [`StationConfig::ptm_geometry_refusal`].
+pub const PTM_UNCALIBRATED: &str = "the PTM unit has no calibration: give [ptm] unit_serial and \
+     unit_calibration (the unit's bench calibration, docs/ptm-calibration.md), or \
+     nominal_geometry = true to track it on the station file's geometry";
+
+/// What running an uncalibrated built unit cost in simulation, said with every warning about
+/// it (docs/table-vi.md, docs/campaign.md).
+pub const PTM_UNCALIBRATED_COST: &str = "in simulation an uncalibrated built unit halted 12 of \
+     50 Table VI procedures falsely on patient speed (F8) and let the true file tip go up to \
+     0.25 mm past the working length in a 1,000-run campaign (docs/table-vi.md)";
+
+impl StationConfig {
+    /// `Some(why)` when this station may not run on real devices: it has neither the mounted
+    /// PTM unit's calibration (`[ptm] unit_calibration`) nor `[ptm] nominal_geometry = true`
+    /// accepting the written geometry. A built unit differs from its drawing by up to a few
+    /// tenths of a millimetre, and the tracker's pose error then depends on the pose
+    /// (docs/ptm-accuracy.md), so running without a calibration must be chosen in the station
+    /// file, where recordings keep it. [`crate::launch::run_station_with`] refuses such a
+    /// station before it opens a device.
+    ///
+    /// ```
+    /// use endoctl_host::config::{StationConfig, TWIN_TOML};
+    /// // The twin's strings are exact Table I strings: it accepts the nominal geometry.
+    /// assert_eq!(StationConfig::twin()?.ptm_geometry_refusal(), None);
+    /// let text = TWIN_TOML.replace("nominal_geometry = true", "");
+    /// let lab = StationConfig::from_toml_str(&text)?;
+    /// assert!(lab.ptm_geometry_refusal().unwrap().contains("unit_calibration"));
+    /// # Ok::<(), endoctl_host::config::ConfigError>(())
+    /// ```
+    pub fn ptm_geometry_refusal(&self) -> Option<&'static str> {
+        (self.ptm_unit_calibration.is_none() && !self.ptm_nominal_geometry)
+            .then_some(PTM_UNCALIBRATED)
+    }
 }
 
 /// A file the station file names, with its text.

@@ -300,7 +300,10 @@ fn main() -> ExitCode {
                         "PTM unit {} calibrated {} ({} poses, residual {:.4} mm)",
                         cal.serial, cal.date, cal.poses, cal.residual_mm
                     ),
-                    None => "PTM nominal geometry".into(),
+                    None if c.ptm_geometry_refusal().is_some() => {
+                        "PTM uncalibrated: `run` refuses it".into()
+                    }
+                    None => "PTM nominal geometry (nominal_geometry = true)".into(),
                 };
                 println!(
                     "{}: valid ({} Hz, robot {}, board {}, {} files, {ptm})",

@@ -245,4 +245,6 @@ fn f14_the_binary_refuses_to_run_an_uncalibrated_station_and_check_warns() {
     let err = String::from_utf8_lossy(&check.stderr);
     assert!(check.status.success(), "{err}");
     assert!(err.contains("`run` refuses this station"), "{err}");
+    let out = String::from_utf8_lossy(&check.stdout);
+    assert!(out.contains("PTM uncalibrated: `run` refuses it"), "{out}");
 }

@@ -203,9 +203,18 @@ fn d_leaks_the_lateral_offset_and_keeps_the_axial_one() {
         c.step(&i).unwrap();
         d.step(&i).unwrap();
     }
-    // 5 s at −2 mm/s: (c) is on its 5 mm clamp, (d) at −20 mm/s per N × 0.1 N / (2 /s) = −1 mm.
+    // 5 s at −2 mm/s: (c) is on its 5 mm clamp, (d) at −20 mm/s per N × 0.1 N / λ (−0.2 mm at
+    // the default λ = 10 /s).
+    let leak = HybridConfig::<f64>::table_ii(Variant::FeedForward)
+        .feedforward
+        .offset_leak_per_s[0];
+    assert_eq!(leak, 10.0);
     assert!((c.offset()[0] + 5.0).abs() < 1e-9, "{:?}", c.offset());
-    assert!((d.offset()[0] + 1.0).abs() < 0.01, "{:?}", d.offset());
+    assert!(
+        (d.offset()[0] + 2.0 / leak).abs() < 1e-6,
+        "{:?}",
+        d.offset()
+    );
     // z: both integrate the 0.05 N shortfall alike.
     assert!((c.offset()[2] - d.offset()[2]).abs() < 1e-9);
     assert!(d.offset()[2] > 1.0, "{:?}", d.offset());

@@ -91,6 +91,22 @@ fn feedforward_beats_hybrid_laterally_on_the_realistic_plant() {
             d.e_deg,
             c.e_deg
         );
+        // The offset leak bounds the vibration's walk: every lateral and tilt axis at or below
+        // half of (c)'s (issue 17's goal; docs/feedforward.md).
+        for i in 0..2 {
+            assert!(
+                d.e_mm[i] <= 0.5 * c.e_mm[i],
+                "{ptm:?}: {:?} vs {:?}",
+                d.e_mm,
+                c.e_mm
+            );
+            assert!(
+                d.e_deg[i] <= 0.5 * c.e_deg[i],
+                "{ptm:?}: {:?} vs {:?}",
+                d.e_deg,
+                c.e_deg
+            );
+        }
         // No more contact force to follow.
         assert!(d.f_n[0] + d.f_n[1] <= c.f_n[0] + c.f_n[1] + 1e-3);
     }

@@ -74,9 +74,11 @@ pub struct FeedForwardConfig<T: Real> {
     /// rate): each tick p_adm ← (1 − λ T) p_adm + ṗ_adm T. In (c) p_adm is the pure integral
     /// of the force error, so a zero-mean force the sensor sees (handpiece vibration, sensor
     /// noise) walks it, and the PD moves the file with it; with a leak it is a low-pass of the
-    /// force instead — a steady wall force f still moves the file by (k_a/b_a) f / λ (10 mm per N
-    /// at λ = 2 /s on x, y), but the walk is bounded. Default 2 /s on x, y, φ, ψ and 0 on z (the
-    /// insertion push needs the integral) and θ (k_a = 0 there). docs/feedforward.md.
+    /// force instead — a steady wall force f still moves the file by (k_a/b_a) f / λ (2 mm per N
+    /// at λ = 10 /s on x, y), but the walk is bounded (its spread falls as 1/√λ). Default 10 /s
+    /// on x, y, φ, ψ (the smallest of 2, 5, 10, 20 /s that keeps the Table V bench's walk below
+    /// half of (c)'s on every seed measured; docs/feedforward.md has the sweep and its price) and
+    /// 0 on z (the insertion push needs the integral) and θ (k_a = 0 there).
     pub offset_leak_per_s: [T; 6],
 }
 
@@ -86,7 +88,7 @@ impl<T: Real> Default for FeedForwardConfig<T> {
             window_samples: 25,
             cutoff_hz: lit(5.0),
             limit: [4.0, 4.0, 4.0, 0.05, 0.05, 0.05].map(lit),
-            offset_leak_per_s: [2.0, 2.0, 0.0, 2.0, 2.0, 0.0].map(lit),
+            offset_leak_per_s: [10.0, 10.0, 0.0, 10.0, 10.0, 0.0].map(lit),
         }
     }
 }

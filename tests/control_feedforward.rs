@@ -148,6 +148,64 @@ fn d_adds_the_feedforward_to_c() {
     assert_eq!(od.command[0], 10.0);
 }
 
+// (d) adds the share g of the admittance target's velocity to its command (default g = 1 on z,
+// the insertion push, 0 elsewhere), so the file moves with the target instead of lagging it
+// through the PD; with g = 0 (d)'s z command is (c)'s. F14: g outside [0, 1] is refused.
+#[test]
+fn d_moves_with_the_admittance_target_along_z() {
+    let (p_d, file) = (
+        Isometry3::translation(-10.0, 0.0, 0.0),
+        FileModel::protaper_s1(),
+    );
+    // The push along z is 0.05 N short; nothing else acts.
+    let w = Wrench::new(Vector3::new(0.0, 0.0, -0.15), Vector3::zeros());
+    let desired = Wrench::new(Vector3::new(0.0, 0.0, -0.2), Vector3::zeros());
+    let config = HybridConfig::<f64>::table_ii(Variant::FeedForward);
+    assert_eq!(
+        config.feedforward.admittance_feedforward,
+        [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
+    );
+    let mut off = config;
+    off.feedforward.admittance_feedforward = [0.0; 6];
+    let mut c = Hybrid::new(HybridConfig::<f64>::table_ii(Variant::Hybrid)).unwrap();
+    let mut d = Hybrid::new(config).unwrap();
+    let mut d_off = Hybrid::new(off).unwrap();
+    let mut moved = 0;
+    for _ in 0..50 {
+        let mut i = input(&p_d, &p_d, &w, &file, None);
+        i.desired = &desired;
+        let oc = c.step(&i).unwrap();
+        let od = d.step(&i).unwrap();
+        let o0 = d_off.step(&i).unwrap();
+        let v = od.admittance_velocity[2];
+        assert!(v > 0.0, "the shortfall drives the target in: {v}");
+        assert!(
+            (od.command[2] - (oc.command[2] + v)).abs() < 1e-12,
+            "{od:?} vs {oc:?}"
+        );
+        assert_eq!(o0.command[2], oc.command[2]);
+        for k in [0, 1, 3, 4, 5] {
+            assert_eq!(od.command[k], oc.command[k], "axis {k}");
+        }
+        if od.command[2] > oc.command[2] {
+            moved += 1;
+        }
+    }
+    assert_eq!(moved, 50);
+    for bad in [1.5, -0.1, f64::NAN] {
+        let mut p = HybridConfig::<f64>::table_ii(Variant::FeedForward);
+        p.feedforward.admittance_feedforward[2] = bad;
+        assert!(matches!(
+            Hybrid::new(p),
+            Err(ControlError::InvalidParameter {
+                name: "feedforward.admittance_feedforward",
+                axis: 2,
+                ..
+            })
+        ));
+    }
+}
+
 // F2: a non-finite feed-forward is refused with a typed error, never a NaN command, and the
 // controller's state is kept (the next good tick gives what it would have given).
 #[test]

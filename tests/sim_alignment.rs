@@ -65,7 +65,7 @@ fn the_same_seed_gives_identical_output_and_another_seed_does_not() {
 // removes the PD's lag, so the lateral error and the spin error are well below (c)'s with the
 // same PTM; the calibrated PTM's tracker runs without a refusal.
 #[test]
-fn feedforward_beats_hybrid_laterally_on_the_realistic_plant() {
+fn feedforward_beats_hybrid_on_every_axis_on_the_realistic_plant() {
     use endoctl::host::sim::alignment::PtmChoice;
     for ptm in [PtmChoice::Nominal, PtmChoice::Calibrated] {
         let cell = |variant| {
@@ -91,9 +91,10 @@ fn feedforward_beats_hybrid_laterally_on_the_realistic_plant() {
             d.e_deg,
             c.e_deg
         );
-        // The offset leak bounds the vibration's walk: every lateral and tilt axis at or below
-        // half of (c)'s (issue 17's goal; docs/feedforward.md).
-        for i in 0..2 {
+        // The offset leak bounds the vibration's walk (x, y, φ, ψ) and the admittance
+        // feed-forward settles the push before the motion (z): every axis at or below half of
+        // (c)'s (issue 17's goal; docs/feedforward.md).
+        for i in 0..3 {
             assert!(
                 d.e_mm[i] <= 0.5 * c.e_mm[i],
                 "{ptm:?}: {:?} vs {:?}",

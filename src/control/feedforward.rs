@@ -80,6 +80,14 @@ pub struct FeedForwardConfig<T: Real> {
     /// half of (c)'s on every seed measured; docs/feedforward.md has the sweep and its price) and
     /// 0 on z (the insertion push needs the integral) and θ (k_a = 0 there).
     pub offset_leak_per_s: [T; 6],
+    /// Share of the admittance velocity ṗ_adm that (d) adds to its command, per axis
+    /// (dimensionless, finite, 0 ≤ g ≤ 1): ṗ_cmd = sat(PD + ṗ_ff + g ∘ ṗ_adm). In (c) the file
+    /// follows the admittance's target p_adm only through the PD, a lag of 1 / k_p inside the
+    /// force loop; on the insertion axis that lag and the canal's axial stiffness make the push
+    /// an under-damped loop (it overshoots its depth and rings for about 2 s). With g = 1 the
+    /// file moves with the target and the PD only corrects what it misses. Default 1 on z (the
+    /// push), 0 elsewhere. docs/feedforward.md.
+    pub admittance_feedforward: [T; 6],
 }
 
 impl<T: Real> Default for FeedForwardConfig<T> {
@@ -89,6 +97,7 @@ impl<T: Real> Default for FeedForwardConfig<T> {
             cutoff_hz: lit(5.0),
             limit: [4.0, 4.0, 4.0, 0.05, 0.05, 0.05].map(lit),
             offset_leak_per_s: [10.0, 10.0, 0.0, 10.0, 10.0, 0.0].map(lit),
+            admittance_feedforward: [0.0, 0.0, 1.0, 0.0, 0.0, 0.0].map(lit),
         }
     }
 }
@@ -117,7 +126,22 @@ impl<T: Real> FeedForwardConfig<T> {
             "feedforward.offset_leak_per_s",
             &self.offset_leak_per_s,
             true,
-        )
+        )?;
+        check_axes(
+            "feedforward.admittance_feedforward",
+            &self.admittance_feedforward,
+            true,
+        )?;
+        for (i, g) in self.admittance_feedforward.iter().enumerate() {
+            if *g > T::one() {
+                return Err(ControlError::InvalidParameter {
+                    name: "feedforward.admittance_feedforward",
+                    axis: i as u8,
+                    value: crate::num::to_f32(*g),
+                });
+            }
+        }
+        Ok(())
     }
 }
 
@@ -309,6 +333,7 @@ impl<T: Real> FeedForwardConfig<T> {
             cutoff_hz: T::ZERO,
             limit: [T::ZERO; 6],
             offset_leak_per_s: [T::ZERO; 6],
+            admittance_feedforward: [T::ZERO; 6],
         }
     }
 }

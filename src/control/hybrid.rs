@@ -34,15 +34,18 @@
 //! - (b) [`Variant::AdmittanceCompensator`]: ṗ_cmd = C(s)(ξ_d − ξ_s) + ṗ_f; no PTM.
 //! - (c) [`Variant::Hybrid`]: the full Fig. 10 loop above.
 //! - (d) [`Variant::FeedForward`], endoctl's, beyond the paper: (c) plus a feed-forward of the
-//!   patient's velocity, ṗ_cmd = sat(k_p ∘ p_err + k_d ∘ ṗ_err + ṗ_ff), where ṗ_ff
+//!   patient's velocity, ṗ_cmd = sat(k_p ∘ p_err + k_d ∘ ṗ_err + ṗ_ff + g ∘ ṗ_adm), where ṗ_ff
 //!   ([`HybridInput::feedforward`], from [`FeedForward`](super::FeedForward)) is the twist the
 //!   file must have to stay put relative to the tooth and sat the PD's limits. The PD then only
 //!   corrects what the feed-forward misses instead of carrying the patient's whole velocity as a
 //!   lag of v / k_p (0.5 mm at 2.5 mm/s) — or, in the canal, as a contact force the admittance
 //!   turns into an offset. (d) also leaks the lateral and tilt admittance offset
 //!   ([`FeedForwardConfig::offset_leak_per_s`]), so that a zero-mean force the sensor sees
-//!   (handpiece vibration) cannot walk it. Without a feed-forward (`None`) (d) is (c) apart
-//!   from that leak (docs/feedforward.md).
+//!   (handpiece vibration) cannot walk it, and adds the share g
+//!   ([`FeedForwardConfig::admittance_feedforward`], 1 on z by default) of the admittance
+//!   velocity ṗ_adm, so that the file moves with the admittance's target instead of lagging it
+//!   through the PD (the push along z does not ring). Without a feed-forward (`None`) (d) is (c)
+//!   apart from the leak and g (docs/feedforward.md).
 //!
 //! For (a) and (b) the command is clamped to the admittance limits. (c) ignores
 //! [`HybridInput::feedforward`]: its output is bit for bit the same with or without one.
@@ -295,6 +298,8 @@ pub struct Hybrid<T: Real> {
     offset: Vector6<T>,
     /// Per-axis factor on p_adm each tick: 1 − λ T in (d), 1 otherwise.
     offset_keep: Vector6<T>,
+    /// Per-axis share of ṗ_adm added to the command: g in (d), 0 otherwise.
+    offset_velocity_share: Vector6<T>,
     deflection: Option<Deflection<T>>,
 }
 
@@ -311,7 +316,9 @@ impl<T: Real> Hybrid<T> {
         let tick_hz: T = lit(f64::from(params.tick_hz));
         let force_hz: T = lit(f64::from(params.force_hz));
         let mut offset_keep = Vector6::repeat(T::one());
+        let mut offset_velocity_share = Vector6::zeros();
         if params.variant == Variant::FeedForward {
+            offset_velocity_share = Vector6::from(params.feedforward.admittance_feedforward);
             for (i, (k, leak)) in offset_keep
                 .iter_mut()
                 .zip(params.feedforward.offset_leak_per_s)
@@ -340,6 +347,7 @@ impl<T: Real> Hybrid<T> {
                 })?;
         Ok(Self {
             offset_keep,
+            offset_velocity_share,
             admittance: Admittance::new(&params.admittance, force_hz)?,
             pd: Pd::new(&params.pd, tick_hz)?,
             divider,
@@ -589,14 +597,18 @@ impl<T: Real> Hybrid<T> {
                     None => self.pose_error(p_s, p_d),
                 };
                 let pd = self.pd.step(&(e + offset))?;
-                match feedforward {
-                    // (d): the PD's correction plus the patient's velocity, within the PD's
-                    // limits (F2: a non-finite sum is refused, never clamped).
-                    Some(ff) => {
-                        let lim = Vector6::from(self.params.pd.limit);
-                        (clamp_finite(&(pd + ff), &lim, "feedforward command")?, e)
+                if variant == Variant::FeedForward {
+                    // (d): the PD's correction plus the patient's velocity and the share g of
+                    // the admittance target's velocity, within the PD's limits (F2: a
+                    // non-finite sum is refused, never clamped).
+                    let lim = Vector6::from(self.params.pd.limit);
+                    let mut sum = pd + self.offset_velocity_share.component_mul(&limited);
+                    if let Some(ff) = feedforward {
+                        sum += ff;
                     }
-                    None => (pd, e),
+                    (clamp_finite(&sum, &lim, "feedforward command")?, e)
+                } else {
+                    (pd, e)
                 }
             }
             None => {
@@ -662,6 +674,7 @@ impl<T: Real> Hybrid<T> {
             held: z,
             offset: z,
             offset_keep: z,
+            offset_velocity_share: z,
             deflection: None,
         }
     }

@@ -1,7 +1,10 @@
 //! Cost of one full `Controller::step` (PTM update, F/T compensation, workflow, hybrid, Eq. 1)
-//! during Cleaning & Shaping, in f64 and f32.
+//! during Cleaning & Shaping, in f64 and f32, with the paper's hybrid controller (c) and with
+//! endoctl's variant (d) (c + the feed-forward estimator and its terms, docs/feedforward.md),
+//! measured in the same run so that the ratio (d)/(c) is the estimator's cost.
 //!
-//! Run: `cargo bench --bench controller`. Groups `controller/step_f64`, `controller/step_f32`.
+//! Run: `cargo bench --bench controller`. Groups `controller/step_f64`, `controller/step_f32`,
+//! `controller/step_f64_d`, `controller/step_f32_d`.
 #![allow(
     clippy::unwrap_used,
     clippy::expect_used,
@@ -12,6 +15,7 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use endoctl::control::Variant;
 use endoctl::ft::{GravityModel, Wrench};
 use endoctl::nalgebra::{self, Isometry3, Vector3};
 use endoctl::ptm::Geometry;
@@ -33,7 +37,7 @@ struct Rig<T: Real> {
 }
 
 impl<T: Real> Rig<T> {
-    fn new() -> Self {
+    fn new(variant: Variant) -> Self {
         let frames = Frames {
             base_in_flange: Isometry3::translation(T::zero(), lit(20.0), lit(10.0)),
             file_in_flange: Isometry3::translation(T::zero(), T::zero(), lit(60.0)),
@@ -54,6 +58,7 @@ impl<T: Real> Rig<T> {
         // more than the tick). The F11 check runs every tick at the same cost whatever its
         // tolerance; opening it keeps the scenario in Cleaning & Shaping instead of halting.
         config.following.tolerance_rad = lit(1.0e3);
+        config.hybrid.variant = variant;
         Self {
             c: Controller::new(config).unwrap(),
             t: 0,
@@ -115,8 +120,8 @@ impl<T: Real> Rig<T> {
     }
 }
 
-fn bench_step<T: Real>(c: &mut Criterion, name: &str) {
-    let mut rig = Rig::<T>::new().drive_to_cleaning();
+fn bench_step<T: Real>(c: &mut Criterion, name: &str, variant: Variant) {
+    let mut rig = Rig::<T>::new(variant).drive_to_cleaning();
     // A push below the desired one: every tick runs the whole chain down to Eq. 1 (a zero twist
     // would skip the mapper).
     rig.t += 2_000;
@@ -155,8 +160,10 @@ fn bench_step<T: Real>(c: &mut Criterion, name: &str) {
 }
 
 fn benches(c: &mut Criterion) {
-    bench_step::<f64>(c, "controller/step_f64");
-    bench_step::<f32>(c, "controller/step_f32");
+    bench_step::<f64>(c, "controller/step_f64", Variant::Hybrid);
+    bench_step::<f32>(c, "controller/step_f32", Variant::Hybrid);
+    bench_step::<f64>(c, "controller/step_f64_d", Variant::FeedForward);
+    bench_step::<f32>(c, "controller/step_f32_d", Variant::FeedForward);
 }
 
 criterion_group!(controller, benches);

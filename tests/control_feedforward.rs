@@ -82,6 +82,35 @@ proptest! {
         }
     }
 
+    /// (d)'s command, whatever finite pose error, wrench (up to the sensor's full scale) and
+    /// feed-forward come in, tick after tick: finite and within the PD's limits on every axis
+    /// (F2), with the admittance share g anywhere in its range.
+    #[test]
+    fn d_command_is_finite_and_within_the_pd_limits(
+        ex in -5.0f64..5.0, ey in -5.0f64..5.0, ez in -5.0f64..5.0,
+        fx in -20.0f64..20.0, fy in -20.0f64..20.0, fz in -60.0f64..60.0,
+        tz in -100.0f64..100.0,
+        ffs in prop::collection::vec(-20.0f64..20.0, 6),
+        g in 0.0f64..=1.0,
+    ) {
+        let (p_d, file) = (Isometry3::translation(-10.0, 0.0, 0.0), FileModel::protaper_s1());
+        let p_s = Isometry3::translation(-10.0 + ex, ey, ez);
+        let w = Wrench::new(Vector3::new(fx, fy, fz), Vector3::new(0.0, 0.0, tz));
+        let push = Wrench::new(Vector3::new(0.0, 0.0, -0.2), Vector3::zeros());
+        let ff = Vector6::from_column_slice(&ffs);
+        let mut p = HybridConfig::<f64>::table_ii(Variant::FeedForward);
+        p.feedforward.admittance_feedforward = [g; 6];
+        let lim = p.pd.limit;
+        let mut d = Hybrid::new(p).unwrap();
+        for k in 0..30 {
+            let f = if k % 3 == 0 { None } else { Some(&ff) };
+            let o = d.step(&HybridInput { pose: Some(&p_s), registered: Some(&p_d), wrench: &w, desired: &push, file: &file, feedforward: f }).unwrap();
+            for (i, (c, l)) in o.command.iter().zip(lim).enumerate() {
+                prop_assert!(c.is_finite() && c.abs() <= l, "tick {} axis {}: {}", k, i, c);
+            }
+        }
+    }
+
     /// (c) ignores a feed-forward: its output is bit for bit the same with or without one.
     #[test]
     fn c_is_unchanged_by_a_feedforward(

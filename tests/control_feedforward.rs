@@ -209,7 +209,7 @@ fn d_moves_with_the_admittance_target_along_z() {
         let v = od.admittance_velocity[2];
         assert!(v > 0.0, "the shortfall drives the target in: {v}");
         assert!(
-            (od.command[2] - (oc.command[2] + v)).abs() < 1e-12,
+            (od.command[2] - (oc.command[2] + v)).abs() < 1e-9,
             "{od:?} vs {oc:?}"
         );
         assert_eq!(o0.command[2], oc.command[2]);
@@ -221,6 +221,27 @@ fn d_moves_with_the_admittance_target_along_z() {
         }
     }
     assert_eq!(moved, 50);
+    // Where the offset's bound holds the target, the target does not move and (d) adds
+    // nothing: (d)'s z command is (c)'s once both offsets sit on a 0.01 mm bound.
+    let mut bounded_c = HybridConfig::<f64>::table_ii(Variant::Hybrid);
+    bounded_c.max_offset[2] = 0.01;
+    let mut bounded_d = HybridConfig::<f64>::table_ii(Variant::FeedForward);
+    bounded_d.max_offset[2] = 0.01;
+    let (mut c, mut d) = (
+        Hybrid::new(bounded_c).unwrap(),
+        Hybrid::new(bounded_d).unwrap(),
+    );
+    let (mut oc, mut od) = (None, None);
+    for _ in 0..100 {
+        let mut i = input(&p_d, &p_d, &w, &file, None);
+        i.desired = &desired;
+        oc = Some(c.step(&i).unwrap());
+        od = Some(d.step(&i).unwrap());
+    }
+    let (oc, od) = (oc.unwrap(), od.unwrap());
+    assert_eq!(od.offset[2], 0.01);
+    assert!(od.admittance_velocity[2] > 0.0);
+    assert_eq!(od.command[2], oc.command[2]);
     for bad in [1.5, -0.1, f64::NAN] {
         let mut p = HybridConfig::<f64>::table_ii(Variant::FeedForward);
         p.feedforward.admittance_feedforward[2] = bad;

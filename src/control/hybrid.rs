@@ -298,7 +298,8 @@ pub struct Hybrid<T: Real> {
     offset: Vector6<T>,
     /// Per-axis factor on p_adm each tick: 1 − λ T in (d), 1 otherwise.
     offset_keep: Vector6<T>,
-    /// Per-axis share of ṗ_adm added to the command: g in (d), 0 otherwise.
+    /// Per-axis share g of the target's velocity (the offset's change per tick, i.e. ṗ_adm
+    /// unless the leak or the bound acts) added to the command in (d); 0 otherwise.
     offset_velocity_share: Vector6<T>,
     deflection: Option<Deflection<T>>,
 }
@@ -591,6 +592,15 @@ impl<T: Real> Hybrid<T> {
                         *o
                     };
                 }
+                // (d): the target's own velocity this tick, ṗ_adm where the offset is free, less
+                // where the leak pulls it back or its bound holds it (no feed-forward of a
+                // velocity the target does not have; `dt` > 0 by validation). Only (d) pays for
+                // it: the Cortex-M4F tick budget is measured with (c).
+                let target_velocity = if variant == Variant::FeedForward {
+                    (offset - self.offset) / self.dt
+                } else {
+                    Vector6::zeros()
+                };
                 self.offset = offset;
                 let e = match relative {
                     Some(m) => error_of(m),
@@ -602,7 +612,7 @@ impl<T: Real> Hybrid<T> {
                     // the admittance target's velocity, within the PD's limits (F2: a
                     // non-finite sum is refused, never clamped).
                     let lim = Vector6::from(self.params.pd.limit);
-                    let mut sum = pd + self.offset_velocity_share.component_mul(&limited);
+                    let mut sum = pd + self.offset_velocity_share.component_mul(&target_velocity);
                     if let Some(ff) = feedforward {
                         sum += ff;
                     }

@@ -592,14 +592,21 @@ impl<T: Real> Hybrid<T> {
                         *o
                     };
                 }
-                // (d): the target's own velocity this tick, ṗ_adm where the offset is free, less
-                // where the leak pulls it back or its bound holds it (no feed-forward of a
-                // velocity the target does not have; `dt` > 0 by validation). Only (d) pays for
-                // it: the Cortex-M4F tick budget is measured with (c).
-                let target_velocity = if variant == Variant::FeedForward {
-                    (offset - self.offset) / self.dt
+                // (d)'s terms beyond the PD, formed before p_adm is overwritten: the patient's
+                // velocity and the share g of the target's own velocity this tick (ṗ_adm where
+                // the offset is free, less where the leak pulls it back or its bound holds it: no
+                // feed-forward of a velocity the target does not have; `dt` > 0 by validation).
+                // `None` in (a)–(c), which pay nothing for it: the Cortex-M4F tick budget is
+                // measured with (c).
+                let extra = if variant == Variant::FeedForward {
+                    let moved = (offset - self.offset) / self.dt;
+                    let mut x = self.offset_velocity_share.component_mul(&moved);
+                    if let Some(ff) = feedforward {
+                        x += ff;
+                    }
+                    Some(x)
                 } else {
-                    Vector6::zeros()
+                    None
                 };
                 self.offset = offset;
                 let e = match relative {
@@ -607,18 +614,14 @@ impl<T: Real> Hybrid<T> {
                     None => self.pose_error(p_s, p_d),
                 };
                 let pd = self.pd.step(&(e + offset))?;
-                if variant == Variant::FeedForward {
-                    // (d): the PD's correction plus the patient's velocity and the share g of
-                    // the admittance target's velocity, within the PD's limits (F2: a
+                match extra {
+                    // (d): the PD's correction plus those terms, within the PD's limits (F2: a
                     // non-finite sum is refused, never clamped).
-                    let lim = Vector6::from(self.params.pd.limit);
-                    let mut sum = pd + self.offset_velocity_share.component_mul(&target_velocity);
-                    if let Some(ff) = feedforward {
-                        sum += ff;
+                    Some(x) => {
+                        let lim = Vector6::from(self.params.pd.limit);
+                        (clamp_finite(&(pd + x), &lim, "feedforward command")?, e)
                     }
-                    (clamp_finite(&sum, &lim, "feedforward command")?, e)
-                } else {
-                    (pd, e)
+                    None => (pd, e),
                 }
             }
             None => {

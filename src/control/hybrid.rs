@@ -596,8 +596,8 @@ impl<T: Real> Hybrid<T> {
                 // velocity and the share g of the target's own velocity this tick (ṗ_adm where
                 // the offset is free, less where the leak pulls it back or its bound holds it: no
                 // feed-forward of a velocity the target does not have; `dt` > 0 by validation).
-                // `None` in (a)–(c), which pay nothing for it: the Cortex-M4F tick budget is
-                // measured with (c).
+                // `None` in (a)–(c), which pay only the branch (13–23 instructions a tick on the
+                // Cortex-M4F, whose budget is measured with (c); docs/firmware.md).
                 let extra = if variant == Variant::FeedForward {
                     let moved = (offset - self.offset) / self.dt;
                     let mut x = self.offset_velocity_share.component_mul(&moved);

@@ -70,9 +70,9 @@ struct Args {
     /// (`nominal`, the paper's PTM) or the same unit with its bench calibration (`calibrated`).
     #[arg(long, value_name = "P", default_value = "exact", value_parser = parse_ptm)]
     ptm: PtmSetup,
-    /// The controller variant of every run: a, b, c (the paper's hybrid, default) or d (c + the
-    /// patient-velocity feed-forward, docs/feedforward.md).
-    #[arg(long, value_name = "V", default_value_t = 'c', value_parser = parse_variant)]
+    /// The controller variant of every run: a, b, c (the paper's hybrid) or d (c + the
+    /// patient-velocity feed-forward, docs/feedforward.md; the default).
+    #[arg(long, value_name = "V", default_value_t = 'd', value_parser = parse_variant)]
     variant: char,
 }
 

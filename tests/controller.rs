@@ -6,6 +6,7 @@
     clippy::indexing_slicing
 )]
 
+use endoctl::control::Variant;
 use endoctl::ft::Wrench;
 use endoctl::meca500::JOINT_SPEED_LIMITS_RAD_S;
 use endoctl::nalgebra::Vector3;
@@ -479,13 +480,24 @@ fn f12_joint_limit_halts() {
     assert!(zero(&t) && t.faults.contains(Fault::F12));
 }
 
-// F12
+// F12, for (c) and the default (d).
 #[test]
 fn f12_working_length_disengages_with_depth_from_the_ptm() {
-    let mut r = Rig::new(1.0);
+    // (c) yields a little near the working length (the robot at most 0.05 mm behind its start;
+    // measured −0.02 mm) and reaches it after 0.51 s. (d) moves back with the approaching tooth
+    // (its patient feed-forward), so the depth grows by the insertion alone: it reaches the
+    // working length after 1.01 s, the robot 1.02 mm behind its start (measured).
+    for (variant, robot_min) in [(Variant::Hybrid, Some(-0.05)), (Variant::FeedForward, None)] {
+        working_length_disengages(variant, robot_min);
+    }
+}
+
+fn working_length_disengages(variant: Variant, robot_min: Option<f64>) {
+    let mut r = Rig::with_variant(1.0, variant);
     r.start();
     let mut disengaged = false;
-    for _ in 0..400 {
+    let mut depth = f64::NEG_INFINITY;
+    for _ in 0..1000 {
         r.patient_z -= 0.004; // 2 mm/s toward the file: the depth grows
         let pose_before = r.true_pose();
         let t = r.step();
@@ -506,17 +518,22 @@ fn f12_working_length_disengages_with_depth_from_the_ptm() {
         assert!((t.telemetry.depth_mm - truth).abs() < 1e-6);
         // The depth is the patient's approach plus the robot's own insertion. Near the working
         // length the position target stops `target_beyond_mm` (0.05 mm) past it (F12), so while
-        // the tooth keeps coming the robot yields a little instead of pushing on (measured:
-        // −0.02 mm at most here), and the depth never passes the target's bound.
+        // the tooth keeps coming the robot yields a little instead of pushing on (`robot_min`),
+        // and the depth never passes the target's bound.
         let robot = t.telemetry.depth_mm + r.patient_z;
-        assert!(robot >= -0.05, "{robot}");
+        if let Some(min) = robot_min {
+            assert!(robot >= min, "{variant:?}: {robot}");
+        }
+        // The file never backs out of the canal while Insertion pushes on.
+        assert!(t.telemetry.depth_mm >= depth - 1e-9, "{variant:?}");
+        depth = t.telemetry.depth_mm;
         assert!(
             t.telemetry.depth_mm <= 1.05 + 1e-6,
             "{}",
             t.telemetry.depth_mm
         );
     }
-    assert!(disengaged);
+    assert!(disengaged, "{variant:?}");
 }
 
 // F13

@@ -10,6 +10,7 @@
 mod common;
 use common::rig::*;
 
+use endoctl::control::Variant;
 use endoctl::workflow::{Event, Reason, STATES, State};
 use endoctl::{Controller, Fault, Instant, Tick};
 
@@ -381,10 +382,12 @@ fn f9_stall_is_not_integrated() {
 // but keeps the admittance offset (the depth reached), so the command resumes where it was —
 // no step, no derivative kick — and the file never backs out while Insertion pushes on.
 // (Clearing the offset, as a full reset does, pulled the file back at k_p × depth: the first
-// command after the Hold dropped to 58 % and the depth fell.)
+// command after the Hold dropped to 58 % and the depth fell.) (d) adds the admittance's own
+// velocity ṗ_adm on z, which restarts with the admittance filter: for one force-loop run (5
+// ticks) its command is the PD's share alone (measured 0.0327 against 0.0607 rad/s before the
+// Hold), never more than before, then within 10 % of it again.
 #[test]
 fn after_a_hold_the_command_resumes_without_backing_out() {
-    let mut r = rig_in(State::Insertion);
     let norm = |t: &Tick<f64>| {
         t.joint_velocities_rad_s
             .iter()
@@ -392,26 +395,48 @@ fn after_a_hold_the_command_resumes_without_backing_out() {
             .sum::<f64>()
             .sqrt()
     };
-    let mut before = r.step();
-    for _ in 0..100 {
-        before = r.step();
-    }
-    assert_eq!(before.state, State::Insertion);
-    let t = r.step_with(|i, _| i.wrench = None);
-    assert!(zero(&t) && t.telemetry.hold);
-    let after = r.step();
-    assert!(!after.telemetry.hold && after.state == State::Insertion);
-    let (b, a) = (norm(&before), norm(&after));
-    assert!(
-        b > 0.0 && (a - b).abs() < 0.1 * b,
-        "before {b}, first after the hold {a}"
-    );
-    let mut depth = after.telemetry.depth_mm;
-    assert!(depth >= t.telemetry.depth_mm - 1e-9);
-    for _ in 0..100 {
-        let later = r.step();
-        assert!(later.telemetry.depth_mm >= depth - 1e-9, "{later:?}");
-        depth = later.telemetry.depth_mm;
+    for variant in [Variant::Hybrid, Variant::FeedForward] {
+        let mut r = Rig::with_variant(20.0, variant);
+        r.start();
+        let h = &r.c.config().hybrid;
+        let divider = (h.tick_hz / h.force_hz) as usize;
+        // Ticks after the Hold whose command may lack (d)'s ṗ_adm share.
+        let restart = if variant == Variant::FeedForward {
+            divider
+        } else {
+            0
+        };
+        let mut before = r.step();
+        for _ in 0..100 {
+            before = r.step();
+        }
+        assert_eq!(before.state, State::Insertion);
+        let t = r.step_with(|i, _| i.wrench = None);
+        assert!(zero(&t) && t.telemetry.hold);
+        let b = norm(&before);
+        assert!(b > 0.0);
+        let mut depth = t.telemetry.depth_mm;
+        for k in 0..100 {
+            let later = r.step();
+            assert!(!later.telemetry.hold && later.state == State::Insertion);
+            let a = norm(&later);
+            if k < restart {
+                assert!(
+                    a > 0.0 && a < 1.1 * b,
+                    "{variant:?} tick {k}: before {b}, now {a}"
+                );
+            } else if k < restart + 10 {
+                assert!(
+                    (a - b).abs() < 0.1 * b,
+                    "{variant:?} tick {k}: before {b}, now {a}"
+                );
+            }
+            assert!(
+                later.telemetry.depth_mm >= depth - 1e-9,
+                "{variant:?} {later:?}"
+            );
+            depth = later.telemetry.depth_mm;
+        }
     }
 }
 

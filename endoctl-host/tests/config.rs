@@ -328,7 +328,7 @@ const BROKEN: &[(&str, &str, &str, &str)] = &[
         "must divide",
     ),
     (
-        "variant = \"hybrid\"",
+        "variant = \"feed_forward\"",
         "variant = \"c\"",
         "[controller] variant:",
         "unknown name \"c\"",

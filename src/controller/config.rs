@@ -98,8 +98,8 @@ pub struct ControllerConfig<T: Real> {
     pub ptm_calibration: Option<UnitCalibration<T>>,
     /// PTM tracker configuration.
     pub tracker: TrackerConfig<T>,
-    /// Hybrid controller parameters (variant per configuration); `file_in_base` is overwritten
-    /// from `frames`.
+    /// Hybrid controller parameters (variant per configuration; default (d),
+    /// [`Variant::FeedForward`]); `file_in_base` is overwritten from `frames`.
     pub hybrid: HybridConfig<T>,
     /// The deflection model of each file of the procedure, in order: the tick uses the model of
     /// the workflow's [`file_index`](crate::workflow::Workflow::file_index) (the number of
@@ -122,9 +122,10 @@ pub struct ControllerConfig<T: Real> {
 }
 
 impl<T: Real> ControllerConfig<T> {
-    /// The defaults above, Table II hybrid variant (c), the ProTaper S1 file, the paper's
-    /// workflow, with what has no default: the working length (mm), the frames, the PTM geometry
-    /// and the F/T gravity model.
+    /// The defaults above, Table II's gains with endoctl's variant (d) (the paper's hybrid (c)
+    /// plus the feed-forward of docs/feedforward.md; set `hybrid.variant` for (c)), the ProTaper
+    /// S1 file, the paper's workflow, with what has no default: the working length (mm), the
+    /// frames, the PTM geometry and the F/T gravity model.
     pub fn new(
         working_length_mm: T,
         frames: Frames<T>,
@@ -174,7 +175,7 @@ impl<T: Real> ControllerConfig<T> {
         self.ptm_unit_serial = None;
         self.ptm_calibration = None;
         self.tracker = TrackerConfig::default();
-        self.hybrid = HybridConfig::table_ii(Variant::Hybrid);
+        self.hybrid = HybridConfig::table_ii(Variant::FeedForward);
         self.files = FileSequence::single(FileModel::protaper_s1());
         self.workflow = WorkflowConfig::with_working_length(working_length_mm);
         self.mapper = TwistMapperConfig::new(frames.file_in_flange);

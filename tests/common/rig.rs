@@ -8,6 +8,7 @@
     clippy::indexing_slicing
 )]
 
+use endoctl::control::Variant;
 use endoctl::ft::{GravityModel, Wrench};
 use endoctl::meca500::{JOINT_SPEED_LIMITS_RAD_S, flange_pose};
 use endoctl::nalgebra::{Isometry3, Vector3};
@@ -49,9 +50,17 @@ pub struct Rig {
 }
 
 impl Rig {
+    /// The rig with the library's default variant, (d).
     pub fn new(working_length_mm: f64) -> Self {
+        Self::with_variant(working_length_mm, Variant::FeedForward)
+    }
+
+    /// The rig with the controller running `variant`.
+    pub fn with_variant(working_length_mm: f64, variant: Variant) -> Self {
+        let mut config = config(working_length_mm);
+        config.hybrid.variant = variant;
         Self {
-            c: Controller::new(config(working_length_mm)).unwrap(),
+            c: Controller::new(config).unwrap(),
             t: 0,
             geometry: Geometry::posterior(),
             patient_z: 0.0,

@@ -314,7 +314,7 @@ fn build() -> Option<(&'static mut Controller<f32>, &'static mut Scenario<f32>)>
         &scenario::frames(),
         &endoctl::ptm::Geometry::posterior(),
         &endoctl::preset::gravity(),
-        |_| {},
+        scenario::configure,
     )
     .is_err()
     {

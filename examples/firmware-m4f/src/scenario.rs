@@ -14,6 +14,7 @@
 use core::convert::Infallible;
 
 use embedded_hal::spi::{ErrorType, Operation, SpiDevice};
+use endoctl::control::Variant;
 use endoctl::ft::Wrench;
 use endoctl::hal::ads131m06::{self as adc, command, mode, reg, status};
 use endoctl::hal::{ChannelCalibration, StringPotConfig, StringPotError, StringPots};
@@ -21,7 +22,7 @@ use endoctl::meca500::flange_pose;
 use endoctl::nalgebra::{self, Isometry3, Vector3};
 use endoctl::ptm::Geometry;
 use endoctl::workflow::{Event, State};
-use endoctl::{Controller, Frames, Inputs, Instant, Real, Tick, WrenchSample};
+use endoctl::{Controller, ControllerConfig, Frames, Inputs, Instant, Real, Tick, WrenchSample};
 
 /// The control period, µs (500 Hz, the default configuration's).
 pub const TICK_US: u64 = 2_000;
@@ -52,9 +53,18 @@ pub fn frames<T: Real>() -> Frames<T> {
 }
 
 /// The rig preset's configuration ([`endoctl::preset::config`]: its frames, the posterior PTM
-/// geometry, a weightless handpiece and its working length).
+/// geometry, a weightless handpiece and its working length) with [`configure`]'s change.
 pub fn controller<T: Real>() -> Option<Controller<T>> {
-    Controller::new(endoctl::preset::config()).ok()
+    let mut c = endoctl::preset::config();
+    configure(&mut c);
+    Controller::new(c).ok()
+}
+
+/// What the firmware changes in the library's defaults: the paper's hybrid (c) instead of the
+/// default (d). Measured on this board (docs/firmware.md), a (d) tick averages 6,503–6,631
+/// instructions per automated state against the 6,000 budget, a (c) tick 5,643–5,860.
+pub fn configure<T: Real>(c: &mut ControllerConfig<T>) {
+    c.hybrid.variant = Variant::Hybrid;
 }
 
 /// A simulated ADS131M06 on SPI: answers each frame with the reply to the previous command

@@ -94,7 +94,7 @@ pub struct SurgeryConfig {
     pub ptm_choice: PtmChoice,
     /// F/T sensor.
     pub ft: FtSensorConfig,
-    /// Controller variant. Default (c) hybrid.
+    /// Controller variant. Default (d) feed-forward ([`Variant::FeedForward`]; docs/feedforward.md).
     pub variant: Variant,
     /// Time the dentist takes for a file exchange, s. Default 10 s.
     pub exchange_s: f64,
@@ -134,7 +134,7 @@ impl SurgeryConfig {
             ptm: PtmSensorConfig::default(),
             ptm_choice: PtmChoice::Nominal,
             ft: FtSensorConfig::default(),
-            variant: Variant::Hybrid,
+            variant: Variant::FeedForward,
             exchange_s: 10.0,
             max_time_s: 1200.0,
             record_every: 10,

@@ -36,7 +36,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 mod common;
-use common::{parse_ptm, round};
+use common::{parse_ptm, parse_variant, round};
 
 /// The fault campaign: seeded procedures with injected faults under an independent monitor.
 #[derive(Parser, Debug)]
@@ -74,15 +74,6 @@ struct Args {
     /// patient-velocity feed-forward, docs/feedforward.md; the default).
     #[arg(long, value_name = "V", default_value_t = 'd', value_parser = parse_variant)]
     variant: char,
-}
-
-/// A variant label `a`–`d`.
-fn parse_variant(s: &str) -> Result<char, String> {
-    let mut chars = s.chars();
-    match (chars.next(), chars.next()) {
-        (Some(c), None) if Variant::from_label(c).is_some() => Ok(c),
-        _ => Err(format!("not a variant (a, b, c, d): {s}")),
-    }
 }
 
 #[derive(Serialize)]

@@ -45,7 +45,7 @@ use serde::Serialize;
 
 mod common;
 use common::plot::{self, Layout};
-use common::{parse_ptm, round};
+use common::{parse_ptm, parse_variant, round};
 
 /// The simulated autonomous root-canal procedure (docs/system.md §7) with files S1, S2 and F1.
 #[derive(Parser, Debug)]
@@ -463,15 +463,6 @@ fn plot_motion(path: &Path, records: &[Record]) -> Result<(), Box<dyn Error>> {
     Ok(())
 }
 
-/// A variant label `a`–`d`.
-fn parse_variant(s: &str) -> Result<char, String> {
-    let mut chars = s.chars();
-    match (chars.next(), chars.next()) {
-        (Some(c), None) if Variant::from_label(c).is_some() => Ok(c),
-        _ => Err(format!("not a variant (a, b, c, d): {s}")),
-    }
-}
-
 fn main() -> Result<(), Box<dyn Error>> {
     let args = Args::parse();
     let mut config = SurgeryConfig::new(args.seed);
@@ -514,7 +505,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             if args.jerk
                 || args.slack
                 || args.ptm_noise_um.is_some()
-                || args.variant != 'c'
+                || args.variant != SurgeryConfig::new(args.seed).variant.label()
                 || args.ptm != PtmSetup::Exact =>
         {
             return Err("--record goes with --seed and --files only".into());

@@ -5,7 +5,7 @@
 //!
 //! ```text
 //! cargo run --release --example table_vi [-- --json] [--seed N] [--models A1,B1] [--quick]
-//!     [--ptm calibrated|nominal|exact] [--csv PATH] [--check]
+//!     [--ptm calibrated|nominal|exact] [--variant c|d] [--csv PATH] [--check]
 //! cargo run --release --example table_vi -- --help
 //! ```
 //!
@@ -20,6 +20,7 @@
 //!   calibrated on the bench (the station with the unit's calibration file), the same unit read
 //!   with Table I's geometry (`nominal`, the paper's PTM), or exact strings (`exact`, the plant
 //!   before the built unit).
+//! - `--variant` (default `d`): the controller variant ((c) is the paper's hybrid).
 //! - `--quick`: A1 and B1 only (CI). `--check`: exit status 1 if a canal run missed the working
 //!   length or had an S2 violation.
 
@@ -28,15 +29,16 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use clap::Parser;
+use endoctl::control::Variant;
 use endoctl::host::sim::surgery::PtmSetup;
 use endoctl::host::sim::table_vi::{
-    CanalResult, Goals, PaperRow, TABLE_VI_MODELS, TableViModel, model, run_model,
+    CanalResult, Goals, PaperRow, TABLE_VI_MODELS, TableViModel, model, run_model_with,
 };
 use rayon::prelude::*;
 use serde::Serialize;
 
 mod common;
-use common::{parse_ptm, round};
+use common::{parse_ptm, parse_variant, round};
 
 /// Table VI of the paper from the simulation: ten canals shaped to their working length.
 #[derive(Parser, Debug)]
@@ -55,6 +57,10 @@ struct Args {
     /// unit with Table I's geometry) or `exact` (exact strings).
     #[arg(long, default_value = "calibrated", value_parser = parse_ptm)]
     ptm: PtmSetup,
+    /// The controller variant: c (the paper's hybrid) or d (c + the feed-forward of
+    /// docs/feedforward.md; the default); a and b run too.
+    #[arg(long, value_name = "V", default_value_t = 'd', value_parser = parse_variant)]
+    variant: char,
     /// A1 and B1 only (the short form CI runs).
     #[arg(long)]
     quick: bool,
@@ -81,6 +87,7 @@ struct Paper {
 struct Line {
     model: &'static str,
     ptm: &'static str,
+    variant: String,
     files: Vec<&'static str>,
     time_s: f64,
     volume_ratio: f64,
@@ -120,6 +127,7 @@ fn line(r: &CanalResult, seed: u64) -> Line {
     Line {
         model: r.model,
         ptm: r.ptm.label(),
+        variant: r.variant.label().to_string(),
         files: r.files.clone(),
         time_s: round(r.time_s, 1),
         volume_ratio: round(r.volume_ratio, 2),
@@ -204,6 +212,7 @@ fn csv_cells(r: &CanalResult) -> Vec<(&'static str, String)> {
     vec![
         ("model", r.model.to_string()),
         ("ptm", r.ptm.label().to_string()),
+        ("variant", r.variant.label().to_string()),
         ("files", r.files.join(" ")),
         ("time_s", format!("{:.1}", r.time_s)),
         (
@@ -279,9 +288,14 @@ fn write_csv(path: &Path, text: &str) -> Result<(), Box<dyn Error>> {
 fn main() -> Result<(), Box<dyn Error>> {
     let args = Args::parse();
     let models = selected(&args)?;
+    let variant = Variant::from_label(args.variant).ok_or("bad variant")?;
     let results = models
         .par_iter()
-        .map(|m| run_model(m, args.seed, args.ptm))
+        .map(|m| {
+            let mut c = m.surgery_config_with(args.seed, args.ptm);
+            c.variant = variant;
+            run_model_with(m, c, args.ptm)
+        })
         .collect::<Result<Vec<_>, _>>()?;
     if args.json {
         for r in &results {
@@ -293,10 +307,11 @@ fn main() -> Result<(), Box<dyn Error>> {
     write_csv(&args.csv, &csv(&results))?;
     let g = Goals::of(&results);
     eprintln!(
-        "goals over {} canal(s), seed {}, {} PTM:\n  reach the working length: {}/{} {}\n  no S2 violation: {} ticks {}\n  length change within ±0.4 mm: max |ΔL| {:.2} mm {}\n  volume ratio within 1.1–3.8×: {:.2}–{:.2}× {}\n  (csv: {})",
+        "goals over {} canal(s), seed {}, {} PTM, variant ({}):\n  reach the working length: {}/{} {}\n  no S2 violation: {} ticks {}\n  length change within ±0.4 mm: max |ΔL| {:.2} mm {}\n  volume ratio within 1.1–3.8×: {:.2}–{:.2}× {}\n  (csv: {})",
         results.len(),
         args.seed,
         args.ptm.label(),
+        args.variant,
         g.reached.0,
         g.reached.1,
         verdict(g.all_reached()),

@@ -4,12 +4,15 @@
 //! canal are shaped to the working length without an S2 violation.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
+use endoctl::control::Variant;
 use endoctl::deflection::FileModel;
 use endoctl::host::rng::Noise;
 use endoctl::host::sim::canal::{Canal, ContactConfig, PROTAPER};
 use endoctl::host::sim::surgery::PtmSetup;
 use endoctl::host::sim::surgery::Surgery;
-use endoctl::host::sim::table_vi::{Goals, Material, TABLE_VI_MODELS, model, run_model};
+use endoctl::host::sim::table_vi::{
+    Goals, Material, TABLE_VI_MODELS, model, run_model, run_model_with,
+};
 use endoctl::workflow::State;
 
 #[test]
@@ -122,6 +125,26 @@ fn an_acrylic_and_a_resin_canal_reach_the_working_length_without_an_s2_violation
         g.all_reached() && g.s2_violations == 0 && g.length_met(),
         "{g:?}"
     );
+}
+
+/// `run_model` runs the default (d); `run_model_with` runs the variant of its configuration, and
+/// the paper's (c) also shapes A1 to the working length on the calibrated unit.
+#[test]
+fn a_canal_runs_the_variant_of_its_configuration() {
+    let m = model("A1").unwrap();
+    let d = run_model(m, 1, PtmSetup::Calibrated).unwrap();
+    assert_eq!(d.variant, Variant::FeedForward);
+    let mut config = m.surgery_config_with(1, PtmSetup::Calibrated);
+    assert_eq!(config.variant, Variant::FeedForward);
+    config.variant = Variant::Hybrid;
+    let c = run_model_with(m, config, PtmSetup::Calibrated).unwrap();
+    assert_eq!(c.variant, Variant::Hybrid);
+    assert!(
+        c.reached_working_length && c.s2_violations == 0 && c.success,
+        "{c:#?}"
+    );
+    // Not the same run: (c) and (d) command the robot differently.
+    assert_ne!(c.max_lateral_force_n, d.max_lateral_force_n);
 }
 
 /// The procedure on a built PTM unit: calibrated, the controller holds the unit's calibration

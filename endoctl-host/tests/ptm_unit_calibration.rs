@@ -248,3 +248,42 @@ fn f14_the_binary_refuses_to_run_an_uncalibrated_station_and_check_warns() {
     let out = String::from_utf8_lossy(&check.stdout);
     assert!(out.contains("PTM uncalibrated: `run` refuses it"), "{out}");
 }
+
+/// Without `[controller] variant` a station runs (d) with its unit's calibration and (c) on
+/// the written geometry (`nominal_geometry = true`), where (d) was measured to lose
+/// (docs/feedforward.md); a variant the file names is kept either way.
+#[test]
+fn the_variant_defaults_to_d_with_a_calibration_and_to_c_on_the_nominal_geometry() {
+    use endoctl::control::Variant;
+    let named = "variant = \"feed_forward\"\n";
+    assert!(TWIN_TOML.contains(named));
+    let variant = |text: &str| {
+        StationConfig::from_toml_str(text)
+            .unwrap()
+            .controller
+            .hybrid
+            .variant
+    };
+    // The twin names (d) and accepts the nominal geometry (its strings are exact).
+    assert_eq!(variant(TWIN_TOML), Variant::FeedForward);
+    let unnamed = TWIN_TOML.replacen(named, "", 1);
+    assert_eq!(variant(&unnamed), Variant::Hybrid);
+    let hybrid = TWIN_TOML.replacen(named, "variant = \"hybrid\"\n", 1);
+    assert_eq!(variant(&hybrid), Variant::Hybrid);
+    // With the unit's calibration and no variant: (d).
+    let path = station("variant", Some(1042), "cal/ptm.toml", 1042);
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(!text.contains(NOMINAL));
+    assert_eq!(
+        StationConfig::load(&path)
+            .unwrap()
+            .controller
+            .hybrid
+            .variant,
+        Variant::FeedForward
+    );
+    std::fs::write(&path, text.replacen(named, "", 1)).unwrap();
+    let s = StationConfig::load(&path).unwrap();
+    assert!(s.ptm_unit_calibration.is_some());
+    assert_eq!(s.controller.hybrid.variant, Variant::FeedForward);
+}

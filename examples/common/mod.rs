@@ -30,3 +30,13 @@ pub fn parse_ptm(s: &str) -> Result<endoctl::host::sim::surgery::PtmSetup, Strin
     endoctl::host::sim::surgery::PtmSetup::parse(s)
         .ok_or_else(|| format!("{s:?}: expected exact, nominal or calibrated"))
 }
+
+/// The `--variant` option of the procedure examples: a controller variant's label `a`–`d`
+/// ([`Variant::from_label`](endoctl::control::Variant::from_label)).
+pub fn parse_variant(s: &str) -> Result<char, String> {
+    let mut chars = s.chars();
+    match (chars.next(), chars.next()) {
+        (Some(c), None) if endoctl::control::Variant::from_label(c).is_some() => Ok(c),
+        _ => Err(format!("not a variant (a, b, c, d): {s}")),
+    }
+}

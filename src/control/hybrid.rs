@@ -45,7 +45,7 @@
 //!   ([`FeedForwardConfig::admittance_feedforward`], 1 on z by default) of the admittance
 //!   velocity ṗ_adm, so that the file moves with the admittance's target instead of lagging it
 //!   through the PD (the push along z does not ring). Without a feed-forward (`None`) (d) is (c)
-//!   apart from the leak and g (docs/feedforward.md).
+//!   apart from the leak and g (docs/feedforward.md). (d) is the controller's default variant.
 //!
 //! For (a) and (b) the command is clamped to the admittance limits. (c) ignores
 //! [`HybridInput::feedforward`]: its output is bit for bit the same with or without one.
@@ -71,7 +71,9 @@ pub enum Variant {
     /// (c) hybrid position/force control with the PTM inner loop.
     Hybrid,
     /// (d) endoctl's: (c) plus the feed-forward of the patient's velocity
-    /// ([`HybridInput::feedforward`]; module docs). Not in the paper.
+    /// ([`HybridInput::feedforward`]; module docs). Not in the paper. The variant of
+    /// [`ControllerConfig::new`](crate::ControllerConfig::new) (docs/feedforward.md says where
+    /// it wins and where (c) is kept).
     FeedForward,
 }
 

@@ -53,6 +53,13 @@ pub(crate) fn build(raw: RawStation, resolve: Resolve<'_>) -> Result<StationConf
         ));
     }
     ft_limits(&raw.ft, &mut c)?;
+    // Without `variant`, (d) runs where it was measured to win: with the unit's calibration.
+    // On the written geometry of a built unit (d) passes the pose-dependent PTM error on to the
+    // robot and (c) did better (1,000-run campaign: 185 violations against 126; docs/feedforward.md),
+    // so such a station runs (c) unless its file names a variant.
+    if ptm_nominal_geometry {
+        c.hybrid.variant = Variant::Hybrid;
+    }
     controller(&raw.controller, &mut c)?;
     let procedure_files = files::files(&raw.workflow)?;
     if raw.controller.file_model.is_none() {

@@ -51,10 +51,12 @@ pub const PTM_UNCALIBRATED: &str = "the PTM unit has no calibration: give [ptm] 
      nominal_geometry = true to track it on the station file's geometry";
 
 /// What running an uncalibrated built unit cost in simulation, said with every warning about
-/// it (docs/table-vi.md, docs/campaign.md).
+/// it (docs/table-vi.md, docs/campaign.md), with the controller (c) such a station runs by
+/// default.
 pub const PTM_UNCALIBRATED_COST: &str = "in simulation an uncalibrated built unit halted 12 of \
      50 Table VI procedures falsely on patient speed (F8) and let the true file tip go up to \
-     0.25 mm past the working length in a 1,000-run campaign (docs/table-vi.md)";
+     0.25 mm past the working length in a 1,000-run campaign, with the paper's controller (c), \
+     which such a station runs unless [controller] variant names another (docs/table-vi.md)";
 
 impl StationConfig {
     /// `Some(why)` when this station may not run on real devices: it has neither the mounted

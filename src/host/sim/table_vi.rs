@@ -60,6 +60,7 @@ use std::vec::Vec;
 
 use super::canal::{CanalSpec, FileSpec, PROTAPER};
 use super::surgery::{PtmSetup, SimError, Surgery, SurgeryConfig};
+use crate::control::Variant;
 use crate::workflow::{Reason, State};
 
 /// S2's lateral-force limit, N (docs/system.md §2).
@@ -322,6 +323,8 @@ pub struct CanalResult {
     pub model: &'static str,
     /// The PTM the run was measured with.
     pub ptm: PtmSetup,
+    /// The controller variant of the run.
+    pub variant: Variant,
     /// The files used, in order.
     pub files: Vec<&'static str>,
     /// Simulated time of the whole run (guiding, shaping and the exchanges), s.
@@ -364,9 +367,31 @@ pub struct CanalResult {
     pub paper: PaperRow,
 }
 
-/// Runs `model` with `seed`, measured with `ptm`, to the end (module docs).
+/// Runs `model` with `seed`, measured with `ptm`, to the end (module docs), with the default
+/// controller variant ((d), [`Variant::FeedForward`]).
 pub fn run_model(model: &TableViModel, seed: u64, ptm: PtmSetup) -> Result<CanalResult, SimError> {
-    let mut sim = Surgery::new(model.surgery_config_with(seed, ptm))?;
+    run_model_with(model, model.surgery_config_with(seed, ptm), ptm)
+}
+
+/// Runs `model` with the procedure `config` (from [`TableViModel::surgery_config_with`], e.g.
+/// with another `variant`), measured with `ptm` (the setup `config` was made with), to the end.
+///
+/// ```no_run
+/// use endoctl::control::Variant;
+/// use endoctl::host::sim::{surgery::PtmSetup, table_vi::{model, run_model_with}};
+/// let m = model("A1").unwrap();
+/// let mut c = m.surgery_config_with(1, PtmSetup::Calibrated);
+/// c.variant = Variant::Hybrid; // the paper's (c)
+/// let r = run_model_with(m, c, PtmSetup::Calibrated).unwrap();
+/// assert_eq!(r.variant, Variant::Hybrid);
+/// ```
+pub fn run_model_with(
+    model: &TableViModel,
+    config: SurgeryConfig,
+    ptm: PtmSetup,
+) -> Result<CanalResult, SimError> {
+    let variant = config.variant;
+    let mut sim = Surgery::new(config)?;
     let mut s2_violations = 0u64;
     while !sim.done() {
         sim.step();
@@ -384,6 +409,7 @@ pub fn run_model(model: &TableViModel, seed: u64, ptm: PtmSetup) -> Result<Canal
     Ok(CanalResult {
         model: model.name,
         ptm,
+        variant,
         files,
         time_s: s.sim_time_s,
         volume_before_mm3: s.volume_before_mm3,

@@ -306,12 +306,13 @@ fn main() -> ExitCode {
                     None => "PTM nominal geometry (nominal_geometry = true)".into(),
                 };
                 println!(
-                    "{}: valid ({} Hz, robot {}, board {}, {} files, {ptm})",
+                    "{}: valid ({} Hz, robot {}, board {}, {} files, controller ({}), {ptm})",
                     config.display(),
                     1_000_000 / c.station.period.as_micros().max(1),
                     c.robot.addr,
                     c.board,
-                    c.files.len()
+                    c.files.len(),
+                    c.controller.hybrid.variant.label()
                 );
                 ExitCode::SUCCESS
             }

@@ -81,6 +81,8 @@ fn a_bad_max_time_is_refused_before_anything_starts() {
 fn one_file_in_real_time_reaches_the_working_length_within_s2() {
     let s = twin(None);
     assert!(s.success, "{s:?}");
+    // twin.toml names (d), the default.
+    assert_eq!(s.variant, "d");
     assert_eq!(s.files.len(), 1);
     let f = &s.files[0];
     assert!(f.reached_working_length);

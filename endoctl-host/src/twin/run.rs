@@ -318,6 +318,7 @@ pub fn run(options: &TwinOptions) -> Result<TwinSummary, TwinError> {
     Ok(TwinSummary {
         success,
         seed: options.seed,
+        variant: config.controller.hybrid.variant.label().to_string(),
         files,
         working_length_mm,
         final_state: format!("{final_state:?}"),

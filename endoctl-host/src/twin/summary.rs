@@ -181,6 +181,9 @@ pub struct TwinSummary {
     pub success: bool,
     /// Seed of the plant.
     pub seed: u64,
+    /// The controller variant that ran: `"c"` (the paper's hybrid) or `"d"` (the default,
+    /// docs/feedforward.md); `"a"`, `"b"` if the station file names them.
+    pub variant: String,
     /// Per file started.
     pub files: Vec<TwinFile>,
     /// The working length, mm.

@@ -40,8 +40,10 @@ fn controller() -> (Controller<f64>, Geometry<f64>) {
 
 #[test]
 fn driver_samples_drive_the_controller_fault_responses() {
+    // Generous on a loaded machine: only the one lost reply waits the PDU timeout out.
     let mut config = EthercatConfig::new();
-    config.pdu_timeout = Duration::from_millis(50);
+    config.pdu_timeout = Duration::from_millis(200);
+    config.eeprom_timeout = Duration::from_millis(300);
     let (link, fake) = FakeLink::new(FakeAti::new(FakeConfig::mini40()));
     let mut ft = EthercatFt::<f64>::with_transport(link, config).unwrap();
     let (mut c, geometry) = controller();

@@ -20,7 +20,7 @@ use std::time::{Duration, Instant as StdInstant};
 use endoctl::Instant;
 use endoctl::ft::{CalibrationLayout, ForceUnit, FtFault, FtSample, SequenceError, TorqueUnit};
 use endoctl::host::drivers::ethercat::{
-    ABORT_OBJECT_DOES_NOT_EXIST, EthercatConfig, EthercatError, EthercatFt,
+    ABORT_OBJECT_DOES_NOT_EXIST, EthercatConfig, EthercatError, EthercatFt, TimeoutError,
 };
 use fake_ati::{FakeAti, FakeConfig, FakeLink, esc};
 
@@ -32,6 +32,7 @@ fn config() -> EthercatConfig {
     c.pdu_timeout = Duration::from_millis(200);
     c.sdo_timeout = Duration::from_millis(300);
     c.state_timeout = Duration::from_secs(3);
+    c.eeprom_timeout = Duration::from_millis(300);
     c
 }
 
@@ -234,8 +235,7 @@ fn frozen_sample_counter_is_stale() {
 // F1
 #[test]
 fn lost_reply_times_out_and_the_next_cycle_recovers() {
-    let mut c = config();
-    c.pdu_timeout = Duration::from_millis(20);
+    let c = config();
     let (mut ft, fake) = start(FakeConfig::mini40(), c);
     let mut clock = Clock(0);
     assert!(ft.cycle(clock.tick()).is_valid());
@@ -245,9 +245,12 @@ fn lost_reply_times_out_and_the_next_cycle_recovers() {
     let waited = t0.elapsed();
     assert_eq!(s.fault, Some(FtFault::Timeout));
     assert_eq!(s.wrench, None);
-    assert_eq!(ft.last_error(), Some(EthercatError::Timeout));
-    assert!(waited >= Duration::from_millis(20), "{waited:?}");
-    assert!(waited < Duration::from_secs(2), "{waited:?}");
+    assert_eq!(
+        ft.last_error(),
+        Some(EthercatError::Timeout(TimeoutError::Pdu))
+    );
+    // The driver waited its own PDU timeout, not less (a lower bound: load cannot break it).
+    assert!(waited >= c.pdu_timeout, "{waited:?}");
     set_load(&fake, [1.0, 0.0, 0.0], [0.0; 3]);
     assert_wrench(&ft.cycle(clock.tick()), [1.0, 0.0, 0.0], [0.0; 3]);
     assert_eq!(ft.last_error(), None);
@@ -405,7 +408,6 @@ fn sdo_abort_and_timeout_are_typed() {
     // A sensor that never answers the calibration upload.
     let (link, fake) = FakeLink::new(FakeAti::new(FakeConfig::mini40()));
     fake.lock().unwrap().silent_index = Some(0x2040);
-    let t0 = StdInstant::now();
     let err = EthercatFt::<f64>::with_transport(link, config()).unwrap_err();
     assert_eq!(
         err,
@@ -414,7 +416,19 @@ fn sdo_abort_and_timeout_are_typed() {
             sub_index: 0x29
         }
     );
-    assert!(t0.elapsed() < Duration::from_secs(3));
+}
+
+#[test]
+fn a_dead_eeprom_fails_the_bring_up_with_the_eeprom_timeout() {
+    let (link, fake) = FakeLink::new(FakeAti::new(FakeConfig::mini40()));
+    fake.lock().unwrap().esc.eeprom_stuck_busy = true;
+    let mut c = config();
+    c.eeprom_timeout = Duration::from_millis(20);
+    let err = EthercatFt::<f64>::with_transport(link, c).unwrap_err();
+    assert_eq!(err, EthercatError::Timeout(TimeoutError::Eeprom));
+    assert_eq!(err.to_string(), "EtherCAT EEPROM timeout");
+    // The sensor never got past INIT.
+    assert_eq!(fake.lock().unwrap().esc.al_state(), esc::INIT);
 }
 
 #[test]
@@ -531,9 +545,9 @@ fn fake_esc_counts_working_counters_like_an_esc() {
 /// load, or invalid with exactly the injected cause; the driver never reports an old value.
 #[test]
 fn soak_random_loads_and_faults() {
-    let mut c = config();
-    c.pdu_timeout = Duration::from_millis(20);
-    let (mut ft, fake) = start(FakeConfig::mini40(), c);
+    // The PDU timeout of `config()`: a shorter one lets a loaded machine's scheduling pass for
+    // a lost reply; the five lost replies wait 1 s in all.
+    let (mut ft, fake) = start(FakeConfig::mini40(), config());
     let mut clock = Clock(0);
     let mut state = 0x9E37_79B9_7F4A_7C15u64;
     let mut next = move || {

@@ -177,6 +177,7 @@ fn the_example_parses_and_validates_with_each_of_its_alternatives() {
             assert_eq!(interface, "eth1");
             assert_eq!(config.bias_cycles, 10);
             assert_eq!(config.pdu_timeout, std::time::Duration::from_micros(1500));
+            assert_eq!(config.eeprom_timeout, std::time::Duration::from_millis(100));
         }
         other => panic!("{other:?}"),
     }
@@ -200,6 +201,31 @@ fn the_example_parses_and_validates_with_each_of_its_alternatives() {
     assert_eq!(c.files[1].name, "X1");
     assert_eq!(c.files[1].protaper(), None);
     assert_eq!(c.controller.geometry, Geometry::posterior());
+}
+
+#[test]
+fn the_ethercat_eeprom_timeout_is_read_and_checked() {
+    let start = EXAMPLE.find("[devices.ft]").unwrap();
+    let end = EXAMPLE.find("# ... or an ATI EtherCAT").unwrap();
+    let mut text = EXAMPLE.to_owned();
+    text.replace_range(start..end, "");
+    let text = uncomment(&text, "# [devices.ft]");
+    let set = edit(&text, "eeprom_timeout_ms = 100", "eeprom_timeout_ms = 250");
+    match StationConfig::from_toml_str(&set)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .ft
+    {
+        FtDevice::Ethercat { config, .. } => {
+            assert_eq!(config.eeprom_timeout, std::time::Duration::from_millis(250));
+        }
+        other => panic!("{other:?}"),
+    }
+    let zero = edit(&text, "eeprom_timeout_ms = 100", "eeprom_timeout_ms = 0");
+    let message = StationConfig::from_toml_str(&zero).unwrap_err().to_string();
+    assert!(
+        message.starts_with("[devices.ft] eeprom_timeout_ms: must be > 0"),
+        "{message}"
+    );
 }
 
 #[test]

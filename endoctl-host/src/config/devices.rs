@@ -266,6 +266,7 @@ pub(crate) fn ft(raw: &RawFtDevice, period_us: u64) -> Result<FtDevice, ConfigEr
             pdu_timeout_us,
             state_timeout_ms,
             sdo_timeout_ms,
+            eeprom_timeout_ms,
             check_full_scale,
         } => {
             if interface.trim().is_empty() || interface.chars().any(char::is_whitespace) {
@@ -294,6 +295,9 @@ pub(crate) fn ft(raw: &RawFtDevice, period_us: u64) -> Result<FtDevice, ConfigEr
             }
             if let Some(v) = sdo_timeout_ms {
                 c.sdo_timeout = std_micros(at.micros("sdo_timeout_ms", *v, MS)?);
+            }
+            if let Some(v) = eeprom_timeout_ms {
+                c.eeprom_timeout = std_micros(at.micros("eeprom_timeout_ms", *v, MS)?);
             }
             if let Some(b) = check_full_scale {
                 c.check_full_scale = *b;

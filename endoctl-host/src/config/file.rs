@@ -317,6 +317,7 @@ pub(crate) enum RawFtDevice {
         pdu_timeout_us: Option<f64>,
         state_timeout_ms: Option<f64>,
         sdo_timeout_ms: Option<f64>,
+        eeprom_timeout_ms: Option<f64>,
         check_full_scale: Option<bool>,
     },
 }

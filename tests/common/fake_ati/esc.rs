@@ -22,6 +22,8 @@ pub const OP: u8 = 8;
 
 /// SII control: 8-byte reads supported, idle.
 const SII_IDLE: u16 = 0x0040;
+/// SII control bit 15: the EEPROM interface is busy.
+const SII_BUSY: u16 = 0x8000;
 
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 enum Access {
@@ -39,6 +41,8 @@ pub struct Esc {
     pub mailbox_written: bool,
     /// Datagram commands seen, by command code (diagnostics for the tests).
     pub commands_seen: [u32; 16],
+    /// A dead EEPROM: every read command leaves the SII busy bit set, forever.
+    pub eeprom_stuck_busy: bool,
 }
 
 impl Esc {
@@ -49,6 +53,7 @@ impl Esc {
             expected_sms,
             mailbox_written: false,
             commands_seen: [0; 16],
+            eeprom_stuck_busy: false,
         };
         esc.mem[0x0000] = 0x11; // type
         esc.mem[0x0004] = 8; // FMMUs
@@ -249,6 +254,10 @@ impl Esc {
                 let b = self.eeprom.get(word * 2 + i).copied().unwrap_or(0xFF);
                 self.mem[REG_SII_DATA as usize + i] = b;
             }
+        }
+        if self.eeprom_stuck_busy {
+            self.put16(REG_SII_CONTROL, SII_IDLE | SII_BUSY);
+            return;
         }
         // Reads complete at once; writes to the EEPROM are not supported by the fake.
         let error = if control & 0x0200 != 0 { 0x2000 } else { 0 };

@@ -19,6 +19,14 @@ pub struct EthercatConfig {
     pub state_timeout: StdDuration,
     /// How long the sensor may take to answer one SDO upload.
     pub sdo_timeout: StdDuration,
+    /// How long one SII EEPROM read may take during bring-up, the round trips of the frames that
+    /// poll the EEPROM's busy bit included.
+    ///
+    /// ethercrab's own default is 10 ms. endoctl's is 100 ms: the wait includes scheduling the
+    /// TX/RX thread, and on a two-core host with both cores saturated 19 of 40 runs of the driver
+    /// tests (`tests/ft_ethercat.rs`, 17 bring-ups each) failed their bring-up at 10 ms. A
+    /// healthy EEPROM is not slowed down by a longer bound; only a dead one is reported later.
+    pub eeprom_timeout: StdDuration,
     /// Flag a channel at or beyond its max counts (read from the calibration) as full scale (F6).
     pub check_full_scale: bool,
 }
@@ -31,6 +39,7 @@ impl Default for EthercatConfig {
             pdu_timeout: StdDuration::from_micros(1_500),
             state_timeout: StdDuration::from_secs(5),
             sdo_timeout: StdDuration::from_secs(1),
+            eeprom_timeout: StdDuration::from_millis(100),
             check_full_scale: true,
         }
     }
@@ -38,13 +47,14 @@ impl Default for EthercatConfig {
 
 impl EthercatConfig {
     /// The defaults: calibration 0, a 10-cycle bias pulse, 1.5 ms PDU timeout, 5 s state
-    /// transitions, 1 s per SDO, full-scale check on.
+    /// transitions, 1 s per SDO, 100 ms per EEPROM read, full-scale check on.
     ///
     /// ```
     /// use endoctl::host::drivers::ethercat::EthercatConfig;
     /// let mut config = EthercatConfig::new();
     /// config.calibration = 1;
     /// assert_eq!(config.bias_cycles, 10);
+    /// assert_eq!(config.eeprom_timeout, std::time::Duration::from_millis(100));
     /// ```
     pub fn new() -> Self {
         Self::default()

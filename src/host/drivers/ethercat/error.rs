@@ -99,8 +99,9 @@ pub enum EthercatError {
         /// AL state reported (1 INIT, 2 PRE-OP, 4 SAFE-OP, 8 OP).
         al_state: u8,
     },
-    /// No reply before a timeout (PDU, state transition, EEPROM).
-    Timeout,
+    /// No reply before a timeout: which one (PDU, state transition, EEPROM, or the mailbox of
+    /// an SDO that ethercrab reads itself during bring-up, e.g. the PDO assignment).
+    Timeout(TimeoutError),
     /// The TX/RX thread could not be started.
     Thread,
     /// Another ethercrab error.
@@ -191,7 +192,7 @@ impl fmt::Display for EthercatError {
             Self::NotOperational { al_state } => {
                 write!(f, "F/T sensor left OP (AL state {al_state:#04x})")
             }
-            Self::Timeout => f.write_str("EtherCAT timeout"),
+            Self::Timeout(which) => write!(f, "EtherCAT {which} timeout"),
             Self::Thread => f.write_str("cannot start the EtherCAT TX/RX thread"),
             Self::Bus(e) => write!(f, "EtherCAT: {e}"),
         }
@@ -217,7 +218,7 @@ impl EthercatError {
             BusError::WorkingCounter { expected, received } => {
                 Self::WorkingCounter { expected, received }
             }
-            BusError::Timeout(_) => Self::Timeout,
+            BusError::Timeout(which) => Self::Timeout(which),
             other => Self::Bus(other),
         }
     }
@@ -245,7 +246,7 @@ impl EthercatError {
     /// [`FtFault::Link`]; the numbers stay here, in [`EthercatFt::last_error`](super::EthercatFt::last_error).
     pub fn to_fault(&self) -> FtFault {
         match *self {
-            Self::Timeout => FtFault::Timeout,
+            Self::Timeout(_) => FtFault::Timeout,
             _ => FtFault::Link,
         }
     }
@@ -269,10 +270,12 @@ mod tests {
             }
         );
         assert_eq!(wkc.to_fault(), FtFault::Link);
-        assert_eq!(
-            EthercatError::from_bus(BusError::Timeout(TimeoutError::Pdu)).to_fault(),
-            FtFault::Timeout
-        );
+        let pdu = EthercatError::from_bus(BusError::Timeout(TimeoutError::Pdu));
+        assert_eq!(pdu, EthercatError::Timeout(TimeoutError::Pdu));
+        assert_eq!(pdu.to_fault(), FtFault::Timeout);
+        assert_eq!(pdu.to_string(), "EtherCAT PDU timeout");
+        let eeprom = EthercatError::from_bus(BusError::Timeout(TimeoutError::Eeprom));
+        assert_eq!(eeprom.to_string(), "EtherCAT EEPROM timeout");
         assert_eq!(EthercatError::RawSocketPermission.to_fault(), FtFault::Link);
         // EPERM from socket(AF_PACKET, ...) without CAP_NET_RAW.
         assert_eq!(

@@ -56,6 +56,8 @@ mod transport;
 pub use config::EthercatConfig;
 pub use driver::{EthercatFt, SensorInfo};
 pub use error::{ConfigFault, EthercatError};
+/// Which timeout expired, carried by [`EthercatError::Timeout`] (ethercrab's type).
+pub use ethercrab::error::TimeoutError;
 pub use sdo::SerialString;
 pub use transport::FrameTransport;
 

@@ -86,13 +86,15 @@ pub(super) fn new_bus(
     let (tx, rx, pdu_loop) = storage
         .try_split()
         .map_err(|()| EthercatError::Bus(BusError::Internal))?;
+    // Every field named: a wait added by a later ethercrab fails to compile here instead of
+    // taking a default endoctl never chose.
     let timeouts = Timeouts {
         state_transition: config.state_timeout,
         pdu: config.pdu_timeout,
         mailbox_echo: config.sdo_timeout,
         mailbox_response: config.sdo_timeout,
+        eeprom: config.eeprom_timeout,
         wait_loop_delay: StdDuration::from_micros(200),
-        ..Timeouts::default()
     };
     let maindevice = MainDevice::new(
         pdu_loop,

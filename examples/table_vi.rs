@@ -294,7 +294,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         .map(|m| {
             let mut c = m.surgery_config_with(args.seed, args.ptm);
             c.variant = variant;
-            run_model_with(m, c, args.ptm)
+            run_model_with(m, c)
         })
         .collect::<Result<Vec<_>, _>>()?;
     if args.json {

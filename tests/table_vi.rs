@@ -137,8 +137,9 @@ fn a_canal_runs_the_variant_of_its_configuration() {
     let mut config = m.surgery_config_with(1, PtmSetup::Calibrated);
     assert_eq!(config.variant, Variant::FeedForward);
     config.variant = Variant::Hybrid;
-    let c = run_model_with(m, config, PtmSetup::Calibrated).unwrap();
+    let c = run_model_with(m, config).unwrap();
     assert_eq!(c.variant, Variant::Hybrid);
+    assert_eq!(c.ptm, PtmSetup::Calibrated);
     assert!(
         c.reached_working_length && c.s2_violations == 0 && c.success,
         "{c:#?}"

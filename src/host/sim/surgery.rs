@@ -174,6 +174,25 @@ impl SurgeryConfig {
         }
     }
 
+    /// The PTM this procedure is measured with, as [`with_ptm`](Self::with_ptm) set it:
+    /// [`PtmSetup::Exact`] without a built unit, else the unit read nominally or with its
+    /// calibration (`ptm_choice`). (A `Calibrated` choice without a unit is refused by
+    /// [`Surgery::new`].)
+    ///
+    /// ```
+    /// use endoctl::host::sim::surgery::{PtmSetup, SurgeryConfig};
+    /// for p in [PtmSetup::Exact, PtmSetup::Nominal, PtmSetup::Calibrated] {
+    ///     assert_eq!(SurgeryConfig::new(1).with_ptm(p).ptm_setup(), p);
+    /// }
+    /// ```
+    pub fn ptm_setup(&self) -> PtmSetup {
+        match (self.ptm.unit.is_some(), self.ptm_choice) {
+            (false, _) => PtmSetup::Exact,
+            (true, PtmChoice::Nominal) => PtmSetup::Nominal,
+            (true, PtmChoice::Calibrated) => PtmSetup::Calibrated,
+        }
+    }
+
     /// The world of this procedure ([`Plant`]): its files, canal, contact, motion (lasting
     /// `max_time_s`), jerks, slack and sensors.
     pub fn plant(&self) -> PlantConfig {

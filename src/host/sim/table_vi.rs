@@ -370,11 +370,14 @@ pub struct CanalResult {
 /// Runs `model` with `seed`, measured with `ptm`, to the end (module docs), with the default
 /// controller variant ((d), [`Variant::FeedForward`]).
 pub fn run_model(model: &TableViModel, seed: u64, ptm: PtmSetup) -> Result<CanalResult, SimError> {
-    run_model_with(model, model.surgery_config_with(seed, ptm), ptm)
+    run_model_with(model, model.surgery_config_with(seed, ptm))
 }
 
 /// Runs `model` with the procedure `config` (from [`TableViModel::surgery_config_with`], e.g.
-/// with another `variant`), measured with `ptm` (the setup `config` was made with), to the end.
+/// with another `variant`) to the end; the result's `ptm` is the configuration's
+/// ([`SurgeryConfig::ptm_setup`]).
+///
+/// A canal takes a few seconds of a release build, so this example is compiled, not run.
 ///
 /// ```no_run
 /// use endoctl::control::Variant;
@@ -382,15 +385,15 @@ pub fn run_model(model: &TableViModel, seed: u64, ptm: PtmSetup) -> Result<Canal
 /// let m = model("A1").unwrap();
 /// let mut c = m.surgery_config_with(1, PtmSetup::Calibrated);
 /// c.variant = Variant::Hybrid; // the paper's (c)
-/// let r = run_model_with(m, c, PtmSetup::Calibrated).unwrap();
-/// assert_eq!(r.variant, Variant::Hybrid);
+/// let r = run_model_with(m, c).unwrap();
+/// assert_eq!((r.variant, r.ptm), (Variant::Hybrid, PtmSetup::Calibrated));
 /// ```
 pub fn run_model_with(
     model: &TableViModel,
     config: SurgeryConfig,
-    ptm: PtmSetup,
 ) -> Result<CanalResult, SimError> {
     let variant = config.variant;
+    let ptm = config.ptm_setup();
     let mut sim = Surgery::new(config)?;
     let mut s2_violations = 0u64;
     while !sim.done() {

@@ -212,7 +212,7 @@ fn malformed_datagrams_are_refused() {
 
 // F1
 #[test]
-fn silence_times_out_within_the_read_timeout() {
+fn silence_times_out_after_the_read_timeout() {
     let mut fake = FakeNetFt::new();
     let mut ft = connect(&mut fake, Duration::from_millis(20));
     let t0 = StdInstant::now();
@@ -221,10 +221,9 @@ fn silence_times_out_within_the_read_timeout() {
     assert_eq!(s.fault, Some(FtFault::Timeout));
     assert_eq!(s.wrench, None);
     assert_eq!(ft.last_error(), Some(NetFtUdpError::Timeout));
-    assert!(
-        waited >= Duration::from_millis(15) && waited < Duration::from_secs(2),
-        "{waited:?}"
-    );
+    // A lower bound only: the read waited for its timeout (less the socket's rounding); how much
+    // longer a loaded machine takes to wake the thread is not the driver's behaviour.
+    assert!(waited >= Duration::from_millis(15), "{waited:?}");
     fake.send(&record(1, [0; 6]));
     assert!(ft.read(Instant::ZERO).is_valid());
     assert_eq!(ft.last_error(), None);

@@ -62,14 +62,22 @@ fn stream(robot: &mut Meca500<Homed>, w: &[f64; 6], ticks: u32) {
     }
 }
 
-/// Waits (bounded) until the simulated robot stands still; returns how long it took.
-fn wait_still(sim: &SimHandle, max: Duration) -> Duration {
+/// A hang guard, not a timing check: how long [`wait_still`] waits for the robot to stop at
+/// all (100 times the velocity timeout). When the robot stops is the model's business and is
+/// checked on the robot's own clock (`RobotModel::step`'s tests); these tests check that it
+/// stops, and that the driver set the timeout it stops by.
+const STILL_GUARD: Duration = Duration::from_secs(5);
+
+/// Waits until the simulated robot stands still (bounded by [`STILL_GUARD`]).
+fn wait_still(sim: &SimHandle) {
     let start = Instant::now();
     while sim.robot().is_moving() {
-        assert!(start.elapsed() < max, "the robot still moves after {max:?}");
+        assert!(
+            start.elapsed() < STILL_GUARD,
+            "the robot still moves after {STILL_GUARD:?}"
+        );
         thread::sleep(Duration::from_millis(1));
     }
-    start.elapsed()
 }
 
 /// The latched fault stays: more ticks return it and send nothing.
@@ -92,7 +100,6 @@ fn normal_flow_streams_and_stops_by_itself() {
     let q0 = robot.read_joints().unwrap();
 
     let w = [10.0, -5.0, 8.0, 20.0, -15.0, 30.0];
-    let start = Instant::now();
     let mut last_t = 0;
     for _ in 0..40 {
         robot.move_joints_vel(&w).unwrap();
@@ -102,22 +109,22 @@ fn normal_flow_streams_and_stops_by_itself() {
         }
         thread::sleep(TICK);
     }
-    let streamed = start.elapsed().as_secs_f64();
-    // Stop streaming: the robot's velocity timeout stops it.
-    let stop = wait_still(&sim, Duration::from_millis(500));
-    assert!(
-        stop.as_secs_f64() <= VEL_TIMEOUT_S + 0.03,
-        "stopped after {stop:?}"
-    );
+    // Stop streaming: the robot's velocity timeout, which the driver set, stops it.
+    assert_eq!(sim.robot().vel_timeout_s(), VEL_TIMEOUT_S);
+    wait_still(&sim);
     let q1 = robot.read_joints().unwrap();
     assert!(q1.t_us > q0.t_us);
+    // Every joint followed the same commands for the same robot time, so each moved in its
+    // commanded direction by the same multiple of its commanded speed (to the acceleration
+    // ramps, a few ms each): the host's scheduling changes that multiple, not the ratios.
+    let follow_s = (q1.q_deg[0] - q0.q_deg[0]) / w[0];
+    assert!(follow_s > 0.0, "joint 0 moved against its command");
     for i in 0..6 {
         let moved = q1.q_deg[i] - q0.q_deg[i];
-        let lo = w[i].abs() * (streamed - 0.05);
-        let hi = w[i].abs() * (streamed + VEL_TIMEOUT_S + 0.02);
         assert!(
-            moved.signum() == w[i].signum() && (lo..=hi).contains(&moved.abs()),
-            "joint {i}: moved {moved}, streamed {streamed} s"
+            moved.signum() == w[i].signum() && (moved / w[i] / follow_s - 1.0).abs() < 0.05,
+            "joint {i}: moved {moved} deg for {} deg/s; joint 0 followed for {follow_s} s",
+            w[i]
         );
     }
     // The cyclic feed agrees.
@@ -185,7 +192,7 @@ fn motion_error_halts_and_never_resumes() {
     let e = stream_until_fault(&mut robot, &[10.0; 6], 20);
     assert_eq!(e, DriverError::MotionError);
     assert_latched(&mut robot, e);
-    wait_still(&sim, Duration::from_millis(300));
+    wait_still(&sim);
 
     // Reconnect starts from Connected; the robot is still in error until an explicit reset.
     let mut robot = robot.reconnect().unwrap();
@@ -224,7 +231,7 @@ fn safe_stop_halts() {
     let e = stream_until_fault(&mut robot, &[10.0; 6], 20);
     assert_eq!(e, DriverError::SafeStop { code: 3081 });
     assert_latched(&mut robot, e);
-    wait_still(&sim, Duration::from_millis(300));
+    wait_still(&sim);
 }
 
 #[test]
@@ -240,7 +247,7 @@ fn dropped_connection_halts_and_reconnect_does_not_resume() {
         "{e:?}"
     );
     assert_latched(&mut robot, e);
-    wait_still(&sim, Duration::from_millis(300));
+    wait_still(&sim);
     assert!(sim.robot().status().paused, "safety stop on disconnect");
 
     // Reconnect starts from Connected, nothing moves by itself, and the paused robot cannot be
@@ -266,14 +273,17 @@ fn stalled_replies_time_out() {
     let sim = sim();
     let mut robot = homed(&sim);
     stream(&mut robot, &[10.0; 6], 3);
-    sim.inject(Injection::Stall(Duration::from_millis(600)));
-    let start = Instant::now();
+    // The stall outlasts the 50 ticks below many times over: a fault within them is the
+    // driver's feed timeout, never the stall's end.
+    sim.inject(Injection::Stall(Duration::from_secs(5)));
     let e = stream_until_fault(&mut robot, &[10.0; 6], 50);
-    assert!(matches!(e, DriverError::Timeout { .. }), "{e:?}");
-    assert!(start.elapsed() < Duration::from_millis(400));
+    match e {
+        DriverError::Timeout { waited_ms } => assert!(waited_ms >= 150, "{e:?}"),
+        _ => panic!("{e:?}"),
+    }
     assert_latched(&mut robot, e);
     // The robot stopped by itself (velocity timeout) while the host stopped streaming.
-    wait_still(&sim, Duration::from_millis(300));
+    wait_still(&sim);
 
     // A synchronous read during a stall times out as well.
     let sim2 = self::sim();
@@ -282,7 +292,7 @@ fn stalled_replies_time_out() {
         config().with_reply_timeout(Duration::from_millis(100)),
     )
     .unwrap();
-    sim2.inject(Injection::Stall(Duration::from_millis(500)));
+    sim2.inject(Injection::Stall(Duration::from_secs(5)));
     thread::sleep(Duration::from_millis(5));
     assert_eq!(
         robot.read_joints(),
@@ -300,7 +310,7 @@ fn garbage_is_a_malformed_frame() {
     let e = stream_until_fault(&mut robot, &[10.0; 6], 20);
     assert!(matches!(e, DriverError::Malformed { .. }), "{e:?}");
     assert_latched(&mut robot, e);
-    wait_still(&sim, Duration::from_millis(300));
+    wait_still(&sim);
 }
 
 #[test]
@@ -332,7 +342,7 @@ fn speed_and_joint_limits_in_the_server() {
     let v = sim.robot().joint_velocities_deg_s();
     assert!(v[0] > 0.0 && v[0] <= 150.0 + 1e-9, "{v:?}");
     robot.move_joints_vel(&[0.0; 6]).unwrap();
-    wait_still(&sim, Duration::from_millis(300));
+    wait_still(&sim);
 }
 
 #[test]
@@ -353,8 +363,17 @@ fn feed_on_the_control_port_has_every_code_with_exact_fields() {
     let mut parser: MessageParser = MessageParser::new();
     let mut msgs: Vec<Message> = Vec::new();
     let mut buf = [0u8; 4096];
+    // Read until every expected code and 20 monitoring cycles arrived; the 5 s bound is a hang
+    // guard (at the 2 ms interval that takes about 40 ms), not a rate check.
+    let expected_codes = [2096, 2007, 2117, 2200, 2201, 2210, 2211, 2230];
+    let complete = |msgs: &[Message]| {
+        expected_codes
+            .iter()
+            .all(|c| msgs.iter().any(|m| m.code == *c))
+            && msgs.iter().filter(|m| m.code == 2230).count() >= 20
+    };
     let start = Instant::now();
-    while start.elapsed() < Duration::from_millis(150) {
+    while start.elapsed() < Duration::from_secs(5) && !complete(&msgs) {
         if let Ok(n) = raw.read(&mut buf) {
             parser.push(&buf[..n], |m| msgs.push(m.expect("every frame parses")));
         }
@@ -363,7 +382,7 @@ fn feed_on_the_control_port_has_every_code_with_exact_fields() {
         msgs[0],
         Message::text(3000, "Connected to Meca500 R3 v9.3.0").unwrap()
     );
-    for code in [2096, 2007, 2117, 2200, 2201, 2210, 2211, 2230] {
+    for code in expected_codes {
         assert!(msgs.iter().any(|m| m.code == code), "no [{code}]");
     }
     let mut last = 0;
@@ -386,7 +405,7 @@ fn feed_on_the_control_port_has_every_code_with_exact_fields() {
         }
     }
     let cycles = msgs.iter().filter(|m| m.code == 2230).count();
-    assert!(cycles >= 20, "{cycles} cycles in 150 ms at 2 ms");
+    assert!(cycles >= 20, "{cycles} monitoring cycles");
 }
 
 #[test]
